@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(arthro VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ARTHRO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ARTHRO_BUILD_BENCH "Build the Google Benchmark targets" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Every folder includes from the repository root: #include "mesh/decimate.h".
+set(ARTHRO_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(common)
+add_subdirectory(mesh)
+add_subdirectory(pipeline)
+
+if(ARTHRO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ARTHRO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Developer tools (sample generation); not installed.
+add_executable(make_ground_truth tools/make_ground_truth.cpp)
+target_link_libraries(make_ground_truth PRIVATE arthro_mesh)

@@ -1,0 +1,30 @@
+find_package(CGAL 5.5 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(ZLIB REQUIRED)
+
+# The CGAL translation units are the slow ones to compile: one per algorithm family, and
+# CGAL headers never leave this folder's .cpp files (mesh/internal/cgal_mesh.h is private).
+add_library(arthro_mesh
+  cleanup.cpp
+  decimate.cpp
+  mesh_io.cpp
+  metrics.cpp
+  point_cloud_io.cpp
+  reconstruct.cpp
+  remesh.cpp
+  repair.cpp
+  scan_sim.cpp
+  scan_to_surface.cpp
+  smooth.cpp
+  subdivide.cpp
+  topology.cpp
+  internal/assimp_reader.cpp
+  internal/cgal_mesh.cpp
+  internal/knn.cpp
+  internal/parse.cpp
+  internal/ply_off.cpp
+)
+target_link_libraries(arthro_mesh
+  PUBLIC arthro_common
+  PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB)
+target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED)

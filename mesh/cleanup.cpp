@@ -1,0 +1,140 @@
+#include "mesh/cleanup.h"
+
+#include <CGAL/compute_average_spacing.h>
+#include <CGAL/grid_simplify_point_set.h>
+#include <CGAL/jet_estimate_normals.h>
+#include <CGAL/mst_orient_normals.h>
+#include <CGAL/property_map.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <numeric>
+
+#include "common/error.h"
+#include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/knn.h"
+
+namespace arthro::mesh {
+
+using internal::Point;
+using internal::Vector;
+using PointWithNormal = std::pair<Point, Vector>;
+using PointMap = CGAL::First_of_pair_property_map<PointWithNormal>;
+using NormalMap = CGAL::Second_of_pair_property_map<PointWithNormal>;
+
+namespace {
+
+std::vector<Point> to_points(const Eigen::MatrixX3d& P) {
+  std::vector<Point> out(static_cast<std::size_t>(P.rows()));
+  for (Eigen::Index i = 0; i < P.rows(); ++i) out[static_cast<std::size_t>(i)] = Point(P(i, 0), P(i, 1), P(i, 2));
+  return out;
+}
+
+// Mean distance from each point to its k nearest neighbours (itself excluded).
+std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int k) {
+  const internal::KnnIndex index(points);
+  std::vector<double> mean(static_cast<std::size_t>(points.rows()), 0.0);
+  std::vector<std::pair<std::size_t, double>> found;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    index.nearest(points.row(i).transpose(), k + 1, found);
+    double sum = 0;
+    int n = 0;
+    for (const auto& [id, d2] : found) {
+      if (id == static_cast<std::size_t>(i)) continue;
+      sum += std::sqrt(d2);
+      ++n;
+    }
+    mean[static_cast<std::size_t>(i)] = n > 0 ? sum / n : 0.0;
+  }
+  return mean;
+}
+
+void require_not_flat(const Eigen::MatrixX3d& P) {
+  const Eigen::RowVector3d centroid = P.colwise().mean();
+  const Eigen::MatrixX3d centred = P.rowwise() - centroid;
+  const Eigen::Matrix3d cov = centred.transpose() * centred / static_cast<double>(P.rows());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);
+  if (ev[2] <= 0.0 || std::sqrt(ev[0]) < 1e-6 * std::sqrt(ev[2]))
+    throw InputError("point cloud is flat: all " + std::to_string(P.rows()) +
+                     " points lie on one plane (or line), which encloses no volume to reconstruct");
+}
+
+}  // namespace
+
+double average_spacing(const Eigen::MatrixX3d& points, int k) {
+  const auto pts = to_points(points);
+  if (pts.size() < static_cast<std::size_t>(k + 1)) return 0.0;
+  return CGAL::compute_average_spacing<CGAL::Sequential_tag>(pts, static_cast<unsigned>(k));
+}
+
+CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& config, Progress& progress) {
+  const int min_points = std::max(config.outlier_neighbors, config.normal_neighbors) + 1;
+  if (cloud.size() < min_points)
+    throw InputError("point cloud has " + std::to_string(cloud.size()) + " points; cleanup needs at least " +
+                     std::to_string(min_points) + " (outlier_neighbors/normal_neighbors + 1)");
+  require_not_flat(cloud.P);
+  CleanupResult result;
+  result.report.input_points = cloud.size();
+
+  std::vector<PointWithNormal> points(static_cast<std::size_t>(cloud.size()));
+  for (Eigen::Index i = 0; i < cloud.size(); ++i) {
+    points[static_cast<std::size_t>(i)].first = Point(cloud.P(i, 0), cloud.P(i, 1), cloud.P(i, 2));
+    if (cloud.has_normals()) points[static_cast<std::size_t>(i)].second = Vector(cloud.N(i, 0), cloud.N(i, 1), cloud.N(i, 2));
+  }
+
+  if (config.outlier_sigma > 0) {
+    auto step = progress.step("outlier_removal");
+    const auto mean = mean_neighbor_distances(cloud.P, config.outlier_neighbors);
+    const double mu = std::accumulate(mean.begin(), mean.end(), 0.0) / static_cast<double>(mean.size());
+    double var = 0;
+    for (double m : mean) var += (m - mu) * (m - mu);
+    const double sigma = std::sqrt(var / static_cast<double>(mean.size()));
+    const double limit = mu + config.outlier_sigma * sigma;
+    std::vector<PointWithNormal> kept;
+    kept.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (mean[i] <= limit) kept.push_back(points[i]);
+    result.report.outliers_removed = static_cast<std::int64_t>(points.size() - kept.size());
+    points.swap(kept);
+  }
+
+  if (config.grid_cell_m > 0) {
+    auto step = progress.step("grid_simplification");
+    const std::size_t before = points.size();
+    points.erase(CGAL::grid_simplify_point_set(points, config.grid_cell_m, CGAL::parameters::point_map(PointMap())), points.end());
+    result.report.simplified_away = static_cast<std::int64_t>(before - points.size());
+  }
+  if (points.size() < static_cast<std::size_t>(min_points))
+    throw InputError("only " + std::to_string(points.size()) + " points are left after cleanup; lower outlier_sigma or grid_cell_mm");
+
+  if (!cloud.has_normals()) {
+    auto step = progress.step("normal_estimation");
+    const auto k = static_cast<unsigned>(config.normal_neighbors);
+    CGAL::jet_estimate_normals<CGAL::Sequential_tag>(points, k, CGAL::parameters::point_map(PointMap()).normal_map(NormalMap()));
+    auto unoriented = CGAL::mst_orient_normals(points, k, CGAL::parameters::point_map(PointMap()).normal_map(NormalMap()));
+    result.report.normals_unoriented_removed = static_cast<std::int64_t>(std::distance(unoriented, points.end()));
+    points.erase(unoriented, points.end());
+    result.report.normals_estimated = true;
+    if (result.report.normals_unoriented_removed > 0)
+      progress.warn("normal orientation: " + std::to_string(result.report.normals_unoriented_removed) +
+                    " points could not be oriented and were removed");
+  }
+
+  result.cloud.P.resize(static_cast<Eigen::Index>(points.size()), 3);
+  result.cloud.N.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& [p, n] = points[i];
+    result.cloud.P.row(static_cast<Eigen::Index>(i)) << p.x(), p.y(), p.z();
+    const double len = std::sqrt(n.squared_length());
+    result.cloud.N.row(static_cast<Eigen::Index>(i)) << n.x() / len, n.y() / len, n.z() / len;
+  }
+  {
+    auto step = progress.step("spacing");
+    result.report.average_spacing_m = CGAL::compute_average_spacing<CGAL::Sequential_tag>(points, 6, CGAL::parameters::point_map(PointMap()));
+  }
+  return result;
+}
+
+}  // namespace arthro::mesh

@@ -1,0 +1,29 @@
+#pragma once
+// CGAL types used inside mesh/ and conversions from and to TriMesh. Not a public header:
+// include it only from mesh/*.cpp so CGAL stays out of every other translation unit.
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <vector>
+
+#include "common/tri_mesh.h"
+
+namespace arthro::mesh::internal {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Vector = Kernel::Vector_3;
+using SurfaceMesh = CGAL::Surface_mesh<Point>;
+
+/// Builds a Surface_mesh from a TriMesh. Meshes that are not polygon meshes as they stand
+/// (non-manifold vertices or edges, inconsistent orientation) go through CGAL's polygon-soup
+/// orientation, which duplicates the vertices it must; `duplicated_vertices` counts them.
+SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertices = nullptr);
+
+/// Compact TriMesh of a Surface_mesh (removed elements skipped, indices renumbered).
+TriMesh to_tri_mesh(const SurfaceMesh& mesh);
+
+inline Point to_point(const Eigen::Vector3d& p) { return Point(p.x(), p.y(), p.z()); }
+inline Eigen::Vector3d to_eigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
+
+}  // namespace arthro::mesh::internal

@@ -1,0 +1,134 @@
+#include "mesh/metrics.h"
+
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/random.h"
+#include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/knn.h"
+
+namespace arthro::mesh {
+
+using internal::Kernel;
+using internal::Point;
+using internal::SurfaceMesh;
+
+MeshMetrics mesh_metrics(const TriMesh& mesh) {
+  MeshMetrics m;
+  m.faces = mesh.num_faces();
+  m.vertices = mesh.num_vertices();
+  m.topology = topology(mesh);
+  m.volume_m3 = signed_volume(mesh);
+  m.area_m2 = surface_area(mesh);
+  if (mesh.num_vertices() > 0) {
+    m.bbox_min_m = mesh.V.colwise().minCoeff().transpose();
+    m.bbox_max_m = mesh.V.colwise().maxCoeff().transpose();
+  }
+  double min_angle = 3.14159265358979323846, max_aspect = 0, sum_aspect = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d p[3] = {mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)), mesh.V.row(mesh.F(f, 2))};
+    double e[3];
+    for (int k = 0; k < 3; ++k) e[k] = (p[(k + 1) % 3] - p[k]).norm();
+    const double area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
+      const double denom = u.norm() * w.norm();
+      if (denom > 0) min_angle = std::min(min_angle, std::acos(std::clamp(u.dot(w) / denom, -1.0, 1.0)));
+    }
+    const double s = 0.5 * (e[0] + e[1] + e[2]);
+    const double inradius = s > 0 ? area / s : 0;
+    const double aspect = inradius > 0 ? std::max({e[0], e[1], e[2]}) / (2.0 * std::sqrt(3.0) * inradius) : 1e30;
+    max_aspect = std::max(max_aspect, aspect);
+    sum_aspect += std::min(aspect, 1e6);
+  }
+  m.min_angle_rad = mesh.num_faces() > 0 ? min_angle : 0.0;
+  m.max_aspect_ratio = max_aspect;
+  m.mean_aspect_ratio = mesh.num_faces() > 0 ? sum_aspect / static_cast<double>(mesh.num_faces()) : 0.0;
+  if (mesh.num_faces() > 0) {
+    const SurfaceMesh sm = internal::to_surface_mesh(mesh);
+    std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
+    CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
+    m.self_intersections = static_cast<std::int64_t>(pairs.size());
+  }
+  return m;
+}
+
+DistanceStats distance_stats(std::vector<double> d) {
+  DistanceStats s;
+  s.samples = static_cast<std::int64_t>(d.size());
+  if (d.empty()) return s;
+  s.mean_m = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
+  const auto k = static_cast<std::size_t>(std::floor(0.99 * static_cast<double>(d.size() - 1)));
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
+  s.p99_m = d[k];
+  s.max_m = *std::max_element(d.begin(), d.end());
+  return s;
+}
+
+std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, const TriMesh& mesh) {
+  using Primitive = CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+  const SurfaceMesh sm = internal::to_surface_mesh(mesh);
+  Tree tree(faces(sm).first, faces(sm).second, sm);
+  tree.accelerate_distance_queries();
+  std::vector<double> d(static_cast<std::size_t>(points.rows()));
+  for (Eigen::Index i = 0; i < points.rows(); ++i)
+    d[static_cast<std::size_t>(i)] = std::sqrt(tree.squared_distance(Point(points(i, 0), points(i, 1), points(i, 2))));
+  return d;
+}
+
+std::vector<double> point_to_points_distances(const Eigen::MatrixX3d& queries, const Eigen::MatrixX3d& cloud) {
+  const internal::KnnIndex index(cloud);
+  std::vector<double> d(static_cast<std::size_t>(queries.rows()));
+  std::vector<std::pair<std::size_t, double>> found;
+  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
+    index.nearest(queries.row(i).transpose(), 1, found);
+    d[static_cast<std::size_t>(i)] = std::sqrt(found.front().second);
+  }
+  return d;
+}
+
+Eigen::MatrixX3d sample_surface(const TriMesh& mesh, int n, std::uint64_t seed) {
+  std::vector<double> cumulative(static_cast<std::size_t>(mesh.num_faces()));
+  double total = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cumulative[static_cast<std::size_t>(f)] = total;
+  }
+  Rng rng(seed);
+  Eigen::MatrixX3d out(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double r = rng.uniform() * total;
+    const auto f = static_cast<Eigen::Index>(std::min<std::size_t>(
+        static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin()), cumulative.size() - 1));
+    double u = rng.uniform(), v = rng.uniform();
+    if (u + v > 1) { u = 1 - u; v = 1 - v; }
+    const Eigen::RowVector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    out.row(i) = a + u * (b - a) + v * (c - a);
+  }
+  return out;
+}
+
+SymmetricDistance mesh_to_mesh_distance(const TriMesh& a, const TriMesh& b, int samples, std::uint64_t seed) {
+  auto one_way = [&](const TriMesh& from, const TriMesh& to, std::uint64_t s) {
+    Eigen::MatrixX3d q(samples + from.num_vertices(), 3);
+    q << sample_surface(from, samples, s), from.V;
+    return point_to_mesh_distances(q, to);
+  };
+  std::vector<double> ab = one_way(a, b, seed), ba = one_way(b, a, seed + 1);
+  SymmetricDistance out;
+  out.forward = distance_stats(ab);
+  out.backward = distance_stats(ba);
+  ab.insert(ab.end(), ba.begin(), ba.end());
+  out.both = distance_stats(std::move(ab));
+  return out;
+}
+
+}  // namespace arthro::mesh

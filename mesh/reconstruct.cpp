@@ -1,0 +1,161 @@
+#include "mesh/reconstruct.h"
+
+#include <CGAL/Advancing_front_surface_reconstruction.h>
+#include <CGAL/Implicit_surface_3.h>
+#include <CGAL/IO/facets_in_complex_2_to_triangle_mesh.h>
+#include <CGAL/Poisson_reconstruction_function.h>
+#include <CGAL/Surface_mesh_default_triangulation_3.h>
+#include <CGAL/make_surface_mesh.h>
+#include <CGAL/property_map.h>
+
+#include <Eigen/Dense>
+#include <numeric>
+
+#include "common/error.h"
+#include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/knn.h"
+
+namespace arthro::mesh {
+
+using internal::Kernel;
+using internal::Point;
+using internal::SurfaceMesh;
+using internal::Vector;
+
+namespace {
+
+TriMesh poisson(const PointCloud& cloud, double spacing, const ReconstructConfig& config, Progress& progress) {
+  if (!cloud.has_normals()) throw InputError("Poisson reconstruction needs normals; run cleanup (it estimates them) or use method advancing_front");
+  using PointWithNormal = std::pair<Point, Vector>;
+  std::vector<PointWithNormal> points(static_cast<std::size_t>(cloud.size()));
+  for (Eigen::Index i = 0; i < cloud.size(); ++i)
+    points[static_cast<std::size_t>(i)] = {Point(cloud.P(i, 0), cloud.P(i, 1), cloud.P(i, 2)), Vector(cloud.N(i, 0), cloud.N(i, 1), cloud.N(i, 2))};
+
+  using Function = CGAL::Poisson_reconstruction_function<Kernel>;
+  using Triangulation = CGAL::Surface_mesh_default_triangulation_3;
+  using Complex = CGAL::Surface_mesh_complex_2_in_triangulation_3<Triangulation>;
+  using Surface = CGAL::Implicit_surface_3<Kernel, Function>;
+
+  Function function(points.begin(), points.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
+                    CGAL::Second_of_pair_property_map<PointWithNormal>());
+  {
+    auto step = progress.step("poisson_solve");
+    if (!function.compute_implicit_function())
+      throw ProcessError("Poisson solve failed (the linear solver did not converge); check that the normals are oriented consistently");
+  }
+  auto step = progress.step("poisson_contour");
+  const Point inner = function.get_inner_point();
+  const auto bounding = function.bounding_sphere();
+  const double radius = std::sqrt(bounding.squared_radius());
+  const double sphere_radius = 5.0 * radius;
+  const double dichotomy = config.distance_spacings * spacing / 1000.0;
+  Surface surface(function, Kernel::Sphere_3(inner, sphere_radius * sphere_radius), dichotomy / sphere_radius);
+  CGAL::Surface_mesh_default_criteria_3<Triangulation> criteria(config.angle_rad * 180.0 / 3.14159265358979323846,
+                                                                config.radius_spacings * spacing, config.distance_spacings * spacing);
+  Triangulation triangulation;
+  Complex complex(triangulation);
+  CGAL::make_surface_mesh(complex, surface, criteria, CGAL::Manifold_with_boundary_tag());
+  if (triangulation.number_of_vertices() == 0)
+    throw ProcessError("Poisson contouring found no surface; the normals may point inward or the cloud may be too sparse for the spacing");
+  SurfaceMesh mesh;
+  CGAL::facets_in_complex_2_to_triangle_mesh(complex, mesh);
+  return internal::to_tri_mesh(mesh);
+}
+
+TriMesh advancing_front(const PointCloud& cloud, Progress& progress) {
+  auto step = progress.step("advancing_front");
+  std::vector<Point> points(static_cast<std::size_t>(cloud.size()));
+  for (Eigen::Index i = 0; i < cloud.size(); ++i) points[static_cast<std::size_t>(i)] = Point(cloud.P(i, 0), cloud.P(i, 1), cloud.P(i, 2));
+  std::vector<std::array<std::size_t, 3>> facets;
+  CGAL::advancing_front_surface_reconstruction(points.begin(), points.end(), std::back_inserter(facets));
+  if (facets.empty()) throw ProcessError("advancing-front reconstruction produced no facets; the cloud may be too sparse or too noisy");
+  TriMesh mesh;
+  mesh.V = cloud.P;
+  mesh.F.resize(static_cast<Eigen::Index>(facets.size()), 3);
+  for (std::size_t f = 0; f < facets.size(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = static_cast<int>(facets[f][static_cast<std::size_t>(k)]);
+  return mesh;
+}
+
+Eigen::MatrixX3d vertex_normals(const TriMesh& mesh) {
+  Eigen::MatrixX3d N = Eigen::MatrixX3d::Zero(mesh.num_vertices(), 3);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();  // area weighted
+    for (int k = 0; k < 3; ++k) N.row(mesh.F(f, k)) += n;
+  }
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    const double len = N.row(v).norm();
+    if (len > 0) N.row(v) /= len;
+  }
+  return N;
+}
+
+}  // namespace
+
+TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const ReconstructConfig& config, Progress& progress) {
+  if (cloud.size() < 10) throw InputError("reconstruction needs at least 10 points, got " + std::to_string(cloud.size()));
+  if (!(spacing_m > 0)) throw InputError("point spacing must be positive, got " + std::to_string(spacing_m) + " m");
+  TriMesh mesh = config.method == ReconstructionMethod::poisson ? poisson(cloud, spacing_m, config, progress) : advancing_front(cloud, progress);
+  if (config.fit_neighbors > 0 && config.method == ReconstructionMethod::poisson) {
+    auto step = progress.step("fit_to_points");
+    fit_to_points(mesh, cloud, config.fit_neighbors, config.fit_max_distance_spacings * spacing_m, config.fit_max_offset_spacings * spacing_m);
+  }
+  return mesh;
+}
+
+int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m) {
+  if (neighbors < 6 || cloud.size() < neighbors) return 0;
+  const internal::KnnIndex index(cloud.P);
+  std::vector<std::pair<std::size_t, double>> found;
+  const Eigen::MatrixX3d normals = vertex_normals(mesh);
+  const double max_d2 = max_distance_m * max_distance_m;
+  int moved = 0;
+  Eigen::MatrixX3d local(neighbors, 3);
+  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
+    const Eigen::Vector3d p = mesh.V.row(v);
+    // Candidates from twice the neighbourhood; points whose normal disagrees with the vertex
+    // normal belong to the other side of a thin wall (a fossa, a ridge) and are skipped.
+    const Eigen::Vector3d w = normals.row(v).transpose();
+    if (w.squaredNorm() < 0.5) continue;
+    index.nearest(p, 2 * neighbors, found);
+    int n = 0;
+    double nearest_d2 = -1;
+    for (const auto& [id, d2] : found) {
+      if (n == neighbors) break;
+      if (cloud.has_normals() && cloud.N.row(static_cast<Eigen::Index>(id)).dot(w) < 0.5) continue;
+      if (nearest_d2 < 0) nearest_d2 = d2;
+      local.row(n++) = cloud.P.row(static_cast<Eigen::Index>(id));
+    }
+    if (n < neighbors || nearest_d2 > max_d2) continue;
+    // Local frame: w along the mesh normal, u and t across it.
+    const Eigen::Vector3d u = w.unitOrthogonal();
+    const Eigen::Vector3d t = w.cross(u);
+    // Least-squares height field h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2, centred
+    // at the vertex; the vertex moves to (0, 0, c0) in that frame.
+    Eigen::Matrix<double, Eigen::Dynamic, 6> A(n, 6);
+    Eigen::VectorXd h(n);
+    double scale = 0;
+    for (int i = 0; i < n; ++i) scale = std::max(scale, (local.row(i).transpose() - p).norm());
+    if (scale <= 0) continue;
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d d = (local.row(i).transpose() - p) / scale;
+      const double x = d.dot(u), y = d.dot(t);
+      A.row(i) << 1, x, y, x * x, x * y, y * y;
+      h[i] = d.dot(w);
+      centre += Eigen::Vector2d(x, y) / n;
+    }
+    // Neighbours all on one side (the rim of a hole): the fit would extrapolate; skip.
+    if (centre.norm() > 0.25) continue;
+    const Eigen::Matrix<double, 6, 1> c = A.colPivHouseholderQr().solve(h);
+    if (!c.allFinite()) continue;
+    const double offset = c[0] * scale;
+    if (std::abs(offset) > max_offset_m) continue;  // a fit that far off is not trusted
+    mesh.V.row(v) = (p + offset * w).transpose();
+    ++moved;
+  }
+  return moved;
+}
+
+}  // namespace arthro::mesh

@@ -1,0 +1,50 @@
+#pragma once
+// Mesh repair for reconstruction output: components, holes, non-manifold vertices,
+// self-intersections and orientation, each fix counted.
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "common/progress.h"
+#include "common/tri_mesh.h"
+
+namespace arthro::mesh {
+
+struct RepairConfig {
+  /// Keep only the largest edge-connected component (true) or every component with at least
+  /// `min_component_fraction` of the largest one's faces (false).
+  bool keep_largest_component = true;
+  double min_component_fraction = 0.05;
+  /// Fill every hole (triangulate, refine, fair) whose boundary has at most this many edges.
+  bool fill_holes = true;
+  int max_hole_edges = 100000;
+  /// Fair the filled patches (smooth continuation of the surrounding surface).
+  bool fair_holes = true;
+  bool remove_self_intersections = true;
+
+  template <class Visitor>
+  void visit(Visitor& v) {
+    v("keep_largest_component", keep_largest_component, "keep only the largest connected component");
+    v("min_component_fraction", min_component_fraction, "with keep_largest_component false: keep components with this fraction of the largest one's faces", 0.0, 1.0);
+    v("fill_holes", fill_holes, "fill holes by triangulation, refinement and fairing");
+    v("max_hole_edges", max_hole_edges, "holes with more boundary edges than this stay open", 3, 100000000);
+    v("fair_holes", fair_holes, "fair filled holes so they continue the surrounding curvature");
+    v("remove_self_intersections", remove_self_intersections, "remove self-intersecting faces and refill the gaps");
+  }
+};
+
+struct RepairResult {
+  TriMesh mesh;
+  /// What was fixed and how often: degenerate_faces_removed, components_removed,
+  /// non_manifold_vertices_split, holes_filled, hole_faces_added, self_intersections_removed,
+  /// orientation_reversed. Every key is present, zero when nothing was done.
+  std::map<std::string, std::int64_t> fixes;
+  std::int64_t holes_left_open = 0;
+  std::int64_t self_intersections_left = 0;
+};
+
+/// Repairs `mesh` as far as the config allows and counts each fix; never throws for a mesh it
+/// cannot fully repair (the result says what remains). Deterministic.
+RepairResult repair_mesh(const TriMesh& mesh, const RepairConfig& config, Progress& progress);
+
+}  // namespace arthro::mesh

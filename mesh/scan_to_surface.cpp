@@ -1,0 +1,64 @@
+#include "mesh/scan_to_surface.h"
+
+#include "common/error.h"
+
+namespace arthro::mesh {
+
+namespace {
+
+void add_fixes(std::map<std::string, std::int64_t>& total, const std::map<std::string, std::int64_t>& more) {
+  for (const auto& [key, count] : more) total[key] += count;
+}
+
+std::string describe(const Topology& t, std::int64_t self_intersections) {
+  return std::to_string(t.boundary_edges) + " boundary edges, " + std::to_string(t.non_manifold_edges) + " non-manifold edges, " +
+         std::to_string(t.non_manifold_vertices) + " non-manifold vertices, " + std::to_string(self_intersections) + " self-intersecting face pairs";
+}
+
+}  // namespace
+
+ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceConfig& config, Progress& progress) {
+  ScanToSurfaceResult result;
+  CleanupResult cleaned = clean_point_cloud(scan, config.cleanup, progress);
+  result.cleanup = cleaned.report;
+  result.cleaned = std::move(cleaned.cloud);
+
+  TriMesh mesh = reconstruct_surface(result.cleaned, result.cleanup.average_spacing_m, config.reconstruct, progress);
+  RepairResult repaired = repair_mesh(mesh, config.repair, progress);
+  add_fixes(result.fixes, repaired.fixes);
+  mesh = std::move(repaired.mesh);
+  if (mesh.empty()) throw ProcessError("reconstruction left no surface after repair; the scan may be too sparse or its normals inconsistent");
+
+  mesh = smooth(mesh, config.smooth, progress);
+  mesh = remesh(mesh, config.remesh, progress);
+
+  const Topology before_decimation = topology(mesh);
+  if (!before_decimation.closed_manifold())
+    throw ProcessError("the reconstructed surface is not closed after repair (" + describe(before_decimation, repaired.self_intersections_left) +
+                       "); enable repair.fill_holes or raise repair.max_hole_edges");
+  DecimateResult decimated = decimate(mesh, config.decimate, progress);
+  mesh = std::move(decimated.mesh);
+
+  // Decimation and the fit can fold a thin region; check, and repair once more if they did.
+  {
+    auto step = progress.step("validate");
+    result.metrics = mesh_metrics(mesh);
+  }
+  if (result.metrics.self_intersections > 0 || !result.metrics.topology.closed_manifold()) {
+    RepairResult again = repair_mesh(mesh, config.repair, progress);
+    add_fixes(result.fixes, again.fixes);
+    mesh = std::move(again.mesh);
+    result.metrics = mesh_metrics(mesh);
+  }
+  if (result.metrics.self_intersections > 0 || !result.metrics.topology.closed_manifold())
+    throw ProcessError("could not produce a closed, self-intersection-free surface: " + describe(result.metrics.topology, result.metrics.self_intersections) +
+                       "; try a larger decimate.target_faces or reconstruct.distance_spacings");
+  {
+    auto step = progress.step("distance_to_scan");
+    result.scan_to_mesh = distance_stats(point_to_mesh_distances(result.cleaned.P, mesh));
+  }
+  result.mesh = std::move(mesh);
+  return result;
+}
+
+}  // namespace arthro::mesh

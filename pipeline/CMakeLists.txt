@@ -1,0 +1,15 @@
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(arthro_pipeline
+  cli.cpp
+  config.cpp
+  display.cpp
+)
+target_link_libraries(arthro_pipeline
+  PUBLIC arthro_mesh arthro_common nlohmann_json::nlohmann_json
+  PRIVATE CLI11::CLI11 yaml-cpp Threads::Threads)
+
+add_executable(arthro main.cpp)
+target_link_libraries(arthro PRIVATE arthro_pipeline)

@@ -1,0 +1,336 @@
+// The arthro command line: parses flags, runs a stage, writes outputs and reports, and maps
+// errors to the exit codes of DESIGN.md (0 ok, 1 ProcessError, 2 InputError or usage).
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/version.h"
+#include "mesh/internal/parse.h"
+#include "mesh/mesh_io.h"
+#include "mesh/metrics.h"
+#include "mesh/point_cloud_io.h"
+#include "mesh/scan_sim.h"
+#include "mesh/scan_to_surface.h"
+#include "pipeline/config.h"
+#include "pipeline/display.h"
+
+namespace arthro::pipeline {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr double kMm = 1e3;
+
+struct GlobalOptions {
+  bool quiet = false;
+  bool verbose = false;
+  Verbosity verbosity() const { return quiet ? Verbosity::quiet : (verbose ? Verbosity::verbose : Verbosity::normal); }
+};
+
+double round_to(double v, double digits) {
+  const double scale = std::pow(10.0, digits);
+  return std::round(v * scale) / scale;
+}
+
+json distance_json(const mesh::DistanceStats& d) {
+  return {{"mean", round_to(d.mean_m * kMm, 6)}, {"p99", round_to(d.p99_m * kMm, 6)}, {"max", round_to(d.max_m * kMm, 6)}, {"samples", d.samples}};
+}
+
+json metrics_json(const mesh::MeshMetrics& m) {
+  return {{"faces", m.faces},
+          {"vertices", m.vertices},
+          {"closed_manifold", m.topology.closed_manifold()},
+          {"self_intersections", m.self_intersections},
+          {"components", m.topology.components},
+          {"boundary_edges", m.topology.boundary_edges},
+          {"non_manifold_edges", m.topology.non_manifold_edges},
+          {"non_manifold_vertices", m.topology.non_manifold_vertices},
+          {"inconsistent_edges", m.topology.inconsistent_edges},
+          {"volume_mm3", round_to(m.volume_m3 * 1e9, 4)},
+          {"area_mm2", round_to(m.area_m2 * 1e6, 4)},
+          {"min_angle_deg", round_to(m.min_angle_rad / kDegToRad, 4)},
+          {"max_aspect_ratio", round_to(m.max_aspect_ratio, 4)},
+          {"mean_aspect_ratio", round_to(m.mean_aspect_ratio, 4)},
+          {"bbox_mm", {{"min", {m.bbox_min_m.x() * kMm, m.bbox_min_m.y() * kMm, m.bbox_min_m.z() * kMm}},
+                       {"max", {m.bbox_max_m.x() * kMm, m.bbox_max_m.y() * kMm, m.bbox_max_m.z() * kMm}}}}};
+}
+
+void add_steps(json& report, const Progress& progress) {
+  json timings = json::object(), memory = json::object();
+  for (const auto& s : progress.steps()) {
+    timings[s.name] = round_to(timings.value(s.name, 0.0) + s.seconds, 4);
+    memory[s.name] = std::max(memory.value(s.name, 0.0), round_to(s.peak_memory_mb, 1));
+  }
+  report["timings_s"] = timings;
+  report["peak_memory_mb"] = memory;
+  report["warnings"] = progress.warnings();
+}
+
+void write_json(const std::string& target, const json& report) {
+  const std::string text = report.dump(2) + "\n";
+  if (target == "-") std::fwrite(text.data(), 1, text.size(), stdout);
+  else write_file_atomic(target, text);
+}
+
+void print_summary(const mesh::MeshMetrics& m, const std::string& label) {
+  std::fprintf(stderr, "%s: %lld faces, %lld vertices, closed 2-manifold: %s, self-intersections: %lld, volume %.1f mm^3\n", label.c_str(),
+               static_cast<long long>(m.faces), static_cast<long long>(m.vertices), m.topology.closed_manifold() ? "yes" : "no",
+               static_cast<long long>(m.self_intersections), m.volume_m3 * 1e9);
+}
+
+bool is_point_format(const std::string& path) {
+  const std::string ext = mesh::internal::lower_extension(path);
+  return ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts" || ext == "pcd" || ext == "igs" || ext == "iges";
+}
+
+// Makes sure the output's folder exists and the output is not the input.
+void check_output(const std::string& out, const std::string& in) {
+  std::error_code ec;
+  const auto parent = std::filesystem::path(out).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) throw InputError(out, "", "output folder does not exist");
+  if (std::filesystem::exists(in, ec) && std::filesystem::exists(out, ec) && std::filesystem::equivalent(in, out, ec))
+    throw InputError(out, "", "output would overwrite the input");
+}
+
+std::vector<std::string> unit_names() { return {"mm", "m", "in"}; }
+
+// --- reconstruct ------------------------------------------------------------------------
+
+struct ReconstructOptions {
+  std::string scan, out, config, json_path, units = "mm", out_units = "mm", method;
+  int target_faces = -1;
+  bool ascii = false;
+};
+
+int run_reconstruct(const ReconstructOptions& o, const GlobalOptions& g) {
+  mesh::ScanToSurfaceConfig config;
+  if (!o.config.empty()) load_config(o.config, config);
+  if (o.target_faces >= 0) config.decimate.target_faces = o.target_faces;
+  if (!o.method.empty()) config.reconstruct.method = o.method == "poisson" ? mesh::ReconstructionMethod::poisson : mesh::ReconstructionMethod::advancing_front;
+  check_output(o.out, o.scan);
+  const std::string ext = mesh::internal::lower_extension(o.out);
+  if (ext != "stl" && ext != "ply" && ext != "obj" && ext != "off") throw InputError(o.out, "", "output must be .stl, .ply, .obj or .off");
+
+  ProgressDisplay display(g.verbosity());
+  Progress progress(display.observer());
+  const LengthUnit unit = parse_length_unit(o.units, "--units");
+  PointCloud scan;
+  {
+    auto step = progress.step("read");
+    scan = mesh::read_point_cloud(o.scan, unit, progress);
+  }
+  display.info("read " + std::to_string(scan.size()) + " points from " + o.scan + (scan.has_normals() ? " (with normals)" : " (no normals)"));
+  mesh::ScanToSurfaceResult result = mesh::scan_to_surface(scan, config, progress);
+  {
+    auto step = progress.step("write");
+    mesh::MeshWriteOptions write;
+    write.unit = parse_length_unit(o.out_units, "--out-units");
+    write.ascii_stl = o.ascii;
+    write.header = std::string("arthro ") + kVersion + " reconstruct";
+    mesh::write_mesh(o.out, result.mesh, write);
+  }
+  if (g.verbosity() != Verbosity::quiet) print_summary(result.metrics, o.out);
+  if (!o.json_path.empty()) {
+    json report = metrics_json(result.metrics);
+    report["command"] = "reconstruct";
+    report["arthro_version"] = kVersion;
+    report["input"] = {{"file", o.scan}, {"units", o.units}, {"points", scan.size()}, {"normals_given", scan.has_normals()}};
+    report["output"] = {{"file", o.out}, {"units", o.out_units}};
+    report["distance_to_reference_mm"] = distance_json(result.scan_to_mesh);
+    report["distance_reference"] = "cleaned scan points to the output surface";
+    report["cleanup"] = {{"input_points", result.cleanup.input_points},
+                         {"outliers_removed", result.cleanup.outliers_removed},
+                         {"simplified_away", result.cleanup.simplified_away},
+                         {"normals_estimated", result.cleanup.normals_estimated},
+                         {"unoriented_removed", result.cleanup.normals_unoriented_removed},
+                         {"average_spacing_mm", round_to(result.cleanup.average_spacing_m * kMm, 6)}};
+    report["fixes"] = result.fixes;
+    report["config"] = config_json(config);
+    add_steps(report, progress);
+    write_json(o.json_path, report);
+  }
+  return 0;
+}
+
+// --- scan-sim ---------------------------------------------------------------------------
+
+struct ScanSimOptions {
+  std::string mesh, out, units = "mm", out_units = "mm";
+  double noise_mm = 0.05, hole_radius_mm = 1.5, outliers = 0.01;
+  int points = 30000, holes = 3;
+  bool no_normals = false;
+  std::uint64_t seed = 1;
+};
+
+int run_scan_sim(const ScanSimOptions& o, const GlobalOptions& g) {
+  check_output(o.out, o.mesh);
+  const TriMesh mesh = mesh::read_mesh(o.mesh, parse_length_unit(o.units, "--units"));
+  mesh::ScanSimConfig config;
+  config.points = o.points;
+  config.noise_m = o.noise_mm * 1e-3;
+  config.outlier_fraction = o.outliers;
+  config.holes = o.holes;
+  config.hole_radius_m = o.hole_radius_mm * 1e-3;
+  config.normals = !o.no_normals;
+  config.seed = o.seed;
+  const PointCloud scan = mesh::simulate_scan(mesh, config);
+  mesh::write_point_cloud(o.out, scan, parse_length_unit(o.out_units, "--out-units"));
+  if (g.verbosity() != Verbosity::quiet)
+    std::fprintf(stderr, "%s: %lld points (%s normals)\n", o.out.c_str(), static_cast<long long>(scan.size()), scan.has_normals() ? "with" : "without");
+  return 0;
+}
+
+// --- metrics ----------------------------------------------------------------------------
+
+struct MetricsOptions {
+  std::string mesh, reference, json_path, units = "mm", reference_units;
+  int samples = 200000;
+  std::uint64_t seed = 1;
+};
+
+int run_metrics(const MetricsOptions& o, const GlobalOptions& g) {
+  ProgressDisplay display(g.verbosity());
+  Progress progress(display.observer());
+  const LengthUnit unit = parse_length_unit(o.units, "--units");
+  const TriMesh mesh = mesh::read_mesh(o.mesh, unit);
+  mesh::MeshMetrics metrics;
+  {
+    auto step = progress.step("metrics");
+    metrics = mesh::mesh_metrics(mesh);
+  }
+  json report = metrics_json(metrics);
+  report["command"] = "metrics";
+  report["arthro_version"] = kVersion;
+  report["file"] = o.mesh;
+  if (!o.reference.empty()) {
+    auto step = progress.step("distance");
+    const LengthUnit ref_unit = parse_length_unit(o.reference_units.empty() ? o.units : o.reference_units, "--reference-units");
+    TriMesh ref;
+    bool points_only = is_point_format(o.reference);
+    PointCloud cloud;
+    if (points_only) {
+      cloud = mesh::read_point_cloud(o.reference, ref_unit, progress);
+    } else {
+      ref = mesh::read_mesh(o.reference, ref_unit, /*allow_no_faces=*/true);
+      if (ref.empty()) { points_only = true; cloud.P = ref.V; }
+    }
+    if (points_only) {
+      const auto to_mesh = mesh::distance_stats(mesh::point_to_mesh_distances(cloud.P, mesh));
+      report["distance_to_reference_mm"] = distance_json(to_mesh);
+      report["distance_reference"] = {{"file", o.reference}, {"kind", "points"}, {"direction", "reference points to mesh surface"}};
+    } else {
+      const auto d = mesh::mesh_to_mesh_distance(mesh, ref, o.samples, o.seed);
+      report["distance_to_reference_mm"] = distance_json(d.both);
+      report["distance_mesh_to_reference_mm"] = distance_json(d.forward);
+      report["distance_reference_to_mesh_mm"] = distance_json(d.backward);
+      report["distance_reference"] = {{"file", o.reference}, {"kind", "mesh"}, {"direction", "both ways, pooled; max is the symmetric Hausdorff distance"}};
+    }
+  }
+  add_steps(report, progress);
+  if (!o.json_path.empty()) write_json(o.json_path, report);
+  if (o.json_path != "-" && g.verbosity() != Verbosity::quiet) {
+    print_summary(metrics, o.mesh);
+    if (report.contains("distance_to_reference_mm")) {
+      const auto& d = report["distance_to_reference_mm"];
+      std::fprintf(stderr, "distance to %s: mean %.4f mm, p99 %.4f mm, max %.4f mm\n", o.reference.c_str(), d["mean"].get<double>(), d["p99"].get<double>(),
+                   d["max"].get<double>());
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main_cli(int argc, char** argv) {
+  CLI::App app{"arthro: scan-to-implant pipeline for custom orthopaedic implants"};
+  app.require_subcommand(0, 1);
+  app.fallthrough();  // -q/-v/--version also after the subcommand
+  GlobalOptions g;
+  bool version = false;
+  app.add_flag("--version", version, "print the version and exit");
+  app.add_flag("-q,--quiet", g.quiet, "print only errors on stderr");
+  app.add_flag("-v,--verbose", g.verbose, "also print each step's time on stderr");
+
+  ReconstructOptions rec;
+  auto* reconstruct = app.add_subcommand("reconstruct", "scanned point cloud -> closed, repaired, decimated surface mesh");
+  reconstruct->add_option("SCAN", rec.scan, "point cloud: .xyz .ply .pcd .off .igs")->required();
+  reconstruct->add_option("--out", rec.out, "output mesh: .stl .ply .obj .off")->required();
+  reconstruct->add_option("--config", rec.config, "YAML config (see 'arthro config defaults')");
+  reconstruct->add_option("--target-faces", rec.target_faces, "decimate to this many faces (overrides decimate.target_faces; 0 = no decimation target)")
+      ->check(CLI::Range(0, 100000000));
+  reconstruct->add_option("--method", rec.method, "reconstruction method (overrides reconstruct.method)")->check(CLI::IsMember({"poisson", "advancing_front"}));
+  reconstruct->add_option("--units", rec.units, "unit of the scan's coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  reconstruct->add_option("--out-units", rec.out_units, "unit of the written mesh")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  reconstruct->add_flag("--ascii", rec.ascii, "write ASCII STL instead of binary");
+  reconstruct->add_option("--json", rec.json_path, "write the report as JSON to FILE (- for stdout)");
+
+  ScanSimOptions sim;
+  auto* scan_sim = app.add_subcommand("scan-sim", "seeded simulated digitizer scan of a mesh");
+  scan_sim->add_option("MESH", sim.mesh, "input mesh")->required();
+  scan_sim->add_option("--out", sim.out, "output point cloud: .xyz or .ply")->required();
+  scan_sim->add_option("--points", sim.points, "points in the scan, outliers included")->check(CLI::Range(10, 100000000))->capture_default_str();
+  scan_sim->add_option("--noise-mm", sim.noise_mm, "Gaussian noise, standard deviation per axis [mm]")->check(CLI::Range(0.0, 100.0))->capture_default_str();
+  scan_sim->add_option("--outliers", sim.outliers, "fraction of outlier points")->check(CLI::Range(0.0, 0.5))->capture_default_str();
+  scan_sim->add_option("--holes", sim.holes, "missing patches")->check(CLI::Range(0, 1000))->capture_default_str();
+  scan_sim->add_option("--hole-radius-mm", sim.hole_radius_mm, "radius of each missing patch [mm]")->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+  scan_sim->add_flag("--no-normals", sim.no_normals, "write positions only");
+  scan_sim->add_option("--seed", sim.seed, "random seed")->capture_default_str();
+  scan_sim->add_option("--units", sim.units, "unit of the input mesh")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  scan_sim->add_option("--out-units", sim.out_units, "unit of the written scan")->check(CLI::IsMember(unit_names()))->capture_default_str();
+
+  MetricsOptions met;
+  auto* metrics = app.add_subcommand("metrics", "mesh quality, topology and distance to a reference");
+  metrics->add_option("MESH", met.mesh, "mesh to measure")->required();
+  metrics->add_option("--reference", met.reference, "reference mesh (distances both ways) or point cloud (points to mesh)");
+  metrics->add_option("--samples", met.samples, "surface samples per mesh for mesh-to-mesh distance")->check(CLI::Range(100, 100000000))->capture_default_str();
+  metrics->add_option("--seed", met.seed, "seed of the surface sampling")->capture_default_str();
+  metrics->add_option("--units", met.units, "unit of MESH")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  metrics->add_option("--reference-units", met.reference_units, "unit of the reference (default: --units)")->check(CLI::IsMember(unit_names()));
+  metrics->add_option("--json", met.json_path, "write the report as JSON to FILE (- for stdout)");
+
+  auto* config = app.add_subcommand("config", "configuration files");
+  config->require_subcommand(1);
+  auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key with its default, unit and meaning");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (version) {
+    std::printf("arthro %s\n", kVersion);
+    return 0;
+  }
+  try {
+    if (*reconstruct) return run_reconstruct(rec, g);
+    if (*scan_sim) return run_scan_sim(sim, g);
+    if (*metrics) return run_metrics(met, g);
+    if (*defaults) {
+      std::fputs(config_defaults_yaml(mesh::ScanToSurfaceConfig{}).c_str(), stdout);
+      return 0;
+    }
+    std::fputs(app.help().c_str(), stdout);
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "arthro: error: %s\n", e.what());
+    return 2;
+  } catch (const ProcessError& e) {
+    std::fprintf(stderr, "arthro: failed: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "arthro: failed: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "arthro: internal error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,30 @@
+#pragma once
+// Reading stage configs from YAML and printing their defaults. Every config struct declares its
+// keys once, in its visit() member; the reader, the defaults printer and the JSON writer are
+// visitors over that single declaration, so file, struct and documentation cannot drift.
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "mesh/scan_to_surface.h"
+
+namespace arthro::pipeline {
+
+/// Reads a scan-to-surface config: a YAML mapping with sections cleanup, reconstruct, repair,
+/// smooth, remesh, decimate (all optional; absent keys keep their defaults). Unknown keys,
+/// wrong types and out-of-range values throw InputError naming the file, line and key, with
+/// the nearest valid key suggested for a misspelling. Paths in the file (decimate.roi.near_mesh)
+/// are relative to the file's folder.
+void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config);
+
+/// The config as YAML with every key, its value, unit and meaning in a comment.
+std::string config_defaults_yaml(const mesh::ScanToSurfaceConfig& config);
+
+/// The config as JSON (keys as in the YAML, values in the key's unit) for reports.
+nlohmann::json config_json(mesh::ScanToSurfaceConfig config);
+
+/// The closest of `candidates` to `word` by edit distance, or "" if none is close.
+std::string nearest_key(const std::string& word, const std::vector<std::string>& candidates);
+
+}  // namespace arthro::pipeline
