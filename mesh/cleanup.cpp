@@ -50,6 +50,30 @@ std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int 
   return mean;
 }
 
+// Distance of each point to the least-squares plane of its k nearest neighbours (itself
+// excluded), divided by the neighbours' RMS distance to that plane.
+std::vector<double> plane_residual_ratios(const Eigen::MatrixX3d& points, int k) {
+  const internal::KnnIndex index(points);
+  std::vector<double> ratio(static_cast<std::size_t>(points.rows()), 0.0);
+  std::vector<std::pair<std::size_t, double>> found;
+  Eigen::MatrixX3d local(k, 3);
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    index.nearest(points.row(i).transpose(), k + 1, found);
+    int n = 0;
+    for (const auto& [id, d2] : found)
+      if (id != static_cast<std::size_t>(i) && n < k) local.row(n++) = points.row(static_cast<Eigen::Index>(id));
+    if (n < 3) continue;
+    const Eigen::RowVector3d centroid = local.topRows(n).colwise().mean();
+    const Eigen::MatrixX3d centred = local.topRows(n).rowwise() - centroid;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(centred.transpose() * centred);
+    const Eigen::Vector3d normal = eig.eigenvectors().col(0);
+    const double rms = std::sqrt(std::max(eig.eigenvalues()[0], 0.0) / n);
+    const double offset = std::abs((points.row(i) - centroid).dot(normal.transpose()));
+    ratio[static_cast<std::size_t>(i)] = rms > 0 ? offset / rms : (offset > 0 ? 1e30 : 0.0);
+  }
+  return ratio;
+}
+
 void require_not_flat(const Eigen::MatrixX3d& P) {
   const Eigen::RowVector3d centroid = P.colwise().mean();
   const Eigen::MatrixX3d centred = P.rowwise() - centroid;
@@ -97,6 +121,19 @@ CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& co
     for (std::size_t i = 0; i < points.size(); ++i)
       if (mean[i] <= limit) kept.push_back(points[i]);
     result.report.outliers_removed = static_cast<std::int64_t>(points.size() - kept.size());
+    points.swap(kept);
+  }
+
+  if (config.plane_outlier_sigma > 0) {
+    auto step = progress.step("plane_outlier_removal");
+    Eigen::MatrixX3d P(static_cast<Eigen::Index>(points.size()), 3);
+    for (std::size_t i = 0; i < points.size(); ++i) P.row(static_cast<Eigen::Index>(i)) << points[i].first.x(), points[i].first.y(), points[i].first.z();
+    const auto ratio = plane_residual_ratios(P, config.outlier_neighbors);
+    std::vector<PointWithNormal> kept;
+    kept.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (ratio[i] <= config.plane_outlier_sigma) kept.push_back(points[i]);
+    result.report.plane_outliers_removed = static_cast<std::int64_t>(points.size() - kept.size());
     points.swap(kept);
   }
 

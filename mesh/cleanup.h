@@ -13,6 +13,10 @@ struct CleanupConfig {
   /// A point is an outlier when its mean neighbour distance exceeds the cloud's mean by this
   /// many standard deviations (statistical outlier removal); <= 0 disables the filter.
   double outlier_sigma = 3.0;
+  /// A point is also an outlier when it lies farther from the least-squares plane of its
+  /// neighbours than this many times their RMS distance to it: this catches outliers close to
+  /// the surface that the statistical test misses. <= 0 disables the test.
+  double plane_outlier_sigma = 4.0;
   /// Grid simplification cell size [m]; 0 keeps every point.
   double grid_cell_m = 0.0;
   /// Neighbours for jet normal estimation and MST orientation (clouds without normals).
@@ -22,6 +26,7 @@ struct CleanupConfig {
   void visit(Visitor& v) {
     v("outlier_neighbors", outlier_neighbors, "neighbours used by statistical outlier removal", 3, 1000);
     v("outlier_sigma", outlier_sigma, "remove points whose mean neighbour distance is this many standard deviations above the mean (0 = off)", 0.0, 100.0);
+    v("plane_outlier_sigma", plane_outlier_sigma, "remove points farther from their neighbours' plane than this many RMS residuals (0 = off)", 0.0, 100.0);
     v.length("grid_cell_mm", grid_cell_m, "grid simplification cell size (0 = keep every point)", 0.0, 1e3);
     v("normal_neighbors", normal_neighbors, "neighbours for normal estimation and orientation when the scan has none", 6, 1000);
   }
@@ -29,7 +34,8 @@ struct CleanupConfig {
 
 struct CleanupReport {
   std::int64_t input_points = 0;
-  std::int64_t outliers_removed = 0;
+  std::int64_t outliers_removed = 0;        ///< by the statistical test
+  std::int64_t plane_outliers_removed = 0;  ///< by the neighbour-plane test
   std::int64_t simplified_away = 0;
   bool normals_estimated = false;
   std::int64_t normals_unoriented_removed = 0;  ///< points MST could not orient, dropped

@@ -114,6 +114,7 @@ DecimateResult decimate(const TriMesh& input, const DecimateConfig& config, Prog
   if (!topo.closed_manifold())
     throw InputError("decimate needs a closed 2-manifold (repair it first): " + std::to_string(topo.boundary_edges) + " boundary edges, " +
                      std::to_string(topo.non_manifold_edges) + " non-manifold edges, " + std::to_string(topo.non_manifold_vertices) + " non-manifold vertices");
+  internal::seed_cgal_random();
   DecimateResult result;
   const bool weighted = !config.roi.empty() && config.roi_weight != 1.0;
   std::vector<bool> inside_before;

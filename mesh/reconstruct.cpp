@@ -3,6 +3,7 @@
 #include <CGAL/Advancing_front_surface_reconstruction.h>
 #include <CGAL/Implicit_surface_3.h>
 #include <CGAL/IO/facets_in_complex_2_to_triangle_mesh.h>
+#include <CGAL/Eigen_solver_traits.h>
 #include <CGAL/Poisson_reconstruction_function.h>
 #include <CGAL/Surface_mesh_default_triangulation_3.h>
 #include <CGAL/make_surface_mesh.h>
@@ -40,7 +41,11 @@ TriMesh poisson(const PointCloud& cloud, double spacing, const ReconstructConfig
                     CGAL::Second_of_pair_property_map<PointWithNormal>());
   {
     auto step = progress.step("poisson_solve");
-    if (!function.compute_implicit_function())
+    // Eigen's CG stops by default at machine precision; the tolerance is a config key.
+    using Solver = CGAL::Eigen_solver_traits<Eigen::ConjugateGradient<CGAL::Eigen_sparse_symmetric_matrix<double>::EigenType>>;
+    Solver solver;
+    solver.solver().setTolerance(config.solver_tolerance);
+    if (!function.compute_implicit_function(solver))
       throw ProcessError("Poisson solve failed (the linear solver did not converge); check that the normals are oriented consistently");
   }
   auto step = progress.step("poisson_contour");
@@ -94,29 +99,61 @@ Eigen::MatrixX3d vertex_normals(const TriMesh& mesh) {
 }  // namespace
 
 TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const ReconstructConfig& config, Progress& progress) {
+  internal::seed_cgal_random();
   if (cloud.size() < 10) throw InputError("reconstruction needs at least 10 points, got " + std::to_string(cloud.size()));
   if (!(spacing_m > 0)) throw InputError("point spacing must be positive, got " + std::to_string(spacing_m) + " m");
-  TriMesh mesh = config.method == ReconstructionMethod::poisson ? poisson(cloud, spacing_m, config, progress) : advancing_front(cloud, progress);
-  if (config.fit_neighbors > 0 && config.method == ReconstructionMethod::poisson) {
-    auto step = progress.step("fit_to_points");
-    fit_to_points(mesh, cloud, config.fit_neighbors, config.fit_max_distance_spacings * spacing_m, config.fit_max_offset_spacings * spacing_m);
-  }
-  return mesh;
+  return config.method == ReconstructionMethod::poisson ? poisson(cloud, spacing_m, config, progress) : advancing_front(cloud, progress);
 }
 
+namespace {
+
+// Least-squares height field h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2 over the
+// tangent plane (u, t) of a vertex p with normal w, through the first n rows of `local`.
+// Gives c0 (the offset of the surface along w at p) and the RMS residual; false if the points
+// do not surround p (the rim of a hole, where the fit would extrapolate) or the fit is singular.
+bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
+                const Eigen::Vector3d& w, double& offset, double& rms) {
+  if (n < 12) return false;
+  double scale = 0;
+  for (int i = 0; i < n; ++i) scale = std::max(scale, (local.row(i).transpose() - p).norm());
+  if (scale <= 0) return false;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> A(n, 6);
+  Eigen::VectorXd h(n);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = (local.row(i).transpose() - p) / scale;
+    const double x = d.dot(u), y = d.dot(t);
+    A.row(i) << 1, x, y, x * x, x * y, y * y;
+    h[i] = d.dot(w);
+    centre += Eigen::Vector2d(x, y) / n;
+  }
+  if (centre.norm() > 0.25) return false;
+  const Eigen::Matrix<double, 6, 1> c = A.colPivHouseholderQr().solve(h);
+  if (!c.allFinite()) return false;
+  offset = c[0] * scale;
+  rms = (A * c - h).norm() / std::sqrt(static_cast<double>(n)) * scale;
+  return true;
+}
+
+}  // namespace
+
 int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m) {
-  if (neighbors < 6 || cloud.size() < neighbors) return 0;
+  if (neighbors < 12 || cloud.size() < 2 * neighbors) return 0;
   const internal::KnnIndex index(cloud.P);
   std::vector<std::pair<std::size_t, double>> found;
   const Eigen::MatrixX3d normals = vertex_normals(mesh);
   const double max_d2 = max_distance_m * max_distance_m;
-  int moved = 0;
+  const auto nv = static_cast<std::size_t>(mesh.num_vertices());
+
+  // Pass 1: a fit over the full neighbourhood of every vertex. Candidates come from twice the
+  // neighbourhood; points whose normal disagrees with the vertex normal are the far side of a
+  // thin wall (a fossa, a ridge) and are skipped. Neighbourhoods are kept, nearest first.
+  std::vector<Eigen::MatrixX3d> hoods(nv);
+  std::vector<double> offset(nv, 0.0), rms(nv, -1.0), all_rms;
   Eigen::MatrixX3d local(neighbors, 3);
-  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
-    const Eigen::Vector3d p = mesh.V.row(v);
-    // Candidates from twice the neighbourhood; points whose normal disagrees with the vertex
-    // normal belong to the other side of a thin wall (a fossa, a ridge) and are skipped.
-    const Eigen::Vector3d w = normals.row(v).transpose();
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Eigen::Vector3d p = mesh.V.row(static_cast<Eigen::Index>(v)).transpose();
+    const Eigen::Vector3d w = normals.row(static_cast<Eigen::Index>(v)).transpose();
     if (w.squaredNorm() < 0.5) continue;
     index.nearest(p, 2 * neighbors, found);
     int n = 0;
@@ -128,31 +165,33 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
       local.row(n++) = cloud.P.row(static_cast<Eigen::Index>(id));
     }
     if (n < neighbors || nearest_d2 > max_d2) continue;
-    // Local frame: w along the mesh normal, u and t across it.
-    const Eigen::Vector3d u = w.unitOrthogonal();
-    const Eigen::Vector3d t = w.cross(u);
-    // Least-squares height field h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2, centred
-    // at the vertex; the vertex moves to (0, 0, c0) in that frame.
-    Eigen::Matrix<double, Eigen::Dynamic, 6> A(n, 6);
-    Eigen::VectorXd h(n);
-    double scale = 0;
-    for (int i = 0; i < n; ++i) scale = std::max(scale, (local.row(i).transpose() - p).norm());
-    if (scale <= 0) continue;
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d d = (local.row(i).transpose() - p) / scale;
-      const double x = d.dot(u), y = d.dot(t);
-      A.row(i) << 1, x, y, x * x, x * y, y * y;
-      h[i] = d.dot(w);
-      centre += Eigen::Vector2d(x, y) / n;
+    const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
+    if (fit_height(local, n, p, u, t, w, offset[v], rms[v])) {
+      hoods[v] = local;
+      all_rms.push_back(rms[v]);
     }
-    // Neighbours all on one side (the rim of a hole): the fit would extrapolate; skip.
-    if (centre.norm() > 0.25) continue;
-    const Eigen::Matrix<double, 6, 1> c = A.colPivHouseholderQr().solve(h);
-    if (!c.allFinite()) continue;
-    const double offset = c[0] * scale;
-    if (std::abs(offset) > max_offset_m) continue;  // a fit that far off is not trusted
-    mesh.V.row(v) = (p + offset * w).transpose();
+  }
+  if (all_rms.empty()) return 0;
+  std::nth_element(all_rms.begin(), all_rms.begin() + static_cast<std::ptrdiff_t>(all_rms.size() / 2), all_rms.end());
+  const double noise = all_rms[all_rms.size() / 2];
+
+  // Pass 2: where the surface bends faster than a quadric over the full neighbourhood can
+  // follow (residual above 1.5x the scan's typical one), refit with half the points, down to 12.
+  int moved = 0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (rms[v] < 0) continue;
+    const Eigen::Vector3d p = mesh.V.row(static_cast<Eigen::Index>(v)).transpose();
+    const Eigen::Vector3d w = normals.row(static_cast<Eigen::Index>(v)).transpose();
+    const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
+    double o = offset[v], r = rms[v];
+    for (int m = neighbors / 2; r > 1.5 * noise && m >= 12; m /= 2) {
+      double o2, r2;
+      if (!fit_height(hoods[v], m, p, u, t, w, o2, r2)) break;
+      o = o2;
+      r = r2;
+    }
+    if (std::abs(o) > max_offset_m) continue;  // a fit that far off is not trusted
+    mesh.V.row(static_cast<Eigen::Index>(v)) = (p + o * w).transpose();
     ++moved;
   }
   return moved;

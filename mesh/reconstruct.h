@@ -13,14 +13,19 @@ struct ReconstructConfig {
   /// poisson: watertight implicit surface, needs oriented normals, fills holes smoothly.
   /// advancing_front: interpolating, no normals needed, leaves holes open for repair.
   ReconstructionMethod method = ReconstructionMethod::poisson;
+  /// Poisson solve: relative residual at which the conjugate-gradient solver stops.
+  double solver_tolerance = 1e-6;
   /// Poisson contouring: minimum triangle angle [rad].
   double angle_rad = 20.0 * 3.14159265358979323846 / 180.0;
   /// Poisson contouring: maximum triangle circumradius, in multiples of the point spacing.
   double radius_spacings = 30.0;
   /// Poisson contouring: maximum surface-to-implicit-surface distance, in spacings.
-  double distance_spacings = 0.25;
+  double distance_spacings = 0.2;
+  /// Loop subdivision levels applied to the Poisson surface before the fit, so the fitted
+  /// surface is dense enough to follow the scan between vertices (its chords are short).
+  int refine_levels = 1;
   /// Fit to the scan after reconstruction: each vertex moves onto a local quadric (jet) fitted
-  /// to this many nearest scan points (0 disables). Removes the smoothing bias of Poisson.
+  /// to up to this many nearest scan points (0 disables). Removes the smoothing bias of Poisson.
   int fit_neighbors = 48;
   /// Vertices farther than this many spacings from the scan (in holes) are not fitted.
   double fit_max_distance_spacings = 2.0;
@@ -31,9 +36,11 @@ struct ReconstructConfig {
   void visit(Visitor& v) {
     v.choice("method", method, {{"poisson", ReconstructionMethod::poisson}, {"advancing_front", ReconstructionMethod::advancing_front}},
              "reconstruction algorithm");
+    v("solver_tolerance", solver_tolerance, "Poisson: relative residual at which the linear solver stops", 1e-14, 1e-2);
     v.angle("angle_deg", angle_rad, "Poisson: minimum triangle angle", 1.0, 30.0);
     v("radius_spacings", radius_spacings, "Poisson: maximum triangle radius, in point spacings", 0.5, 1000.0);
     v("distance_spacings", distance_spacings, "Poisson: maximum distance to the implicit surface, in point spacings", 0.01, 10.0);
+    v("refine_levels", refine_levels, "Loop subdivision levels before the fit to the scan", 0, 3);
     v("fit_neighbors", fit_neighbors, "scan points per local quadric fit after reconstruction (0 = off)", 0, 500);
     v("fit_max_distance_spacings", fit_max_distance_spacings, "vertices farther from the scan than this (in spacings) keep their place", 0.1, 100.0);
     v("fit_max_offset_spacings", fit_max_offset_spacings, "fits that would move a vertex farther than this (in spacings) are not applied", 0.01, 10.0);
@@ -41,13 +48,13 @@ struct ReconstructConfig {
 };
 
 /// Reconstructs a surface from a point cloud with normals (`poisson`) or without
-/// (`advancing_front`). `spacing_m` is the cloud's average spacing (see average_spacing).
+/// (`advancing_front`). The refine and fit settings are applied by scan_to_surface. `spacing_m` is the cloud's average spacing (see average_spacing).
 /// Throws ProcessError when the method yields no surface (too few points for the detail
 /// asked, or normals that do not enclose a volume), saying what to change.
 TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const ReconstructConfig& config, Progress& progress);
 
 /// Moves each vertex of `mesh` onto a local quadric height field fitted (least squares) to its
-/// `neighbors` nearest points of `cloud` (points whose normal disagrees with the vertex normal
+/// up to `neighbors` nearest points of `cloud` (fewer where the surface bends fast; points whose normal disagrees with the vertex normal
 /// are skipped: they are the far side of a thin wall), along the vertex normal. Vertices whose
 /// nearest point is farther than `max_distance_m` (in holes), whose neighbours lie all on one
 /// side (hole rims), or whose fit would move them more than `max_offset_m` stay where they are.

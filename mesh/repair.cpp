@@ -39,6 +39,7 @@ std::size_t cycle_length(const SurfaceMesh& mesh, SurfaceMesh::Halfedge_index h)
 }  // namespace
 
 RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progress& progress) {
+  internal::seed_cgal_random();
   RepairResult result;
   for (const char* key : {"degenerate_faces_removed", "components_removed", "non_manifold_vertices_split", "holes_filled",
                           "hole_faces_added", "self_intersections_removed", "orientation_reversed"})

@@ -1,6 +1,7 @@
 #include "mesh/scan_to_surface.h"
 
 #include "common/error.h"
+#include "mesh/subdivide.h"
 
 namespace arthro::mesh {
 
@@ -29,12 +30,29 @@ ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceC
   mesh = std::move(repaired.mesh);
   if (mesh.empty()) throw ProcessError("reconstruction left no surface after repair; the scan may be too sparse or its normals inconsistent");
 
+  const double spacing = result.cleanup.average_spacing_m;
+  const ReconstructConfig& rc = config.reconstruct;
+  if (rc.method == ReconstructionMethod::poisson && rc.fit_neighbors > 0) {
+    if (topology(mesh).closed_manifold() && rc.refine_levels > 0) {
+      auto step = progress.step("refine");
+      mesh = subdivide_loop(mesh, rc.refine_levels);
+    }
+    {
+      auto step = progress.step("fit_to_points");
+      fit_to_points(mesh, result.cleaned, rc.fit_neighbors, rc.fit_max_distance_spacings * spacing, rc.fit_max_offset_spacings * spacing);
+    }
+  }
+
   mesh = smooth(mesh, config.smooth, progress);
   mesh = remesh(mesh, config.remesh, progress);
 
+  // The fit can fold a wall thinner than the noise; repair that before decimating.
+  RepairResult refitted = repair_mesh(mesh, config.repair, progress);
+  add_fixes(result.fixes, refitted.fixes);
+  mesh = std::move(refitted.mesh);
   const Topology before_decimation = topology(mesh);
   if (!before_decimation.closed_manifold())
-    throw ProcessError("the reconstructed surface is not closed after repair (" + describe(before_decimation, repaired.self_intersections_left) +
+    throw ProcessError("the reconstructed surface is not closed after repair (" + describe(before_decimation, refitted.self_intersections_left) +
                        "); enable repair.fill_holes or raise repair.max_hole_edges");
   DecimateResult decimated = decimate(mesh, config.decimate, progress);
   mesh = std::move(decimated.mesh);

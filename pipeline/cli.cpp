@@ -146,6 +146,7 @@ int run_reconstruct(const ReconstructOptions& o, const GlobalOptions& g) {
     report["distance_reference"] = "cleaned scan points to the output surface";
     report["cleanup"] = {{"input_points", result.cleanup.input_points},
                          {"outliers_removed", result.cleanup.outliers_removed},
+                         {"plane_outliers_removed", result.cleanup.plane_outliers_removed},
                          {"simplified_away", result.cleanup.simplified_away},
                          {"normals_estimated", result.cleanup.normals_estimated},
                          {"unoriented_removed", result.cleanup.normals_unoriented_removed},

@@ -2,6 +2,7 @@
 
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Random.h>
 
 namespace arthro::mesh::internal {
 
@@ -41,6 +42,8 @@ SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertice
   PMP::polygon_soup_to_polygon_mesh(points, polygons, soup);
   return soup;
 }
+
+void seed_cgal_random(unsigned seed) { CGAL::get_default_random() = CGAL::Random(seed); }
 
 TriMesh to_tri_mesh(const SurfaceMesh& mesh) {
   TriMesh out;

@@ -23,6 +23,11 @@ SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertice
 /// Compact TriMesh of a Surface_mesh (removed elements skipped, indices renumbered).
 TriMesh to_tri_mesh(const SurfaceMesh& mesh);
 
+/// Reseeds CGAL's thread-local default generator, which some algorithms (the surface mesher's
+/// initial points) draw from and which CGAL seeds from the clock: without this, two runs on the
+/// same input give different meshes.
+void seed_cgal_random(unsigned seed = 0);
+
 inline Point to_point(const Eigen::Vector3d& p) { return Point(p.x(), p.y(), p.z()); }
 inline Eigen::Vector3d to_eigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
 
