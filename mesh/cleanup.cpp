@@ -154,6 +154,9 @@ CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& co
     result.report.normals_unoriented_removed = static_cast<std::int64_t>(std::distance(unoriented, points.end()));
     points.erase(unoriented, points.end());
     result.report.normals_estimated = true;
+    if (points.size() < static_cast<std::size_t>(min_points))
+      throw ProcessError("normal orientation failed: only " + std::to_string(points.size()) +
+                         " points could be oriented (duplicate points or a cloud in separate pieces?); raise normal_neighbors or supply normals");
     if (result.report.normals_unoriented_removed > 0)
       progress.warn("normal orientation: " + std::to_string(result.report.normals_unoriented_removed) +
                     " points could not be oriented and were removed");

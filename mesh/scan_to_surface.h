@@ -46,6 +46,9 @@ struct ScanToSurfaceResult {
 
 /// Runs the chain. The result is a closed 2-manifold without self-intersections, or the call
 /// throws ProcessError saying which step could not get there and what to change.
+/// Deterministic from one process to the next (`arthro reconstruct` run twice writes the same
+/// bytes). A second call in the same process may differ slightly: CGAL's surface mesher breaks
+/// ties by handle address, and addresses depend on earlier allocations.
 ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceConfig& config, Progress& progress);
 
 }  // namespace arthro::mesh

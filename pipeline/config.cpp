@@ -71,7 +71,10 @@ class YamlReader {
       names.emplace_back(name);
     }
     std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    for (const auto& n : names) {
+      if (!list.empty()) list += ", ";
+      list += n;
+    }
     fail(value, key, "unknown value '" + text + "' (expected one of " + list + ")");
   }
 
@@ -96,7 +99,10 @@ class YamlReader {
       if (!near.empty()) message += " (did you mean '" + prefix_ + near + "'?)";
       else {
         std::string list;
-        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+        for (const auto& k : known_) {
+          if (!list.empty()) list += ", ";
+          list += k;
+        }
         message += " (valid here: " + list + ")";
       }
       throw InputError(file_, line_of(entry.first), message);
@@ -214,7 +220,8 @@ class DefaultsPrinter {
     std::string value, list;
     for (const auto& [name, e] : options) {
       if (e == field) value = name;
-      list += (list.empty() ? "" : "|") + std::string(name);
+      if (!list.empty()) list += '|';
+      list += name;
     }
     out_ << std::string(static_cast<std::size_t>(indent_), ' ') << key << ": " << value << "  # " << doc << " (" << list << ")\n";
   }

@@ -1,2 +1,43 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+add_library(arthro_test_support STATIC support/shapes.cpp support/temp_dir.cpp)
+target_link_libraries(arthro_test_support PUBLIC arthro_mesh GTest::gtest)
+target_include_directories(arthro_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(arthro_test_support PRIVATE ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}")
+
+function(arthro_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE arthro_test_support arthro_pipeline GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}"
+    ARTHRO_BINARY="$<TARGET_FILE:arthro>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+arthro_test(common_tests
+  common/atomic_file_test.cpp
+  common/random_test.cpp
+  common/units_test.cpp)
+
+arthro_test(mesh_io_tests
+  mesh/mesh_io_test.cpp
+  mesh/point_cloud_io_test.cpp)
+
+arthro_test(mesh_tests
+  mesh/cleanup_test.cpp
+  mesh/decimate_test.cpp
+  mesh/metrics_test.cpp
+  mesh/reconstruct_test.cpp
+  mesh/remesh_test.cpp
+  mesh/repair_test.cpp
+  mesh/scan_sim_test.cpp
+  mesh/scan_to_surface_test.cpp
+  mesh/smooth_test.cpp
+  mesh/subdivide_test.cpp
+  mesh/topology_test.cpp)
+
+arthro_test(pipeline_tests
+  pipeline/cli_test.cpp
+  pipeline/config_test.cpp)
+add_dependencies(pipeline_tests arthro)

@@ -1,0 +1,140 @@
+// The arthro executable as a script would use it: exit codes, messages, and outputs.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include "support/temp_dir.h"
+
+namespace arthro {
+namespace {
+
+using test::TempDir;
+using test::write_text;
+
+struct Result {
+  int code;
+  std::string out;  // stdout and stderr together
+};
+
+Result arthro(const std::string& args) {
+  const std::string command = std::string(ARTHRO_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(Cli, version_and_help) {
+  const Result v = arthro("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_NE(v.out.find("arthro 0."), std::string::npos);
+  for (const char* sub : {"reconstruct", "scan-sim", "metrics", "config defaults"}) {
+    const Result h = arthro(std::string(sub) + " --help");
+    EXPECT_EQ(h.code, 0) << sub;
+    EXPECT_NE(h.out.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST(Cli, usage_errors_exit_2) {
+  EXPECT_EQ(arthro("reconstruct").code, 2);  // missing SCAN and --out
+  EXPECT_EQ(arthro("no-such-command").code, 2);
+  EXPECT_EQ(arthro("reconstruct a.xyz --out b.stl --units furlong").code, 2);
+}
+
+TEST(Cli, bad_input_exits_2_names_the_file_and_writes_nothing) {
+  TempDir dir;
+  write_text(dir / "bad.xyz", "1 2 3\n4 inf 6\n");
+  const Result r = arthro("reconstruct " + (dir / "bad.xyz").string() + " --out " + (dir / "out.stl").string() + " --json " + (dir / "r.json").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("bad.xyz:line 2"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.json"));
+  EXPECT_EQ(dir.entries(), 1);
+
+  write_text(dir / "few.xyz", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  const Result few = arthro("reconstruct " + (dir / "few.xyz").string() + " --out " + (dir / "out.stl").string());
+  EXPECT_EQ(few.code, 2);
+  EXPECT_NE(few.out.find("4 points"), std::string::npos) << few.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+
+  write_text(dir / "c.yaml", "decimate:\n  traget_faces: 10\n");
+  const Result cfg = arthro("reconstruct " + (dir / "few.xyz").string() + " --out " + (dir / "out.stl").string() + " --config " + (dir / "c.yaml").string());
+  EXPECT_EQ(cfg.code, 2);
+  EXPECT_NE(cfg.out.find("did you mean 'decimate.target_faces'"), std::string::npos) << cfg.out;
+}
+
+TEST(Cli, a_stage_that_cannot_succeed_exits_1_and_writes_nothing) {
+  TempDir dir;
+  // An open surface (a hemisphere patch) with hole filling off cannot become a closed solid.
+  std::string text;
+  for (int i = 1; i <= 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const double th = 1.2 * i / 40.0, ph = 6.2831853 * j / 40.0;
+      text += std::to_string(10 * std::sin(th) * std::cos(ph)) + " " + std::to_string(10 * std::sin(th) * std::sin(ph)) + " " + std::to_string(10 * std::cos(th)) + "\n";
+    }
+  write_text(dir / "cap.xyz", text);
+  write_text(dir / "c.yaml", "reconstruct:\n  method: advancing_front\nrepair:\n  fill_holes: false\n");
+  const Result r = arthro("reconstruct " + (dir / "cap.xyz").string() + " --out " + (dir / "out.stl").string() + " --config " + (dir / "c.yaml").string());
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("not closed"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+}
+
+TEST(Cli, scan_sim_reconstruct_metrics_round_trip_with_json_report) {
+  TempDir dir;
+  const std::string truth = test::source_path("samples/elbow/truth/radius_truth.stl").string();
+  ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
+  ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s2.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
+  EXPECT_EQ(bytes(dir / "s.xyz"), bytes(dir / "s2.xyz"));
+
+  const Result rec = arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / "r.stl").string() + " --target-faces 3000 --json " + (dir / "r.json").string());
+  ASSERT_EQ(rec.code, 0) << rec.out;
+  const auto report = nlohmann::json::parse(bytes(dir / "r.json"));
+  EXPECT_EQ(report["faces"], 3000);
+  EXPECT_EQ(report["closed_manifold"], true);
+  EXPECT_EQ(report["self_intersections"], 0);
+  for (const char* key : {"vertices", "volume_mm3", "distance_to_reference_mm", "timings_s", "peak_memory_mb", "fixes", "cleanup", "config"})
+    EXPECT_TRUE(report.contains(key)) << key;
+  EXPECT_LT(report["distance_to_reference_mm"]["mean"].get<double>(), 0.1);
+
+  const Result met = arthro("metrics " + (dir / "r.stl").string() + " --reference " + truth + " --samples 20000 --json -");
+  ASSERT_EQ(met.code, 0) << met.out;
+  const auto m = nlohmann::json::parse(met.out.substr(met.out.find('{')));
+  EXPECT_LT(m["distance_to_reference_mm"]["p99"].get<double>(), 0.3);
+  EXPECT_EQ(m["closed_manifold"], true);
+}
+
+// Determinism as users see it: two runs of the same command give the same bytes. (Within one
+// process a second reconstruction can differ: CGAL's surface mesher breaks ties by handle
+// address, which depends on what the allocator handed out before.)
+TEST(Cli, reconstruct_twice_gives_identical_bytes) {
+  TempDir dir;
+  const std::string truth = test::source_path("samples/elbow/truth/ulna_truth.stl").string();
+  ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 6000 --seed 9 -q").code, 0);
+  for (const char* out : {"a.stl", "b.stl"})
+    ASSERT_EQ(arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / out).string() + " --target-faces 2000 -q").code, 0);
+  const std::string a = bytes(dir / "a.stl");
+  EXPECT_EQ(a.size(), 84u + 50u * 2000u);
+  EXPECT_EQ(a, bytes(dir / "b.stl"));
+}
+
+TEST(Cli, config_defaults_prints_every_section) {
+  const Result r = arthro("config defaults");
+  EXPECT_EQ(r.code, 0);
+  for (const char* key : {"cleanup:", "reconstruct:", "repair:", "smooth:", "remesh:", "decimate:", "target_faces: 7000", "grid_cell_mm"})
+    EXPECT_NE(r.out.find(key), std::string::npos) << key;
+}
+
+}  // namespace
+}  // namespace arthro

@@ -1,0 +1,16 @@
+#pragma once
+// Analytic test shapes as closed, outward-oriented triangle meshes (metres).
+#include "common/tri_mesh.h"
+
+namespace arthro::test {
+
+/// Icosphere: an icosahedron subdivided `levels` times and projected on the sphere.
+TriMesh sphere(double radius_m, int levels);
+/// Sphere scaled by (a, b, c) along x, y, z.
+TriMesh ellipsoid(double a_m, double b_m, double c_m, int levels);
+/// Torus around z: tube radius r, centre-line radius R, n x m quads split in two.
+TriMesh torus(double R_m, double r_m, int n, int m);
+/// Axis-aligned box from two corners, 12 triangles.
+TriMesh box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
+
+}  // namespace arthro::test
