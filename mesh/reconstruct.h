@@ -21,6 +21,9 @@ struct ReconstructConfig {
   double radius_spacings = 30.0;
   /// Poisson contouring: maximum surface-to-implicit-surface distance, in spacings.
   double distance_spacings = 0.2;
+  /// Poisson runs on at most this many points (a seeded uniform subsample of a denser scan);
+  /// the fit to the scan afterwards uses every point, so dense scans still pay off in accuracy.
+  int max_poisson_points = 40000;
   /// Loop subdivision levels applied to the Poisson surface before the fit, so the fitted
   /// surface is dense enough to follow the scan between vertices (its chords are short).
   int refine_levels = 1;
@@ -40,9 +43,10 @@ struct ReconstructConfig {
     v.angle("angle_deg", angle_rad, "Poisson: minimum triangle angle", 1.0, 30.0);
     v("radius_spacings", radius_spacings, "Poisson: maximum triangle radius, in point spacings", 0.5, 1000.0);
     v("distance_spacings", distance_spacings, "Poisson: maximum distance to the implicit surface, in point spacings", 0.01, 10.0);
+    v("max_poisson_points", max_poisson_points, "Poisson runs on a seeded subsample of at most this many points", 1000, 100000000);
     v("refine_levels", refine_levels, "Loop subdivision levels before the fit to the scan", 0, 3);
     v("fit_neighbors", fit_neighbors, "scan points per local quadric fit after reconstruction (0 = off)", 0, 500);
-    v("fit_max_distance_spacings", fit_max_distance_spacings, "vertices farther from the scan than this (in spacings) keep their place", 0.1, 100.0);
+    v("fit_max_distance_spacings", fit_max_distance_spacings, "vertices farther from the scan than this (in spacings of the points Poisson used) keep their place", 0.1, 100.0);
     v("fit_max_offset_spacings", fit_max_offset_spacings, "fits that would move a vertex farther than this (in spacings) are not applied", 0.01, 10.0);
   }
 };

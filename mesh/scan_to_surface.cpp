@@ -1,6 +1,9 @@
 #include "mesh/scan_to_surface.h"
 
+#include <algorithm>
+
 #include "common/error.h"
+#include "common/random.h"
 #include "mesh/subdivide.h"
 
 namespace arthro::mesh {
@@ -16,6 +19,24 @@ std::string describe(const Topology& t, std::int64_t self_intersections) {
          std::to_string(t.non_manifold_vertices) + " non-manifold vertices, " + std::to_string(self_intersections) + " self-intersecting face pairs";
 }
 
+// A uniform random subset of `n` points (partial Fisher-Yates from a fixed seed), in input order.
+PointCloud subsample(const PointCloud& cloud, int n) {
+  std::vector<Eigen::Index> index(static_cast<std::size_t>(cloud.size()));
+  for (std::size_t i = 0; i < index.size(); ++i) index[i] = static_cast<Eigen::Index>(i);
+  Rng rng(1);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) std::swap(index[i], index[i + rng.below(index.size() - i)]);
+  index.resize(static_cast<std::size_t>(n));
+  std::sort(index.begin(), index.end());
+  PointCloud out;
+  out.P.resize(n, 3);
+  out.N.resize(cloud.has_normals() ? n : 0, 3);
+  for (int i = 0; i < n; ++i) {
+    out.P.row(i) = cloud.P.row(index[static_cast<std::size_t>(i)]);
+    if (cloud.has_normals()) out.N.row(i) = cloud.N.row(index[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
 }  // namespace
 
 ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceConfig& config, Progress& progress) {
@@ -24,13 +45,23 @@ ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceC
   result.cleanup = cleaned.report;
   result.cleaned = std::move(cleaned.cloud);
 
-  TriMesh mesh = reconstruct_surface(result.cleaned, result.cleanup.average_spacing_m, config.reconstruct, progress);
+  TriMesh mesh;
+  double poisson_spacing = result.cleanup.average_spacing_m;
+  if (config.reconstruct.method == ReconstructionMethod::poisson && result.cleaned.size() > config.reconstruct.max_poisson_points) {
+    // The subsample is sparser: its spacing sets the contouring scale.
+    const PointCloud subset = subsample(result.cleaned, config.reconstruct.max_poisson_points);
+    poisson_spacing = average_spacing(subset.P);
+    mesh = reconstruct_surface(subset, poisson_spacing, config.reconstruct, progress);
+  } else {
+    mesh = reconstruct_surface(result.cleaned, result.cleanup.average_spacing_m, config.reconstruct, progress);
+  }
   RepairResult repaired = repair_mesh(mesh, config.repair, progress);
   add_fixes(result.fixes, repaired.fixes);
   mesh = std::move(repaired.mesh);
   if (mesh.empty()) throw ProcessError("reconstruction left no surface after repair; the scan may be too sparse or its normals inconsistent");
 
-  const double spacing = result.cleanup.average_spacing_m;
+  // The fit's distance limits scale with the spacing Poisson saw: its errors do.
+  const double spacing = poisson_spacing;
   const ReconstructConfig& rc = config.reconstruct;
   if (rc.method == ReconstructionMethod::poisson && rc.fit_neighbors > 0) {
     if (topology(mesh).closed_manifold() && rc.refine_levels > 0) {

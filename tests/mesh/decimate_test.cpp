@@ -3,9 +3,14 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
+#include "mesh/subdivide.h"
 #include "mesh/topology.h"
 #include "support/shapes.h"
+#include "support/temp_dir.h"
+
+#include <cstdio>
 
 namespace arthro::mesh {
 namespace {
@@ -56,6 +61,41 @@ TEST(Decimate, region_of_interest_stays_denser_and_closer) {
   EXPECT_GT(b.roi_faces_after, 2 * faces_in_region_count(a.mesh, weighted.roi));
   EXPECT_LT(roi_error(b.mesh), 0.5 * roi_error(a.mesh));
   EXPECT_TRUE(topology(b.mesh).closed_manifold());
+}
+
+// The decimation target, on a bone: the sample radius' ground truth subdivided once
+// (98 304 faces, denser than the 75 000 of the source work) to 7 000 faces, with the radial
+// head (the articular end) as the region of interest. Inside it p99 distance to the
+// undecimated mesh <= 0.05 mm, elsewhere <= 0.3 mm, still closed.
+TEST(Decimate, bone_to_7000_faces_keeps_the_articular_region_within_0_05_mm) {
+  const TriMesh truth = read_mesh(test::source_path("samples/elbow/truth/radius_truth.stl"), LengthUnit::mm);
+  const TriMesh dense = subdivide_loop(truth, 1);
+  ASSERT_EQ(dense.num_faces(), 98304);
+  Eigen::Index top = 0;
+  dense.V.col(1).maxCoeff(&top);
+  DecimateConfig c;
+  c.target_faces = 7000;
+  c.roi.spheres.push_back({dense.V.row(top).transpose() - Eigen::Vector3d(0, 0.008, 0), 0.015});
+  Progress progress;
+  const DecimateResult r = decimate(dense, c, progress);
+  EXPECT_EQ(r.mesh.num_faces(), 7000);
+  EXPECT_TRUE(topology(r.mesh).closed_manifold());
+  EXPECT_EQ(mesh_metrics(r.mesh).self_intersections, 0);
+  // Distances both ways, split by region.
+  const Eigen::MatrixX3d on_dense = sample_surface(dense, 100000, 1), on_coarse = sample_surface(r.mesh, 100000, 2);
+  const auto d1 = point_to_mesh_distances(on_dense, r.mesh), d2 = point_to_mesh_distances(on_coarse, dense);
+  const auto in1 = in_region(on_dense, c.roi), in2 = in_region(on_coarse, c.roi);
+  std::vector<double> inside, outside;
+  for (std::size_t i = 0; i < d1.size(); ++i) (in1[i] ? inside : outside).push_back(d1[i]);
+  for (std::size_t i = 0; i < d2.size(); ++i) (in2[i] ? inside : outside).push_back(d2[i]);
+  ASSERT_GT(inside.size(), 1000u);
+  const DistanceStats roi = distance_stats(inside), rest = distance_stats(outside);
+  RecordProperty("roi_p99_mm", std::to_string(roi.p99_m * 1e3));
+  RecordProperty("rest_p99_mm", std::to_string(rest.p99_m * 1e3));
+  std::printf("region p99 %.4f mm max %.4f mm (%d faces); elsewhere p99 %.4f mm max %.4f mm\n", roi.p99_m * 1e3, roi.max_m * 1e3, r.roi_faces_after,
+              rest.p99_m * 1e3, rest.max_m * 1e3);
+  EXPECT_LE(roi.p99_m, 0.05e-3);
+  EXPECT_LE(rest.p99_m, 0.3e-3);
 }
 
 TEST(Decimate, error_bound_stops_early) {
