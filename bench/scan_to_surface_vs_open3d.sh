@@ -33,7 +33,14 @@ for points in 30000 300000; do
         /usr/bin/time -f "%e %M" -o "$work/time" /usr/bin/python3 "$here/bench/open3d_recipe.py" "$scan" "$work/$tool.stl" 7000 > "$work/open3d_$points.json"
       fi
       read -r s kb < "$work/time"
-      echo "$s" >> "$work/t"; echo $((kb / 1024)) >> "$work/m"
+      echo "$s" >> "$work/t"
+      if [[ $tool == arthro ]]; then
+        # arthro resets the kernel's peak-RSS mark per step (GNU time then sees only the last
+        # step): its report's largest step peak is the run's peak.
+        /usr/bin/python3 -c "import json; print(round(json.load(open('$work/arthro_$points.json'))['peak_memory_total_mb']))" >> "$work/m"
+      else
+        echo $((kb / 1024)) >> "$work/m"
+      fi
     done
     wall[$tool]=$(median < "$work/t"); mem[$tool]=$(median < "$work/m")
     "$arthro" metrics "$work/$tool.stl" --reference "$truth" --samples 200000 --json "$work/metrics.json" -q

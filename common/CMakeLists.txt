@@ -3,8 +3,9 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/common/version
 add_library(arthro_common
   atomic_file.cpp
   error.cpp
+  parallel.cpp
   progress.cpp
   units.cpp
 )
 target_include_directories(arthro_common PUBLIC ${ARTHRO_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(arthro_common PUBLIC Eigen3::Eigen)
+target_link_libraries(arthro_common PUBLIC Eigen3::Eigen PRIVATE Threads::Threads)

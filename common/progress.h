@@ -62,7 +62,8 @@ class Progress {
 /// Peak resident memory of this process since the last reset, in MB (VmHWM on Linux).
 double peak_memory_mb();
 /// Resets the peak so the next reading covers only what follows (Linux clear_refs; a no-op
-/// elsewhere, where the reading is then the process peak).
+/// elsewhere, where the reading is then the process peak). This also resets what getrusage and
+/// GNU time report as the process's maximum RSS: take the largest step's peak instead.
 void reset_peak_memory();
 
 }  // namespace arthro

@@ -1,6 +1,5 @@
 #include "mesh/cleanup.h"
 
-#include <CGAL/compute_average_spacing.h>
 #include <CGAL/grid_simplify_point_set.h>
 #include <CGAL/jet_estimate_normals.h>
 #include <CGAL/mst_orient_normals.h>
@@ -12,6 +11,7 @@
 #include <numeric>
 
 #include "common/error.h"
+#include "common/parallel.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
 
@@ -25,28 +25,25 @@ using NormalMap = CGAL::Second_of_pair_property_map<PointWithNormal>;
 
 namespace {
 
-std::vector<Point> to_points(const Eigen::MatrixX3d& P) {
-  std::vector<Point> out(static_cast<std::size_t>(P.rows()));
-  for (Eigen::Index i = 0; i < P.rows(); ++i) out[static_cast<std::size_t>(i)] = Point(P(i, 0), P(i, 1), P(i, 2));
-  return out;
-}
 
 // Mean distance from each point to its k nearest neighbours (itself excluded).
 std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int k) {
   const internal::KnnIndex index(points);
   std::vector<double> mean(static_cast<std::size_t>(points.rows()), 0.0);
-  std::vector<std::pair<std::size_t, double>> found;
-  for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    index.nearest(points.row(i).transpose(), k + 1, found);
-    double sum = 0;
-    int n = 0;
-    for (const auto& [id, d2] : found) {
-      if (id == static_cast<std::size_t>(i)) continue;
-      sum += std::sqrt(d2);
-      ++n;
+  parallel_for(mean.size(), [&](std::size_t begin, std::size_t end) {
+    std::vector<std::pair<std::size_t, double>> found;
+    for (std::size_t i = begin; i < end; ++i) {
+      index.nearest(points.row(static_cast<Eigen::Index>(i)).transpose(), k + 1, found);
+      double sum = 0;
+      int n = 0;
+      for (const auto& [id, d2] : found) {
+        if (id == i) continue;
+        sum += std::sqrt(d2);
+        ++n;
+      }
+      mean[i] = n > 0 ? sum / n : 0.0;
     }
-    mean[static_cast<std::size_t>(i)] = n > 0 ? sum / n : 0.0;
-  }
+  });
   return mean;
 }
 
@@ -55,9 +52,10 @@ std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int 
 std::vector<double> plane_residual_ratios(const Eigen::MatrixX3d& points, int k) {
   const internal::KnnIndex index(points);
   std::vector<double> ratio(static_cast<std::size_t>(points.rows()), 0.0);
+  parallel_for(ratio.size(), [&](std::size_t begin, std::size_t end) {
   std::vector<std::pair<std::size_t, double>> found;
   Eigen::MatrixX3d local(k, 3);
-  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+  for (Eigen::Index i = static_cast<Eigen::Index>(begin); i < static_cast<Eigen::Index>(end); ++i) {
     index.nearest(points.row(i).transpose(), k + 1, found);
     int n = 0;
     for (const auto& [id, d2] : found)
@@ -71,6 +69,7 @@ std::vector<double> plane_residual_ratios(const Eigen::MatrixX3d& points, int k)
     const double offset = std::abs((points.row(i) - centroid).dot(normal.transpose()));
     ratio[static_cast<std::size_t>(i)] = rms > 0 ? offset / rms : (offset > 0 ? 1e30 : 0.0);
   }
+  });
   return ratio;
 }
 
@@ -88,9 +87,9 @@ void require_not_flat(const Eigen::MatrixX3d& P) {
 }  // namespace
 
 double average_spacing(const Eigen::MatrixX3d& points, int k) {
-  const auto pts = to_points(points);
-  if (pts.size() < static_cast<std::size_t>(k + 1)) return 0.0;
-  return CGAL::compute_average_spacing<CGAL::Sequential_tag>(pts, static_cast<unsigned>(k));
+  if (points.rows() < k + 1) return 0.0;
+  const auto mean = mean_neighbor_distances(points, k);
+  return std::accumulate(mean.begin(), mean.end(), 0.0) / static_cast<double>(mean.size());
 }
 
 CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& config, Progress& progress) {
@@ -172,7 +171,7 @@ CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& co
   }
   {
     auto step = progress.step("spacing");
-    result.report.average_spacing_m = CGAL::compute_average_spacing<CGAL::Sequential_tag>(points, 6, CGAL::parameters::point_map(PointMap()));
+    result.report.average_spacing_m = average_spacing(result.cloud.P, 6);
   }
   return result;
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "common/parallel.h"
 #include "common/random.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
@@ -78,8 +79,12 @@ std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, cons
   Tree tree(faces(sm).first, faces(sm).second, sm);
   tree.accelerate_distance_queries();
   std::vector<double> d(static_cast<std::size_t>(points.rows()));
-  for (Eigen::Index i = 0; i < points.rows(); ++i)
-    d[static_cast<std::size_t>(i)] = std::sqrt(tree.squared_distance(Point(points(i, 0), points(i, 1), points(i, 2))));
+  parallel_for(d.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const auto r = static_cast<Eigen::Index>(i);
+      d[i] = std::sqrt(tree.squared_distance(Point(points(r, 0), points(r, 1), points(r, 2))));
+    }
+  });
   return d;
 }
 

@@ -13,6 +13,7 @@
 #include <numeric>
 
 #include "common/error.h"
+#include "common/parallel.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
 
@@ -149,28 +150,32 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
   // neighbourhood; points whose normal disagrees with the vertex normal are the far side of a
   // thin wall (a fossa, a ridge) and are skipped. Neighbourhoods are kept, nearest first.
   std::vector<Eigen::MatrixX3d> hoods(nv);
-  std::vector<double> offset(nv, 0.0), rms(nv, -1.0), all_rms;
-  Eigen::MatrixX3d local(neighbors, 3);
-  for (std::size_t v = 0; v < nv; ++v) {
-    const Eigen::Vector3d p = mesh.V.row(static_cast<Eigen::Index>(v)).transpose();
-    const Eigen::Vector3d w = normals.row(static_cast<Eigen::Index>(v)).transpose();
-    if (w.squaredNorm() < 0.5) continue;
-    index.nearest(p, 2 * neighbors, found);
-    int n = 0;
-    double nearest_d2 = -1;
-    for (const auto& [id, d2] : found) {
-      if (n == neighbors) break;
-      if (cloud.has_normals() && cloud.N.row(static_cast<Eigen::Index>(id)).dot(w) < 0.5) continue;
-      if (nearest_d2 < 0) nearest_d2 = d2;
-      local.row(n++) = cloud.P.row(static_cast<Eigen::Index>(id));
+  std::vector<double> offset(nv, 0.0), rms(nv, -1.0);
+  parallel_for(nv, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::pair<std::size_t, double>> found;
+    Eigen::MatrixX3d local(neighbors, 3);
+    for (std::size_t v = begin; v < end; ++v) {
+      const Eigen::Vector3d p = mesh.V.row(static_cast<Eigen::Index>(v)).transpose();
+      const Eigen::Vector3d w = normals.row(static_cast<Eigen::Index>(v)).transpose();
+      if (w.squaredNorm() < 0.5) continue;
+      index.nearest(p, 2 * neighbors, found);
+      int n = 0;
+      double nearest_d2 = -1;
+      for (const auto& [id, d2] : found) {
+        if (n == neighbors) break;
+        if (cloud.has_normals() && cloud.N.row(static_cast<Eigen::Index>(id)).dot(w) < 0.5) continue;
+        if (nearest_d2 < 0) nearest_d2 = d2;
+        local.row(n++) = cloud.P.row(static_cast<Eigen::Index>(id));
+      }
+      if (n < neighbors || nearest_d2 > max_d2) continue;
+      const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
+      if (fit_height(local, n, p, u, t, w, offset[v], rms[v])) hoods[v] = local;
+      else rms[v] = -1.0;
     }
-    if (n < neighbors || nearest_d2 > max_d2) continue;
-    const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
-    if (fit_height(local, n, p, u, t, w, offset[v], rms[v])) {
-      hoods[v] = local;
-      all_rms.push_back(rms[v]);
-    }
-  }
+  });
+  std::vector<double> all_rms;
+  for (double r : rms)
+    if (r >= 0) all_rms.push_back(r);
   if (all_rms.empty()) return 0;
   std::nth_element(all_rms.begin(), all_rms.begin() + static_cast<std::ptrdiff_t>(all_rms.size() / 2), all_rms.end());
   const double noise = all_rms[all_rms.size() / 2];

@@ -20,7 +20,7 @@ struct ReconstructConfig {
   /// Poisson contouring: maximum triangle circumradius, in multiples of the point spacing.
   double radius_spacings = 30.0;
   /// Poisson contouring: maximum surface-to-implicit-surface distance, in spacings.
-  double distance_spacings = 0.2;
+  double distance_spacings = 0.17;
   /// Poisson runs on at most this many points (a seeded uniform subsample of a denser scan);
   /// the fit to the scan afterwards uses every point, so dense scans still pay off in accuracy.
   int max_poisson_points = 40000;

@@ -69,6 +69,10 @@ void add_steps(json& report, const Progress& progress) {
   }
   report["timings_s"] = timings;
   report["peak_memory_mb"] = memory;
+  // Each step resets the kernel's peak-RSS mark, so the run's peak is the largest step's.
+  double peak = 0;
+  for (const auto& [name, mb] : memory.items()) peak = std::max(peak, mb.get<double>());
+  report["peak_memory_total_mb"] = peak;
   report["warnings"] = progress.warnings();
 }
 
