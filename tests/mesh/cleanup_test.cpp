@@ -58,6 +58,23 @@ TEST(Cleanup, keeps_given_normals) {
   EXPECT_LT((r.cloud.N - scan.N).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+TEST(Cleanup, grid_simplification_thins_to_one_point_per_cell) {
+  ScanSimConfig sim;
+  sim.points = 20000;
+  sim.outlier_fraction = 0;
+  sim.holes = 0;
+  const PointCloud scan = simulate_scan(test::sphere(0.01, 4), sim);
+  CleanupConfig c;
+  c.grid_cell_m = 1e-3;
+  Progress progress;
+  const CleanupResult r = clean_point_cloud(scan, c, progress);
+  // A 10 mm sphere has ~1 300 mm^2 of surface: roughly one point per occupied 1 mm cell.
+  EXPECT_GT(r.report.simplified_away, 15000);
+  EXPECT_LT(r.cloud.size(), 5000);
+  EXPECT_GT(r.cloud.size(), 1000);
+  EXPECT_EQ(r.cloud.size() + r.report.simplified_away + r.report.outliers_removed + r.report.plane_outliers_removed, scan.size());
+}
+
 TEST(Cleanup, flat_and_tiny_clouds_are_input_errors) {
   Progress progress;
   PointCloud flat;

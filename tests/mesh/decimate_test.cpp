@@ -98,6 +98,30 @@ TEST(Decimate, bone_to_7000_faces_keeps_the_articular_region_within_0_05_mm) {
   EXPECT_LE(rest.p99_m, 0.3e-3);
 }
 
+TEST(Decimate, region_near_another_mesh_and_box_regions_are_kept_dense) {
+  // Two ellipsoids end to end, like two bones at a joint: the faces of the first within 3 mm of
+  // the second are its "articular surface".
+  const TriMesh a = test::ellipsoid(0.03, 0.01, 0.01, 5);
+  TriMesh b = test::ellipsoid(0.03, 0.01, 0.01, 3);
+  b.V.col(0).array() += 0.062;
+  DecimateConfig near;
+  near.target_faces = 1500;
+  near.roi.near_mesh = b;
+  near.roi.near_distance_m = 0.003;
+  DecimateConfig box;
+  box.target_faces = 1500;
+  box.roi.boxes.push_back({Eigen::Vector3d(0.027, -0.01, -0.01), Eigen::Vector3d(0.031, 0.01, 0.01)});
+  DecimateConfig plain;
+  plain.target_faces = 1500;
+  Progress progress;
+  const TriMesh none = decimate(a, plain, progress).mesh;
+  for (const DecimateConfig* c : {&near, &box}) {
+    const DecimateResult r = decimate(a, *c, progress);
+    EXPECT_GT(r.roi_faces_after, 2 * faces_in_region_count(none, c->roi));
+    EXPECT_TRUE(topology(r.mesh).closed_manifold());
+  }
+}
+
 TEST(Decimate, error_bound_stops_early) {
   const TriMesh shape = test::sphere(0.01, 5);
   Progress progress;

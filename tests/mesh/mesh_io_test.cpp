@@ -1,6 +1,7 @@
 #include "mesh/mesh_io.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <fstream>
 #include <sstream>
@@ -143,6 +144,43 @@ TEST(VtpReader, reads_base64_binary_arrays) {
   const TriMesh m = read_mesh(dir / "a.vtp", LengthUnit::m);
   ASSERT_EQ(m.num_faces(), 1);
   EXPECT_DOUBLE_EQ(m.V(1, 0), 1.0);
+}
+
+TEST(VtpReader, reads_zlib_compressed_binary_arrays) {
+  TempDir dir;
+  auto b64 = [](const std::string& raw) {
+    static const char* c = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (std::size_t i = 0; i < raw.size(); i += 3) {
+      const unsigned n = (static_cast<unsigned char>(raw[i]) << 16) | (i + 1 < raw.size() ? static_cast<unsigned char>(raw[i + 1]) << 8 : 0) |
+                         (i + 2 < raw.size() ? static_cast<unsigned char>(raw[i + 2]) : 0);
+      out += c[(n >> 18) & 63];
+      out += c[(n >> 12) & 63];
+      out += i + 1 < raw.size() ? c[(n >> 6) & 63] : '=';
+      out += i + 2 < raw.size() ? c[n & 63] : '=';
+    }
+    return out;
+  };
+  // VTK's layout: base64(header [1 block, block size, last size, compressed size]) then
+  // base64(compressed block).
+  auto block = [&](const void* data, std::uint32_t size) {
+    uLongf csize = compressBound(size);
+    std::string packed(csize, '\0');
+    compress(reinterpret_cast<Bytef*>(packed.data()), &csize, static_cast<const Bytef*>(data), size);
+    packed.resize(csize);
+    const std::uint32_t header[4] = {1, size, size, static_cast<std::uint32_t>(csize)};
+    return b64(std::string(reinterpret_cast<const char*>(header), sizeof header)) + b64(packed);
+  };
+  const float pts[9] = {0, 0, 0, 2, 0, 0, 0, 2, 0};
+  const std::int32_t conn[3] = {0, 1, 2}, offs[1] = {3};
+  write_text(dir / "z.vtp", "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" compressor=\"vtkZLibDataCompressor\">\n<PolyData><Piece>\n"
+                            "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"binary\">" + block(pts, sizeof pts) +
+                            "</DataArray></Points>\n<Polys><DataArray type=\"Int32\" Name=\"connectivity\" format=\"binary\">" + block(conn, sizeof conn) +
+                            "</DataArray><DataArray type=\"Int32\" Name=\"offsets\" format=\"binary\">" + block(offs, sizeof offs) +
+                            "</DataArray></Polys></Piece></PolyData></VTKFile>\n");
+  const TriMesh m = read_mesh(dir / "z.vtp", LengthUnit::m);
+  ASSERT_EQ(m.num_faces(), 1);
+  EXPECT_DOUBLE_EQ(m.V(2, 1), 2.0);
 }
 
 TEST(VtpReader, truncated_file_is_refused) {
