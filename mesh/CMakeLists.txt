@@ -8,6 +8,7 @@ add_library(arthro_mesh
   cleanup.cpp
   decimate.cpp
   mesh_io.cpp
+  normals.cpp
   metrics.cpp
   point_cloud_io.cpp
   reconstruct.cpp

@@ -11,6 +11,7 @@
 
 #include "common/parallel.h"
 #include "common/random.h"
+#include "mesh/internal/area_sampler.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
 
@@ -100,23 +101,13 @@ std::vector<double> point_to_points_distances(const Eigen::MatrixX3d& queries, c
 }
 
 Eigen::MatrixX3d sample_surface(const TriMesh& mesh, int n, std::uint64_t seed) {
-  std::vector<double> cumulative(static_cast<std::size_t>(mesh.num_faces()));
-  double total = 0;
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    total += 0.5 * (b - a).cross(c - a).norm();
-    cumulative[static_cast<std::size_t>(f)] = total;
-  }
+  const internal::AreaSampler sampler(mesh);
   Rng rng(seed);
   Eigen::MatrixX3d out(n, 3);
+  Eigen::Vector3d p, normal;
   for (int i = 0; i < n; ++i) {
-    const double r = rng.uniform() * total;
-    const auto f = static_cast<Eigen::Index>(std::min<std::size_t>(
-        static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin()), cumulative.size() - 1));
-    double u = rng.uniform(), v = rng.uniform();
-    if (u + v > 1) { u = 1 - u; v = 1 - v; }
-    const Eigen::RowVector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    out.row(i) = a + u * (b - a) + v * (c - a);
+    sampler.sample(rng, p, normal);
+    out.row(i) = p.transpose();
   }
   return out;
 }

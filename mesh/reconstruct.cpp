@@ -16,6 +16,7 @@
 #include "common/parallel.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
+#include "mesh/normals.h"
 
 namespace arthro::mesh {
 
@@ -83,19 +84,6 @@ TriMesh advancing_front(const PointCloud& cloud, Progress& progress) {
   return mesh;
 }
 
-Eigen::MatrixX3d vertex_normals(const TriMesh& mesh) {
-  Eigen::MatrixX3d N = Eigen::MatrixX3d::Zero(mesh.num_vertices(), 3);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();  // area weighted
-    for (int k = 0; k < 3; ++k) N.row(mesh.F(f, k)) += n;
-  }
-  for (Eigen::Index v = 0; v < N.rows(); ++v) {
-    const double len = N.row(v).norm();
-    if (len > 0) N.row(v) /= len;
-  }
-  return N;
-}
 
 }  // namespace
 

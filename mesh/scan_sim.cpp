@@ -5,37 +5,10 @@
 
 #include "common/error.h"
 #include "common/random.h"
+#include "mesh/internal/area_sampler.h"
 #include "mesh/topology.h"
 
 namespace arthro::mesh {
-
-namespace {
-
-struct SurfaceSampler {
-  const TriMesh& mesh;
-  std::vector<double> cumulative;
-  double total = 0;
-
-  explicit SurfaceSampler(const TriMesh& m) : mesh(m), cumulative(static_cast<std::size_t>(m.num_faces())) {
-    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-      const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
-      total += 0.5 * (b - a).cross(c - a).norm();
-      cumulative[static_cast<std::size_t>(f)] = total;
-    }
-  }
-  void sample(Rng& rng, Eigen::Vector3d& point, Eigen::Vector3d& normal) const {
-    const double r = rng.uniform() * total;
-    const auto f = static_cast<Eigen::Index>(std::min<std::size_t>(
-        static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin()), cumulative.size() - 1));
-    double u = rng.uniform(), v = rng.uniform();
-    if (u + v > 1) { u = 1 - u; v = 1 - v; }
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    point = a + u * (b - a) + v * (c - a);
-    normal = (b - a).cross(c - a).normalized();
-  }
-};
-
-}  // namespace
 
 PointCloud simulate_scan(const TriMesh& mesh, const ScanSimConfig& config) {
   if (config.points < 10) throw InputError("scan-sim: points must be at least 10, got " + std::to_string(config.points));
@@ -43,8 +16,8 @@ PointCloud simulate_scan(const TriMesh& mesh, const ScanSimConfig& config) {
   if (!(config.outlier_fraction >= 0 && config.outlier_fraction <= 0.5))
     throw InputError("scan-sim: outlier_fraction must be in [0, 0.5], got " + std::to_string(config.outlier_fraction));
   if (config.holes < 0 || !(config.hole_radius_m >= 0)) throw InputError("scan-sim: holes and hole_radius_mm must be >= 0");
-  SurfaceSampler sampler(mesh);
-  if (!(sampler.total > 0)) throw InputError("scan-sim: the mesh has no surface area");
+  const internal::AreaSampler sampler(mesh);
+  if (!(sampler.area() > 0)) throw InputError("scan-sim: the mesh has no surface area");
   if (signed_volume(mesh) < 0) throw InputError("scan-sim: the mesh is oriented inward (negative volume); normals would point in");
 
   Rng rng(config.seed);

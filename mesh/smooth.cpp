@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "mesh/normals.h"
 #include "mesh/topology.h"
 
 namespace arthro::mesh {
@@ -38,19 +39,6 @@ void laplacian_step(Eigen::MatrixX3d& V, const std::vector<std::vector<int>>& ri
   }
 }
 
-Eigen::MatrixX3d area_weighted_normals(const TriMesh& mesh) {
-  Eigen::MatrixX3d N = Eigen::MatrixX3d::Zero(mesh.num_vertices(), 3);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();
-    for (int k = 0; k < 3; ++k) N.row(mesh.F(f, k)) += n;
-  }
-  for (Eigen::Index v = 0; v < N.rows(); ++v) {
-    const double len = N.row(v).norm();
-    if (len > 0) N.row(v) /= len;
-  }
-  return N;
-}
 
 }  // namespace
 
@@ -75,7 +63,7 @@ TriMesh smooth(const TriMesh& mesh, const SmoothConfig& config, Progress& progre
       const double deficit = volume_before - signed_volume(out);
       if (std::abs(deficit) <= 1e-12 * std::abs(volume_before)) break;
       const double offset = deficit / surface_area(out);  // dV/dt = area for either orientation
-      out.V += offset * area_weighted_normals(out);
+      out.V += offset * vertex_normals(out);
     }
   }
   return out;

@@ -2,26 +2,16 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
-
 #include "common/error.h"
 #include "support/temp_dir.h"
 
 namespace arthro {
 namespace {
 
-std::string read(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(AtomicFile, writes_the_bytes) {
   test::TempDir dir;
   write_file_atomic(dir / "a.txt", std::string_view("hello"));
-  EXPECT_EQ(read(dir / "a.txt"), "hello");
+  EXPECT_EQ(test::read_bytes(dir / "a.txt"), "hello");
   EXPECT_EQ(dir.entries(), 1);  // no temporary left beside it
 }
 
@@ -33,7 +23,7 @@ TEST(AtomicFile, failed_write_leaves_old_file_and_no_temporary) {
                  throw ProcessError("stage failed mid-write");
                }),
                ProcessError);
-  EXPECT_EQ(read(dir / "a.txt"), "old");
+  EXPECT_EQ(test::read_bytes(dir / "a.txt"), "old");
   EXPECT_EQ(dir.entries(), 1);
 }
 

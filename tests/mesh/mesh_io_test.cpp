@@ -26,11 +26,27 @@ void expect_input_error(const std::filesystem::path& p, std::initializer_list<co
   }
 }
 
-std::string bytes_of(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+// Base64 as VTK writes binary DataArrays.
+std::string base64(const std::string& raw) {
+  static const char* c = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < raw.size(); i += 3) {
+    const unsigned n = (static_cast<unsigned char>(raw[i]) << 16) | (i + 1 < raw.size() ? static_cast<unsigned char>(raw[i + 1]) << 8 : 0) |
+                       (i + 2 < raw.size() ? static_cast<unsigned char>(raw[i + 2]) : 0);
+    out += c[(n >> 18) & 63];
+    out += c[(n >> 12) & 63];
+    out += i + 1 < raw.size() ? c[(n >> 6) & 63] : '=';
+    out += i + 2 < raw.size() ? c[n & 63] : '=';
+  }
+  return out;
+}
+
+// A one-triangle PolyData file whose three arrays are the given encoded blocks.
+std::string vtp_triangle(const std::string& points, const std::string& connectivity, const std::string& offsets, const char* root_attributes) {
+  return std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" ") + root_attributes +
+         ">\n<PolyData><Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\">\n<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"binary\">" +
+         points + "</DataArray></Points>\n<Polys><DataArray type=\"Int32\" Name=\"connectivity\" format=\"binary\">" + connectivity +
+         "</DataArray><DataArray type=\"Int32\" Name=\"offsets\" format=\"binary\">" + offsets + "</DataArray></Polys></Piece></PolyData></VTKFile>\n";
 }
 
 TEST(MeshIo, every_format_round_trips_a_sphere) {
@@ -53,9 +69,9 @@ TEST(MeshIo, written_bytes_are_deterministic) {
   const TriMesh sphere = test::sphere(0.01, 2);
   for (const char* name : {"a.stl", "a.ply", "a.obj"}) {
     write_mesh(dir / name, sphere);
-    const std::string first = bytes_of(dir / name);
+    const std::string first = test::read_bytes(dir / name);
     write_mesh(dir / name, sphere);
-    EXPECT_EQ(first, bytes_of(dir / name)) << name;
+    EXPECT_EQ(first, test::read_bytes(dir / name)) << name;
   }
 }
 
@@ -114,33 +130,16 @@ TEST(VtpReader, reads_the_opensim_humerus) {
 
 TEST(VtpReader, reads_base64_binary_arrays) {
   TempDir dir;
-  // Two Float32 triangles' worth of points and Int32 connectivity, uncompressed, UInt32 header.
-  auto b64 = [](const std::string& raw) {
-    static const char* c = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < raw.size(); i += 3) {
-      const unsigned n = (static_cast<unsigned char>(raw[i]) << 16) | (i + 1 < raw.size() ? static_cast<unsigned char>(raw[i + 1]) << 8 : 0) |
-                         (i + 2 < raw.size() ? static_cast<unsigned char>(raw[i + 2]) : 0);
-      out += c[(n >> 18) & 63];
-      out += c[(n >> 12) & 63];
-      out += i + 1 < raw.size() ? c[(n >> 6) & 63] : '=';
-      out += i + 2 < raw.size() ? c[n & 63] : '=';
-    }
-    return out;
-  };
-  auto block = [&](const void* data, std::uint32_t size) {
+  // Uncompressed: base64 of [UInt32 byte count][values].
+  auto block = [](const void* data, std::uint32_t size) {
     std::string raw(4 + size, '\0');
     std::memcpy(&raw[0], &size, 4);
     std::memcpy(&raw[4], data, size);
-    return b64(raw);
+    return base64(raw);
   };
   const float pts[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   const std::int32_t conn[3] = {0, 1, 2}, offs[1] = {3};
-  write_text(dir / "a.vtp", "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\">\n<PolyData><Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\">\n"
-                            "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"binary\">" + block(pts, sizeof pts) +
-                            "</DataArray></Points>\n<Polys><DataArray type=\"Int32\" Name=\"connectivity\" format=\"binary\">" + block(conn, sizeof conn) +
-                            "</DataArray><DataArray type=\"Int32\" Name=\"offsets\" format=\"binary\">" + block(offs, sizeof offs) +
-                            "</DataArray></Polys></Piece></PolyData></VTKFile>\n");
+  write_text(dir / "a.vtp", vtp_triangle(block(pts, sizeof pts), block(conn, sizeof conn), block(offs, sizeof offs), ""));
   const TriMesh m = read_mesh(dir / "a.vtp", LengthUnit::m);
   ASSERT_EQ(m.num_faces(), 1);
   EXPECT_DOUBLE_EQ(m.V(1, 0), 1.0);
@@ -148,36 +147,19 @@ TEST(VtpReader, reads_base64_binary_arrays) {
 
 TEST(VtpReader, reads_zlib_compressed_binary_arrays) {
   TempDir dir;
-  auto b64 = [](const std::string& raw) {
-    static const char* c = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < raw.size(); i += 3) {
-      const unsigned n = (static_cast<unsigned char>(raw[i]) << 16) | (i + 1 < raw.size() ? static_cast<unsigned char>(raw[i + 1]) << 8 : 0) |
-                         (i + 2 < raw.size() ? static_cast<unsigned char>(raw[i + 2]) : 0);
-      out += c[(n >> 18) & 63];
-      out += c[(n >> 12) & 63];
-      out += i + 1 < raw.size() ? c[(n >> 6) & 63] : '=';
-      out += i + 2 < raw.size() ? c[n & 63] : '=';
-    }
-    return out;
-  };
-  // VTK's layout: base64(header [1 block, block size, last size, compressed size]) then
+  // VTK's layout: base64(header [1 block, block size, last size, compressed size]) followed by
   // base64(compressed block).
-  auto block = [&](const void* data, std::uint32_t size) {
+  auto block = [](const void* data, std::uint32_t size) {
     uLongf csize = compressBound(size);
     std::string packed(csize, '\0');
     compress(reinterpret_cast<Bytef*>(packed.data()), &csize, static_cast<const Bytef*>(data), size);
     packed.resize(csize);
     const std::uint32_t header[4] = {1, size, size, static_cast<std::uint32_t>(csize)};
-    return b64(std::string(reinterpret_cast<const char*>(header), sizeof header)) + b64(packed);
+    return base64(std::string(reinterpret_cast<const char*>(header), sizeof header)) + base64(packed);
   };
   const float pts[9] = {0, 0, 0, 2, 0, 0, 0, 2, 0};
   const std::int32_t conn[3] = {0, 1, 2}, offs[1] = {3};
-  write_text(dir / "z.vtp", "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" compressor=\"vtkZLibDataCompressor\">\n<PolyData><Piece>\n"
-                            "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"binary\">" + block(pts, sizeof pts) +
-                            "</DataArray></Points>\n<Polys><DataArray type=\"Int32\" Name=\"connectivity\" format=\"binary\">" + block(conn, sizeof conn) +
-                            "</DataArray><DataArray type=\"Int32\" Name=\"offsets\" format=\"binary\">" + block(offs, sizeof offs) +
-                            "</DataArray></Polys></Piece></PolyData></VTKFile>\n");
+  write_text(dir / "z.vtp", vtp_triangle(block(pts, sizeof pts), block(conn, sizeof conn), block(offs, sizeof offs), "compressor=\"vtkZLibDataCompressor\""));
   const TriMesh m = read_mesh(dir / "z.vtp", LengthUnit::m);
   ASSERT_EQ(m.num_faces(), 1);
   EXPECT_DOUBLE_EQ(m.V(2, 1), 2.0);
@@ -185,13 +167,7 @@ TEST(VtpReader, reads_zlib_compressed_binary_arrays) {
 
 TEST(VtpReader, truncated_file_is_refused) {
   TempDir dir;
-  std::string text;
-  {
-    std::ifstream in(test::source_path("samples/elbow/bones/arm_r_ulna.vtp"));
-    std::stringstream s;
-    s << in.rdbuf();
-    text = s.str();
-  }
+  const std::string text = test::read_bytes(test::source_path("samples/elbow/bones/arm_r_ulna.vtp"));
   write_text(dir / "a.vtp", text.substr(0, text.size() / 2));
   EXPECT_THROW(read_mesh(dir / "a.vtp", LengthUnit::m), InputError);
 }

@@ -30,11 +30,6 @@ Result arthro(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
-std::string bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
 TEST(Cli, version_and_help) {
   const Result v = arthro("--version");
   EXPECT_EQ(v.code, 0);
@@ -96,11 +91,11 @@ TEST(Cli, scan_sim_reconstruct_metrics_round_trip_with_json_report) {
   const std::string truth = test::source_path("samples/elbow/truth/radius_truth.stl").string();
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s2.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
-  EXPECT_EQ(bytes(dir / "s.xyz"), bytes(dir / "s2.xyz"));
+  EXPECT_EQ(test::read_bytes(dir / "s.xyz"), test::read_bytes(dir / "s2.xyz"));
 
   const Result rec = arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / "r.stl").string() + " --target-faces 3000 --json " + (dir / "r.json").string());
   ASSERT_EQ(rec.code, 0) << rec.out;
-  const auto report = nlohmann::json::parse(bytes(dir / "r.json"));
+  const auto report = nlohmann::json::parse(test::read_bytes(dir / "r.json"));
   EXPECT_EQ(report["faces"], 3000);
   EXPECT_EQ(report["closed_manifold"], true);
   EXPECT_EQ(report["self_intersections"], 0);
@@ -124,9 +119,9 @@ TEST(Cli, reconstruct_twice_gives_identical_bytes) {
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 6000 --seed 9 -q").code, 0);
   for (const char* out : {"a.stl", "b.stl"})
     ASSERT_EQ(arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / out).string() + " --target-faces 2000 -q").code, 0);
-  const std::string a = bytes(dir / "a.stl");
+  const std::string a = test::read_bytes(dir / "a.stl");
   EXPECT_EQ(a.size(), 84u + 50u * 2000u);
-  EXPECT_EQ(a, bytes(dir / "b.stl"));
+  EXPECT_EQ(a, test::read_bytes(dir / "b.stl"));
 }
 
 TEST(Cli, config_defaults_prints_every_section) {

@@ -21,6 +21,9 @@ class TempDir {
 /// A file of the repository, e.g. source_path("samples/elbow/scans/humerus_scan.xyz").
 std::filesystem::path source_path(const std::string& relative);
 
+/// The whole content of a file ("" when it cannot be read).
+std::string read_bytes(const std::filesystem::path& path);
+
 /// Writes `text` to `path` (test fixtures).
 void write_text(const std::filesystem::path& path, const std::string& text);
 
