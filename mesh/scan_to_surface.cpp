@@ -45,6 +45,13 @@ ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceC
   result.cleanup = cleaned.report;
   result.cleaned = std::move(cleaned.cloud);
 
+  // A surface of F faces has about F/2 vertices; fewer scan points than that cannot say where
+  // they go, and the surface would be invented rather than measured.
+  const int target = config.decimate.target_faces;
+  if (target > 0 && result.cleaned.size() < target / 2)
+    throw ProcessError("the scan has " + std::to_string(result.cleaned.size()) + " points after cleanup, too few for a " + std::to_string(target) +
+                       "-face surface (it needs at least one point per output vertex, " + std::to_string(target / 2) +
+                       "); lower the face target to at most " + std::to_string(2 * result.cleaned.size()) + " (--target-faces) or scan denser");
   TriMesh mesh;
   double poisson_spacing = result.cleanup.average_spacing_m;
   if (config.reconstruct.method == ReconstructionMethod::poisson && result.cleaned.size() > config.reconstruct.max_poisson_points) {

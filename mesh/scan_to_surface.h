@@ -45,7 +45,8 @@ struct ScanToSurfaceResult {
 };
 
 /// Runs the chain. The result is a closed 2-manifold without self-intersections, or the call
-/// throws ProcessError saying which step could not get there and what to change.
+/// throws ProcessError saying which step could not get there and what to change (among others:
+/// fewer cleaned scan points than half the face target, the vertices the surface would need).
 /// Deterministic from one process to the next (`arthro reconstruct` run twice writes the same
 /// bytes). A second call in the same process may differ slightly: CGAL's surface mesher breaks
 /// ties by handle address, and addresses depend on earlier allocations.

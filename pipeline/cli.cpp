@@ -118,6 +118,7 @@ int run_reconstruct(const ReconstructOptions& o, const GlobalOptions& g) {
   if (o.target_faces >= 0) config.decimate.target_faces = o.target_faces;
   if (!o.method.empty()) config.reconstruct.method = o.method == "poisson" ? mesh::ReconstructionMethod::poisson : mesh::ReconstructionMethod::advancing_front;
   check_output(o.out, o.scan);
+  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.scan);
   const std::string ext = mesh::internal::lower_extension(o.out);
   if (ext != "stl" && ext != "ply" && ext != "obj" && ext != "off") throw InputError(o.out, "", "output must be .stl, .ply, .obj or .off");
 
@@ -200,6 +201,7 @@ struct MetricsOptions {
 };
 
 int run_metrics(const MetricsOptions& o, const GlobalOptions& g) {
+  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.mesh);
   ProgressDisplay display(g.verbosity());
   Progress progress(display.observer());
   const LengthUnit unit = parse_length_unit(o.units, "--units");

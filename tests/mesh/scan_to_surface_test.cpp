@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "common/error.h"
 #include "mesh/mesh_io.h"
 #include "mesh/point_cloud_io.h"
 #include "mesh/scan_sim.h"
@@ -62,12 +63,28 @@ TEST(ScanToSurface, sample_humerus_meets_the_accuracy_targets) {
 }
 
 TEST(ScanToSurface, pcl_clouds_reconstruct_to_closed_manifolds) {
-  for (const char* file : {"tests/data/pointclouds/pcl_bun0.pcd", "tests/data/pointclouds/pcl_milk.pcd"}) {
+  // The bunny has 397 points: the default 7 000-face target is refused (see below), 700 works.
+  for (auto [file, faces] : {std::pair{"tests/data/pointclouds/pcl_bun0.pcd", 700}, std::pair{"tests/data/pointclouds/pcl_milk.pcd", 7000}}) {
     Progress progress;
     const PointCloud scan = read_point_cloud(test::source_path(file), LengthUnit::m, progress);
-    const ScanToSurfaceResult r = scan_to_surface(scan, {}, progress);
+    ScanToSurfaceConfig config;
+    config.decimate.target_faces = faces;
+    const ScanToSurfaceResult r = scan_to_surface(scan, config, progress);
+    EXPECT_EQ(r.mesh.num_faces(), faces) << file;
     EXPECT_TRUE(r.metrics.topology.closed_manifold()) << file;
     EXPECT_EQ(r.metrics.self_intersections, 0) << file;
+  }
+}
+
+TEST(ScanToSurface, too_few_points_for_the_face_target_is_a_process_error) {
+  Progress progress;
+  const PointCloud scan = read_point_cloud(test::source_path("tests/data/pointclouds/pcl_bun0.pcd"), LengthUnit::m, progress);
+  try {
+    scan_to_surface(scan, {}, progress);
+    FAIL();
+  } catch (const ProcessError& e) {
+    EXPECT_NE(std::string(e.what()).find("too few for a 7000-face surface"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--target-faces"), std::string::npos) << e.what();
   }
 }
 

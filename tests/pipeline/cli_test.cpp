@@ -80,7 +80,7 @@ TEST(Cli, a_stage_that_cannot_succeed_exits_1_and_writes_nothing) {
     }
   write_text(dir / "cap.xyz", text);
   write_text(dir / "c.yaml", "reconstruct:\n  method: advancing_front\nrepair:\n  fill_holes: false\n");
-  const Result r = arthro("reconstruct " + (dir / "cap.xyz").string() + " --out " + (dir / "out.stl").string() + " --config " + (dir / "c.yaml").string());
+  const Result r = arthro("reconstruct " + (dir / "cap.xyz").string() + " --out " + (dir / "out.stl").string() + " --target-faces 2000 --config " + (dir / "c.yaml").string());
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("not closed"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
