@@ -11,7 +11,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(ARTHRO_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(ARTHRO_BUILD_BENCH "Build the Google Benchmark targets" OFF)
+option(ARTHRO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -22,6 +22,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(ARTHRO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every folder includes from the repository root: #include "mesh/decimate.h".
 set(ARTHRO_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
@@ -33,9 +37,6 @@ add_subdirectory(pipeline)
 if(ARTHRO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-endif()
-if(ARTHRO_BUILD_BENCH)
-  add_subdirectory(bench)
 endif()
 
 # Developer tools (sample generation); not installed.

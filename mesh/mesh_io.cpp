@@ -348,23 +348,11 @@ RawGeometry read_vtp(const std::string& bytes, const std::string& file) {
 
 }  // namespace
 
-TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow_no_faces) {
-  const std::string file = path.string();
-  const std::string ext = internal::lower_extension(path);
-  RawGeometry raw;
-  if (ext == "stl" || ext == "ply" || ext == "obj" || ext == "off" || ext == "vtp") {
-    const std::string bytes = internal::read_file_bytes(path);
-    if (ext == "stl") raw = read_stl(bytes, file);
-    else if (ext == "ply") raw = internal::read_ply(bytes, file);
-    else if (ext == "obj") raw = read_obj(bytes, file);
-    else if (ext == "off") raw = internal::read_off(bytes, file);
-    else raw = read_vtp(bytes, file);
-  } else if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds") {
-    internal::read_file_bytes(path);  // same checks for existence, emptiness, size
-    raw = internal::read_with_assimp(path);
-  } else {
-    throw InputError(file, "", "unknown mesh format '." + ext + "' (expected stl, ply, obj, off, vtp, dae, fbx, x, gltf, glb, 3ds)");
-  }
+namespace {
+
+bool parsed_here(const std::string& ext) { return ext == "stl" || ext == "ply" || ext == "obj" || ext == "off" || ext == "vtp"; }
+
+TriMesh to_mesh(const RawGeometry& raw, const std::string& file, LengthUnit unit, bool allow_no_faces) {
   if (raw.faces.empty() && !allow_no_faces) throw InputError(file, "", "mesh has no faces");
   if (raw.positions.empty()) throw InputError(file, "", "file has no vertices");
   const double scale = metres_per(unit);
@@ -376,6 +364,32 @@ TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow
   for (std::size_t f = 0; f < raw.faces.size(); ++f)
     for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = raw.faces[f][static_cast<std::size_t>(k)];
   return mesh;
+}
+
+}  // namespace
+
+TriMesh read_mesh_bytes(const std::string& bytes, const std::string& file, LengthUnit unit, bool allow_no_faces) {
+  const std::string ext = internal::lower_extension(file);
+  if (!parsed_here(ext)) throw InputError(file, "", "unknown mesh format '." + ext + "' for reading from memory (expected stl, ply, obj, off, vtp)");
+  if (bytes.empty()) throw InputError(file, "", "file is empty");
+  RawGeometry raw;
+  if (ext == "stl") raw = read_stl(bytes, file);
+  else if (ext == "ply") raw = internal::read_ply(bytes, file);
+  else if (ext == "obj") raw = read_obj(bytes, file);
+  else if (ext == "off") raw = internal::read_off(bytes, file);
+  else raw = read_vtp(bytes, file);
+  return to_mesh(raw, file, unit, allow_no_faces);
+}
+
+TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow_no_faces) {
+  const std::string file = path.string();
+  const std::string ext = internal::lower_extension(path);
+  if (parsed_here(ext)) return read_mesh_bytes(internal::read_file_bytes(path), file, unit, allow_no_faces);
+  if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds") {
+    internal::read_file_bytes(path);  // same checks for existence, emptiness, size
+    return to_mesh(internal::read_with_assimp(path), file, unit, allow_no_faces);
+  }
+  throw InputError(file, "", "unknown mesh format '." + ext + "' (expected stl, ply, obj, off, vtp, dae, fbx, x, gltf, glb, 3ds)");
 }
 
 namespace {

@@ -16,6 +16,10 @@ namespace arthro::mesh {
 /// `allow_no_faces` (then a PLY/OFF/OBJ point set comes back as vertices only).
 TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow_no_faces = false);
 
+/// The same from the bytes of a file, for the formats arthro parses itself (stl, ply, obj, off,
+/// vtp): `name` gives the format by its extension and is the file name in error messages.
+TriMesh read_mesh_bytes(const std::string& bytes, const std::string& name, LengthUnit unit, bool allow_no_faces = false);
+
 struct MeshWriteOptions {
   LengthUnit unit = LengthUnit::mm;  ///< unit of the written coordinates
   bool ascii_stl = false;            ///< STL only: ASCII instead of binary

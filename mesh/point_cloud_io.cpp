@@ -90,6 +90,7 @@ RawGeometry read_pcd(const std::string& bytes, const std::string& file, Progress
     if (tok.empty() || tok[0][0] == '#') continue;
     const std::string key(tok[0]);
     if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (tok.size() < 2) cursor.fail("header key " + key + " has no value");
     if (key == "FIELDS") {
       for (std::size_t i = 1; i < tok.size(); ++i) fields.emplace_back(tok[i]);
     } else if (key == "SIZE") {
@@ -101,15 +102,17 @@ RawGeometry read_pcd(const std::string& bytes, const std::string& file, Progress
         types.push_back(tok[i][0]);
       }
     } else if (key == "COUNT") {
-      for (std::size_t i = 1; i < tok.size(); ++i) counts.push_back(static_cast<int>(internal::parse_count(tok[i], cursor, "COUNT", 100000)));
+      for (std::size_t i = 1; i < tok.size(); ++i) {
+        counts.push_back(static_cast<int>(internal::parse_count(tok[i], cursor, "COUNT", 100000)));
+        if (counts.back() == 0) cursor.fail("COUNT must be at least 1 for every field");
+      }
     } else if (key == "WIDTH") {
-      width = internal::parse_count(tok.at(1), cursor, "WIDTH", limit);
+      width = internal::parse_count(tok[1], cursor, "WIDTH", limit);
     } else if (key == "HEIGHT") {
-      height = internal::parse_count(tok.at(1), cursor, "HEIGHT", limit);
+      height = internal::parse_count(tok[1], cursor, "HEIGHT", limit);
     } else if (key == "POINTS") {
-      points = internal::parse_count(tok.at(1), cursor, "POINTS", limit);
+      points = internal::parse_count(tok[1], cursor, "POINTS", limit);
     } else if (key == "DATA") {
-      if (tok.size() < 2) cursor.fail("DATA line needs ascii, binary or binary_compressed");
       data = std::string(tok[1]);
       break;
     } else {
@@ -324,9 +327,12 @@ void warn_if_unit_looks_wrong(const Eigen::MatrixX3d& points_m, LengthUnit read_
 }
 
 PointCloud read_point_cloud(const std::filesystem::path& path, LengthUnit unit, Progress& progress) {
-  const std::string file = path.string();
-  const std::string ext = internal::lower_extension(path);
-  const std::string bytes = internal::read_file_bytes(path);
+  return read_point_cloud_bytes(internal::read_file_bytes(path), path.string(), unit, progress);
+}
+
+PointCloud read_point_cloud_bytes(const std::string& bytes, const std::string& file, LengthUnit unit, Progress& progress) {
+  const std::string ext = internal::lower_extension(file);
+  if (bytes.empty()) throw InputError(file, "", "file is empty");
   RawGeometry raw;
   if (ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts") raw = read_xyz(bytes, file);
   else if (ext == "ply") raw = internal::read_ply(bytes, file);

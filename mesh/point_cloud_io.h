@@ -19,6 +19,10 @@ namespace arthro::mesh {
 /// is an error. Throws InputError naming file and line/byte on any malformed input.
 PointCloud read_point_cloud(const std::filesystem::path& path, LengthUnit unit, Progress& progress);
 
+/// The same, from the bytes of a file: `name` gives the format (by its extension) and is the
+/// file name used in error messages.
+PointCloud read_point_cloud_bytes(const std::string& bytes, const std::string& name, LengthUnit unit, Progress& progress);
+
 /// Writes .xyz (ASCII, 9 significant digits) or .ply (binary little endian, doubles), in
 /// `unit`, atomically. Normals are written when the cloud has them.
 void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud, LengthUnit unit);

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -306,20 +307,32 @@ std::string nearest_key(const std::string& word, const std::vector<std::string>&
   return best_distance <= std::max<std::size_t>(2, word.size() / 3) ? best : "";
 }
 
-void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config) {
+void load_config_text(const std::string& text, const std::string& name, const std::filesystem::path& base, mesh::ScanToSurfaceConfig& config) {
   YAML::Node root;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string(), "", "no such config file");
   try {
-    root = YAML::LoadFile(file.string());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw InputError(file.string(), "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
   }
   if (root.IsNull()) return;  // an empty file keeps every default
-  if (!root.IsMap()) throw InputError(file.string(), "line 1", "a config is a mapping of sections (cleanup, reconstruct, ...)");
-  YamlReader reader(root, file.string(), "", file.parent_path());
-  config.visit(reader);
-  reader.reject_unknown();
+  if (!root.IsMap()) throw InputError(name, "line 1", "a config is a mapping of sections (cleanup, reconstruct, ...)");
+  try {
+    YamlReader reader(root, name, "", base);
+    config.visit(reader);
+    reader.reject_unknown();
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
+  }
+}
+
+void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string(), "", "no such config file");
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) throw InputError(file.string(), "", "cannot read");
+  load_config_text(text, file.string(), file.parent_path(), config);
 }
 
 std::string config_defaults_yaml(const mesh::ScanToSurfaceConfig& config) {

@@ -18,6 +18,10 @@ namespace arthro::pipeline {
 /// are relative to the file's folder.
 void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config);
 
+/// The same from YAML text; `name` is the file name in messages and `base` the folder that
+/// relative paths in it are resolved against.
+void load_config_text(const std::string& text, const std::string& name, const std::filesystem::path& base, mesh::ScanToSurfaceConfig& config);
+
 /// The config as YAML with every key, its value, unit and meaning in a comment.
 std::string config_defaults_yaml(const mesh::ScanToSurfaceConfig& config);
 

@@ -89,9 +89,10 @@ std::string lower_extension(const std::filesystem::path& path) {
 }
 
 std::string trim(std::string_view text) {
-  std::size_t b = text.find_first_not_of(" \t\r\n");
+  constexpr const char* kSpace = " \t\r\n\v\f";  // the same set split_whitespace splits on
+  std::size_t b = text.find_first_not_of(kSpace);
   if (b == std::string_view::npos) return {};
-  std::size_t e = text.find_last_not_of(" \t\r\n");
+  std::size_t e = text.find_last_not_of(kSpace);
   return std::string(text.substr(b, e - b + 1));
 }
 

@@ -276,6 +276,7 @@ RawGeometry read_off(const std::string& bytes, const std::string& file) {
   for (std::int64_t i = 0; i < nf; ++i) {
     if (!next_content(line)) cursor.fail("file ends after " + std::to_string(i) + " of " + std::to_string(nf) + " faces");
     auto f = split_whitespace(line);
+    if (f.empty()) cursor.fail("empty face line");
     const std::int64_t n = parse_count(f[0], cursor, "face size", 1000000);
     if (static_cast<std::int64_t>(f.size()) < n + 1) cursor.fail("face line lists fewer indices than its size");
     polygon.clear();

@@ -199,3 +199,52 @@ TEST(PointCloudReader, warns_when_a_bone_looks_like_metres) {
 
 }  // namespace
 }  // namespace arthro::mesh
+
+namespace arthro::mesh {
+namespace {
+
+// Regression (fuzz_point_cloud): an OFF header line holding only a vertical tab passed the
+// blank-line check but split into no tokens, and the reader indexed the first one.
+TEST(OffReader, whitespace_only_header_line_is_an_error_not_a_crash) {
+  test::TempDir dir;
+  test::write_text(dir / "a.off", "\v\n \n");
+  EXPECT_THROW(read_point_cloud(dir / "a.off", LengthUnit::mm, *std::make_unique<Progress>()), InputError);
+}
+
+}  // namespace
+}  // namespace arthro::mesh
+
+namespace arthro::mesh {
+namespace {
+
+// Regression (fuzz_point_cloud): a PCD header key without its value ("HEIGHT" alone) threw
+// std::out_of_range instead of an InputError naming the line.
+TEST(PcdReader, header_key_without_value_names_the_line) {
+  test::TempDir dir;
+  test::write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
+  Progress progress;
+  try {
+    read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 5"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace arthro::mesh
+
+namespace arthro::mesh {
+namespace {
+
+// Regression (fuzz_point_cloud, AddressSanitizer heap-buffer-overflow): COUNT 0 for z left z out
+// of the binary record size while the decoder still read it, past the end of the data.
+TEST(PcdReader, zero_count_field_is_refused) {
+  test::TempDir dir;
+  test::write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 8 4 4\nTYPE F F F\nCOUNT 1 1 0\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n" + std::string(24, '\0'));
+  Progress progress;
+  EXPECT_THROW(read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress), InputError);
+}
+
+}  // namespace
+}  // namespace arthro::mesh

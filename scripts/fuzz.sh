@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, AddressSanitizer + UndefinedBehaviorSanitizer) and runs
+# each for SECONDS (default 60) on the corpus in fuzz/corpus/TARGET. New inputs go to a scratch
+# corpus; --merge folds the ones that add coverage back into fuzz/corpus. A crash, leak, hang or
+# allocation over the limit stops the run with the reproducer in fuzz/findings/.
+# Usage: scripts/fuzz.sh [SECONDS] [--merge] [TARGET...]   (targets: point_cloud mesh config)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+seconds=60
+merge=0
+targets=()
+for arg in "$@"; do
+  case $arg in
+    --merge) merge=1 ;;
+    [0-9]*) seconds=$arg ;;
+    *) targets+=("$arg") ;;
+  esac
+done
+((${#targets[@]})) || targets=(point_cloud mesh config)
+command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
+
+out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
+mkdir -p "$out" "$here/fuzz/findings"
+flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+       -I"$here" -I/usr/include/eigen3)
+common_sources=(common/error.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp
+                mesh/point_cloud_io.cpp mesh/mesh_io.cpp mesh/internal/parse.cpp mesh/internal/ply_off.cpp mesh/internal/assimp_reader.cpp)
+objects=()
+for src in "${common_sources[@]}" pipeline/config.cpp; do
+  obj=$out/$(echo "$src" | tr '/' '_').o
+  if [[ ! -f $obj || $here/$src -nt $obj ]]; then clang++ "${flags[@]}" -c "$here/$src" -o "$obj"; fi
+  objects+=("$obj")
+done
+for target in "${targets[@]}"; do
+  libs=(-lassimp -lz -lpthread)
+  extra=()
+  [[ $target == config ]] && { libs+=(-lyaml-cpp); extra=("$out/pipeline_config.cpp.o"); }
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$here/fuzz/fuzz_$target.cpp" "${objects[@]:0:${#common_sources[@]}}" "${extra[@]}" "${libs[@]}" -o "$out/fuzz_$target"
+  scratch=$out/corpus_$target
+  mkdir -p "$scratch"
+  echo "== fuzz_$target for ${seconds}s"
+  # 2 GB RSS and 512 MB per allocation: a header that makes a reader allocate more is a finding.
+  "$out/fuzz_$target" "$scratch" "$here/fuzz/corpus/$target" -max_total_time="$seconds" -max_len=131072 -timeout=10 \
+    -rss_limit_mb=2048 -malloc_limit_mb=512 -artifact_prefix="$here/fuzz/findings/${target}_" -print_final_stats=1 2>&1 |
+    grep -E "^(#[0-9]+ *(DONE|INITED)|stat::number_of_executed_units|stat::average_exec_per_sec|==[0-9]+==ERROR|SUMMARY|artifact_prefix|Test unit written)" || true
+  if ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then echo "fuzz_$target: findings in fuzz/findings" >&2; exit 1; fi
+  if ((merge)); then "$out/fuzz_$target" -merge=1 "$here/fuzz/corpus/$target" "$scratch" >/dev/null 2>&1; fi
+done
