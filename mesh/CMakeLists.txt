@@ -29,3 +29,10 @@ target_link_libraries(arthro_mesh
   PUBLIC arthro_common
   PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB)
 target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED)
+
+if(ARTHRO_SANITIZE)
+  # CGAL 5.5's Poisson_reconstruction_function::Cell_hint::get() binds a reference to a null
+  # cell the first time it is used (s_iterator_to(*nullptr)): undefined behaviour to UBSan,
+  # harmless in practice. Only that check is off, and only in the file that instantiates it.
+  set_source_files_properties(reconstruct.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=null)
+endif()
