@@ -176,7 +176,11 @@ struct ScanSimOptions {
 
 int run_scan_sim(const ScanSimOptions& o, const GlobalOptions& g) {
   check_output(o.out, o.mesh);
-  const TriMesh mesh = mesh::read_mesh(o.mesh, parse_length_unit(o.units, "--units"));
+  ProgressDisplay display(g.verbosity());
+  Progress progress(display.observer());
+  const LengthUnit unit = parse_length_unit(o.units, "--units");
+  const TriMesh mesh = mesh::read_mesh(o.mesh, unit);
+  mesh::warn_if_unit_looks_wrong(mesh.V, unit, o.mesh, progress);
   mesh::ScanSimConfig config;
   config.points = o.points;
   config.noise_m = o.noise_mm * 1e-3;
@@ -206,6 +210,7 @@ int run_metrics(const MetricsOptions& o, const GlobalOptions& g) {
   Progress progress(display.observer());
   const LengthUnit unit = parse_length_unit(o.units, "--units");
   const TriMesh mesh = mesh::read_mesh(o.mesh, unit);
+  mesh::warn_if_unit_looks_wrong(mesh.V, unit, o.mesh, progress);
   mesh::MeshMetrics metrics;
   {
     auto step = progress.step("metrics");
@@ -225,6 +230,7 @@ int run_metrics(const MetricsOptions& o, const GlobalOptions& g) {
       cloud = mesh::read_point_cloud(o.reference, ref_unit, progress);
     } else {
       ref = mesh::read_mesh(o.reference, ref_unit, /*allow_no_faces=*/true);
+      mesh::warn_if_unit_looks_wrong(ref.V, ref_unit, o.reference, progress);
       if (ref.empty()) { points_only = true; cloud.P = ref.V; }
     }
     if (points_only) {

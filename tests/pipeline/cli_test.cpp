@@ -124,6 +124,14 @@ TEST(Cli, reconstruct_twice_gives_identical_bytes) {
   EXPECT_EQ(a, test::read_bytes(dir / "b.stl"));
 }
 
+TEST(Cli, a_bone_mesh_in_metres_read_as_millimetres_draws_a_warning) {
+  const Result r = arthro("metrics " + test::source_path("samples/elbow/bones/arm_r_ulna.vtp").string());
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("warning"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--units m"), std::string::npos) << r.out;
+  EXPECT_EQ(arthro("metrics " + test::source_path("samples/elbow/bones/arm_r_ulna.vtp").string() + " --units m").out.find("warning"), std::string::npos);
+}
+
 TEST(Cli, config_defaults_prints_every_section) {
   const Result r = arthro("config defaults");
   EXPECT_EQ(r.code, 0);
