@@ -16,8 +16,6 @@ std::string to_string(LengthUnit unit);
 /// Metres per one `unit`.
 double metres_per(LengthUnit unit);
 
-inline constexpr double kMmToM = 1e-3;
-inline constexpr double kMToMm = 1e3;
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kDegToRad = kPi / 180.0;
 

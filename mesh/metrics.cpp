@@ -13,7 +13,6 @@
 #include "common/random.h"
 #include "mesh/internal/area_sampler.h"
 #include "mesh/internal/cgal_mesh.h"
-#include "mesh/internal/knn.h"
 
 namespace arthro::mesh {
 
@@ -86,17 +85,6 @@ std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, cons
       d[i] = std::sqrt(tree.squared_distance(Point(points(r, 0), points(r, 1), points(r, 2))));
     }
   });
-  return d;
-}
-
-std::vector<double> point_to_points_distances(const Eigen::MatrixX3d& queries, const Eigen::MatrixX3d& cloud) {
-  const internal::KnnIndex index(cloud);
-  std::vector<double> d(static_cast<std::size_t>(queries.rows()));
-  std::vector<std::pair<std::size_t, double>> found;
-  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
-    index.nearest(queries.row(i).transpose(), 1, found);
-    d[static_cast<std::size_t>(i)] = std::sqrt(found.front().second);
-  }
   return d;
 }
 

@@ -36,9 +36,6 @@ DistanceStats distance_stats(std::vector<double> distances);
 /// Unsigned distance from each point to the surface of `mesh` [m].
 std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, const TriMesh& mesh);
 
-/// Distance from each query point to the nearest point of `cloud` [m].
-std::vector<double> point_to_points_distances(const Eigen::MatrixX3d& queries, const Eigen::MatrixX3d& cloud);
-
 /// `n` points spread uniformly by area over the surface, from a seeded generator.
 Eigen::MatrixX3d sample_surface(const TriMesh& mesh, int n, std::uint64_t seed);
 

@@ -28,7 +28,4 @@ TriMesh to_tri_mesh(const SurfaceMesh& mesh);
 /// same input give different meshes.
 void seed_cgal_random(unsigned seed = 0);
 
-inline Point to_point(const Eigen::Vector3d& p) { return Point(p.x(), p.y(), p.z()); }
-inline Eigen::Vector3d to_eigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
-
 }  // namespace arthro::mesh::internal
