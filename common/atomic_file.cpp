@@ -14,8 +14,13 @@ namespace arthro {
 namespace {
 std::filesystem::path temporary_beside(const std::filesystem::path& path) {
   static std::atomic<unsigned> counter{0};
-  std::string name = "." + path.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-                     std::to_string(counter++);
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on the chained +.
+  std::string name = ".";
+  name += path.filename().string();
+  name += ".tmp.";
+  name += std::to_string(::getpid());
+  name += '.';
+  name += std::to_string(counter++);
   return path.parent_path() / name;
 }
 

@@ -9,6 +9,8 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 
+#include <algorithm>
+
 #include "mesh/internal/cgal_mesh.h"
 
 namespace arthro::mesh {
@@ -57,22 +59,21 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
     result.fixes["degenerate_faces_removed"] = static_cast<std::int64_t>(before) - static_cast<std::int64_t>(mesh.number_of_faces());
   }
   {
-    auto fcc = mesh.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:cc", 0).first;
-    const std::size_t components = PMP::connected_components(mesh, fcc);
-    mesh.remove_property_map(fcc);
     std::size_t removed = 0;
     if (config.keep_largest_component) {
       removed = PMP::keep_largest_connected_components(mesh, 1);
-    } else if (components > 1) {
-      std::size_t largest = 0;
-      auto fcc2 = mesh.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:cc2", 0).first;
-      PMP::connected_components(mesh, fcc2);
+    } else {
+      // One labelling gives both the component sizes and the largest one.
+      auto fcc = mesh.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:cc", 0).first;
+      const std::size_t components = PMP::connected_components(mesh, fcc);
       std::vector<std::size_t> size(components, 0);
-      for (auto f : mesh.faces()) ++size[fcc2[f]];
-      for (auto s : size) largest = std::max(largest, s);
-      mesh.remove_property_map(fcc2);
-      const auto threshold = static_cast<std::size_t>(std::ceil(config.min_component_fraction * static_cast<double>(largest)));
-      removed = PMP::keep_large_connected_components(mesh, std::max<std::size_t>(threshold, 1));
+      for (auto f : mesh.faces()) ++size[fcc[f]];
+      mesh.remove_property_map(fcc);
+      if (components > 1) {
+        const std::size_t largest = *std::max_element(size.begin(), size.end());
+        const auto threshold = static_cast<std::size_t>(std::ceil(config.min_component_fraction * static_cast<double>(largest)));
+        removed = PMP::keep_large_connected_components(mesh, std::max<std::size_t>(threshold, 1));
+      }
     }
     mesh.collect_garbage();
     result.fixes["components_removed"] = static_cast<std::int64_t>(removed);

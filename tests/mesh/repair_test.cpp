@@ -51,6 +51,23 @@ TEST(Repair, keeps_the_largest_component_and_counts_the_rest) {
   EXPECT_EQ(r.mesh.num_faces(), big.num_faces());
 }
 
+TEST(Repair, keeps_every_component_above_the_size_fraction) {
+  const TriMesh big = test::sphere(0.01, 3), mid = test::sphere(0.005, 2), tiny = test::sphere(0.001, 0);
+  TriMesh all;
+  all.V.resize(big.V.rows() + mid.V.rows() + tiny.V.rows(), 3);
+  all.V << big.V, (mid.V.rowwise() + Eigen::RowVector3d(0.05, 0, 0)), (tiny.V.rowwise() + Eigen::RowVector3d(-0.05, 0, 0));
+  all.F.resize(big.F.rows() + mid.F.rows() + tiny.F.rows(), 3);
+  all.F << big.F, (mid.F.array() + static_cast<int>(big.V.rows())).matrix(),
+      (tiny.F.array() + static_cast<int>(big.V.rows() + mid.V.rows())).matrix();
+  RepairConfig c;
+  c.keep_largest_component = false;
+  c.min_component_fraction = 0.1;  // mid has 320 of big's 1280 faces; tiny has 20
+  Progress progress;
+  const RepairResult r = repair_mesh(all, c, progress);
+  EXPECT_EQ(r.fixes.at("components_removed"), 1);
+  EXPECT_EQ(r.mesh.num_faces(), big.num_faces() + mid.num_faces());
+}
+
 TEST(Repair, reverses_an_inward_mesh) {
   TriMesh m = test::sphere(0.01, 2);
   m.F.col(1).swap(m.F.col(2));
