@@ -4,6 +4,7 @@ add_library(arthro_common
   atomic_file.cpp
   error.cpp
   parallel.cpp
+  plot.cpp
   progress.cpp
   units.cpp
 )

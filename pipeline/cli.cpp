@@ -7,7 +7,6 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/version.h"
 #include "mesh/internal/parse.h"
@@ -18,6 +17,9 @@
 #include "mesh/scan_to_surface.h"
 #include "pipeline/config.h"
 #include "pipeline/display.h"
+#include "pipeline/report.h"
+#include "pipeline/validate_command.h"
+#include "sim/validation.h"
 
 namespace arthro::pipeline {
 
@@ -32,11 +34,6 @@ struct GlobalOptions {
   bool verbose = false;
   Verbosity verbosity() const { return quiet ? Verbosity::quiet : (verbose ? Verbosity::verbose : Verbosity::normal); }
 };
-
-double round_to(double v, double digits) {
-  const double scale = std::pow(10.0, digits);
-  return std::round(v * scale) / scale;
-}
 
 json distance_json(const mesh::DistanceStats& d) {
   return {{"mean", round_to(d.mean_m * kMm, 6)}, {"p99", round_to(d.p99_m * kMm, 6)}, {"max", round_to(d.max_m * kMm, 6)}, {"samples", d.samples}};
@@ -61,27 +58,6 @@ json metrics_json(const mesh::MeshMetrics& m) {
                        {"max", {m.bbox_max_m.x() * kMm, m.bbox_max_m.y() * kMm, m.bbox_max_m.z() * kMm}}}}};
 }
 
-void add_steps(json& report, const Progress& progress) {
-  json timings = json::object(), memory = json::object();
-  for (const auto& s : progress.steps()) {
-    timings[s.name] = round_to(timings.value(s.name, 0.0) + s.seconds, 4);
-    memory[s.name] = std::max(memory.value(s.name, 0.0), round_to(s.peak_memory_mb, 1));
-  }
-  report["timings_s"] = timings;
-  report["peak_memory_mb"] = memory;
-  // Each step resets the kernel's peak-RSS mark, so the run's peak is the largest step's.
-  double peak = 0;
-  for (const auto& [name, mb] : memory.items()) peak = std::max(peak, mb.get<double>());
-  report["peak_memory_total_mb"] = peak;
-  report["warnings"] = progress.warnings();
-}
-
-void write_json(const std::string& target, const json& report) {
-  const std::string text = report.dump(2) + "\n";
-  if (target == "-") std::fwrite(text.data(), 1, text.size(), stdout);
-  else write_file_atomic(target, text);
-}
-
 void print_summary(const mesh::MeshMetrics& m, const std::string& label) {
   std::fprintf(stderr, "%s: %lld faces, %lld vertices, closed 2-manifold: %s, self-intersections: %lld, volume %.1f mm^3\n", label.c_str(),
                static_cast<long long>(m.faces), static_cast<long long>(m.vertices), m.topology.closed_manifold() ? "yes" : "no",
@@ -91,15 +67,6 @@ void print_summary(const mesh::MeshMetrics& m, const std::string& label) {
 bool is_point_format(const std::string& path) {
   const std::string ext = mesh::internal::lower_extension(path);
   return ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts" || ext == "pcd" || ext == "igs" || ext == "iges";
-}
-
-// Makes sure the output's folder exists and the output is not the input.
-void check_output(const std::string& out, const std::string& in) {
-  std::error_code ec;
-  const auto parent = std::filesystem::path(out).parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) throw InputError(out, "", "output folder does not exist");
-  if (std::filesystem::exists(in, ec) && std::filesystem::exists(out, ec) && std::filesystem::equivalent(in, out, ec))
-    throw InputError(out, "", "output would overwrite the input");
 }
 
 std::vector<std::string> unit_names() { return {"mm", "m", "in"}; }
@@ -307,6 +274,16 @@ int main_cli(int argc, char** argv) {
   metrics->add_option("--reference-units", met.reference_units, "unit of the reference (default: --units)")->check(CLI::IsMember(unit_names()));
   metrics->add_option("--json", met.json_path, "write the report as JSON to FILE (- for stdout)");
 
+  ValidateOptions val;
+  auto* validate = app.add_subcommand("validate", "check the physics engine against analytic solutions (mass-spring, restitution, incline, wrapping)");
+  std::vector<std::string> scene_choices = sim::scene_names();
+  scene_choices.push_back("all");
+  validate->add_option("--scene", val.scene, "scene to run")->check(CLI::IsMember(scene_choices))->capture_default_str();
+  validate->add_option("--set", val.sets, "override a scene key: key=value, or key=v1,v2 for a list key (repeatable; see --keys)");
+  validate->add_flag("--keys", val.list_keys, "print the selected scenes' keys with defaults and meaning, and exit");
+  validate->add_option("--json", val.json_path, "write the report as JSON to FILE (- for stdout); SVG plots go beside FILE");
+  validate->add_option("--plots", val.plots_dir, "write the SVG plots into this folder (default: beside the JSON file)");
+
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);
   auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key with its default, unit and meaning");
@@ -325,6 +302,7 @@ int main_cli(int argc, char** argv) {
     if (*reconstruct) return run_reconstruct(rec, g);
     if (*scan_sim) return run_scan_sim(sim, g);
     if (*metrics) return run_metrics(met, g);
+    if (*validate) return run_validate(val, g.verbosity());
     if (*defaults) {
       std::fputs(config_defaults_yaml(mesh::ScanToSurfaceConfig{}).c_str(), stdout);
       return 0;

@@ -41,3 +41,8 @@ arthro_test(pipeline_tests
   pipeline/cli_test.cpp
   pipeline/config_test.cpp)
 add_dependencies(pipeline_tests arthro)
+
+arthro_test(sim_tests
+  sim/mass_properties_test.cpp
+  sim/validation_test.cpp
+  sim/world_test.cpp)

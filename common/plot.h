@@ -1,0 +1,26 @@
+#pragma once
+// Line plots written as SVG: the figures reports put beside their JSON (validation scenes,
+// kinematics, sensitivity). Plain data in, a self-contained SVG document out.
+#include <string>
+#include <vector>
+
+namespace arthro {
+
+struct Series {
+  std::string name;
+  std::vector<double> x, y;
+};
+
+struct Plot {
+  std::string name;  ///< file-name part, e.g. "position"
+  std::string title, x_label, y_label;
+  bool log_x = false, log_y = false;
+  std::vector<Series> series;
+};
+
+/// The plot as an SVG document (800 x 500 px): axes with ticks, one coloured polyline per
+/// series (with markers when it has few points), a legend. Non-finite points, and
+/// non-positive ones on a log axis, are left out. Deterministic text for the same plot.
+std::string plot_svg(const Plot& plot);
+
+}  // namespace arthro

@@ -1,0 +1,465 @@
+// sim::World on Bullet 3 (double precision). The only translation unit that sees Bullet.
+//
+// Units: Bullet works in `length_scale` units per metre (SI when 1). Converting: lengths and
+// velocities times s, forces times s (mass is unscaled), torques and inertias times s^2;
+// stiffness (N/m) and damping (N s/m) are unchanged.
+//
+// Frames: Bullet needs each moving body's frame at its centre of mass along its principal axes
+// (P). The model's body frame B (the mesh frame) sits in a compound shape at X_PB; states are
+// reported for B.
+#include <btBulletDynamicsCommon.h>
+#include <Eigen/Eigenvalues>
+#include <BulletCollision/CollisionShapes/btTriangleIndexVertexArray.h>
+#include <HACD/hacdHACD.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "common/error.h"
+#include "sim/world.h"
+
+namespace arthro::sim {
+
+namespace {
+
+constexpr int kDynamicGroup = 1;
+constexpr int kStaticGroup = 2;
+constexpr int kNodeGroup = 64;
+// Contact breaking distance as a fraction of each shape's size (Bullet's default is 0.02).
+constexpr double kContactBreakingFactor = 1e-6;
+
+btVector3 bt(const Eigen::Vector3d& v, double scale = 1.0) { return {v.x() * scale, v.y() * scale, v.z() * scale}; }
+Eigen::Vector3d eig(const btVector3& v, double scale = 1.0) { return {v.x() / scale, v.y() / scale, v.z() / scale}; }
+
+btTransform bt(const Eigen::Isometry3d& X, double scale) {
+  const Eigen::Matrix3d& R = X.linear();
+  btMatrix3x3 basis(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+  return btTransform(basis, bt(Eigen::Vector3d(X.translation()), scale));
+}
+
+Eigen::Isometry3d eig(const btTransform& T, double scale) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const btMatrix3x3& b = T.getBasis();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = b[r][c];
+  X.translation() = eig(T.getOrigin(), scale);
+  return X;
+}
+
+std::string at_time(double t) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " at t = %.4f s", t);
+  return buf;
+}
+
+}  // namespace
+
+namespace internal {
+
+class BulletWorld {
+ public:
+  explicit BulletWorld(const Model& model);
+  ~BulletWorld();
+  const Model& model() const { return model_; }
+  const State& state() const { return state_; }
+  void step();
+
+ private:
+  struct Chain {
+    std::unique_ptr<btSphereShape> shape;
+    std::vector<std::unique_ptr<btRigidBody>> nodes;
+  };
+  // Where a segment end is and how fast it moves, in Bullet units.
+  struct End {
+    btVector3 p, v;
+    btRigidBody* body = nullptr;  // null for a world point
+  };
+
+  btCollisionShape* make_shape(const Body& b);
+  btCollisionShape* own(btCollisionShape* s) {
+    shapes_.emplace_back(s);
+    return s;
+  }
+  void add_body(const Body& b);
+  void add_tissue(const Tissue& t);
+  End attachment_end(const Attachment& a) const;
+  End node_end(const btRigidBody* n) const;
+  // Tissue forces at the current state: fills `ts` and, when apply is set, applies them.
+  void tissue_forces(std::size_t i, double t, bool apply, TissueState& ts);
+  void apply_loads(double t);
+  void read_state();
+  void guard() const;
+
+  Model model_;
+  double s_ = 1.0;
+  std::unique_ptr<btDefaultCollisionConfiguration> config_;
+  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<btDbvtBroadphase> broadphase_;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver_;
+  std::unique_ptr<btDiscreteDynamicsWorld> world_;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes_;
+  std::vector<std::unique_ptr<btTriangleIndexVertexArray>> mesh_arrays_;
+  std::vector<std::vector<btScalar>> mesh_vertices_;
+  std::vector<std::vector<int>> mesh_indices_;
+  std::vector<std::unique_ptr<btRigidBody>> bodies_;
+  std::vector<Eigen::Isometry3d> X_PB_;   // body frame in Bullet's principal frame (metres)
+  std::vector<Chain> chains_;
+  State state_;
+};
+
+BulletWorld::BulletWorld(const Model& model) : model_(model), s_(model.solver.length_scale) {
+  check_model(model_);
+  config_ = std::make_unique<btDefaultCollisionConfiguration>();
+  dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
+  broadphase_ = std::make_unique<btDbvtBroadphase>();
+  solver_ = std::make_unique<btSequentialImpulseConstraintSolver>();
+  world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(), config_.get());
+  world_->setGravity(bt(model_.gravity_W, s_));
+  btContactSolverInfo& info = world_->getSolverInfo();
+  const SolverSettings& ss = model_.solver;
+  info.m_timeStep = ss.time_step_s;
+  info.m_numIterations = ss.iterations;
+  info.m_erp = ss.erp;
+  info.m_erp2 = ss.erp;
+  info.m_splitImpulse = ss.split_impulse ? 1 : 0;
+  info.m_splitImpulsePenetrationThreshold = -std::abs(ss.split_impulse_penetration_threshold_m) * s_;
+  info.m_restitutionVelocityThreshold = ss.restitution_velocity_threshold_m_per_s * s_;
+  info.m_linearSlop = 0;
+  // Bullet drops restitution from a contact point older than this many steps. At a 1 ms step a
+  // ball's contact point is created a few steps before it touches (the manifold keeps points
+  // within the breaking threshold), so the default (2) loses most of every bounce; resting
+  // contacts stay quiet through restitution_velocity_threshold_m_per_s instead.
+  info.m_restingContactRestitutionThreshold = std::numeric_limits<int>::max();
+  // No speculative contacts: Bullet keeps contact points up to a small positive distance and
+  // then subtracts distance / time step from the bounce velocity (a ball 0.1 mm above the
+  // ground at 4.4 m/s loses 2.4 % of its rebound). Points exist only once shapes touch.
+  gContactBreakingThreshold = kContactBreakingFactor;
+
+  for (const Body& b : model_.bodies) add_body(b);
+  for (const Tissue& t : model_.tissues) add_tissue(t);
+  read_state();
+}
+
+BulletWorld::~BulletWorld() {
+  for (auto& c : chains_)
+    for (auto& n : c.nodes) world_->removeRigidBody(n.get());
+  for (auto& b : bodies_) world_->removeRigidBody(b.get());
+}
+
+btCollisionShape* BulletWorld::make_shape(const Body& b) {
+  const Shape& s = b.shape;
+  const double m = s.margin_m * s_;
+  switch (s.kind) {
+    case ShapeKind::sphere: return own(new btSphereShape(s.radius_m * s_));
+    case ShapeKind::box: {
+      auto* box = new btBoxShape(bt(s.half_extents_m, s_));
+      box->setMargin(std::min(m, 0.5 * s.half_extents_m.minCoeff() * s_));
+      return own(box);
+    }
+    case ShapeKind::cylinder: {
+      auto* cyl = new btCylinderShapeZ(btVector3(s.radius_m, s.radius_m, s.half_extents_m.z()) * s_);
+      cyl->setMargin(std::min(m, 0.5 * std::min(s.radius_m, s.half_extents_m.z()) * s_));
+      return own(cyl);
+    }
+    case ShapeKind::plane: return own(new btStaticPlaneShape(bt(s.normal.normalized()), s.offset_m * s_));
+    case ShapeKind::mesh: {
+      auto& vertices = mesh_vertices_.emplace_back();
+      auto& indices = mesh_indices_.emplace_back();
+      vertices.reserve(static_cast<std::size_t>(s.mesh.V.size()));
+      for (Eigen::Index v = 0; v < s.mesh.num_vertices(); ++v)
+        for (int k = 0; k < 3; ++k) vertices.push_back(s.mesh.V(v, k) * s_);
+      for (Eigen::Index f = 0; f < s.mesh.num_faces(); ++f)
+        for (int k = 0; k < 3; ++k) indices.push_back(s.mesh.F(f, k));
+      auto& array = mesh_arrays_.emplace_back(std::make_unique<btTriangleIndexVertexArray>(
+          static_cast<int>(s.mesh.num_faces()), indices.data(), 3 * static_cast<int>(sizeof(int)), static_cast<int>(s.mesh.num_vertices()),
+          vertices.data(), 3 * static_cast<int>(sizeof(btScalar))));
+      auto* tri = new btBvhTriangleMeshShape(array.get(), true);
+      tri->setMargin(m);
+      return own(tri);
+    }
+    case ShapeKind::sphere_shell: {
+      auto* compound = new btCompoundShape(true, static_cast<int>(s.centres_B.rows()));
+      own(compound);
+      auto* sphere = own(new btSphereShape(s.radius_m * s_));
+      for (Eigen::Index i = 0; i < s.centres_B.rows(); ++i) {
+        btTransform T = btTransform::getIdentity();
+        T.setOrigin(bt(Eigen::Vector3d(s.centres_B.row(i).transpose()), s_));
+        compound->addChildShape(T, sphere);
+      }
+      return compound;
+    }
+    case ShapeKind::convex_decomposition: {
+      std::vector<HACD::Vec3<HACD::Real>> points;
+      std::vector<HACD::Vec3<long>> triangles;
+      for (Eigen::Index v = 0; v < s.mesh.num_vertices(); ++v) points.emplace_back(s.mesh.V(v, 0), s.mesh.V(v, 1), s.mesh.V(v, 2));
+      for (Eigen::Index f = 0; f < s.mesh.num_faces(); ++f) triangles.emplace_back(s.mesh.F(f, 0), s.mesh.F(f, 1), s.mesh.F(f, 2));
+      const double extent = (s.mesh.V.colwise().maxCoeff() - s.mesh.V.colwise().minCoeff()).maxCoeff();
+      HACD::HACD hacd;
+      hacd.SetPoints(points.data());
+      hacd.SetNPoints(points.size());
+      hacd.SetTriangles(triangles.data());
+      hacd.SetNTriangles(triangles.size());
+      hacd.SetCompacityWeight(0.1);
+      hacd.SetVolumeWeight(0.0);
+      hacd.SetNClusters(static_cast<std::size_t>(s.clusters));
+      hacd.SetNVerticesPerCH(100);
+      hacd.SetScaleFactor(1000.0);  // HACD normalises the mesh's extent to this
+      hacd.SetConcavity(s.concavity_m / extent * 1000.0);
+      hacd.SetAddExtraDistPoints(false);
+      hacd.SetAddNeighboursDistPoints(false);
+      hacd.SetAddFacesPoints(false);
+      if (!hacd.Compute()) throw ProcessError("body '" + b.name + "': the convex decomposition (HACD) failed");
+      auto* compound = new btCompoundShape(true, static_cast<int>(hacd.GetNClusters()));
+      own(compound);
+      for (std::size_t c = 0; c < hacd.GetNClusters(); ++c) {
+        std::vector<HACD::Vec3<HACD::Real>> hp(hacd.GetNPointsCH(c));
+        std::vector<HACD::Vec3<long>> ht(hacd.GetNTrianglesCH(c));
+        hacd.GetCH(c, hp.data(), ht.data());
+        auto* hull = new btConvexHullShape();
+        for (const auto& p : hp) hull->addPoint(btVector3(p.X(), p.Y(), p.Z()) * s_, false);
+        hull->recalcLocalAabb();
+        hull->setMargin(m);
+        own(hull);
+        compound->addChildShape(btTransform::getIdentity(), hull);
+      }
+      return compound;
+    }
+  }
+  throw InputError("body '" + b.name + "': unknown shape kind");
+}
+
+void BulletWorld::add_body(const Body& b) {
+  btCollisionShape* shape = make_shape(b);
+  std::unique_ptr<btRigidBody> rb;
+  if (b.fixed) {
+    btRigidBody::btRigidBodyConstructionInfo ci(0.0, nullptr, shape);
+    ci.m_startWorldTransform = bt(b.X_WB, s_);
+    rb = std::make_unique<btRigidBody>(ci);
+    X_PB_.push_back(Eigen::Isometry3d::Identity());
+  } else {
+    // Principal frame P: origin at the COM, axes the inertia's eigenvectors (right-handed).
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(b.I_com_B);
+    Eigen::Matrix3d R = es.eigenvectors();
+    if (R.determinant() < 0) R.col(2) = -R.col(2);
+    Eigen::Isometry3d X_BP = Eigen::Isometry3d::Identity();
+    X_BP.linear() = R;
+    X_BP.translation() = b.p_B_com;
+    const Eigen::Isometry3d X_PB = X_BP.inverse();
+    auto* compound = new btCompoundShape(false, 1);
+    own(compound);
+    compound->addChildShape(bt(X_PB, s_), shape);
+    const Eigen::Vector3d inertia = es.eigenvalues() * s_ * s_;
+    btRigidBody::btRigidBodyConstructionInfo ci(b.mass_kg, nullptr, compound, bt(inertia));
+    ci.m_startWorldTransform = bt(b.X_WB * X_BP, s_);
+    rb = std::make_unique<btRigidBody>(ci);
+    rb->setLinearVelocity(bt(b.v_W_com, s_));
+    rb->setAngularVelocity(bt(b.w_W));
+    rb->setDamping(b.linear_damping, b.angular_damping);
+    X_PB_.push_back(X_PB);
+  }
+  rb->setRestitution(b.material.restitution);
+  rb->setFriction(b.material.friction);
+  if (b.material.contact_stiffness_N_per_m > 0.0) rb->setContactStiffnessAndDamping(b.material.contact_stiffness_N_per_m, b.material.contact_damping_Ns_per_m);
+  rb->setActivationState(DISABLE_DEACTIVATION);
+  if (b.fixed) world_->addRigidBody(rb.get(), kStaticGroup, kDynamicGroup | kNodeGroup);
+  else world_->addRigidBody(rb.get(), kDynamicGroup, kDynamicGroup | kStaticGroup | kNodeGroup);
+  bodies_.push_back(std::move(rb));
+}
+
+void BulletWorld::add_tissue(const Tissue& t) {
+  Chain chain;
+  if (t.nodes > 0) {
+    // Initial path: origin, via points, insertion; nodes evenly spaced along it.
+    std::vector<Eigen::Vector3d> path;
+    auto world_point = [&](const Attachment& a) {
+      return a.body < 0 ? a.p_B : Eigen::Vector3d(model_.bodies[a.body].X_WB * a.p_B);
+    };
+    path.push_back(world_point(t.origin));
+    for (const auto& v : t.via_W) path.push_back(v);
+    path.push_back(world_point(t.insertion));
+    std::vector<double> along(path.size(), 0.0);
+    for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
+    chain.shape = std::make_unique<btSphereShape>(t.node_radius_m * s_);
+    const double inertia = 0.4 * t.node_mass_kg * t.node_radius_m * t.node_radius_m * s_ * s_;
+    std::size_t seg = 1;
+    for (int n = 0; n < t.nodes; ++n) {
+      const double d = along.back() * (n + 1) / (t.nodes + 1);
+      while (seg + 1 < path.size() && along[seg] < d) ++seg;
+      const double len = along[seg] - along[seg - 1];
+      const double u = len > 0 ? (d - along[seg - 1]) / len : 0.0;
+      const Eigen::Vector3d p = path[seg - 1] + u * (path[seg] - path[seg - 1]);
+      btRigidBody::btRigidBodyConstructionInfo ci(t.node_mass_kg, nullptr, chain.shape.get(), btVector3(inertia, inertia, inertia));
+      ci.m_startWorldTransform = btTransform(btQuaternion::getIdentity(), bt(p, s_));
+      auto node = std::make_unique<btRigidBody>(ci);
+      node->setAngularFactor(0.0);  // nodes slide, they do not roll
+      node->setFriction(t.node_friction);
+      node->setRestitution(0.0);
+      node->setDamping(t.node_damping, 0.0);
+      node->setActivationState(DISABLE_DEACTIVATION);
+      world_->addRigidBody(node.get(), kNodeGroup, kDynamicGroup | kStaticGroup);
+      chain.nodes.push_back(std::move(node));
+    }
+  }
+  chains_.push_back(std::move(chain));
+}
+
+BulletWorld::End BulletWorld::attachment_end(const Attachment& a) const {
+  if (a.body < 0) return {bt(a.p_B, s_), btVector3(0, 0, 0), nullptr};
+  btRigidBody* rb = bodies_[a.body].get();
+  const btVector3 p = rb->getWorldTransform() * bt(Eigen::Vector3d(X_PB_[a.body] * a.p_B), s_);
+  return {p, rb->getVelocityInLocalPoint(p - rb->getCenterOfMassPosition()), model_.bodies[a.body].fixed ? nullptr : rb};
+}
+
+BulletWorld::End BulletWorld::node_end(const btRigidBody* n) const {
+  return {n->getCenterOfMassPosition(), n->getLinearVelocity(), const_cast<btRigidBody*>(n)};
+}
+
+void BulletWorld::tissue_forces(std::size_t i, double t, bool apply, TissueState& ts) {
+  const Tissue& tissue = model_.tissues[i];
+  const Chain& chain = chains_[i];
+  const int segments = tissue.nodes + 1;
+  const double k = tissue.stiffness_N_per_m * segments;
+  const double c = tissue.damping_Ns_per_m * segments;
+  const double rest = tissue.slack_length_m / segments;
+  const double active = tissue.kind == TissueKind::muscle ? tissue.activation.at(t, 0.0) : 0.0;
+  const double active_force = active * tissue.max_isometric_force_N;
+
+  ts.activation = active;
+  ts.length_m = 0;
+  ts.tension_N = 0;
+  ts.p_W_nodes.clear();
+  for (const auto& n : chain.nodes) ts.p_W_nodes.push_back(eig(n->getCenterOfMassPosition(), s_));
+
+  End a = attachment_end(tissue.origin);
+  for (int sgm = 0; sgm < segments; ++sgm) {
+    const End b = sgm + 1 < segments ? node_end(chain.nodes[sgm].get()) : attachment_end(tissue.insertion);
+    const btVector3 d = b.p - a.p;
+    const double len = d.length() / s_;
+    ts.length_m += len;
+    double tension = active_force;
+    btVector3 u(0, 0, 0);
+    if (len > 0) {
+      u = d / (len * s_);
+      const double rate = (b.v - a.v).dot(u) / s_;
+      tension += std::max(0.0, k * (len - rest) + c * rate);
+    }
+    ts.tension_N += tension / segments;
+    const btVector3 f = u * (tension * s_);  // pulls a towards b and b towards a
+    if (sgm == 0) ts.f_W_origin = eig(f, s_);
+    if (sgm + 1 == segments) ts.f_W_insertion = -eig(f, s_);
+    if (apply) {
+      if (a.body) a.body->applyForce(f, a.p - a.body->getCenterOfMassPosition());
+      if (b.body) b.body->applyForce(-f, b.p - b.body->getCenterOfMassPosition());
+    }
+    a = b;
+  }
+}
+
+void BulletWorld::apply_loads(double t) {
+  for (const Load& l : model_.loads) {
+    btRigidBody* rb = bodies_[l.body].get();
+    const double scale = l.profile.at(t, 1.0);
+    const Eigen::Matrix3d R_WB = eig(rb->getWorldTransform(), s_).linear() * X_PB_[l.body].linear();
+    const Eigen::Vector3d f = scale * (l.frame == LoadFrame::body ? Eigen::Vector3d(R_WB * l.force_N) : l.force_N);
+    const Eigen::Vector3d tau = scale * (l.frame == LoadFrame::body ? Eigen::Vector3d(R_WB * l.torque_Nm) : l.torque_Nm);
+    const btVector3 p = rb->getWorldTransform() * bt(Eigen::Vector3d(X_PB_[l.body] * l.p_B), s_);
+    rb->applyForce(bt(f, s_), p - rb->getCenterOfMassPosition());
+    rb->applyTorque(bt(tau, s_ * s_));
+  }
+}
+
+void BulletWorld::step() {
+  const double t = state_.time_s;
+  TissueState scratch;
+  for (std::size_t i = 0; i < chains_.size(); ++i) tissue_forces(i, t, true, scratch);
+  apply_loads(t);
+  world_->stepSimulation(model_.solver.time_step_s, 0, model_.solver.time_step_s);
+  state_.time_s = t + model_.solver.time_step_s;
+  read_state();
+  guard();
+}
+
+void BulletWorld::read_state() {
+  state_.bodies.resize(bodies_.size());
+  double energy = 0;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    const btRigidBody* rb = bodies_[i].get();
+    BodyState& bs = state_.bodies[i];
+    bs.X_WB = eig(rb->getWorldTransform(), s_) * X_PB_[i];
+    bs.v_W_com = eig(rb->getLinearVelocity(), s_);
+    bs.w_W = eig(rb->getAngularVelocity());
+    if (!model_.bodies[i].fixed) {
+      const Eigen::Matrix3d R = bs.X_WB.linear();
+      const Eigen::Matrix3d I_W = R * model_.bodies[i].I_com_B * R.transpose();
+      energy += 0.5 * model_.bodies[i].mass_kg * bs.v_W_com.squaredNorm() + 0.5 * bs.w_W.dot(I_W * bs.w_W);
+    }
+  }
+  state_.tissues.resize(chains_.size());
+  for (std::size_t i = 0; i < chains_.size(); ++i) {
+    tissue_forces(i, state_.time_s, false, state_.tissues[i]);
+    for (const auto& n : chains_[i].nodes) energy += 0.5 * model_.tissues[i].node_mass_kg * eig(n->getLinearVelocity(), s_).squaredNorm();
+  }
+  state_.kinetic_energy_J = energy;
+  int contacts = 0;
+  for (int m = 0; m < dispatcher_->getNumManifolds(); ++m) {
+    const btPersistentManifold* pm = dispatcher_->getManifoldByIndexInternal(m);
+    for (int c = 0; c < pm->getNumContacts(); ++c)
+      if (pm->getContactPoint(c).getDistance() <= 0) ++contacts;
+  }
+  state_.contacts = contacts;
+}
+
+void BulletWorld::guard() const {
+  const double t = state_.time_s;
+  for (std::size_t i = 0; i < state_.bodies.size(); ++i) {
+    const BodyState& b = state_.bodies[i];
+    if (!b.X_WB.matrix().allFinite() || !b.v_W_com.allFinite() || !b.w_W.allFinite())
+      throw ProcessError("simulation diverged" + at_time(t) + ": body '" + model_.bodies[i].name + "' has a non-finite pose or velocity (reduce time_step_s or stiffness)");
+  }
+  for (std::size_t i = 0; i < state_.tissues.size(); ++i) {
+    const TissueState& ts = state_.tissues[i];
+    const Tissue& tissue = model_.tissues[i];
+    bool finite = std::isfinite(ts.length_m) && std::isfinite(ts.tension_N);
+    for (const auto& p : ts.p_W_nodes) finite = finite && p.allFinite();
+    if (!finite) throw ProcessError("simulation diverged" + at_time(t) + ": tissue '" + tissue.name + "' has non-finite nodes or tension (reduce time_step_s or stiffness)");
+    if (tissue.overstretch_limit > 0 && tissue.slack_length_m > 0 && ts.length_m > tissue.overstretch_limit * tissue.slack_length_m) {
+      std::ostringstream msg;
+      msg << "simulation stopped" << at_time(t) << ": tissue '" << tissue.name << "' is stretched to " << ts.length_m / tissue.slack_length_m
+          << " times its slack length (limit " << tissue.overstretch_limit << ")";
+      throw ProcessError(msg.str());
+    }
+  }
+  if (!(state_.kinetic_energy_J <= model_.solver.max_kinetic_energy_J)) {
+    // Name the body (or tissue) that carries the most kinetic energy.
+    std::string who = "?";
+    double most = -1;
+    for (std::size_t i = 0; i < state_.bodies.size(); ++i) {
+      if (model_.bodies[i].fixed) continue;
+      const double e = 0.5 * model_.bodies[i].mass_kg * state_.bodies[i].v_W_com.squaredNorm();
+      if (!(e <= most)) most = e, who = "body '" + model_.bodies[i].name + "'";
+    }
+    for (std::size_t i = 0; i < chains_.size(); ++i)
+      for (const auto& n : chains_[i].nodes) {
+        const double e = 0.5 * model_.tissues[i].node_mass_kg * eig(n->getLinearVelocity(), s_).squaredNorm();
+        if (!(e <= most)) most = e, who = "tissue '" + model_.tissues[i].name + "'";
+      }
+    std::ostringstream msg;
+    msg << "simulation diverged" << at_time(t) << ": kinetic energy " << state_.kinetic_energy_J << " J exceeds max_kinetic_energy_J = "
+        << model_.solver.max_kinetic_energy_J << " (most in " << who << "; reduce time_step_s or stiffness)";
+    throw ProcessError(msg.str());
+  }
+}
+
+}  // namespace internal
+
+World::World(const Model& model) : impl_(std::make_unique<internal::BulletWorld>(model)) {}
+World::~World() = default;
+const Model& World::model() const { return impl_->model(); }
+const State& World::state() const { return impl_->state(); }
+void World::step() { impl_->step(); }
+
+}  // namespace arthro::sim
