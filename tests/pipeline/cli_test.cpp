@@ -34,7 +34,7 @@ TEST(Cli, version_and_help) {
   const Result v = arthro("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("arthro 0."), std::string::npos);
-  for (const char* sub : {"reconstruct", "scan-sim", "metrics", "config defaults"}) {
+  for (const char* sub : {"reconstruct", "scan-sim", "metrics", "validate", "config defaults"}) {
     const Result h = arthro(std::string(sub) + " --help");
     EXPECT_EQ(h.code, 0) << sub;
     EXPECT_NE(h.out.find("Usage"), std::string::npos) << sub;
@@ -137,6 +137,53 @@ TEST(Cli, config_defaults_prints_every_section) {
   EXPECT_EQ(r.code, 0);
   for (const char* key : {"cleanup:", "reconstruct:", "repair:", "smooth:", "remesh:", "decimate:", "target_faces: 7000", "grid_cell_mm"})
     EXPECT_NE(r.out.find(key), std::string::npos) << key;
+}
+
+
+TEST(Cli, validate_writes_the_contract_report_and_svg_plots) {
+  TempDir dir;
+  const Result r = arthro("validate --scene incline --json " + (dir / "v.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("acceleration_m_per_s2"), std::string::npos) << r.out;
+  const auto report = nlohmann::json::parse(test::read_bytes(dir / "v.json"));
+  EXPECT_TRUE(report["all_pass"].get<bool>());
+  ASSERT_EQ(report["scenes"].size(), 1u);
+  EXPECT_EQ(report["scenes"][0]["name"], "incline");
+  for (const auto& m : report["scenes"][0]["metrics"])
+    for (const char* key : {"name", "value", "expected", "error_rel", "pass"}) EXPECT_TRUE(m.contains(key)) << key;
+  const std::string svg = test::read_bytes(dir / "v.incline.travel.svg");
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("friction=0.3"), std::string::npos);
+}
+
+TEST(Cli, validate_twice_gives_identical_metrics_and_plots) {
+  TempDir dir;
+  ASSERT_EQ(arthro("validate --scene wrap-sphere --set segments=10 --json " + (dir / "a.json").string()).code, 0);
+  ASSERT_EQ(arthro("validate --scene wrap-sphere --set segments=10 --json " + (dir / "b.json").string()).code, 0);
+  const auto a = nlohmann::json::parse(test::read_bytes(dir / "a.json")), b = nlohmann::json::parse(test::read_bytes(dir / "b.json"));
+  EXPECT_EQ(a["scenes"][0]["metrics"].dump(), b["scenes"][0]["metrics"].dump());
+  EXPECT_EQ(a["scenes"][0]["steps"], b["scenes"][0]["steps"]);
+  EXPECT_EQ(test::read_bytes(dir / "a.wrap-sphere.length.svg"), test::read_bytes(dir / "b.wrap-sphere.length.svg"));
+}
+
+TEST(Cli, validate_failure_exits_1_and_bad_keys_exit_2) {
+  // Without split impulse an elastic ball gains energy: the scene fails, the report says so.
+  const Result fail = arthro("validate --scene restitution --set restitution=1 --set split_impulse=0 --json -");
+  EXPECT_EQ(fail.code, 1);
+  EXPECT_NE(fail.out.find("\"all_pass\": false"), std::string::npos) << fail.out;
+  const Result unknown = arthro("validate --scene mass-spring --set mass=3");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.out.find("--set mass"), std::string::npos) << unknown.out;
+  EXPECT_EQ(arthro("validate --scene pendulum").code, 2);
+  EXPECT_EQ(arthro("validate --scene restitution --set restitution=1.5").code, 2);
+  EXPECT_EQ(arthro("validate --set time_step_s=nan").code, 2);
+  EXPECT_EQ(arthro("validate --set no_such_key=1").code, 2);
+  TempDir dir;
+  EXPECT_EQ(arthro("validate --scene incline --json " + (dir / "missing" / "v.json").string()).code, 2);
+  EXPECT_EQ(dir.entries(), 0);
+  const Result keys = arthro("validate --scene wrap-cylinder --keys");
+  EXPECT_EQ(keys.code, 0);
+  EXPECT_NE(keys.out.find("segment_stiffness_N_per_m"), std::string::npos);
 }
 
 }  // namespace
