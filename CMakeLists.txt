@@ -38,6 +38,8 @@ add_subdirectory(pipeline)
 if(ARTHRO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # Benchmarks (Google Benchmark) share the tests' shapes; built, never run by ctest.
+  add_subdirectory(bench)
 endif()
 
 # Developer tools (sample generation); not installed.

@@ -10,7 +10,6 @@
 #include <btBulletDynamicsCommon.h>
 #include <Eigen/Eigenvalues>
 #include <BulletCollision/CollisionShapes/btTriangleIndexVertexArray.h>
-#include <HACD/hacdHACD.h>
 
 #include <algorithm>
 #include <cmath>
@@ -20,6 +19,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "sim/convex_decomposition.h"
 #include "sim/world.h"
 
 namespace arthro::sim {
@@ -193,34 +193,17 @@ btCollisionShape* BulletWorld::make_shape(const Body& b) {
       return compound;
     }
     case ShapeKind::convex_decomposition: {
-      std::vector<HACD::Vec3<HACD::Real>> points;
-      std::vector<HACD::Vec3<long>> triangles;
-      for (Eigen::Index v = 0; v < s.mesh.num_vertices(); ++v) points.emplace_back(s.mesh.V(v, 0), s.mesh.V(v, 1), s.mesh.V(v, 2));
-      for (Eigen::Index f = 0; f < s.mesh.num_faces(); ++f) triangles.emplace_back(s.mesh.F(f, 0), s.mesh.F(f, 1), s.mesh.F(f, 2));
-      const double extent = (s.mesh.V.colwise().maxCoeff() - s.mesh.V.colwise().minCoeff()).maxCoeff();
-      HACD::HACD hacd;
-      hacd.SetPoints(points.data());
-      hacd.SetNPoints(points.size());
-      hacd.SetTriangles(triangles.data());
-      hacd.SetNTriangles(triangles.size());
-      hacd.SetCompacityWeight(0.1);
-      hacd.SetVolumeWeight(0.0);
-      hacd.SetNClusters(static_cast<std::size_t>(s.clusters));
-      hacd.SetNVerticesPerCH(100);
-      hacd.SetScaleFactor(1000.0);  // HACD normalises the mesh's extent to this
-      hacd.SetConcavity(s.concavity_m / extent * 1000.0);
-      hacd.SetAddExtraDistPoints(false);
-      hacd.SetAddNeighboursDistPoints(false);
-      hacd.SetAddFacesPoints(false);
-      if (!hacd.Compute()) throw ProcessError("body '" + b.name + "': the convex decomposition (HACD) failed");
-      auto* compound = new btCompoundShape(true, static_cast<int>(hacd.GetNClusters()));
+      std::vector<TriMesh> hulls;
+      try {
+        hulls = convex_decomposition(s.mesh, s.clusters, s.concavity_m);
+      } catch (const ProcessError& e) {
+        throw ProcessError("body '" + b.name + "': " + e.what());
+      }
+      auto* compound = new btCompoundShape(true, static_cast<int>(hulls.size()));
       own(compound);
-      for (std::size_t c = 0; c < hacd.GetNClusters(); ++c) {
-        std::vector<HACD::Vec3<HACD::Real>> hp(hacd.GetNPointsCH(c));
-        std::vector<HACD::Vec3<long>> ht(hacd.GetNTrianglesCH(c));
-        hacd.GetCH(c, hp.data(), ht.data());
+      for (const TriMesh& h : hulls) {
         auto* hull = new btConvexHullShape();
-        for (const auto& p : hp) hull->addPoint(btVector3(p.X(), p.Y(), p.Z()) * s_, false);
+        for (Eigen::Index v = 0; v < h.num_vertices(); ++v) hull->addPoint(bt(Eigen::Vector3d(h.V.row(v).transpose()), s_), false);
         hull->recalcLocalAabb();
         hull->setMargin(m);
         own(hull);

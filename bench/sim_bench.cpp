@@ -1,0 +1,183 @@
+// Engine speed: steps per second of each validation scene, of a 20-segment chain wrapping the
+// sample humerus (a static triangle mesh), and of a moving concave body collided as a sphere
+// shell and as a convex decomposition. Also reports how closely each concave representation
+// follows the true surface of the sample ulna. Run: build/bench/sim_bench
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "mesh/decimate.h"
+#include "mesh/mesh_io.h"
+#include "mesh/metrics.h"
+#include "sim/convex_decomposition.h"
+#include "sim/validation.h"
+#include "sim/world.h"
+#include "support/shapes.h"
+
+namespace arthro::sim {
+namespace {
+
+TriMesh sample(const char* bone) {
+  return mesh::read_mesh(std::string(ARTHRO_SOURCE_DIR) + "/samples/elbow/truth/" + bone + "_truth.stl", LengthUnit::mm);
+}
+
+// HACD's time grows steeply with faces (the 26 000-face ulna takes minutes): decimate first.
+TriMesh coarse(const TriMesh& m, int faces) {
+  mesh::DecimateConfig config;
+  config.target_faces = faces;
+  Progress progress;
+  return mesh::decimate(m, config, progress).mesh;
+}
+
+void BM_scene(benchmark::State& state, const std::string& scene) {
+  long steps = 0;
+  double simulated = 0;
+  for (auto _ : state) {
+    Progress progress;
+    const SceneResult r = run_scene(scene, {}, progress);
+    steps += r.steps;
+    simulated += r.sim_seconds;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+
+// A 20-node chain (thesis segment values: 0.1 kg, 500 N/m) between two world points, draped
+// over the humerus shaft 150 mm below the head; 1 ms step.
+Model chain_over_humerus() {
+  const TriMesh humerus = sample("humerus");
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  int n = 0;
+  const double y0 = humerus.V.col(1).maxCoeff() - 0.15;
+  double top = -1;
+  for (Eigen::Index v = 0; v < humerus.num_vertices(); ++v)
+    if (std::abs(humerus.V(v, 1) - y0) < 0.003) c += humerus.V.row(v).transpose(), ++n;
+  c /= n;
+  for (Eigen::Index v = 0; v < humerus.num_vertices(); ++v)
+    if (std::abs(humerus.V(v, 1) - y0) < 0.003) top = std::max(top, humerus.V(v, 2) - c.z());
+  Model model;
+  model.gravity_W.setZero();
+  Body bone;
+  bone.name = "humerus";
+  bone.fixed = true;
+  bone.shape.kind = ShapeKind::mesh;
+  bone.shape.mesh = humerus;
+  model.bodies.push_back(bone);
+  Tissue t;
+  t.name = "band";
+  t.origin = {-1, c + Eigen::Vector3d(-0.03, -0.01, 0.0)};
+  t.insertion = {-1, c + Eigen::Vector3d(0.03, 0.01, 0.0)};
+  t.via_W = {c + Eigen::Vector3d(0, 0, top + 0.01)};
+  t.nodes = 20;
+  t.node_mass_kg = 0.1;
+  t.stiffness_N_per_m = 500.0 / 21;
+  t.damping_Ns_per_m = 5.0 / 21;
+  t.node_damping = 0.99;
+  t.slack_length_m = 0.03;
+  t.overstretch_limit = 0;
+  model.tissues.push_back(t);
+  return model;
+}
+
+void BM_chain_over_humerus_mesh(benchmark::State& state) {
+  const Model model = chain_over_humerus();
+  World world(model);
+  long steps = 0;
+  for (auto _ : state) {
+    world.step();
+    ++steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] = benchmark::Counter(steps * model.solver.time_step_s, benchmark::Counter::kIsRate);
+  state.counters["contacts"] = world.state().contacts;
+  state.counters["length_mm"] = world.state().tissues[0].length_m * 1e3;
+}
+
+// The ulna, free, falling onto the humerus shaft as a sphere shell or HACD hulls.
+Model ulna_on_humerus(bool hulls) {
+  const TriMesh ulna = sample("ulna"), humerus = sample("humerus");
+  Model model;
+  Body bone;
+  bone.name = "humerus";
+  bone.fixed = true;
+  bone.shape.kind = ShapeKind::mesh;
+  bone.shape.mesh = humerus;
+  model.bodies.push_back(bone);
+  Body floor;
+  floor.name = "floor";
+  floor.fixed = true;
+  floor.shape.kind = ShapeKind::plane;
+  floor.shape.offset_m = -0.1;
+  model.bodies.push_back(floor);
+  Shape shape;
+  if (hulls) {
+    shape.kind = ShapeKind::convex_decomposition;
+    shape.mesh = coarse(ulna, 2000);
+    shape.clusters = 8;
+    shape.concavity_m = 0.002;
+  } else {
+    shape = sphere_shell(ulna, 0.0015, 0.002);
+  }
+  Body b = body_from_mesh("ulna", ulna, 1850, shape);
+  // Lie it across the humerus shaft, 20 mm above it.
+  b.X_WB.linear() = Eigen::AngleAxisd(0.5 * 3.14159265358979, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  b.X_WB.translation() = Eigen::Vector3d(0.15, -0.15, 0.05);
+  model.bodies.push_back(b);
+  return model;
+}
+
+void BM_concave_body(benchmark::State& state) {
+  const bool hulls = state.range(0) == 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = ulna_on_humerus(hulls);
+  World world(model);
+  state.counters["build_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  long steps = 0;
+  for (auto _ : state) {
+    world.step();
+    ++steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] = benchmark::Counter(steps * model.solver.time_step_s, benchmark::Counter::kIsRate);
+  state.counters["contacts"] = world.state().contacts;
+  state.SetLabel(hulls ? "convex_decomposition" : "sphere_shell");
+}
+
+// Fidelity, not speed: how far each representation's collision surface lies from the ulna.
+void report_fidelity() {
+  const TriMesh ulna = sample("ulna");
+  const auto hulls = convex_decomposition(coarse(ulna, 2000), 8, 0.002);
+  Eigen::MatrixX3d hull_points(0, 3);
+  for (const auto& h : hulls) {
+    hull_points.conservativeResize(hull_points.rows() + h.num_vertices(), 3);
+    hull_points.bottomRows(h.num_vertices()) = h.V;
+  }
+  // Hull vertices lie on the mesh; their faces bridge concavities: sample the hull faces.
+  Eigen::MatrixX3d samples(0, 3);
+  for (const auto& h : hulls)
+    for (Eigen::Index f = 0; f < h.num_faces(); ++f) {
+      samples.conservativeResize(samples.rows() + 1, 3);
+      samples.row(samples.rows() - 1) = (h.V.row(h.F(f, 0)) + h.V.row(h.F(f, 1)) + h.V.row(h.F(f, 2))) / 3.0;
+    }
+  const auto hd = mesh::distance_stats(mesh::point_to_mesh_distances(samples, ulna));
+  const Shape shell = sphere_shell(ulna, 0.0015, 0.002);
+  std::printf("ulna fidelity: HACD (of the ulna decimated to 2000 faces) %zu hulls, hull face centres to bone: mean %.3f mm, p99 %.3f mm, max %.3f mm\n", hulls.size(), hd.mean_m * 1e3,
+              hd.p99_m * 1e3, hd.max_m * 1e3);
+  std::printf("ulna fidelity: sphere shell %lld spheres of 1.5 mm, 2 mm apart: surface offset 1.5 mm by construction (the cartilage layer)\n",
+              static_cast<long long>(shell.centres_B.rows()));
+}
+
+}  // namespace
+}  // namespace arthro::sim
+
+int main(int argc, char** argv) {
+  using namespace arthro::sim;
+  for (const auto& scene : scene_names()) benchmark::RegisterBenchmark(("scene/" + scene).c_str(), BM_scene, scene)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("chain20_over_humerus_mesh", BM_chain_over_humerus_mesh)->MinTime(2.0);
+  benchmark::RegisterBenchmark("ulna_falling_on_humerus", BM_concave_body)->Arg(0)->Arg(1)->MinTime(2.0);
+  benchmark::Initialize(&argc, argv);
+  report_fidelity();
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
