@@ -31,6 +31,7 @@ std::vector<SceneParameter> solver_parameters(double time_step_s) {
       {"iterations", {50}, "constraint solver iterations per step", 1, 10000},
       {"split_impulse", {1}, "1: split impulse for every penetration (no energy gain); 0: Bullet's default Baumgarte correction", 0, 1},
       {"length_scale", {100}, "Bullet length units per metre (results agree from 10 to 1000)", 1e-3, 1e3},
+      {"margin_mm", {0.1}, "collision margin of every shape (boxes and cylinders keep their outer size)", 0, 10},
   };
 }
 
@@ -96,6 +97,12 @@ Params resolve(const std::string& scene, const Params& overrides) {
 
 double one(const Params& p, const std::string& key) { return p.at(key).front(); }
 
+// Every shape of a scene model gets the scene's margin.
+Model with_margin(Model m, const Params& p) {
+  for (auto& b : m.bodies) b.shape.margin_m = one(p, "margin_mm") * 1e-3;
+  return m;
+}
+
 SolverSettings solver_from(const Params& p) {
   SolverSettings s;
   s.time_step_s = one(p, "time_step_s");
@@ -121,7 +128,7 @@ Metric compare(std::string name, std::string case_label, double value, double ex
 
 // Runs a model, calling `frame` with each state (every step).
 long run(const Model& model, double duration_s, const std::function<bool(const State&)>& frame) {
-  World world(model);
+  World world(model);  // margins: see with_margin()
   const long steps = std::lround(duration_s / model.solver.time_step_s);
   frame(world.state());
   long i = 0;
@@ -208,7 +215,7 @@ SceneResult mass_spring(const Params& p, Progress& progress) {
     model.tissues.push_back(spring);
 
     std::vector<double> ts, xs, es;
-    r.steps += run(model, duration, [&](const State& s) {
+    r.steps += run(with_margin(model, p), duration, [&](const State& s) {
       const double x = -(s.bodies[0].X_WB.translation().z() - z_eq);  // positive = below equilibrium, like x0
       ts.push_back(s.time_s);
       xs.push_back(x);
@@ -289,7 +296,7 @@ SceneResult restitution(const Params& p, Progress& progress) {
     Series series{label, {}, {}};
     const double flight = 2 * std::sqrt(2 * h0 / kG);
     const double duration = std::max(2.0, (bounces + 1.2) * flight);
-    r.steps += run(model, duration, [&](const State& s) {
+    r.steps += run(with_margin(model, p), duration, [&](const State& s) {
       const double z = s.bodies[1].X_WB.translation().z() - radius;
       const double v = s.bodies[1].v_W_com.z();
       if (s.time_s > 0 && prev_v > 0 && v <= 0) apex.push_back(std::max(prev_z, z));
@@ -364,7 +371,7 @@ SceneResult incline(const Params& p, Progress& progress) {
 
     std::vector<double> ts, ss;
     const Eigen::Vector3d start = block.X_WB.translation();
-    r.steps += run(model, duration, [&](const State& s) {
+    r.steps += run(with_margin(model, p), duration, [&](const State& s) {
       ts.push_back(s.time_s);
       ss.push_back((s.bodies[1].X_WB.translation() - start).dot(down));
       return true;
@@ -497,7 +504,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     Series series{label, {}, {}};
     State last;
     const double duration = one(p, "settle_s");
-    r.steps += run(model, duration, [&](const State& s) {
+    r.steps += run(with_margin(model, p), duration, [&](const State& s) {
       series.x.push_back(s.time_s), series.y.push_back(s.tissues[0].length_m / L - 1);
       last = s;
       return true;

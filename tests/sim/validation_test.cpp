@@ -99,6 +99,17 @@ TEST(Validation, results_do_not_depend_on_the_bullet_length_scale) {
   }
 }
 
+TEST(Validation, results_do_not_depend_on_the_collision_margin) {
+  for (const char* scene : {"restitution", "incline", "wrap-cylinder"}) {
+    const SceneResult a = run(scene, {{"margin_mm", {0.01}}}), b = run(scene, {{"margin_mm", {0.5}}});
+    ASSERT_EQ(a.metrics.size(), b.metrics.size());
+    for (std::size_t i = 0; i < a.metrics.size(); ++i) {
+      EXPECT_NEAR(a.metrics[i].error_rel, b.metrics[i].error_rel, 0.1 * a.metrics[i].tolerance) << scene << " " << a.metrics[i].name << " " << a.metrics[i].case_label;
+      EXPECT_EQ(a.metrics[i].pass, b.metrics[i].pass);
+    }
+  }
+}
+
 TEST(Validation, unknown_scene_key_and_non_physical_values_are_input_errors) {
   Progress p;
   EXPECT_THROW(run_scene("pendulum", {}, p), InputError);

@@ -81,6 +81,39 @@ TEST(World, constant_force_and_body_torque_accelerate_as_newton_says) {
   EXPECT_NEAR(w.state().bodies[0].w_W.z(), 0.1, 1e-9);
 }
 
+TEST(World, muscle_pulls_with_activation_times_max_force_and_loads_follow_their_profile) {
+  // A slack muscle (no passive tension) on a free 1 kg ball, activation ramping 0 -> 1 over
+  // 1 s: the ball's velocity after 1 s is the impulse of a(t) F_max, F_max / 2 N s.
+  Model model;
+  model.gravity_W.setZero();
+  Body b = ball(0.01, 1.0, 0.0);
+  b.X_WB.translation() = Eigen::Vector3d(0.2, 0, 0);
+  model.bodies.push_back(b);
+  Tissue m;
+  m.name = "biceps";
+  m.kind = TissueKind::muscle;
+  m.origin = {-1, Eigen::Vector3d::Zero()};
+  m.insertion = {0, Eigen::Vector3d::Zero()};
+  m.slack_length_m = 1.0;
+  m.stiffness_N_per_m = 100;
+  m.max_isometric_force_N = 0.1;
+  m.activation.points = {{0.0, 0.0}, {1.0, 1.0}};
+  model.tissues.push_back(m);
+  // A push along +x (away from the origin) that switches off after 0.5 s.
+  Load push;
+  push.force_N = Eigen::Vector3d(2, 0, 0);
+  push.profile.points = {{0.5, 1.0}, {0.5 + 1e-9, 0.0}};
+  model.loads.push_back(push);
+  World w(model);
+  run_for(w, 1.0);
+  const State& s = w.state();
+  EXPECT_NEAR(s.tissues[0].activation, 1.0, 1e-9);
+  EXPECT_NEAR(s.tissues[0].tension_N, 0.1, 1e-12);
+  // 2 N for 0.5 s out, 0.05 N s of muscle impulse back (both along x).
+  EXPECT_NEAR(s.bodies[0].v_W_com.x(), 1.0 - 0.05, 3e-3);  // a step either side of the switch
+  EXPECT_LT(s.tissues[0].length_m, 1.0);  // still slack: no passive tension
+}
+
 TEST(World, soft_contact_rests_at_the_penetration_its_stiffness_gives) {
   for (double k : {2e4, 1e5}) {
     Model model;
