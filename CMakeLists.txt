@@ -33,6 +33,7 @@ set(ARTHRO_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(common)
 add_subdirectory(mesh)
 add_subdirectory(sim)
+add_subdirectory(imaging)
 add_subdirectory(pipeline)
 
 if(ARTHRO_BUILD_TESTS)

@@ -2,6 +2,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/common/version
 
 add_library(arthro_common
   atomic_file.cpp
+  csv.cpp
   error.cpp
   parallel.cpp
   plot.cpp

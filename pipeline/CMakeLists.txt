@@ -6,11 +6,12 @@ add_library(arthro_pipeline
   cli.cpp
   config.cpp
   display.cpp
+  imaging_commands.cpp
   report.cpp
   validate_command.cpp
 )
 target_link_libraries(arthro_pipeline
-  PUBLIC arthro_sim arthro_mesh arthro_common nlohmann_json::nlohmann_json
+  PUBLIC arthro_imaging arthro_sim arthro_mesh arthro_common nlohmann_json::nlohmann_json
   PRIVATE CLI11::CLI11 yaml-cpp Threads::Threads)
 
 add_executable(arthro main.cpp)

@@ -17,6 +17,7 @@
 #include "mesh/scan_to_surface.h"
 #include "pipeline/config.h"
 #include "pipeline/display.h"
+#include "pipeline/imaging_commands.h"
 #include "pipeline/report.h"
 #include "pipeline/validate_command.h"
 #include "sim/validation.h"
@@ -284,6 +285,37 @@ int main_cli(int argc, char** argv) {
   validate->add_option("--json", val.json_path, "write the report as JSON to FILE (- for stdout); SVG plots go beside FILE");
   validate->add_option("--plots", val.plots_dir, "write the SVG plots into this folder (default: beside the JSON file)");
 
+  LaxityOptions lax;
+  auto* laxity = app.add_subcommand("laxity", "valgus-varus deformation from three skin markers photographed before and after a load");
+  laxity->add_option("BEFORE", lax.before, "photo before the load");
+  laxity->add_option("AFTER", lax.after, "photo after the load");
+  laxity->add_option("--markers", lax.markers, "'auto' (default), or marker points \"x,y;x,y;x,y\" given twice: for BEFORE, then AFTER (order: lateral epicondyle, medial epicondyle, styloid)");
+  laxity->add_option("--marker-colour", lax.colour, "colour of the stickers")->check(CLI::IsMember({"green", "red", "blue", "bright"}))->capture_default_str();
+  laxity->add_option("--hsv", lax.hsv, "custom sticker colour as an HSV box \"h,s,v:h,s,v\" (OpenCV scale: H 0-180, S and V 0-255)");
+  laxity->add_option("--min-diameter-px", lax.min_diameter_px, "smallest marker diameter")->capture_default_str();
+  laxity->add_option("--max-diameter-px", lax.max_diameter_px, "largest marker diameter")->capture_default_str();
+  laxity->add_option("--lateral", lax.lateral, "side of the image the lateral epicondyle is on, forearm pointing down")->check(CLI::IsMember({"left", "right"}))->capture_default_str();
+  laxity->add_option("--camera", lax.camera, "camera intrinsics (from camera-calibrate): marker centres are undistorted first");
+  laxity->add_option("--session", lax.session, "CSV of flexion_deg (or voltage_V), before, after: a laxity-vs-flexion curve (SVG beside --json)");
+  laxity->add_option("--goniometer", lax.goniometer, "goniometer calibration CSV (angle_deg, voltage_V) for a session given in volts");
+  laxity->add_option("--annotate", lax.annotate_dir, "write annotated images (markers, triangle) into this folder");
+  laxity->add_option("--csv", lax.csv_path, "write the results as CSV");
+  laxity->add_option("--json", lax.json_path, "write the report as JSON to FILE (- for stdout)");
+
+  CalibrateOptions cal;
+  auto* calibrate = app.add_subcommand("camera-calibrate", "camera intrinsics and lens distortion from photos of a chessboard or ChArUco board");
+  calibrate->add_option("IMAGES", cal.images, "photos of the board")->required();
+  calibrate->add_option("--board", cal.board, "chessboard:COLSxROWS:SQUARE_MM (inner corners) or charuco:COLSxROWS:SQUARE_MM:MARKER_MM:DICT")->required();
+  calibrate->add_option("--out", cal.out, "camera file (OpenCV YAML)")->required();
+  calibrate->add_option("--json", cal.json_path, "write the report as JSON to FILE (- for stdout)");
+
+  GoniometerOptions gon;
+  auto* goniometer = app.add_subcommand("goniometer-fit", "least-squares flexion angle vs potentiometer voltage; converts voltage logs");
+  goniometer->add_option("TABLE", gon.table, "CSV with columns angle_deg, voltage_V")->required();
+  goniometer->add_option("--convert", gon.convert, "CSV log with a voltage_V column to convert to angles");
+  goniometer->add_option("--out", gon.out, "where to write the converted log (default: stdout)");
+  goniometer->add_option("--json", gon.json_path, "write the report as JSON to FILE (- for stdout)");
+
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);
   auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key with its default, unit and meaning");
@@ -303,6 +335,9 @@ int main_cli(int argc, char** argv) {
     if (*scan_sim) return run_scan_sim(sim, g);
     if (*metrics) return run_metrics(met, g);
     if (*validate) return run_validate(val, g.verbosity());
+    if (*laxity) return run_laxity(lax, g.verbosity());
+    if (*calibrate) return run_camera_calibrate(cal, g.verbosity());
+    if (*goniometer) return run_goniometer_fit(gon, g.verbosity());
     if (*defaults) {
       std::fputs(config_defaults_yaml(mesh::ScanToSurfaceConfig{}).c_str(), stdout);
       return 0;

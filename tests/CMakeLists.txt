@@ -1,8 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(arthro_test_support STATIC support/shapes.cpp support/temp_dir.cpp)
-target_link_libraries(arthro_test_support PUBLIC arthro_mesh GTest::gtest)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(arthro_test_support STATIC support/shapes.cpp support/synthetic_photo.cpp support/temp_dir.cpp)
+target_link_libraries(arthro_test_support PUBLIC arthro_mesh GTest::gtest PRIVATE ${OpenCV_LIBS})
+target_include_directories(arthro_test_support SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_include_directories(arthro_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(arthro_test_support PRIVATE ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}")
 
@@ -17,6 +19,7 @@ endfunction()
 
 arthro_test(common_tests
   common/atomic_file_test.cpp
+  common/csv_test.cpp
   common/plot_test.cpp
   common/random_test.cpp
   common/units_test.cpp)
@@ -47,3 +50,10 @@ arthro_test(sim_tests
   sim/mass_properties_test.cpp
   sim/validation_test.cpp
   sim/world_test.cpp)
+
+arthro_test(imaging_tests
+  imaging/camera_test.cpp
+  imaging/goniometer_test.cpp
+  imaging/markers_test.cpp
+  imaging/triangle_test.cpp)
+add_dependencies(imaging_tests arthro)
