@@ -139,6 +139,16 @@ TEST(LaxityCli, reports_the_contract_keys_and_writes_annotated_images) {
     std::snprintf(buf, sizeof buf, "\"%.4f,%.4f;%.4f,%.4f;%.4f,%.4f\"", p[0].x(), p[0].y(), p[1].x(), p[1].y(), p[2].x(), p[2].y());
     return std::string(buf);
   };
+  // An ideal camera file (no distortion) changes nothing; one for another image size is refused.
+  test::write_text(dir / "ideal.yml", "%YAML:1.0\n---\nimage_width: 1600\nimage_height: 1200\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1600., 0., 800., 0., 1600., 600., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n");
+  const CliRun ideal = arthro("laxity " + (dir / "before.png").string() + " " + (dir / "after.png").string() + " --camera " + (dir / "ideal.yml").string() + " --json -");
+  ASSERT_EQ(ideal.code, 0) << ideal.out;
+  EXPECT_NEAR(nlohmann::json::parse(ideal.out)["alpha_distortion_deg"].get<double>(), j["alpha_distortion_deg"].get<double>(), 1e-3);
+  const CliRun vga = arthro("laxity " + (dir / "before.png").string() + " " + (dir / "after.png").string() + " --camera " + std::string(ARTHRO_SOURCE_DIR) +
+                            "/tests/data/images/ocvcontrib_tutorial_camera_charuco.yml");
+  EXPECT_EQ(vga.code, 2);
+  EXPECT_NE(vga.out.find("640x480"), std::string::npos) << vga.out;
+
   const CliRun m = arthro("laxity " + (dir / "before.png").string() + " " + (dir / "after.png").string() + " --markers " + spec(tb) + " --markers " + spec(ta) +
                        " --json -");
   ASSERT_EQ(m.code, 0) << m.out;

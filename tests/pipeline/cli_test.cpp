@@ -186,5 +186,41 @@ TEST(Cli, validate_failure_exits_1_and_bad_keys_exit_2) {
   EXPECT_NE(keys.out.find("segment_stiffness_N_per_m"), std::string::npos);
 }
 
+
+TEST(Cli, goniometer_fit_reports_the_line_and_converts_a_voltage_log) {
+  TempDir dir;
+  write_text(dir / "cal.csv", "angle_deg,voltage_V\n60,0.226\n90,0.466\n120,0.776\n150,1.043\n180,1.324\n");
+  write_text(dir / "log.csv", "time_s,voltage_V\n0,0.5\n0.1,1.0\n");
+  const Result r = arthro("goniometer-fit " + (dir / "cal.csv").string() + " --convert " + (dir / "log.csv").string() + " --out " + (dir / "angles.csv").string() +
+                          " --json " + (dir / "g.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(test::read_bytes(dir / "g.json"));
+  EXPECT_NEAR(j["slope_deg_per_V"].get<double>(), 108.0687, 1e-3);
+  const std::string angles = test::read_bytes(dir / "angles.csv");
+  EXPECT_NE(angles.find("time_s,voltage_V,angle_deg"), std::string::npos);
+  EXPECT_NE(angles.find("0.1,1.0,145.1800"), std::string::npos) << angles;  // 108.0687 * 1.0 + 37.1113
+  write_text(dir / "bad.csv", "angle_deg,voltage_V\n60,abc\n90,0.4\n");
+  const Result bad = arthro("goniometer-fit " + (dir / "bad.csv").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("bad.csv:line 2"), std::string::npos) << bad.out;
+}
+
+TEST(Cli, camera_calibrate_writes_a_camera_file_that_laxity_reads) {
+  TempDir dir;
+  const std::string photos = std::string(ARTHRO_SOURCE_DIR) + "/tests/data/images/ocvcontrib_charuco_calib_img_0";
+  const Result r = arthro("camera-calibrate " + photos + "0.jpg " + photos + "1.jpg " + photos + "2.jpg " + photos +
+                          "3.jpg --board charuco:5x7:40:20:DICT_6X6_250 --out " + (dir / "cam.yml").string() + " --json " + (dir / "c.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(test::read_bytes(dir / "c.json"));
+  EXPECT_LE(j["reprojection_error_px"].get<double>(), 0.5);
+  EXPECT_EQ(j["images_used"].size(), 4u);
+  EXPECT_NE(test::read_bytes(dir / "cam.yml").find("camera_matrix"), std::string::npos);
+  // The 640x480 camera does not fit other photo sizes: laxity refuses it before measuring.
+  const Result wrong = arthro("camera-calibrate " + photos + "0.jpg --board charuco:5x7:40:20:DICT_6X6_250 --out " + (dir / "one.yml").string());
+  EXPECT_EQ(wrong.code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "one.yml"));
+  EXPECT_EQ(arthro("camera-calibrate " + photos + "0.jpg --board charuco:5x7 --out " + (dir / "x.yml").string()).code, 2);
+}
+
 }  // namespace
 }  // namespace arthro
