@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include <Eigen/Geometry>
+
+#include "support/synthetic_photo.h"
 #include "support/temp_dir.h"
 
 namespace arthro::imaging {
@@ -24,6 +27,28 @@ TEST(Camera, charuco_calibration_matches_the_reference_intrinsics) {
   EXPECT_NEAR(c.camera.K(0, 0) / ref.K(0, 0), 1.0, 0.02);
   EXPECT_NEAR(c.camera.K(1, 1) / ref.K(1, 1), 1.0, 0.02);
   EXPECT_EQ(c.camera.width, 640);
+}
+
+TEST(Camera, chessboard_calibration_recovers_a_known_camera) {
+  test::TempDir dir;
+  std::vector<std::string> photos;
+  const double f = 900;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.35 * std::sin(k), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(0.35 * std::cos(1.3 * k), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    const Eigen::Vector3d centre_B(4 * 0.025, 2.5 * 0.025, 0);  // middle of the 9 x 6 corners
+    const Eigen::Vector3d t = Eigen::Vector3d(0.01 * k - 0.02, 0.005 * k - 0.01, 0.55) - R * centre_B;
+    photos.push_back((dir / ("cb" + std::to_string(k) + ".png")).string());
+    test::render_chessboard_photo(800, 600, f, 9, 6, 0.025, R, t, 10 + k, photos.back());
+  }
+  Progress progress;
+  const Calibration c = calibrate_camera(photos, parse_board("chessboard:9x6:25"), progress);
+  EXPECT_EQ(c.used.size(), 6u);
+  EXPECT_LE(c.camera.reprojection_error_px, 0.5);
+  EXPECT_NEAR(c.camera.K(0, 0) / f, 1.0, 0.02);
+  EXPECT_NEAR(c.camera.K(1, 1) / f, 1.0, 0.02);
+  EXPECT_NEAR(c.camera.K(0, 2), 400, 8);
 }
 
 TEST(Camera, a_board_spec_that_does_not_match_is_refused) {

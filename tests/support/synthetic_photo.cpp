@@ -78,4 +78,39 @@ std::array<Eigen::Vector2d, 3> render_marker_photo(const MarkerScene& s, const s
   return {project(s, s.markers_C[0]), project(s, s.markers_C[1]), project(s, s.markers_C[2])};
 }
 
+void render_chessboard_photo(int width, int height, double f, int cols, int rows, double square, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                             std::uint64_t seed, const std::string& path) {
+  // The board as a texture: (cols + 1) x (rows + 1) squares plus a one-square white border,
+  // 40 texture pixels per square.
+  constexpr int kPx = 40;
+  const int tw = (cols + 3) * kPx, th = (rows + 3) * kPx;
+  cv::Mat board(th, tw, CV_8U, cv::Scalar(255));
+  for (int r = 0; r < rows + 1; ++r)
+    for (int c = 0; c < cols + 1; ++c)
+      if ((r + c) % 2 == 0) cv::rectangle(board, cv::Rect((c + 1) * kPx, (r + 1) * kPx, kPx, kPx), cv::Scalar(0), cv::FILLED);
+  // Texture pixel (u, v) centre -> board point ((u + 0.5) / kPx - 2, (v + 0.5) / kPx - 2) squares
+  // from the first inner corner; then into the image with K [r1 r2 t].
+  Eigen::Matrix3d S;
+  S << square / kPx, 0, square * (0.5 / kPx - 2), 0, square / kPx, square * (0.5 / kPx - 2), 0, 0, 1;
+  Eigen::Matrix3d K;
+  K << f, 0, width / 2.0, 0, f, height / 2.0, 0, 0, 1;
+  Eigen::Matrix3d P;
+  P.col(0) = R.col(0), P.col(1) = R.col(1), P.col(2) = t;
+  const Eigen::Matrix3d H = K * P * S;
+  cv::Mat Hcv(3, 3, CV_64F);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Hcv.at<double>(i, j) = H(i, j);
+  cv::Mat img(height, width, CV_8U, cv::Scalar(90));
+  cv::warpPerspective(board, img, Hcv, img.size(), cv::INTER_AREA, cv::BORDER_TRANSPARENT);
+  cv::Mat f32;
+  img.convertTo(f32, CV_32F);
+  cv::GaussianBlur(f32, f32, cv::Size(0, 0), 0.7);
+  cv::RNG rng(seed);
+  cv::Mat noise(f32.size(), CV_32F);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 2.0);
+  f32 += noise;
+  f32.convertTo(img, CV_8U);
+  if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write " + path);
+}
+
 }  // namespace arthro::test

@@ -27,6 +27,12 @@ struct MarkerScene {
 /// Writes the photo (PNG or JPEG by extension); returns the projected centres [px].
 std::array<Eigen::Vector2d, 3> render_marker_photo(const MarkerScene& scene, const std::string& path);
 
+/// A photo of a chessboard (cols x rows inner corners, square_m) lying in the board plane at
+/// pose (R_CB, t_CB), seen by a pinhole camera of focal f_px at the image centre (no lens
+/// distortion), anti-aliased, with a little blur and noise.
+void render_chessboard_photo(int width, int height, double f_px, int cols, int rows, double square_m, const Eigen::Matrix3d& R_CB,
+                             const Eigen::Vector3d& t_CB, std::uint64_t seed, const std::string& path);
+
 /// Pinhole projection with the scene's camera.
 Eigen::Vector2d project(const MarkerScene& scene, const Eigen::Vector3d& p_C);
 
