@@ -111,7 +111,9 @@ std::string plot_svg(const Plot& p) {
   s += "<text transform=\"translate(18," + num(kTop + h / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + escape(p.y_label) + "</text>\n";
   for (std::size_t k = 0; k < p.series.size(); ++k) {
     const Series& ser = p.series[k];
-    const std::string colour = kColours[k % (sizeof kColours / sizeof *kColours)];
+    const std::size_t palette = sizeof kColours / sizeof *kColours;
+    const std::string colour = kColours[(ser.colour >= 0 ? static_cast<std::size_t>(ser.colour) : k) % palette];
+    const std::string dash = ser.dashed ? "\" stroke-dasharray=\"6,4" : "";
     std::string points;
     std::size_t count = 0;
     for (std::size_t i = 0; i < ser.x.size() && i < ser.y.size(); ++i) {
@@ -119,13 +121,13 @@ std::string plot_svg(const Plot& p) {
       points += num(px(ser.x[i])) + "," + num(py(ser.y[i])) + " ";
       ++count;
     }
-    s += "<polyline fill=\"none\" stroke=\"" + colour + "\" stroke-width=\"1.5\" points=\"" + points + "\"/>\n";
+    s += "<polyline fill=\"none\" stroke=\"" + colour + dash + "\" stroke-width=\"1.5\" points=\"" + points + "\"/>\n";
     if (count <= 50)
       for (std::size_t i = 0; i < ser.x.size() && i < ser.y.size(); ++i)
         if (usable(ser.x[i], p.log_x) && usable(ser.y[i], p.log_y))
           s += "<circle cx=\"" + num(px(ser.x[i])) + "\" cy=\"" + num(py(ser.y[i])) + "\" r=\"3\" fill=\"" + colour + "\"/>\n";
     const double ly = kTop + 10 + 18 * static_cast<double>(k);
-    s += "<line x1=\"" + num(kLeft + w + 12) + "\" y1=\"" + num(ly) + "\" x2=\"" + num(kLeft + w + 36) + "\" y2=\"" + num(ly) + "\" stroke=\"" + colour + "\" stroke-width=\"2\"/>\n";
+    s += "<line x1=\"" + num(kLeft + w + 12) + "\" y1=\"" + num(ly) + "\" x2=\"" + num(kLeft + w + 36) + "\" y2=\"" + num(ly) + "\" stroke=\"" + colour + dash + "\" stroke-width=\"2\"/>\n";
     s += "<text x=\"" + num(kLeft + w + 42) + "\" y=\"" + num(ly + 4) + "\">" + escape(ser.name) + "</text>\n";
   }
   s += "</svg>\n";

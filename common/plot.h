@@ -9,6 +9,8 @@ namespace arthro {
 struct Series {
   std::string name;
   std::vector<double> x, y;
+  bool dashed = false;  ///< e.g. the analytic curve beside the simulated one
+  int colour = -1;      ///< palette index; -1: the series' position
 };
 
 struct Plot {

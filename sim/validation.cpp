@@ -154,8 +154,8 @@ void thin(Series& s) {
   const std::size_t n = s.x.size();
   if (n <= 2000) return;
   const std::size_t every = (n + 1999) / 2000;
-  Series t;
-  t.name = s.name;
+  Series t = s;
+  t.x.clear(), t.y.clear();
   for (std::size_t i = 0; i < n; i += every) t.x.push_back(s.x[i]), t.y.push_back(s.y[i]);
   s = std::move(t);
 }
@@ -252,7 +252,8 @@ SceneResult mass_spring(const Params& p, Progress& progress) {
       for (std::size_t i = 0; i < ts.size() && ts[i] <= 10 * T0 + 1e-12; ++i) drift = std::max(drift, std::abs(es[i] - es[0]) / es[0]);
       r.metrics.push_back(compare("energy_drift_10_periods", label, drift, 0.0, 5e-3, 1.0, "largest |E - E0| / E0 over 10 periods"));
     }
-    Series sim{"simulated " + label, {}, {}}, ana{"analytic " + label, {}, {}};
+    const int colour = static_cast<int>(pos.series.size() / 2);
+    Series sim{"C=" + fmt(c) + " simulated", {}, {}, false, colour}, ana{"C=" + fmt(c) + " analytic", {}, {}, true, colour};
     for (std::size_t i = 0; i < ts.size(); ++i) {
       sim.x.push_back(ts[i]), sim.y.push_back(xs[i] * 1e3);
       ana.x.push_back(ts[i]), ana.y.push_back(osc.x(ts[i]) * 1e3);
@@ -527,7 +528,12 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     thin(series);
     settle.series.push_back(std::move(series));
   }
+  // Reference slope: 1/N^2 through the first point.
+  Series slope{"1/N^2", {}, {}, true, 7};
+  if (!conv_series.x.empty())
+    for (double n : conv_series.x) slope.x.push_back(n), slope.y.push_back(conv_series.y.front() * std::pow(conv_series.x.front() / n, 2));
   conv.series.push_back(std::move(conv_series));
+  conv.series.push_back(std::move(slope));
   r.plots.push_back(std::move(settle));
   r.plots.push_back(std::move(conv));
   return r;
