@@ -4,6 +4,7 @@ add_library(arthro_common
   atomic_file.cpp
   csv.cpp
   error.cpp
+  file_name.cpp
   parallel.cpp
   plot.cpp
   progress.cpp

@@ -11,6 +11,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/file_name.h"
 #include "mesh/internal/parse.h"
 #include "mesh/internal/raw_geometry.h"
 
@@ -369,7 +370,7 @@ TriMesh to_mesh(const RawGeometry& raw, const std::string& file, LengthUnit unit
 }  // namespace
 
 TriMesh read_mesh_bytes(const std::string& bytes, const std::string& file, LengthUnit unit, bool allow_no_faces) {
-  const std::string ext = internal::lower_extension(file);
+  const std::string ext = lower_extension(file);
   if (!parsed_here(ext)) throw InputError(file, "", "unknown mesh format '." + ext + "' for reading from memory (expected stl, ply, obj, off, vtp)");
   if (bytes.empty()) throw InputError(file, "", "file is empty");
   RawGeometry raw;
@@ -383,7 +384,7 @@ TriMesh read_mesh_bytes(const std::string& bytes, const std::string& file, Lengt
 
 TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow_no_faces) {
   const std::string file = path.string();
-  const std::string ext = internal::lower_extension(path);
+  const std::string ext = lower_extension(path);
   if (parsed_here(ext)) return read_mesh_bytes(internal::read_file_bytes(path), file, unit, allow_no_faces);
   if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds") {
     internal::read_file_bytes(path);  // same checks for existence, emptiness, size
@@ -404,7 +405,7 @@ Eigen::Vector3d face_normal(const TriMesh& m, Eigen::Index f) {
 }  // namespace
 
 void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, const MeshWriteOptions& options) {
-  const std::string ext = internal::lower_extension(path);
+  const std::string ext = lower_extension(path);
   const double inv = 1.0 / metres_per(options.unit);
   if (ext == "stl" && !options.ascii_stl) {
     write_file_atomic(path, [&](std::ostream& out) {

@@ -7,6 +7,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/file_name.h"
 #include "mesh/internal/parse.h"
 #include "mesh/internal/raw_geometry.h"
 
@@ -331,7 +332,7 @@ PointCloud read_point_cloud(const std::filesystem::path& path, LengthUnit unit, 
 }
 
 PointCloud read_point_cloud_bytes(const std::string& bytes, const std::string& file, LengthUnit unit, Progress& progress) {
-  const std::string ext = internal::lower_extension(file);
+  const std::string ext = lower_extension(file);
   if (bytes.empty()) throw InputError(file, "", "file is empty");
   RawGeometry raw;
   if (ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts") raw = read_xyz(bytes, file);
@@ -368,7 +369,7 @@ PointCloud read_point_cloud_bytes(const std::string& bytes, const std::string& f
 }
 
 void write_point_cloud(const std::filesystem::path& path, const PointCloud& cloud, LengthUnit unit) {
-  const std::string ext = internal::lower_extension(path);
+  const std::string ext = lower_extension(path);
   const double inv = 1.0 / metres_per(unit);
   const bool normals = cloud.has_normals();
   if (ext == "xyz" || ext == "txt") {

@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/file_name.h"
 #include "common/version.h"
-#include "mesh/internal/parse.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
 #include "mesh/point_cloud_io.h"
@@ -66,7 +66,7 @@ void print_summary(const mesh::MeshMetrics& m, const std::string& label) {
 }
 
 bool is_point_format(const std::string& path) {
-  const std::string ext = mesh::internal::lower_extension(path);
+  const std::string ext = lower_extension(path);
   return ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts" || ext == "pcd" || ext == "igs" || ext == "iges";
 }
 
@@ -87,7 +87,7 @@ int run_reconstruct(const ReconstructOptions& o, const GlobalOptions& g) {
   if (!o.method.empty()) config.reconstruct.method = o.method == "poisson" ? mesh::ReconstructionMethod::poisson : mesh::ReconstructionMethod::advancing_front;
   check_output(o.out, o.scan);
   if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.scan);
-  const std::string ext = mesh::internal::lower_extension(o.out);
+  const std::string ext = lower_extension(o.out);
   if (ext != "stl" && ext != "ply" && ext != "obj" && ext != "off") throw InputError(o.out, "", "output must be .stl, .ply, .obj or .off");
 
   ProgressDisplay display(g.verbosity());

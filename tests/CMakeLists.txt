@@ -20,6 +20,7 @@ endfunction()
 arthro_test(common_tests
   common/atomic_file_test.cpp
   common/csv_test.cpp
+  common/file_name_test.cpp
   common/plot_test.cpp
   common/random_test.cpp
   common/units_test.cpp)

@@ -81,13 +81,6 @@ std::int64_t parse_count(std::string_view token, const LineCursor& cursor, const
   return value;
 }
 
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
 std::string trim(std::string_view text) {
   constexpr const char* kSpace = " \t\r\n\v\f";  // the same set split_whitespace splits on
   std::size_t b = text.find_first_not_of(kSpace);

@@ -45,9 +45,6 @@ double parse_finite(std::string_view token, const LineCursor& cursor, const char
 std::int64_t parse_count(std::string_view token, const LineCursor& cursor, const char* what,
                          std::int64_t max);
 
-/// Lower-cased extension without the dot ("stl", "ply").
-std::string lower_extension(const std::filesystem::path& path);
-
 std::string trim(std::string_view text);
 
 }  // namespace arthro::mesh::internal
