@@ -22,6 +22,16 @@ TriMesh sample(const char* bone) {
   return mesh::read_mesh(std::string(ARTHRO_SOURCE_DIR) + "/samples/elbow/truth/" + bone + "_truth.stl", LengthUnit::mm);
 }
 
+// The sample humerus as the fixed, concave (BVH) partner.
+Body fixed_mesh(const std::string& name, const TriMesh& mesh) {
+  Body b;
+  b.name = name;
+  b.fixed = true;
+  b.shape.kind = ShapeKind::mesh;
+  b.shape.mesh = mesh;
+  return b;
+}
+
 // HACD's time grows steeply with faces (the 26 000-face ulna takes minutes): decimate first.
 TriMesh coarse(const TriMesh& m, int faces) {
   mesh::DecimateConfig config;
@@ -58,12 +68,7 @@ Model chain_over_humerus() {
     if (std::abs(humerus.V(v, 1) - y0) < 0.003) top = std::max(top, humerus.V(v, 2) - c.z());
   Model model;
   model.gravity_W.setZero();
-  Body bone;
-  bone.name = "humerus";
-  bone.fixed = true;
-  bone.shape.kind = ShapeKind::mesh;
-  bone.shape.mesh = humerus;
-  model.bodies.push_back(bone);
+  model.bodies.push_back(fixed_mesh("humerus", humerus));
   Tissue t;
   t.name = "band";
   t.origin = {-1, c + Eigen::Vector3d(-0.03, -0.01, 0.0)};
@@ -98,12 +103,7 @@ void BM_chain_over_humerus_mesh(benchmark::State& state) {
 Model ulna_on_humerus(bool hulls) {
   const TriMesh ulna = sample("ulna"), humerus = sample("humerus");
   Model model;
-  Body bone;
-  bone.name = "humerus";
-  bone.fixed = true;
-  bone.shape.kind = ShapeKind::mesh;
-  bone.shape.mesh = humerus;
-  model.bodies.push_back(bone);
+  model.bodies.push_back(fixed_mesh("humerus", humerus));
   Body floor;
   floor.name = "floor";
   floor.fixed = true;
