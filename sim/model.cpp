@@ -20,12 +20,6 @@ double TimeProfile::at(double t, double empty_value) const {
   return lo->second + u * (hi->second - lo->second);
 }
 
-int Model::body_index(const std::string& name) const {
-  for (std::size_t i = 0; i < bodies.size(); ++i)
-    if (bodies[i].name == name) return static_cast<int>(i);
-  throw InputError("no body named '" + name + "'");
-}
-
 namespace {
 
 class Checker {

@@ -141,9 +141,6 @@ struct Model {
   std::vector<Load> loads;
   Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};
   SolverSettings solver;
-
-  /// Index of the named body; InputError when there is none.
-  int body_index(const std::string& name) const;
 };
 
 /// Throws InputError naming the first non-physical value ("bodies[1] 'ulna': mass_kg = -2").

@@ -128,7 +128,7 @@ Metric compare(std::string name, std::string case_label, double value, double ex
 
 // Runs a model, calling `frame` with each state (every step).
 long run(const Model& model, double duration_s, const std::function<bool(const State&)>& frame) {
-  World world(model);  // margins: see with_margin()
+  World world(model);
   const long steps = std::lround(duration_s / model.solver.time_step_s);
   frame(world.state());
   long i = 0;

@@ -88,8 +88,9 @@ class BulletWorld {
   void add_tissue(const Tissue& t);
   End attachment_end(const Attachment& a) const;
   End node_end(const btRigidBody* n) const;
-  // Tissue forces at the current state: fills `ts` and, when apply is set, applies them.
-  void tissue_forces(std::size_t i, double t, bool apply, TissueState& ts);
+  // Tissue i's length, tension and end forces at the current state into `ts`; the forces it
+  // exerts on bodies and nodes are queued in pushes_ for the next step.
+  void tissue_forces(std::size_t i, double t, TissueState& ts);
   void apply_loads(double t);
   void read_state();
   void guard() const;
@@ -108,6 +109,12 @@ class BulletWorld {
   std::vector<std::unique_ptr<btRigidBody>> bodies_;
   std::vector<Eigen::Isometry3d> X_PB_;   // body frame in Bullet's principal frame (metres)
   std::vector<Chain> chains_;
+  // A force (Bullet units) at an offset from a body's centre of mass.
+  struct Push {
+    btRigidBody* body;
+    btVector3 force, at;
+  };
+  std::vector<Push> pushes_;  // tissue forces of the current state, applied by the next step
   State state_;
 };
 
@@ -301,7 +308,7 @@ BulletWorld::End BulletWorld::node_end(const btRigidBody* n) const {
   return {n->getCenterOfMassPosition(), n->getLinearVelocity(), const_cast<btRigidBody*>(n)};
 }
 
-void BulletWorld::tissue_forces(std::size_t i, double t, bool apply, TissueState& ts) {
+void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
   const Tissue& tissue = model_.tissues[i];
   const Chain& chain = chains_[i];
   const int segments = tissue.nodes + 1;
@@ -334,10 +341,8 @@ void BulletWorld::tissue_forces(std::size_t i, double t, bool apply, TissueState
     const btVector3 f = u * (tension * s_);  // pulls a towards b and b towards a
     if (sgm == 0) ts.f_W_origin = eig(f, s_);
     if (sgm + 1 == segments) ts.f_W_insertion = -eig(f, s_);
-    if (apply) {
-      if (a.body) a.body->applyForce(f, a.p - a.body->getCenterOfMassPosition());
-      if (b.body) b.body->applyForce(-f, b.p - b.body->getCenterOfMassPosition());
-    }
+    if (a.body) pushes_.push_back({a.body, f, a.p - a.body->getCenterOfMassPosition()});
+    if (b.body) pushes_.push_back({b.body, -f, b.p - b.body->getCenterOfMassPosition()});
     a = b;
   }
 }
@@ -357,8 +362,8 @@ void BulletWorld::apply_loads(double t) {
 
 void BulletWorld::step() {
   const double t = state_.time_s;
-  TissueState scratch;
-  for (std::size_t i = 0; i < chains_.size(); ++i) tissue_forces(i, t, true, scratch);
+  // The tissue forces of this state were computed when it was read (read_state).
+  for (const Push& push : pushes_) push.body->applyForce(push.force, push.at);
   apply_loads(t);
   world_->stepSimulation(model_.solver.time_step_s, 0, model_.solver.time_step_s);
   state_.time_s = t + model_.solver.time_step_s;
@@ -382,8 +387,9 @@ void BulletWorld::read_state() {
     }
   }
   state_.tissues.resize(chains_.size());
+  pushes_.clear();
   for (std::size_t i = 0; i < chains_.size(); ++i) {
-    tissue_forces(i, state_.time_s, false, state_.tissues[i]);
+    tissue_forces(i, state_.time_s, state_.tissues[i]);
     for (const auto& n : chains_[i].nodes) energy += 0.5 * model_.tissues[i].node_mass_kg * eig(n->getLinearVelocity(), s_).squaredNorm();
   }
   state_.kinetic_energy_J = energy;
