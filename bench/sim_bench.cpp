@@ -85,17 +85,22 @@ Model chain_over_humerus() {
   return model;
 }
 
-void BM_chain_over_humerus_mesh(benchmark::State& state) {
-  const Model model = chain_over_humerus();
-  World world(model);
+// Steps the world once per iteration; reports steps/s, the real-time factor and the contacts.
+void step_loop(benchmark::State& state, World& world) {
   long steps = 0;
   for (auto _ : state) {
     world.step();
     ++steps;
   }
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
-  state.counters["x_real_time"] = benchmark::Counter(steps * model.solver.time_step_s, benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] = benchmark::Counter(steps * world.model().solver.time_step_s, benchmark::Counter::kIsRate);
   state.counters["contacts"] = world.state().contacts;
+}
+
+void BM_chain_over_humerus_mesh(benchmark::State& state) {
+  const Model model = chain_over_humerus();
+  World world(model);
+  step_loop(state, world);
   state.counters["length_mm"] = world.state().tissues[0].length_m * 1e3;
 }
 
@@ -133,14 +138,7 @@ void BM_concave_body(benchmark::State& state) {
   const Model model = ulna_on_humerus(hulls);
   World world(model);
   state.counters["build_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  long steps = 0;
-  for (auto _ : state) {
-    world.step();
-    ++steps;
-  }
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
-  state.counters["x_real_time"] = benchmark::Counter(steps * model.solver.time_step_s, benchmark::Counter::kIsRate);
-  state.counters["contacts"] = world.state().contacts;
+  step_loop(state, world);
   state.SetLabel(hulls ? "convex_decomposition" : "sphere_shell");
 }
 

@@ -7,11 +7,11 @@
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 #include "common/error.h"
 #include "imaging/triangle.h"
 #include "support/synthetic_photo.h"
+#include "support/run_cli.h"
 #include "support/temp_dir.h"
 
 namespace arthro::imaging {
@@ -101,19 +101,9 @@ TEST(Markers, a_fourth_sticker_is_counted_and_an_unreadable_file_is_an_input_err
   EXPECT_THROW(detect_markers((dir / "missing.png").string(), MarkerConfig{}), InputError);
 }
 
-struct CliRun {
-  int code;
-  std::string out;
-};
+using CliRun = test::CliResult;
 
-CliRun arthro(const std::string& args) {
-  FILE* pipe = popen((std::string(ARTHRO_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+CliRun arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
 
 TEST(LaxityCli, reports_the_contract_keys_and_writes_annotated_images) {
   TempDir dir;

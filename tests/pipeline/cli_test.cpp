@@ -1,12 +1,11 @@
 // The arthro executable as a script would use it: exit codes, messages, and outputs.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
+#include "support/run_cli.h"
 #include "support/temp_dir.h"
 
 namespace arthro {
@@ -15,20 +14,9 @@ namespace {
 using test::TempDir;
 using test::write_text;
 
-struct Result {
-  int code;
-  std::string out;  // stdout and stderr together
-};
+using Result = test::CliResult;
 
-Result arthro(const std::string& args) {
-  const std::string command = std::string(ARTHRO_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
 
 TEST(Cli, version_and_help) {
   const Result v = arthro("--version");

@@ -87,27 +87,24 @@ TEST(Validation, chains_settle_on_the_geodesic_and_the_error_falls_with_segments
   }
 }
 
-TEST(Validation, results_do_not_depend_on_the_bullet_length_scale) {
-  for (const char* scene : {"mass-spring", "restitution", "incline", "wrap-cylinder"}) {
-    const SceneResult a = run(scene, {{"length_scale", {10}}}), b = run(scene, {{"length_scale", {1000}}});
-    ASSERT_EQ(a.metrics.size(), b.metrics.size());
-    for (std::size_t i = 0; i < a.metrics.size(); ++i) {
-      // Agreement to a tenth of each metric's tolerance (errors are relative to the metric's scale).
-      EXPECT_NEAR(a.metrics[i].error_rel, b.metrics[i].error_rel, 0.1 * a.metrics[i].tolerance) << scene << " " << a.metrics[i].name << " " << a.metrics[i].case_label;
-      EXPECT_EQ(a.metrics[i].pass, b.metrics[i].pass);
-    }
+// Every metric of the scene agrees between the two settings to a tenth of its tolerance
+// (errors are relative to the metric's scale), and passes or fails alike.
+void expect_same_results(const char* scene, const std::map<std::string, std::vector<double>>& a_set,
+                         const std::map<std::string, std::vector<double>>& b_set) {
+  const SceneResult a = run(scene, a_set), b = run(scene, b_set);
+  ASSERT_EQ(a.metrics.size(), b.metrics.size());
+  for (std::size_t i = 0; i < a.metrics.size(); ++i) {
+    EXPECT_NEAR(a.metrics[i].error_rel, b.metrics[i].error_rel, 0.1 * a.metrics[i].tolerance) << scene << " " << a.metrics[i].name << " " << a.metrics[i].case_label;
+    EXPECT_EQ(a.metrics[i].pass, b.metrics[i].pass);
   }
 }
 
+TEST(Validation, results_do_not_depend_on_the_bullet_length_scale) {
+  for (const char* scene : {"mass-spring", "restitution", "incline", "wrap-cylinder"}) expect_same_results(scene, {{"length_scale", {10}}}, {{"length_scale", {1000}}});
+}
+
 TEST(Validation, results_do_not_depend_on_the_collision_margin) {
-  for (const char* scene : {"restitution", "incline", "wrap-cylinder"}) {
-    const SceneResult a = run(scene, {{"margin_mm", {0.01}}}), b = run(scene, {{"margin_mm", {0.5}}});
-    ASSERT_EQ(a.metrics.size(), b.metrics.size());
-    for (std::size_t i = 0; i < a.metrics.size(); ++i) {
-      EXPECT_NEAR(a.metrics[i].error_rel, b.metrics[i].error_rel, 0.1 * a.metrics[i].tolerance) << scene << " " << a.metrics[i].name << " " << a.metrics[i].case_label;
-      EXPECT_EQ(a.metrics[i].pass, b.metrics[i].pass);
-    }
-  }
+  for (const char* scene : {"restitution", "incline", "wrap-cylinder"}) expect_same_results(scene, {{"margin_mm", {0.01}}}, {{"margin_mm", {0.5}}});
 }
 
 TEST(Validation, unknown_scene_key_and_non_physical_values_are_input_errors) {

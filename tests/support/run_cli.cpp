@@ -1,0 +1,19 @@
+#include "support/run_cli.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+
+namespace arthro::test {
+
+CliResult run_arthro(const std::string& binary, const std::string& args) {
+  FILE* pipe = popen((binary + " " + args + " 2>&1").c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace arthro::test

@@ -1,0 +1,16 @@
+#pragma once
+// Runs the built arthro executable as a script would, for the CLI tests.
+#include <string>
+
+namespace arthro::test {
+
+struct CliResult {
+  int code;         ///< exit code (-1 when it did not exit normally)
+  std::string out;  ///< stdout and stderr together
+};
+
+/// `arthro ARGS` through the shell (quote arguments with ; or spaces), binary given by the
+/// ARTHRO_BINARY compile definition of the test target.
+CliResult run_arthro(const std::string& binary, const std::string& args);
+
+}  // namespace arthro::test
