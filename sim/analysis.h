@@ -1,0 +1,128 @@
+#pragma once
+// Kinematics measured on a simulated (or tracked) motion, as a biomechanist measures it: joint
+// angles by the Grood–Suntay joint coordinate system, the centre of rotation four ways, moment
+// arms, laxity and range of motion. Pure functions of poses and lengths; no engine here.
+//
+// Frames: A is the proximal bone's anatomical frame (for the elbow the humerus: origin at the
+// epicondyle midpoint, Y up the shaft, Z to the right, X = Y x Z anterior; ISB, Wu et al. 2005).
+// D is the distal bone's body frame, F its anatomical frame. X_AD is the pose of D in A.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+namespace arthro::sim::analysis {
+
+enum class Side { right, left };
+
+/// The humerus anatomical frame in its body frame (X_BA) from the medial and lateral
+/// epicondyles and the humeral head centre (all in the body frame B). ISB: origin midway
+/// between the epicondyles, Y towards the head centre, Z perpendicular to Y in the plane of Y
+/// and the epicondyles pointing to the right, X = Y x Z. Throws InputError when the points are
+/// collinear or coincide.
+Eigen::Isometry3d humerus_frame(const Eigen::Vector3d& p_B_medial_epicondyle, const Eigen::Vector3d& p_B_lateral_epicondyle,
+                                const Eigen::Vector3d& p_B_head_centre, Side side);
+
+/// The forearm anatomical frame in the ulna's body frame (X_BF): origin at the ulnar styloid,
+/// Y towards the elbow centre (the epicondyle midpoint carried by the ulna), X perpendicular to
+/// the plane of the styloids and the elbow centre pointing anterior (in supination), Z = X x Y.
+/// The radial styloid is the point carried by the ulna at the reference pose.
+Eigen::Isometry3d forearm_frame(const Eigen::Vector3d& p_B_ulnar_styloid, const Eigen::Vector3d& p_B_radial_styloid,
+                                const Eigen::Vector3d& p_B_elbow_centre, Side side);
+
+/// Joint angles [rad] of the distal frame F relative to the proximal frame A.
+struct JointAngles {
+  double flexion = 0.0;   ///< about A's Z (e1): positive flexion, 0 = the frames' reference pose
+  double valgus = 0.0;    ///< about the floating axis e2 = e3 x e1: positive valgus (DESIGN.md)
+  double internal = 0.0;  ///< about F's Y (e3): positive internal rotation (pronation of the forearm)
+};
+
+/// Grood–Suntay angles from R_AF, the orientation of F in A (the Z-X-Y Cardan sequence; e1 = Z_A,
+/// e3 = Y_F). Valgus and internal rotation take the side into account (ISB mirrors the left).
+JointAngles joint_angles(const Eigen::Matrix3d& R_AF, Side side);
+
+/// The rotation R_AF with the given angles: the inverse of joint_angles.
+Eigen::Matrix3d rotation_from_angles(const JointAngles& angles, Side side);
+
+/// One estimate of the centre of rotation: the point of the rotation axis (or the sphere
+/// centre) nearest the origin of A, in A [m], at a flexion angle [rad].
+struct CorPoint {
+  double flexion = 0.0;
+  Eigen::Vector3d p_A = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;  ///< four-point: sphere radius; velocity: |v_perp| / |w| of the tracked point
+};
+
+/// A COR path by one method, with the windows it had to skip.
+struct CorPath {
+  std::string method;
+  std::vector<CorPoint> points;
+  int skipped = 0;   ///< degenerate windows (collinear points, too little rotation)
+  int planar = 0;    ///< four-point windows whose points were coplanar (circle centre used)
+};
+
+struct CorOptions {
+  double window_rad = 0.0873;        ///< rotation a window spans (four-point, fit, helical): 5 deg
+  double min_rotation_rad = 0.0175;  ///< less rotation than this is degenerate: 1 deg
+  double min_angular_speed_rad_per_s = 0.05;  ///< velocity method
+  /// A singular value below this fraction of the largest marks a direction as undetermined.
+  double rank_tolerance = 1e-3;
+  /// Four-point: points whose out-of-plane spread is below this fraction of their in-plane
+  /// spread count as coplanar (1 %: digitizer noise of 0.02 mm on a 20 mm arc is coplanar).
+  double coplanar_tolerance = 1e-2;
+};
+
+/// The thesis' four-point method (its equations 4.1–4.8): the sphere through four positions of a
+/// tracked point (p_A_track, one per frame) spaced by window_rad / 3 of flexion. When the four
+/// points are coplanar (a planar motion) the sphere's centre is undetermined along the plane's
+/// normal and the circle centre is used (counted in `planar`); collinear points are skipped.
+CorPath cor_four_point(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p_A_track, const CorOptions& options);
+
+/// The thesis' velocity method (equation 4.9): the instantaneous screw axis from the angular
+/// velocity w_A of the distal bone and the velocity v_A of a point p_A on it (all in A), with
+/// r = |v_perp| / |w|. Frames rotating slower than min_angular_speed are skipped.
+CorPath cor_velocity(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p_A, const std::vector<Eigen::Vector3d>& v_A,
+                     const std::vector<Eigen::Vector3d>& w_A, const CorOptions& options);
+
+/// Least-squares fit over a sliding window of poses X_AD: the point c fixed in both D and A that
+/// the poses move least (a sphere centre); when the motion is a rotation about one axis, the
+/// point of that axis nearest A's origin.
+CorPath cor_window_fit(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X_AD, const CorOptions& options);
+
+/// Finite helical axis between frames window_rad of flexion apart: the point of the screw axis
+/// of X_AD(j) X_AD(i)^-1 nearest A's origin, at the mean flexion of the pair.
+CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X_AD, const CorOptions& options);
+
+/// Size of a COR path: the largest distance between two of its points [m], in 3-D and in the
+/// plane perpendicular to A's Z (the flexion axis; what the thesis plotted).
+struct PathRange {
+  double range_3d_m = 0.0;
+  double range_sagittal_m = 0.0;
+};
+PathRange path_range(const CorPath& path);
+
+/// The indices of the flexing part of a sweep: from `first` to the frame of largest flexion.
+std::vector<std::size_t> flexing_branch(const std::vector<double>& flexion, std::size_t first);
+
+/// A curve y(x) resampled: linear interpolation of (x, y) pairs at `at` (x need not be sorted;
+/// pairs are sorted by x first). Values outside the range of x are NaN.
+std::vector<double> resample(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& at);
+
+/// Moment arm by tendon excursion: r(theta) = -dL/dtheta from a local linear fit of length L [m]
+/// against flexion theta [rad] over +-half_window_rad around each angle of `at`. NaN where the
+/// window holds fewer than 3 samples.
+std::vector<double> moment_arm_excursion(const std::vector<double>& flexion, const std::vector<double>& length_m, const std::vector<double>& at,
+                                         double half_window_rad);
+
+/// Moment arm by perpendicular distance: the moment about the axis (through p_axis, direction
+/// axis) of a unit force along u (the tissue's pull on its insertion p) = ((p - p_axis) x u) . axis.
+double moment_arm_perpendicular(const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& p_axis, const Eigen::Vector3d& axis);
+
+/// The peak of a curve: the value of largest magnitude and where it is. NaN entries are ignored.
+struct Peak {
+  double value = 0.0;
+  double at = 0.0;
+  bool found = false;
+};
+Peak peak(const std::vector<double>& x, const std::vector<double>& y);
+
+}  // namespace arthro::sim::analysis
