@@ -28,6 +28,9 @@ class World {
   /// Advances one time step. Throws ProcessError, naming the body or tissue and the time, when
   /// the state turns non-finite, the kinetic energy exceeds the limit or a tissue overstretches.
   void step();
+  /// Adds a torque [N m] and a force [N] at the centre of mass, both in the world frame, to
+  /// `body` for the next step only: how a controller (a servo) acts on the model.
+  void apply_wrench(int body, const Eigen::Vector3d& torque_W, const Eigen::Vector3d& force_W);
 
  private:
   std::unique_ptr<internal::BulletWorld> impl_;

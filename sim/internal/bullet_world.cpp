@@ -67,6 +67,7 @@ class BulletWorld {
   const Model& model() const { return model_; }
   const State& state() const { return state_; }
   void step();
+  void apply_wrench(int body, const Eigen::Vector3d& torque_W, const Eigen::Vector3d& force_W);
 
  private:
   struct Chain {
@@ -115,6 +116,11 @@ class BulletWorld {
     btVector3 force, at;
   };
   std::vector<Push> pushes_;  // tissue forces of the current state, applied by the next step
+  struct Wrench {
+    btRigidBody* body;
+    btVector3 torque, force;
+  };
+  std::vector<Wrench> wrenches_;  // controller inputs for the next step only
   State state_;
 };
 
@@ -255,6 +261,7 @@ void BulletWorld::add_body(const Body& b) {
   rb->setFriction(b.material.friction);
   if (b.material.contact_stiffness_N_per_m > 0.0) rb->setContactStiffnessAndDamping(b.material.contact_stiffness_N_per_m, b.material.contact_damping_Ns_per_m);
   rb->setActivationState(DISABLE_DEACTIVATION);
+  rb->setUserIndex(static_cast<int>(bodies_.size()) + 1);
   if (b.fixed) world_->addRigidBody(rb.get(), kStaticGroup, kDynamicGroup | kNodeGroup);
   else world_->addRigidBody(rb.get(), kDynamicGroup, kDynamicGroup | kStaticGroup | kNodeGroup);
   bodies_.push_back(std::move(rb));
@@ -340,7 +347,10 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
     ts.tension_N += tension / segments;
     const btVector3 f = u * (tension * s_);  // pulls a towards b and b towards a
     if (sgm == 0) ts.f_W_origin = eig(f, s_);
-    if (sgm + 1 == segments) ts.f_W_insertion = -eig(f, s_);
+    if (sgm + 1 == segments) {
+      ts.f_W_insertion = -eig(f, s_);
+      ts.u_W_insertion = len > 0 ? Eigen::Vector3d(-eig(u)) : Eigen::Vector3d::Zero();
+    }
     if (a.body) pushes_.push_back({a.body, f, a.p - a.body->getCenterOfMassPosition()});
     if (b.body) pushes_.push_back({b.body, -f, b.p - b.body->getCenterOfMassPosition()});
     a = b;
@@ -360,10 +370,22 @@ void BulletWorld::apply_loads(double t) {
   }
 }
 
+void BulletWorld::apply_wrench(int body, const Eigen::Vector3d& torque_W, const Eigen::Vector3d& force_W) {
+  if (body < 0 || body >= static_cast<int>(bodies_.size())) throw InputError("apply_wrench: no body " + std::to_string(body));
+  if (!torque_W.allFinite() || !force_W.allFinite()) throw ProcessError("apply_wrench: non-finite wrench on body '" + model_.bodies[body].name + "'" + at_time(state_.time_s));
+  if (model_.bodies[body].fixed) return;
+  wrenches_.push_back({bodies_[body].get(), bt(torque_W, s_ * s_), bt(force_W, s_)});
+}
+
 void BulletWorld::step() {
   const double t = state_.time_s;
   // The tissue forces of this state were computed when it was read (read_state).
   for (const Push& push : pushes_) push.body->applyForce(push.force, push.at);
+  for (const Wrench& w : wrenches_) {
+    w.body->applyTorque(w.torque);
+    w.body->applyCentralForce(w.force);
+  }
+  wrenches_.clear();
   apply_loads(t);
   world_->stepSimulation(model_.solver.time_step_s, 0, model_.solver.time_step_s);
   state_.time_s = t + model_.solver.time_step_s;
@@ -394,10 +416,25 @@ void BulletWorld::read_state() {
   }
   state_.kinetic_energy_J = energy;
   int contacts = 0;
+  state_.body_contacts.clear();
   for (int m = 0; m < dispatcher_->getNumManifolds(); ++m) {
     const btPersistentManifold* pm = dispatcher_->getManifoldByIndexInternal(m);
-    for (int c = 0; c < pm->getNumContacts(); ++c)
-      if (pm->getContactPoint(c).getDistance() <= 0) ++contacts;
+    // Bodies carry their index + 1 as user index, tissue nodes 0.
+    const int a = pm->getBody0()->getUserIndex() - 1, b = pm->getBody1()->getUserIndex() - 1;
+    for (int c = 0; c < pm->getNumContacts(); ++c) {
+      const btManifoldPoint& cp = pm->getContactPoint(c);
+      if (cp.getDistance() > 0) continue;
+      ++contacts;
+      if (a < 0 || b < 0) continue;
+      ContactPoint out;
+      out.body_a = a;
+      out.body_b = b;
+      out.p_W = 0.5 * (eig(cp.getPositionWorldOnA(), s_) + eig(cp.getPositionWorldOnB(), s_));
+      out.n_W = eig(cp.m_normalWorldOnB);
+      out.penetration_m = -cp.getDistance() / s_;
+      out.force_N = cp.getAppliedImpulse() / (s_ * model_.solver.time_step_s);
+      state_.body_contacts.push_back(out);
+    }
   }
   state_.contacts = contacts;
 }
@@ -450,5 +487,6 @@ World::~World() = default;
 const Model& World::model() const { return impl_->model(); }
 const State& World::state() const { return impl_->state(); }
 void World::step() { impl_->step(); }
+void World::apply_wrench(int body, const Eigen::Vector3d& torque_W, const Eigen::Vector3d& force_W) { impl_->apply_wrench(body, torque_W, force_W); }
 
 }  // namespace arthro::sim
