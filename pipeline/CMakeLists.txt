@@ -7,6 +7,9 @@ add_library(arthro_pipeline
   config.cpp
   display.cpp
   imaging_commands.cpp
+  joint_commands.cpp
+  joint_config.cpp
+  recording_io.cpp
   report.cpp
   validate_command.cpp
 )

@@ -18,6 +18,7 @@
 #include "pipeline/config.h"
 #include "pipeline/display.h"
 #include "pipeline/imaging_commands.h"
+#include "pipeline/joint_commands.h"
 #include "pipeline/report.h"
 #include "pipeline/validate_command.h"
 #include "sim/validation.h"
@@ -285,6 +286,29 @@ int main_cli(int argc, char** argv) {
   validate->add_option("--json", val.json_path, "write the report as JSON to FILE (- for stdout); SVG plots go beside FILE");
   validate->add_option("--plots", val.plots_dir, "write the SVG plots into this folder (default: beside the JSON file)");
 
+  SimulateOptions simo;
+  auto* simulate = app.add_subcommand("simulate", "put a joint (spec YAML) through a protocol and record the motion");
+  simulate->add_option("JOINT", simo.spec, "joint spec YAML (see docs/joint_spec.md)")->required();
+  simulate->add_option("--protocol", simo.protocol, "settle, flexion-active, flexion-passive or laxity")
+      ->check(CLI::IsMember({"settle", "flexion-active", "flexion-passive", "laxity"}))
+      ->capture_default_str();
+  simulate->add_option("--out", simo.out_dir, "recording folder (created; its parent must exist)")->required();
+  simulate->add_option("--set", simo.sets, "override a spec key: dotted.key=value, list items by name (bones.humerus.contact_faces=1000); repeatable");
+  simulate->add_option("--json", simo.json_path, "write a summary report as JSON to FILE (- for stdout)");
+
+  AnalyzeOptions ana;
+  auto* analyze = app.add_subcommand("analyze", "kinematics of a recording: joint angles, COR, ROM, laxity, moment arms");
+  analyze->add_option("DIR", ana.dir, "recording folder written by arthro simulate")->required();
+  analyze->add_option("--json", ana.json_path, "write the report as JSON to FILE (- for stdout)");
+  analyze->add_option("--plots", ana.plots_dir, "write the SVG plots into this folder (default: beside the JSON file, else DIR)");
+  analyze->add_flag("--no-plots", ana.no_plots, "write no plots");
+  analyze->add_option("--cor-window-deg", ana.cor_window_deg, "flexion each COR window spans (four-point, window fit, helical axis)")
+      ->check(CLI::Range(0.5, 90.0))
+      ->capture_default_str();
+  analyze->add_option("--smoothing-s", ana.smoothing_s, "moving-average window over the bone poses before measuring (0: raw)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+
   LaxityOptions lax;
   auto* laxity = app.add_subcommand("laxity", "valgus-varus deformation from three skin markers photographed before and after a load");
   laxity->add_option("BEFORE", lax.before, "photo before the load");
@@ -335,6 +359,8 @@ int main_cli(int argc, char** argv) {
     if (*scan_sim) return run_scan_sim(sim, g);
     if (*metrics) return run_metrics(met, g);
     if (*validate) return run_validate(val, g.verbosity());
+    if (*simulate) return run_simulate(simo, g.verbosity());
+    if (*analyze) return run_analyze(ana, g.verbosity());
     if (*laxity) return run_laxity(lax, g.verbosity());
     if (*calibrate) return run_camera_calibrate(cal, g.verbosity());
     if (*goniometer) return run_goniometer_fit(gon, g.verbosity());

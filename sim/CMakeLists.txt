@@ -3,8 +3,12 @@
 find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
 
 add_library(arthro_sim
+  analysis.cpp
+  joint.cpp
+  joint_analysis.cpp
   mass_properties.cpp
   model.cpp
+  protocol.cpp
   validation.cpp
   world.cpp
   internal/bullet_world.cpp

@@ -88,6 +88,12 @@ Eigen::Matrix3d rotation_from_angles(const JointAngles& j, Side side) {
       .toRotationMatrix();
 }
 
+double pronation_angle(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W, const Eigen::Vector3d& ref, Side side) {
+  const Eigen::Vector3d now = X_WF.inverse() * p_W;
+  const double angle = std::atan2(ref.z() * now.x() - ref.x() * now.z(), ref.x() * now.x() + ref.z() * now.z());
+  return side == Side::right ? angle : -angle;
+}
+
 CorPath cor_four_point(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p, const CorOptions& o) {
   CorPath path{"four_point", {}, 0, 0};
   const std::size_t n = std::min(flexion.size(), p.size());
@@ -232,6 +238,28 @@ PathRange path_range(const CorPath& path) {
       r.range_sagittal_m = std::max(r.range_sagittal_m, d.head<2>().norm());
     }
   return r;
+}
+
+std::vector<Eigen::Isometry3d> smooth_poses(const std::vector<Eigen::Isometry3d>& X, int half_window) {
+  if (half_window <= 0) return X;
+  std::vector<Eigen::Isometry3d> out(X.size());
+  const auto n = static_cast<std::ptrdiff_t>(X.size());
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::ptrdiff_t k = std::min<std::ptrdiff_t>({half_window, i, n - 1 - i});
+    const Eigen::Quaterniond q0(X[static_cast<std::size_t>(i)].linear());
+    Eigen::Vector4d q = Eigen::Vector4d::Zero();
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    for (std::ptrdiff_t j = i - k; j <= i + k; ++j) {
+      Eigen::Quaterniond qj(X[static_cast<std::size_t>(j)].linear());
+      if (qj.dot(q0) < 0) qj.coeffs() = -qj.coeffs();
+      q += qj.coeffs();
+      t += X[static_cast<std::size_t>(j)].translation();
+    }
+    Eigen::Quaterniond mean;
+    mean.coeffs() = q.normalized();
+    out[static_cast<std::size_t>(i)] = Eigen::Translation3d(t / static_cast<double>(2 * k + 1)) * mean;
+  }
+  return out;
 }
 
 std::vector<std::size_t> flexing_branch(const std::vector<double>& flexion, std::size_t first) {

@@ -44,6 +44,11 @@ JointAngles joint_angles(const Eigen::Matrix3d& R_AF, Side side);
 /// The rotation R_AF with the given angles: the inverse of joint_angles.
 Eigen::Matrix3d rotation_from_angles(const JointAngles& angles, Side side);
 
+/// Pronation (positive) of the radius about the forearm axis Y_F: the angle from p_F_reference
+/// (where the ulna carried the radial styloid at the start) to the radial styloid now
+/// (p_W_styloid), both projected on the forearm frame's XZ plane.
+double pronation_angle(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W_styloid, const Eigen::Vector3d& p_F_reference, Side side);
+
 /// One estimate of the centre of rotation: the point of the rotation axis (or the sphere
 /// centre) nearest the origin of A, in A [m], at a flexion angle [rad].
 struct CorPoint {
@@ -61,14 +66,16 @@ struct CorPath {
 };
 
 struct CorOptions {
-  double window_rad = 0.0873;        ///< rotation a window spans (four-point, fit, helical): 5 deg
+  double window_rad = 0.1745;        ///< rotation a window spans (four-point, fit, helical): 10 deg
   double min_rotation_rad = 0.0175;  ///< less rotation than this is degenerate: 1 deg
-  double min_angular_speed_rad_per_s = 0.05;  ///< velocity method
+  /// Velocity method: slower frames are skipped (the screw axis of a nearly still bone is noise).
+  double min_angular_speed_rad_per_s = 0.5;
   /// A singular value below this fraction of the largest marks a direction as undetermined.
   double rank_tolerance = 1e-3;
   /// Four-point: points whose out-of-plane spread is below this fraction of their in-plane
-  /// spread count as coplanar (1 %: digitizer noise of 0.02 mm on a 20 mm arc is coplanar).
-  double coplanar_tolerance = 1e-2;
+  /// spread count as coplanar. A near-planar window (the elbow's) only fixes the sphere's
+  /// centre along the plane's normal by its noise, so its circle centre is used instead.
+  double coplanar_tolerance = 0.1;
 };
 
 /// The thesis' four-point method (its equations 4.1–4.8): the sphere through four positions of a
@@ -99,6 +106,11 @@ struct PathRange {
   double range_sagittal_m = 0.0;
 };
 PathRange path_range(const CorPath& path);
+
+/// Moving average of poses over +-half_window frames (translations averaged; quaternions
+/// sign-aligned, averaged and normalised), shrinking at the ends: the low-pass filter that
+/// motion-capture data gets before the COR is estimated. half_window 0 returns X unchanged.
+std::vector<Eigen::Isometry3d> smooth_poses(const std::vector<Eigen::Isometry3d>& X, int half_window);
 
 /// The indices of the flexing part of a sweep: from `first` to the frame of largest flexion.
 std::vector<std::size_t> flexing_branch(const std::vector<double>& flexion, std::size_t first);

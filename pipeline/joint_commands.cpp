@@ -1,0 +1,287 @@
+#include "pipeline/joint_commands.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/plot.h"
+#include "common/version.h"
+#include "pipeline/joint_config.h"
+#include "pipeline/recording_io.h"
+#include "pipeline/report.h"
+#include "sim/joint_analysis.h"
+
+namespace arthro::pipeline {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Murray et al. 2002 experimental elbow-flexion moment arms (thesis Table 7.1): mean peak and
+// range [cm], angle of peak and its range [deg]. The sample's muscles carry these names.
+struct MurrayRow {
+  const char* muscle;
+  double mean_cm, lo_cm, hi_cm, angle_deg, angle_lo_deg, angle_hi_deg;
+};
+constexpr MurrayRow kMurray[] = {
+    {"brachioradialis", 7.7, 7.0, 9.0, 108, 100, 118},
+    {"biceps", 4.7, 4.2, 5.4, 88, 80, 93},
+    {"extensor_carpi_radialis_longus", 3.2, 2.6, 4.5, 106, 99, 115},
+    {"brachialis", 2.6, 2.1, 3.0, 88, 76, 102},
+    {"pronator_teres", 1.7, 1.3, 2.0, 100, 94, 113},
+    {"triceps", -2.3, -2.8, -1.8, 44, 1, 62},
+};
+const MurrayRow* murray(const std::string& muscle) {
+  for (const auto& row : kMurray)
+    if (muscle == row.muscle) return &row;
+  return nullptr;
+}
+
+double mm(double m) { return round_to(m * 1e3, 3); }
+double deg(double rad) { return round_to(rad / kDeg, 3); }
+
+std::vector<double> scaled(const std::vector<double>& v, double s) {
+  std::vector<double> out;
+  for (double x : v) out.push_back(x * s);
+  return out;
+}
+
+std::vector<double> pick(const std::vector<double>& v, const std::vector<std::size_t>& idx) {
+  std::vector<double> out;
+  for (std::size_t i : idx) out.push_back(v[i]);
+  return out;
+}
+
+}  // namespace
+
+int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
+  const sim::Protocol protocol = sim::parse_protocol(o.protocol);
+  if (o.out_dir.empty()) throw InputError("--out: a recording folder is required");
+  const std::filesystem::path out(o.out_dir);
+  std::error_code ec;
+  if (std::filesystem::exists(out, ec) && !std::filesystem::is_directory(out, ec)) throw InputError(o.out_dir, "", "--out exists and is not a folder");
+  if (!out.parent_path().empty() && !std::filesystem::is_directory(out.parent_path(), ec))
+    throw InputError(o.out_dir, "", "--out: the parent folder does not exist");
+  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.spec);
+
+  const sim::JointSpec spec = load_joint_spec(o.spec, o.sets);
+  ProgressDisplay display(verbosity);
+  Progress progress(display.observer());
+  const sim::Joint joint = sim::build_joint(spec, progress);
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<sim::Run> runs = sim::run_protocol(joint, protocol, progress);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  double simulated = 0;
+  for (const auto& r : runs) simulated += r.recording.frames.empty() ? 0.0 : r.recording.frames.back().time_s;
+  json build = json::object();
+  for (std::size_t i = 0; i < joint.model.bodies.size(); ++i) {
+    const auto& b = joint.model.bodies[i];
+    build[b.name] = {{"contact_faces", joint.contact_faces[i]}, {"shell_spheres", joint.shell_spheres[i]}, {"mass_kg", b.fixed ? 0.0 : round_to(b.mass_kg, 6)}};
+  }
+  json extra = {{"spec", o.spec},
+                {"build", build},
+                {"initial_gap_mm", mm(joint.initial_gap_m)},
+                {"simulated_s", round_to(simulated, 6)},
+                {"time_step_s", spec.solver.time_step_s},
+                {"rate_hz", spec.output.rate_hz}};
+  std::filesystem::create_directories(out);
+  write_recording(out, sim::joint_meta(joint, protocol), runs, extra);
+
+  json report = {{"command", "simulate"},
+                 {"arthro_version", kVersion},
+                 {"protocol", o.protocol},
+                 {"out", o.out_dir},
+                 {"runs", json::array()},
+                 {"simulated_s", round_to(simulated, 6)},
+                 {"wall_s", round_to(wall, 3)},
+                 {"real_time_factor", round_to(simulated / std::max(wall, 1e-9), 2)},
+                 {"initial_gap_mm", mm(joint.initial_gap_m)}};
+  for (const auto& r : runs) report["runs"].push_back({{"name", r.name}, {"frames", r.recording.frames.size()}, {"load_N", r.load_N}});
+  add_steps(report, progress);
+  if (!o.json_path.empty()) write_json(o.json_path, report);
+  if (o.json_path != "-" && verbosity != Verbosity::quiet) {
+    std::printf("%s: %zu run(s), %.2f s simulated in %.2f s wall (%.1fx real time), initial cartilage gap %.3f mm\n", o.protocol.c_str(), runs.size(),
+                simulated, wall, simulated / std::max(wall, 1e-9), joint.initial_gap_m * 1e3);
+    std::printf("recording: %s\n", (out / "recording.json").c_str());
+  }
+  return 0;
+}
+
+int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
+  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, "");
+  std::string plots_dir = o.plots_dir;
+  if (plots_dir.empty()) plots_dir = !o.json_path.empty() && o.json_path != "-" ? std::filesystem::path(o.json_path).parent_path().string() : o.dir;
+  if (plots_dir.empty()) plots_dir = ".";
+  std::error_code ec;
+  if (!o.no_plots && !std::filesystem::is_directory(plots_dir, ec)) throw InputError(plots_dir, "", "plots folder does not exist");
+
+  ProgressDisplay display(verbosity);
+  Progress progress(display.observer());
+  LoadedRecording rec;
+  {
+    auto step = progress.step("read recording");
+    rec = read_recording(o.dir);
+  }
+  sim::JointReport r;
+  {
+    auto step = progress.step("analyze");
+    sim::AnalysisOptions options;
+    options.cor.window_rad = o.cor_window_deg * kDeg;
+    options.smoothing_s = o.smoothing_s;
+    r = sim::analyze_joint(rec.meta, rec.runs, options);
+  }
+
+  json report = {{"command", "analyze"},
+                 {"arthro_version", kVersion},
+                 {"recording", o.dir},
+                 {"joint", rec.meta.joint_name},
+                 {"protocol", rec.meta.protocol},
+                 {"options", {{"cor_window_deg", o.cor_window_deg}, {"smoothing_s", o.smoothing_s}}}};
+  report["max_penetration_mm"] = mm(r.max_penetration_m);
+  report["max_penetration_at"] = r.max_penetration_where;
+  std::vector<Plot> plots;
+  if (!r.reference_run.empty()) {
+    const sim::RunAngles& a = r.angles.at(r.reference_run);
+    report["reference_run"] = r.reference_run;
+    report["rom_deg"] = {{"extension", deg(r.rom.extension_rad)}, {"flexion", deg(r.rom.flexion_rad)}};
+    report["rom_limited_by"] = {{"extension", r.rom.extension_limited_by}, {"flexion", r.rom.flexion_limited_by}};
+    report["rom_limit_moments_Nm"] = {
+        {"flexion", {{"tissue", round_to(r.rom.flexion_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.flexion_contact_moment_Nm, 4)}}},
+        {"extension", {{"tissue", round_to(r.rom.extension_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.extension_contact_moment_Nm, 4)}}}};
+    report["valgus_varus_range_deg"] = deg(r.valgus_range_rad);
+    json cor = json::object();
+    for (std::size_t k = 0; k < r.cor.size(); ++k)
+      cor[r.cor[k].method] = {{"range_3d_mm", mm(r.cor_range[k].range_3d_m)},
+                              {"range_sagittal_mm", mm(r.cor_range[k].range_sagittal_m)},
+                              {"points", r.cor[k].points.size()},
+                              {"skipped", r.cor[k].skipped},
+                              {"planar", r.cor[k].planar}};
+    report["cor"] = cor;
+    // The paths themselves: [flexion_deg, x_mm, y_mm, z_mm] in the humerus anatomical frame.
+    json paths = json::object();
+    for (const auto& path : r.cor) {
+      json pts = json::array();
+      for (const auto& pt : path.points) pts.push_back({deg(pt.flexion), mm(pt.p_A.x()), mm(pt.p_A.y()), mm(pt.p_A.z())});
+      paths[path.method] = pts;
+    }
+    report["cor_paths"] = paths;
+    json curves = json::object();
+    for (const auto& [name, ra] : r.angles) {
+      json rows = json::array();
+      for (const std::size_t i : ra.flexing)
+        rows.push_back({deg(ra.flexion[i]), deg(ra.valgus[i]), deg(ra.internal[i]), std::isfinite(ra.pronation[i]) ? json(deg(ra.pronation[i])) : json()});
+      curves[name] = rows;
+    }
+    report["angle_curves"] = {{"columns", {"flexion_deg", "valgus_deg", "internal_deg", "pronation_deg"}}, {"runs", curves}};
+    // The contract's single number: the finite helical axis path in the sagittal plane.
+    report["cor_path_range_mm"] = mm(r.cor_range[3].range_sagittal_m);
+    json arms = json::object(), arms_detail = json::object();
+    for (const auto& c : r.moment_arms) {
+      if (c.excursion_peak.found) arms[c.muscle] = {{"value", round_to(c.excursion_peak.value * 100, 3)}, {"at_flexion_deg", deg(c.excursion_peak.at)}};
+      json d = {{"excursion_peak_cm", c.excursion_peak.found ? json(round_to(c.excursion_peak.value * 100, 3)) : json()},
+                {"excursion_peak_at_deg", c.excursion_peak.found ? json(deg(c.excursion_peak.at)) : json()},
+                {"perpendicular_peak_cm", c.perpendicular_peak.found ? json(round_to(c.perpendicular_peak.value * 100, 3)) : json()},
+                {"perpendicular_peak_at_deg", c.perpendicular_peak.found ? json(deg(c.perpendicular_peak.at)) : json()}};
+      if (const MurrayRow* m = murray(c.muscle)) {
+        d["murray_2002"] = {{"peak_cm", m->mean_cm}, {"peak_range_cm", {m->lo_cm, m->hi_cm}}, {"angle_deg", m->angle_deg}, {"angle_range_deg", {m->angle_lo_deg, m->angle_hi_deg}}};
+        if (c.excursion_peak.found) {
+          const double v = c.excursion_peak.value * 100, at = c.excursion_peak.at / kDeg;
+          d["within_murray_range"] = v >= m->lo_cm && v <= m->hi_cm && at >= m->angle_lo_deg && at <= m->angle_hi_deg;
+        }
+      }
+      arms_detail[c.muscle] = d;
+    }
+    report["moment_arm_peak_cm"] = arms;
+    report["moment_arms"] = arms_detail;
+    json lax = json::object();
+    for (const auto& l : r.laxity) {
+      std::ostringstream key;
+      key << "load_" << l.load_N << "N";
+      lax[key.str()] = {{"at_90_deg", deg(l.at_rad)}, {"valgus_at_90_deg", deg(l.valgus_at_rad)}, {"varus_at_90_deg", deg(l.varus_at_rad)}};
+    }
+    report["laxity_deg"] = lax;
+
+    // Plots.
+    const std::vector<double> fx = scaled(pick(a.flexion, a.flexing), 1 / kDeg);
+    Plot vv{"valgus_varus", "Valgus-varus angle vs flexion (flexing branch)", "flexion [deg]", "valgus (+) / varus (-) [deg]", false, false, {}};
+    for (const auto& [name, ra] : r.angles)
+      if (ra.flexing.size() > 2) vv.series.push_back({name, scaled(pick(ra.flexion, ra.flexing), 1 / kDeg), scaled(pick(ra.valgus, ra.flexing), 1 / kDeg)});
+    plots.push_back(vv);
+    const char* axes[3][2] = {{"X anterior [mm]", "Y proximal [mm]"}, {"X anterior [mm]", "Z lateral [mm]"}, {"Z lateral [mm]", "Y proximal [mm]"}};
+    const int comp[3][2] = {{0, 1}, {0, 2}, {2, 1}};
+    const char* names[3] = {"cor_xy", "cor_xz", "cor_zy"};
+    for (int p = 0; p < 3; ++p) {
+      Plot cp{names[p], std::string("COR path in the humerus frame (") + axes[p][0] + " / " + axes[p][1] + ")", axes[p][0], axes[p][1], false, false, {}};
+      for (const auto& path : r.cor) {
+        Series s{path.method, {}, {}};
+        for (const auto& pt : path.points) s.x.push_back(pt.p_A[comp[p][0]] * 1e3), s.y.push_back(pt.p_A[comp[p][1]] * 1e3);
+        cp.series.push_back(s);
+      }
+      plots.push_back(cp);
+    }
+    Plot ma{"moment_arms", "Moment arms vs flexion (excursion; boxes: Murray 2002 peak ranges)", "flexion [deg]", "moment arm [cm]", false, false, {}};
+    int colour = 0;
+    for (const auto& c : r.moment_arms) {
+      ma.series.push_back({c.muscle, scaled(c.flexion, 1 / kDeg), scaled(c.excursion_m, 100), false, colour});
+      if (const MurrayRow* m = murray(c.muscle))
+        ma.series.push_back({"Murray", {m->angle_lo_deg, m->angle_hi_deg, m->angle_hi_deg, m->angle_lo_deg, m->angle_lo_deg},
+                             {m->lo_cm, m->lo_cm, m->hi_cm, m->hi_cm, m->lo_cm}, true, colour});
+      ++colour;
+    }
+    if (!r.moment_arms.empty()) plots.push_back(ma);
+    if (!r.laxity.empty()) {
+      Plot lp{"laxity", "Laxity: loaded minus unloaded valgus angle", "flexion [deg]", "change [deg]", false, false, {}};
+      for (const auto& l : r.laxity) {
+        std::ostringstream n;
+        n << l.load_N << " N";
+        lp.series.push_back({"valgus " + n.str(), scaled(l.flexion, 1 / kDeg), scaled(l.valgus_rad, 1 / kDeg)});
+        lp.series.push_back({"varus " + n.str(), scaled(l.flexion, 1 / kDeg), scaled(l.varus_rad, 1 / kDeg)});
+      }
+      plots.push_back(lp);
+    }
+    (void)fx;
+  }
+  json plot_files = json::array();
+  std::vector<std::pair<std::string, std::string>> svgs;
+  if (!o.no_plots)
+    for (const auto& p : plots) {
+      const std::string file = (std::filesystem::path(plots_dir) / ("analyze." + p.name + ".svg")).string();
+      svgs.emplace_back(file, plot_svg(p));
+      plot_files.push_back(file);
+    }
+  report["plots"] = plot_files;
+  add_steps(report, progress);
+  for (const auto& [file, svg] : svgs) write_file_atomic(file, svg);
+  if (!o.json_path.empty()) write_json(o.json_path, report);
+
+  if (o.json_path != "-" && verbosity != Verbosity::quiet) {
+    std::printf("joint %s, protocol %s\n", rec.meta.joint_name.c_str(), rec.meta.protocol.c_str());
+    std::printf("max bone penetration      %8.3f mm  (%s)\n", r.max_penetration_m * 1e3, r.max_penetration_where.c_str());
+    if (!r.reference_run.empty()) {
+      std::printf("ROM                       %8.2f .. %.2f deg  (extension limited by %s; flexion by %s)\n", r.rom.extension_rad / kDeg,
+                  r.rom.flexion_rad / kDeg, r.rom.extension_limited_by.c_str(), r.rom.flexion_limited_by.c_str());
+      std::printf("valgus-varus range        %8.3f deg\n", r.valgus_range_rad / kDeg);
+      for (std::size_t k = 0; k < r.cor.size(); ++k)
+        std::printf("COR %-12s range   %8.3f mm sagittal, %.3f mm 3-D  (%zu points, %d skipped)\n", r.cor[k].method.c_str(), r.cor_range[k].range_sagittal_m * 1e3,
+                    r.cor_range[k].range_3d_m * 1e3, r.cor[k].points.size(), r.cor[k].skipped);
+      for (const auto& c : r.moment_arms) {
+        const MurrayRow* m = murray(c.muscle);
+        std::printf("moment arm %-32s peak %7.2f cm at %6.1f deg", c.muscle.c_str(), c.excursion_peak.value * 100, c.excursion_peak.at / kDeg);
+        if (m) std::printf("  (Murray %.1f..%.1f cm at %.0f..%.0f deg)", m->lo_cm, m->hi_cm, m->angle_lo_deg, m->angle_hi_deg);
+        std::printf("\n");
+      }
+      for (const auto& l : r.laxity)
+        std::printf("laxity %5.1f N at 90 deg   %8.3f deg (valgus %+.3f, varus %+.3f)\n", l.load_N, l.at_rad / kDeg, l.valgus_at_rad / kDeg, l.varus_at_rad / kDeg);
+    }
+  }
+  return 0;
+}
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,34 @@
+#pragma once
+// `arthro simulate` (joint spec -> recording folder) and `arthro analyze` (recording folder ->
+// kinematics report and plots).
+#include <string>
+#include <vector>
+
+#include "pipeline/display.h"
+
+namespace arthro::pipeline {
+
+struct SimulateOptions {
+  std::string spec;
+  std::string protocol = "flexion-passive";
+  std::string out_dir;
+  std::vector<std::string> sets;  ///< dotted.key=value overrides of the spec
+  std::string json_path;          ///< summary report (FILE or -)
+};
+
+/// Builds the joint, runs the protocol and writes the recording folder. Returns 0.
+int run_simulate(const SimulateOptions& options, Verbosity verbosity);
+
+struct AnalyzeOptions {
+  std::string dir;
+  std::string json_path;   ///< FILE or -
+  std::string plots_dir;   ///< default: beside the JSON file, else the recording folder
+  bool no_plots = false;
+  double cor_window_deg = 10.0;   ///< rotation each COR window spans
+  double smoothing_s = 0.05;      ///< moving-average window over the poses (0: raw)
+};
+
+/// Analyses a recording folder; prints a summary, writes the report and SVG plots. Returns 0.
+int run_analyze(const AnalyzeOptions& options, Verbosity verbosity);
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,408 @@
+#include "pipeline/joint_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "common/error.h"
+#include "common/units.h"
+#include "pipeline/config.h"
+
+namespace arthro::pipeline {
+
+namespace {
+
+constexpr double kMm = 1e-3;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One YAML mapping of the spec: typed getters that record the keys they read, so that done()
+// can reject everything else with the nearest valid key.
+class Reader {
+ public:
+  Reader(YAML::Node node, std::string file, std::string path) : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
+    if (!node_.IsMap()) fail(node_, "", "expected a mapping of keys");
+  }
+
+  bool has(const char* key) {
+    known_.emplace_back(key);
+    return static_cast<bool>(node_[key]);
+  }
+
+  double number(const char* key, double fallback, double lo = -kInf, double hi = kInf) {
+    if (!has(key)) return fallback;
+    return scalar_number(node_[key], key, lo, hi);
+  }
+  double required_number(const char* key, double lo = -kInf, double hi = kInf) {
+    if (!has(key)) missing(key);
+    return scalar_number(node_[key], key, lo, hi);
+  }
+  int integer(const char* key, int fallback, int lo, int hi) {
+    if (!has(key)) return fallback;
+    const double v = scalar_number(node_[key], key, lo, hi);
+    if (v != std::floor(v)) fail(node_[key], key, "expected an integer, got " + node_[key].Scalar());
+    return static_cast<int>(v);
+  }
+  bool boolean(const char* key, bool fallback) {
+    if (!has(key)) return fallback;
+    const YAML::Node v = node_[key];
+    if (!v.IsScalar()) fail(v, key, "expected true or false");
+    try {
+      return v.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(v, key, "expected true or false, got '" + v.Scalar() + "'");
+    }
+  }
+  std::string text(const char* key, const std::string& fallback) {
+    if (!has(key)) return fallback;
+    const YAML::Node v = node_[key];
+    if (!v.IsScalar() || v.Scalar().empty()) fail(v, key, "expected a name");
+    return v.Scalar();
+  }
+  std::string required_text(const char* key) {
+    if (!has(key)) missing(key);
+    return text(key, "");
+  }
+  Eigen::Vector3d vec3(const char* key, double scale) {
+    if (!has(key)) missing(key);
+    return vec3_of(node_[key], key, scale);
+  }
+  Eigen::Vector3d vec3_of(const YAML::Node& n, const std::string& key, double scale) {
+    if (!n.IsSequence() || n.size() != 3) fail(n, key, "expected [x, y, z]");
+    Eigen::Vector3d v;
+    for (std::size_t k = 0; k < 3; ++k) v[static_cast<Eigen::Index>(k)] = scalar_number(n[k], key, -kInf, kInf) * scale;
+    return v;
+  }
+  double vec_item(const YAML::Node& n, const std::string& key) { return scalar_number(n, key, -kInf, kInf); }
+  std::vector<double> numbers(const char* key, const std::vector<double>& fallback, double lo, double hi) {
+    if (!has(key)) return fallback;
+    const YAML::Node n = node_[key];
+    if (!n.IsSequence()) fail(n, key, "expected a list of numbers");
+    std::vector<double> out;
+    for (const auto& item : n) out.push_back(scalar_number(item, key, lo, hi));
+    return out;
+  }
+  std::vector<std::string> names(const char* key) {
+    std::vector<std::string> out;
+    if (!has(key)) return out;
+    const YAML::Node n = node_[key];
+    if (!n.IsSequence()) fail(n, key, "expected a list of names");
+    for (const auto& item : n) {
+      if (!item.IsScalar()) fail(item, key, "expected a name");
+      out.push_back(item.Scalar());
+    }
+    return out;
+  }
+  Reader child(const char* key) {
+    has(key);
+    const YAML::Node n = node_[key];
+    if (!n || n.IsNull()) return Reader(YAML::Node(YAML::NodeType::Map), file_, at(key));
+    return Reader(n, file_, at(key));
+  }
+  bool has_child(const char* key) { return has(key) && !node_[key].IsNull(); }
+  std::vector<YAML::Node> list(const char* key) {
+    std::vector<YAML::Node> out;
+    if (!has(key) || node_[key].IsNull()) return out;
+    const YAML::Node n = node_[key];
+    if (!n.IsSequence()) fail(n, key, "expected a list");
+    for (const auto& item : n) out.push_back(item);
+    return out;
+  }
+  YAML::Node raw(const char* key) {
+    has(key);
+    return node_[key];
+  }
+
+  void done() const {
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.as<std::string>();
+      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
+      std::string message = "unknown key '" + at(key) + "'";
+      const std::string near = nearest_key(key, known_);
+      if (!near.empty()) {
+        message += " (did you mean '" + at(near) + "'?)";
+      } else {
+        std::string all;
+        for (const auto& k : known_) all += (all.empty() ? "" : ", ") + k;
+        message += " (valid here: " + all + ")";
+      }
+      throw InputError(file_, line(entry.first), message);
+    }
+  }
+
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& key, const std::string& message) const {
+    throw InputError(file_, n.IsDefined() ? line(n) : line(node_), "key '" + at(key) + "': " + message);
+  }
+  [[noreturn]] void missing(const std::string& key) const { throw InputError(file_, line(node_), "missing key '" + at(key) + "'"); }
+  const std::string& file() const { return file_; }
+  std::string at(const std::string& key) const { return path_.empty() ? key : key.empty() ? path_ : path_ + "." + key; }
+
+ private:
+  static std::string line(const YAML::Node& n) { return "line " + std::to_string(n.Mark().line + 1); }
+  double scalar_number(const YAML::Node& v, const std::string& key, double lo, double hi) const {
+    if (!v.IsScalar()) fail(v, key, "expected a number");
+    double x = 0;
+    try {
+      x = v.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(v, key, "expected a number, got '" + v.Scalar() + "'");
+    }
+    if (!std::isfinite(x)) fail(v, key, "must be finite, got " + v.Scalar());
+    if (x < lo || x > hi) {
+      std::ostringstream m;
+      m << "value " << v.Scalar() << " is outside [" << lo << ", " << hi << "]";
+      fail(v, key, m.str());
+    }
+    return x;
+  }
+
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+  std::vector<std::string> known_;
+};
+
+sim::PointSpec point(Reader r) {
+  sim::PointSpec p;
+  p.bone = r.required_text("bone");
+  p.p_B = r.vec3("point_mm", kMm);
+  r.done();
+  return p;
+}
+
+sim::BoneSpec bone(Reader r, const std::filesystem::path& base) {
+  sim::BoneSpec b;
+  b.name = r.required_text("name");
+  std::filesystem::path mesh = r.required_text("mesh");
+  b.mesh_file = mesh.is_relative() ? base / mesh : mesh;
+  b.units = parse_length_unit(r.text("units", "mm"), r.at("units"));
+  b.fixed = r.boolean("fixed", false);
+  b.density_kg_per_m3 = r.number("density_kg_per_m3", b.density_kg_per_m3, 1.0, 30000.0);
+  b.mass_kg = r.number("mass_kg", 0.0, 0.0, 1000.0);
+  Eigen::Vector3d position = Eigen::Vector3d::Zero(), rotation = Eigen::Vector3d::Zero();
+  if (r.has("position_mm")) position = r.vec3("position_mm", kMm);
+  if (r.has("rotation_deg")) rotation = r.vec3("rotation_deg", M_PI / 180.0);
+  // Body-fixed X-Y-Z angles, the OpenSim convention.
+  b.X_WB = Eigen::Translation3d(position) * Eigen::AngleAxisd(rotation.x(), Eigen::Vector3d::UnitX()) *
+           Eigen::AngleAxisd(rotation.y(), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(rotation.z(), Eigen::Vector3d::UnitZ());
+  b.contact_faces = r.integer("contact_faces", b.contact_faces, 0, 10000000);
+  b.cartilage_m = r.number("cartilage_mm", b.cartilage_m / kMm, 0.0, 20.0) * kMm;
+  b.shell_spacing_m = r.number("shell_spacing_mm", 0.0, 0.0, 100.0) * kMm;
+  b.shell_sphere_radius_m = r.number("shell_sphere_radius_mm", 0.0, 0.0, 50.0) * kMm;
+  b.material.friction = r.number("friction", 0.0, 0.0, 10.0);
+  b.material.restitution = r.number("restitution", 0.0, 0.0, 1.0);
+  b.linear_damping = r.number("linear_damping", 0.0, 0.0, 0.99);
+  b.angular_damping = r.number("angular_damping", 0.0, 0.0, 0.99);
+  auto regions = [&](const char* key, sim::ContactRegion& region) {
+    for (const YAML::Node& s : r.list(key)) {
+      Reader sr(s, r.file(), r.at(key));
+      const Eigen::Vector3d c = sr.vec3("centre_mm", kMm);
+      const double radius = sr.required_number("radius_mm", 1e-3, 1e4) * kMm;
+      sr.done();
+      region.spheres.push_back({c, radius});
+    }
+  };
+  regions("articular_mm", b.articular);
+  regions("shaft_mm", b.shaft);
+  b.shaft_spacing_m = r.number("shaft_spacing_mm", b.shaft_spacing_m / kMm, 0.1, 100.0) * kMm;
+  if (r.has_child("landmarks_mm")) {
+    const YAML::Node lm = r.raw("landmarks_mm");
+    if (!lm.IsMap()) r.fail(lm, "landmarks_mm", "expected a mapping of name: [x, y, z]");
+    for (const auto& entry : lm) {
+      const std::string name = entry.first.as<std::string>();
+      b.landmarks_B[name] = r.vec3_of(entry.second, "landmarks_mm." + name, kMm);
+    }
+  }
+  r.done();
+  return b;
+}
+
+sim::TissueSpec tissue(Reader r, sim::TissueKind kind) {
+  sim::TissueSpec t;
+  t.kind = kind;
+  t.name = r.required_text("name");
+  if (!r.has_child("origin")) r.missing("origin");
+  t.origin = point(r.child("origin"));
+  if (!r.has_child("insertion")) r.missing("insertion");
+  t.insertion = point(r.child("insertion"));
+  for (const YAML::Node& v : r.list("via")) t.via.push_back(point(Reader(v, r.file(), r.at("via"))));
+  t.stiffness_N_per_m = r.required_number("stiffness_N_per_mm", 0.0, 1e5) / kMm;
+  const bool slack = r.has("slack_length_mm"), strain = r.has("reference_strain");
+  if (slack == strain) r.fail(YAML::Node(), "", "give exactly one of slack_length_mm and reference_strain");
+  if (slack) t.slack_length_m = r.required_number("slack_length_mm", 1e-3, 1e4) * kMm;
+  else t.reference_strain = r.required_number("reference_strain", -0.5, 1.0);
+  t.damping_Ns_per_m = r.number("damping_Ns_per_mm", 0.0, 0.0, 1e3) / kMm;
+  t.segments = r.integer("segments", 1, 1, 200);
+  t.node_radius_m = r.number("node_radius_mm", t.node_radius_m / kMm, 0.01, 20.0) * kMm;
+  t.node_mass_kg = r.number("node_mass_g", t.node_mass_kg * 1e3, 1e-3, 1e4) * 1e-3;
+  t.node_damping = r.number("node_damping", 0.0, 0.0, 0.99);
+  if (kind == sim::TissueKind::muscle) t.max_isometric_force_N = r.number("max_force_N", 0.0, 0.0, 1e5);
+  r.done();
+  return t;
+}
+
+// --set a.b.c=value onto the YAML tree; list items are matched by their name.
+void apply_set(YAML::Node root, const std::string& set, const std::string& file) {
+  const auto eq = set.find('=');
+  if (eq == std::string::npos || eq == 0) throw InputError("--set " + set + ": expected key=value");
+  const std::string key = set.substr(0, eq), value = set.substr(eq + 1);
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  YAML::Node node = root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node next = node[parts[i]];
+    if (!next) throw InputError(file, "", "--set " + key + ": no key '" + parts[i] + "' in the spec");
+    if (next.IsSequence()) {
+      ++i;
+      YAML::Node found;
+      for (auto item : next)
+        if (item.IsMap() && item["name"] && item["name"].Scalar() == parts[i]) found.reset(item);
+      if (!found) throw InputError(file, "", "--set " + key + ": no item named '" + parts[i] + "' in '" + parts[i - 1] + "'");
+      if (i + 1 == parts.size()) throw InputError("--set " + key + ": name a key of '" + parts[i] + "'");
+      node.reset(found);
+      continue;
+    }
+    node.reset(next);
+  }
+  if (!node.IsMap()) throw InputError("--set " + key + ": '" + parts.front() + "' is not a mapping");
+  try {
+    node[parts.back()] = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    throw InputError("--set " + key + ": value '" + value + "' is not valid YAML: " + e.msg);
+  }
+}
+
+}  // namespace
+
+sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& name, const std::filesystem::path& base,
+                                    const std::vector<std::string>& sets) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw InputError(name, "line 1", "a joint spec is a mapping (name, bones, ligaments, muscles, joint, protocols)");
+  for (const auto& s : sets) apply_set(root, s, name);
+  sim::JointSpec spec;
+  try {
+    Reader r(root, name, "");
+    spec.name = r.text("name", "joint");
+    const std::string side = r.text("side", "right");
+    if (side == "right") spec.roles.side = sim::analysis::Side::right;
+    else if (side == "left") spec.roles.side = sim::analysis::Side::left;
+    else r.fail(r.raw("side"), "side", "expected right or left, got '" + side + "'");
+    spec.muscle_tone = r.number("muscle_tone", 0.0, 0.0, 1.0);
+    if (r.has("gravity_m_per_s2")) spec.gravity_W = r.vec3("gravity_m_per_s2", 1.0);
+    {
+      Reader s = r.child("solver");
+      sim::SolverSettings& ss = spec.solver;
+      ss.time_step_s = s.number("time_step_s", ss.time_step_s, 1e-6, 0.05);
+      ss.iterations = s.integer("iterations", ss.iterations, 1, 10000);
+      ss.erp = s.number("erp", ss.erp, 0.0, 1.0);
+      ss.length_scale = s.number("length_scale", ss.length_scale, 1.0, 1000.0);
+      ss.max_kinetic_energy_J = s.number("max_kinetic_energy_J", ss.max_kinetic_energy_J, 1e-6, 1e9);
+      s.done();
+    }
+    {
+      Reader o = r.child("output");
+      spec.output.rate_hz = o.number("rate_hz", spec.output.rate_hz, 1.0, 1e6);
+      o.done();
+    }
+    const std::vector<YAML::Node> bones = r.list("bones");
+    if (bones.empty()) r.missing("bones");
+    for (const auto& b : bones) spec.bones.push_back(bone(Reader(b, name, "bones"), base));
+    for (const auto& node : r.list("bulk")) {
+      Reader br(node, name, "bulk");
+      sim::BulkSpec b;
+      b.name = br.required_text("name");
+      b.from_m = br.vec3("from_mm", kMm);
+      b.to_m = br.vec3("to_mm", kMm);
+      b.radius_m = br.required_number("radius_mm", 0.01, 1000.0) * kMm;
+      br.done();
+      spec.bulk.push_back(b);
+    }
+    for (const auto& t : r.list("ligaments")) spec.tissues.push_back(tissue(Reader(t, name, "ligaments"), sim::TissueKind::ligament));
+    for (const auto& t : r.list("muscles")) spec.tissues.push_back(tissue(Reader(t, name, "muscles"), sim::TissueKind::muscle));
+    {
+      if (!r.has_child("joint")) r.missing("joint");
+      Reader j = r.child("joint");
+      spec.roles.proximal = j.required_text("proximal");
+      spec.roles.distal = j.required_text("distal");
+      spec.roles.radius = j.text("radius", "");
+      if (j.has("centre_mm")) spec.roles.centre_P = j.vec3("centre_mm", kMm);
+      spec.roles.max_displacement_m = j.number("max_displacement_mm", spec.roles.max_displacement_m / kMm, 0.1, 1000.0) * kMm;
+      j.done();
+    }
+    Reader p = r.child("protocols");
+    {
+      Reader s = p.child("settle");
+      spec.settle.duration_s = s.number("duration_s", spec.settle.duration_s, 0.0, 1e4);
+      s.done();
+    }
+    {
+      Reader s = p.child("flexion_passive");
+      sim::PassiveSettings& ps = spec.passive;
+      constexpr double d = M_PI / 180.0;
+      ps.max_flexion_rad = s.number("max_flexion_deg", ps.max_flexion_rad / d, -90.0, 200.0) * d;
+      ps.min_flexion_rad = s.number("min_flexion_deg", ps.min_flexion_rad / d, -90.0, 200.0) * d;
+      ps.speed_rad_per_s = s.number("speed_deg_per_s", ps.speed_rad_per_s / d, 1e-3, 1e4) * d;
+      ps.hold_s = s.number("hold_s", ps.hold_s, 0.0, 1e4);
+      ps.servo.stiffness_Nm_per_rad = s.number("servo_stiffness_Nm_per_deg", ps.servo.stiffness_Nm_per_rad * d, 0.0, 1e4) / d;
+      ps.servo.damping_Nms_per_rad = s.number("servo_damping_Nms_per_deg", ps.servo.damping_Nms_per_rad * d, 0.0, 1e4) / d;
+      ps.servo.max_torque_Nm = s.number("max_torque_Nm", ps.servo.max_torque_Nm, 0.0, 1e4);
+      ps.pronation.stiffness_Nm_per_rad = s.number("pronation_hold_Nm_per_deg", ps.pronation.stiffness_Nm_per_rad * d, 0.0, 1e4) / d;
+      ps.pronation.damping_Nms_per_rad = s.number("pronation_hold_damping_Nms_per_deg", ps.pronation.damping_Nms_per_rad * d, 0.0, 1e4) / d;
+      ps.pronation.max_torque_Nm = s.number("pronation_hold_max_torque_Nm", ps.pronation.max_torque_Nm, 0.0, 1e4);
+      s.done();
+    }
+    {
+      Reader s = p.child("flexion_active");
+      spec.active.duration_s = s.number("duration_s", spec.active.duration_s, 0.0, 1e4);
+      const std::vector<YAML::Node> groups = s.list("groups");
+      for (std::size_t g = 0; g < groups.size(); ++g) {
+        Reader gr(groups[g], name, s.at("groups[" + std::to_string(g) + "]"));
+        sim::ActivationGroup group;
+        group.muscles = gr.names("muscles");
+        if (group.muscles.empty()) gr.missing("muscles");
+        for (const YAML::Node& pt : gr.list("activation")) {
+          if (!pt.IsSequence() || pt.size() != 2) gr.fail(pt, "activation", "expected [time_s, activation] pairs");
+          const double t = gr.vec_item(pt[0], "activation"), a = gr.vec_item(pt[1], "activation");
+          if (!(a >= 0.0 && a <= 1.0)) gr.fail(pt, "activation", "activation must be in [0, 1], got " + pt[1].Scalar());
+          if (!group.activation.points.empty() && !(t > group.activation.points.back().first)) gr.fail(pt, "activation", "times must increase");
+          group.activation.points.push_back({t, a});
+        }
+        if (group.activation.points.empty()) gr.missing("activation");
+        gr.done();
+        spec.active.groups.push_back(std::move(group));
+      }
+      s.done();
+    }
+    {
+      Reader s = p.child("laxity");
+      spec.laxity.loads_N = s.numbers("loads_N", spec.laxity.loads_N, 1e-6, 1e4);
+      spec.laxity.landmark = s.text("landmark", spec.laxity.landmark);
+      spec.laxity.ramp_s = s.number("ramp_s", spec.laxity.ramp_s, 0.0, 1e3);
+      s.done();
+    }
+    p.done();
+    r.done();
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
+  }
+  return spec;
+}
+
+sim::JointSpec load_joint_spec(const std::filesystem::path& file, const std::vector<std::string>& sets) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string(), "", "no such joint spec file");
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return load_joint_spec_text(text, file.string(), file.parent_path(), sets);
+}
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,304 @@
+#include "sim/joint.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "common/error.h"
+#include "mesh/decimate.h"
+#include "mesh/mesh_io.h"
+#include "mesh/metrics.h"
+#include "mesh/normals.h"
+
+namespace arthro::sim {
+
+bool ContactRegion::contains(const Eigen::Vector3d& p) const {
+  if (spheres.empty()) return true;
+  for (const auto& [c, r] : spheres)
+    if ((p - c).squaredNorm() <= r * r) return true;
+  return false;
+}
+
+namespace {
+
+int bone_index(const JointSpec& spec, const std::string& name, const std::string& where) {
+  for (std::size_t i = 0; i < spec.bones.size(); ++i)
+    if (spec.bones[i].name == name) return static_cast<int>(i);
+  std::string list;
+  for (const auto& b : spec.bones) list += (list.empty() ? "" : ", ") + b.name;
+  throw InputError(where + ": no bone named '" + name + "' (bones: " + list + ")");
+}
+
+const Eigen::Vector3d& landmark(const BoneSpec& bone, const std::string& name, const std::string& role) {
+  const auto it = bone.landmarks_B.find(name);
+  if (it == bone.landmarks_B.end())
+    throw InputError("bones." + bone.name + ".landmarks_mm: missing '" + name + "' (needed for the " + role + " frame)");
+  return it->second;
+}
+
+// Generalised winding number of point p with respect to a closed mesh: 1 inside, 0 outside.
+double winding_number(const TriMesh& m, const Eigen::Vector3d& p) {
+  double total = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)).transpose() - p, b = m.V.row(m.F(f, 1)).transpose() - p, c = m.V.row(m.F(f, 2)).transpose() - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    total += 2.0 * std::atan2(num, den);
+  }
+  return total / (4.0 * M_PI);
+}
+
+TriMesh transformed(const TriMesh& m, const Eigen::Isometry3d& X) {
+  TriMesh out = m;
+  for (Eigen::Index v = 0; v < out.num_vertices(); ++v) out.V.row(v) = (X * Eigen::Vector3d(m.V.row(v).transpose())).transpose();
+  return out;
+}
+
+}  // namespace
+
+Joint build_joint(const JointSpec& spec, Progress& progress) {
+  Joint joint;
+  joint.spec = spec;
+  Model& model = joint.model;
+  model.gravity_W = spec.gravity_W;
+  model.solver = spec.solver;
+  if (spec.bones.empty()) throw InputError("bones: a joint needs at least one bone");
+
+  std::vector<TriMesh> contact_meshes;  // body frame
+  {
+    auto step = progress.step("build joint");
+    for (std::size_t i = 0; i < spec.bones.size(); ++i) {
+      const BoneSpec& bs = spec.bones[i];
+      for (std::size_t j = 0; j < i; ++j)
+        if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
+      const TriMesh full = mesh::read_mesh(bs.mesh_file, bs.units);
+      TriMesh contact = full;
+      if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces) {
+        mesh::DecimateConfig dc;
+        dc.target_faces = bs.contact_faces;
+        if (!bs.articular.spheres.empty())
+          for (const auto& [c, r] : bs.articular.spheres) dc.roi.spheres.push_back({c, r});
+        Progress quiet;
+        contact = mesh::decimate(full, dc, quiet).mesh;
+      }
+      Shape shape;
+      if (bs.fixed) {
+        shape.kind = ShapeKind::mesh;
+        shape.mesh = contact;
+        shape.margin_m = bs.cartilage_m;
+      } else {
+        if (!(bs.cartilage_m > 0)) throw InputError("bones." + bs.name + ".cartilage_mm: a moving bone needs cartilage > 0 (its shell spheres' outside), got " + std::to_string(bs.cartilage_m * 1e3));
+        const double radius = bs.shell_sphere_radius_m > 0 ? bs.shell_sphere_radius_m : bs.cartilage_m;
+        if (radius < bs.cartilage_m) throw InputError("bones." + bs.name + ".shell_sphere_radius_mm: must be at least cartilage_mm");
+        // Shell spheres on the articular region's vertices, sunk so their outside is the cartilage.
+        const Eigen::MatrixX3d normals = mesh::vertex_normals(contact);
+        auto shell_of = [&](auto inside, double spacing) {
+          TriMesh region;
+          std::vector<Eigen::Vector3d> centres;
+          for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
+            if (inside(Eigen::Vector3d(contact.V.row(v).transpose())))
+              centres.push_back(Eigen::Vector3d(contact.V.row(v).transpose()) - (radius - bs.cartilage_m) * Eigen::Vector3d(normals.row(v).transpose()));
+          region.V.resize(static_cast<Eigen::Index>(centres.size()), 3);
+          for (std::size_t k = 0; k < centres.size(); ++k) region.V.row(static_cast<Eigen::Index>(k)) = centres[k].transpose();
+          region.F.resize(0, 3);
+          return sphere_shell(region, radius, spacing).centres_B;
+        };
+        const Eigen::MatrixX3d joint_part = shell_of([&](const Eigen::Vector3d& p) { return bs.articular.contains(p); }, bs.shell_spacing_m);
+        if (joint_part.rows() == 0) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
+        Eigen::MatrixX3d shaft_part(0, 3);
+        if (!bs.shaft.spheres.empty())
+          shaft_part = shell_of([&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
+        shape.kind = ShapeKind::sphere_shell;
+        shape.radius_m = radius;
+        shape.centres_B.resize(joint_part.rows() + shaft_part.rows(), 3);
+        shape.centres_B << joint_part, shaft_part;
+      }
+      Body body;
+      if (bs.fixed) {
+        body.name = bs.name;
+        body.shape = std::move(shape);
+        body.fixed = true;
+      } else {
+        if (!(bs.density_kg_per_m3 > 0) || !std::isfinite(bs.density_kg_per_m3))
+          throw InputError("bones." + bs.name + ".density_kg_per_m3: must be positive, got " + std::to_string(bs.density_kg_per_m3));
+        body = body_from_mesh(bs.name, full, bs.density_kg_per_m3, std::move(shape));
+        if (bs.mass_kg > 0) {
+          body.I_com_B *= bs.mass_kg / body.mass_kg;
+          body.mass_kg = bs.mass_kg;
+        } else if (bs.mass_kg < 0 || !std::isfinite(bs.mass_kg)) {
+          throw InputError("bones." + bs.name + ".mass_kg: must be >= 0 (0: from the mesh), got " + std::to_string(bs.mass_kg));
+        }
+      }
+      body.material = bs.material;
+      body.X_WB = bs.X_WB;
+      body.linear_damping = bs.linear_damping;
+      body.angular_damping = bs.angular_damping;
+      joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
+      joint.contact_faces.push_back(static_cast<int>(contact.num_faces()));
+      contact_meshes.push_back(std::move(contact));
+      model.bodies.push_back(std::move(body));
+      step.update(static_cast<double>(i + 1) / spec.bones.size());
+    }
+  }
+
+  // Soft-tissue bulk: fixed cylinders (axis along the body's z).
+  for (const BulkSpec& bulk : spec.bulk) {
+    const Eigen::Vector3d axis = bulk.to_m - bulk.from_m;
+    if (!(axis.norm() > 0) || !(bulk.radius_m > 0) || !axis.allFinite())
+      throw InputError("bulk." + bulk.name + ": needs distinct from_mm and to_mm and a positive radius_mm");
+    for (const Body& b : model.bodies)
+      if (b.name == bulk.name) throw InputError("bulk." + bulk.name + ": the name is used by a bone");
+    Body b;
+    b.name = bulk.name;
+    b.fixed = true;
+    b.shape.kind = ShapeKind::cylinder;
+    b.shape.radius_m = bulk.radius_m;
+    b.shape.half_extents_m = Eigen::Vector3d(0, 0, 0.5 * axis.norm());
+    b.X_WB.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis.normalized()).toRotationMatrix();
+    b.X_WB.translation() = 0.5 * (bulk.from_m + bulk.to_m);
+    joint.shell_spheres.push_back(0);
+    joint.contact_faces.push_back(0);
+    contact_meshes.emplace_back();
+    model.bodies.push_back(std::move(b));
+  }
+
+  // Roles and anatomical frames.
+  const JointRoles& roles = spec.roles;
+  joint.proximal = bone_index(spec, roles.proximal, "joint.proximal");
+  joint.distal = bone_index(spec, roles.distal, "joint.distal");
+  if (!roles.radius.empty()) joint.radius = bone_index(spec, roles.radius, "joint.radius");
+  if (joint.proximal == joint.distal) throw InputError("joint: proximal and distal are the same bone '" + roles.proximal + "'");
+  const BoneSpec& prox = spec.bones[static_cast<std::size_t>(joint.proximal)];
+  const BoneSpec& dist = spec.bones[static_cast<std::size_t>(joint.distal)];
+  joint.X_PA = analysis::humerus_frame(landmark(prox, "medial_epicondyle", "proximal"), landmark(prox, "lateral_epicondyle", "proximal"),
+                                       landmark(prox, "head_centre", "proximal"), roles.side);
+  // The radial styloid is on the radius when there is one, else on the distal bone.
+  const BoneSpec& rs_bone = joint.radius >= 0 ? spec.bones[static_cast<std::size_t>(joint.radius)] : dist;
+  const Eigen::Vector3d rs_B = landmark(rs_bone, "radial_styloid", "forearm");
+  const Eigen::Isometry3d X_WD0 = dist.X_WB;
+  joint.p_D_radial_styloid = X_WD0.inverse() * (rs_bone.X_WB * rs_B);
+  joint.p_R_radial_styloid = rs_B;
+  const Eigen::Vector3d elbow_centre_D = X_WD0.inverse() * (prox.X_WB * joint.X_PA.translation());
+  joint.p_D_track = landmark(dist, "ulnar_styloid", "forearm");
+  joint.X_DF = analysis::forearm_frame(joint.p_D_track, joint.p_D_radial_styloid, elbow_centre_D, roles.side);
+  if (!spec.bones[static_cast<std::size_t>(joint.proximal)].fixed)
+    throw InputError("bones." + prox.name + ".fixed: the proximal bone must be fixed (the analysis measures the others against it)");
+
+  // Tissues.
+  for (std::size_t i = 0; i < spec.tissues.size(); ++i) {
+    const TissueSpec& ts = spec.tissues[i];
+    const std::string where = (ts.kind == TissueKind::muscle ? "muscles." : "ligaments.") + ts.name;
+    for (std::size_t j = 0; j < i; ++j)
+      if (spec.tissues[j].name == ts.name) throw InputError(where + ": the name '" + ts.name + "' is used twice");
+    auto attach = [&](const PointSpec& p, const char* key) {
+      const int b = bone_index(spec, p.bone, where + "." + key);
+      if (!p.p_B.allFinite()) throw InputError(where + "." + key + ": point must be finite");
+      return Attachment{b, p.p_B};
+    };
+    Tissue t;
+    t.name = ts.name;
+    t.kind = ts.kind;
+    t.origin = attach(ts.origin, "origin");
+    t.insertion = attach(ts.insertion, "insertion");
+    if (t.origin.body == t.insertion.body)
+      throw InputError(where + ": origin and insertion are both on '" + ts.origin.bone + "'; a tissue within one rigid bone cannot act");
+    std::vector<Eigen::Vector3d> path{model.bodies[static_cast<std::size_t>(t.origin.body)].X_WB * t.origin.p_B};
+    for (std::size_t k = 0; k < ts.via.size(); ++k) {
+      const Attachment v = attach(ts.via[k], "via");
+      t.via_W.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
+      path.push_back(t.via_W.back());
+    }
+    path.push_back(model.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B);
+    double length = 0;
+    for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+    if (!(length > 0)) throw InputError(where + ": origin and insertion coincide");
+    if (ts.segments < 1) throw InputError(where + ".segments: must be >= 1, got " + std::to_string(ts.segments));
+    t.nodes = ts.segments - 1;
+    t.node_radius_m = ts.node_radius_m;
+    t.node_mass_kg = ts.node_mass_kg;
+    t.node_damping = ts.node_damping;
+    t.stiffness_N_per_m = ts.stiffness_N_per_m;
+    t.damping_Ns_per_m = ts.damping_Ns_per_m;
+    t.max_isometric_force_N = ts.max_isometric_force_N;
+    if (t.kind == TissueKind::muscle && spec.muscle_tone > 0) t.activation.points = {{0.0, spec.muscle_tone}};
+    if (ts.slack_length_m > 0) t.slack_length_m = ts.slack_length_m;
+    else if (ts.reference_strain > -1.0) t.slack_length_m = length / (1.0 + ts.reference_strain);
+    else throw InputError(where + ".reference_strain: must be > -1, got " + std::to_string(ts.reference_strain));
+    model.tissues.push_back(std::move(t));
+  }
+  for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
+    for (const auto& name : spec.active.groups[g].muscles) {
+      bool found = false;
+      for (const auto& t : model.tissues) found = found || (t.name == name && t.kind == TissueKind::muscle);
+      if (!found) throw InputError("protocols.flexion_active.groups[" + std::to_string(g) + "].muscles: no muscle named '" + name + "'");
+    }
+  check_model(model);
+
+  // Cartilage-to-cartilage gap at the initial pose: every shell sphere against every other
+  // bone's contact mesh. A sphere centre inside another bone is an interpenetration.
+  double gap = std::numeric_limits<double>::infinity();
+  std::vector<double> bs_cartilage;
+  for (const auto& bs : spec.bones) bs_cartilage.push_back(bs.cartilage_m);
+  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    if (b.shape.kind != ShapeKind::sphere_shell) continue;
+    Eigen::MatrixX3d centres_W(b.shape.centres_B.rows(), 3);
+    for (Eigen::Index k = 0; k < centres_W.rows(); ++k) centres_W.row(k) = (b.X_WB * Eigen::Vector3d(b.shape.centres_B.row(k).transpose())).transpose();
+    for (const BulkSpec& bulk : spec.bulk) {
+      const Eigen::Vector3d axis = (bulk.to_m - bulk.from_m).normalized();
+      const double length = (bulk.to_m - bulk.from_m).norm();
+      for (Eigen::Index k = 0; k < centres_W.rows(); ++k) {
+        const Eigen::Vector3d d = centres_W.row(k).transpose() - bulk.from_m;
+        const double along = std::clamp(d.dot(axis), 0.0, length);
+        if ((d - along * axis).norm() < bulk.radius_m + b.shape.radius_m)
+          throw ProcessError("bone '" + b.name + "' starts inside bulk '" + bulk.name + "': move or shrink the bulk");
+      }
+    }
+    for (std::size_t j = 0; j < spec.bones.size(); ++j) {
+      if (j == i) continue;
+      const TriMesh other = transformed(contact_meshes[j], model.bodies[j].X_WB);
+      const double other_cartilage = spec.bones[j].cartilage_m;
+      const std::vector<double> d = mesh::point_to_mesh_distances(centres_W, other);
+      for (Eigen::Index k = 0; k < centres_W.rows(); ++k) {
+        const auto ku = static_cast<std::size_t>(k);
+        double g = d[ku] - b.shape.radius_m - other_cartilage;
+        if (d[ku] < 0.01 && winding_number(other, centres_W.row(k).transpose()) > 0.5) g = -d[ku] - b.shape.radius_m - other_cartilage;
+        gap = std::min(gap, g);
+        // Cartilage layers may start compressed; the bone surfaces themselves must not cross.
+        const double bone_gap = g + bs_cartilage[i] + other_cartilage;
+        if (bone_gap < 0) {
+          std::ostringstream msg;
+          msg << "bones '" << b.name << "' and '" << model.bodies[j].name << "' interpenetrate at the initial pose: bone surfaces overlap by " << -bone_gap * 1e3
+              << " mm (at " << (centres_W.row(k) * 1e3) << " mm): move the bone";
+          throw ProcessError(msg.str());
+        }
+      }
+    }
+  }
+  joint.initial_gap_m = std::isfinite(gap) ? gap : 0.0;
+  return joint;
+}
+
+FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s) {
+  const auto p = static_cast<std::size_t>(joint.proximal), d = static_cast<std::size_t>(joint.distal);
+  const Eigen::Isometry3d X_WA = s[p].X_WB * joint.X_PA;
+  const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
+  const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.roles.side);
+  const Eigen::Vector3d z_W = X_WA.linear().col(2);
+  return {a.flexion, (s[d].w_W - s[p].w_W).dot(z_W)};
+}
+
+}  // namespace arthro::sim
+
+namespace arthro::sim {
+
+FlexionReading pronation_of(const Joint& joint, const std::vector<BodyState>& s) {
+  if (joint.radius < 0) return {};
+  const auto d = static_cast<std::size_t>(joint.distal), r = static_cast<std::size_t>(joint.radius);
+  const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
+  const double angle = analysis::pronation_angle(X_WF, s[r].X_WB * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid, joint.spec.roles.side);
+  const double sign = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
+  return {angle, sign * (s[r].w_W - s[d].w_W).dot(X_WF.linear().col(1))};
+}
+
+}  // namespace arthro::sim

@@ -1,0 +1,194 @@
+#pragma once
+// A joint as the engineer describes it (JointSpec: bones, landmarks, cartilage, ligaments,
+// muscles, protocols; read from YAML by pipeline/) and the physics model built from it (Joint).
+// Nothing here assumes the elbow beyond the names of the landmarks the analysis uses.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "common/units.h"
+#include "sim/analysis.h"
+#include "sim/model.h"
+#include "sim/state.h"
+
+namespace arthro::sim {
+
+/// A region of a bone given by spheres in its body frame [m]: where it can touch another bone.
+struct ContactRegion {
+  std::vector<std::pair<Eigen::Vector3d, double>> spheres;  ///< centre, radius
+  bool contains(const Eigen::Vector3d& p_B) const;
+};
+
+struct BoneSpec {
+  std::string name;
+  std::filesystem::path mesh_file;       ///< a closed surface mesh, body frame
+  LengthUnit units = LengthUnit::mm;
+  bool fixed = false;
+  double density_kg_per_m3 = 1900.0;     ///< cortical/cancellous average
+  double mass_kg = 0.0;                  ///< > 0: overrides the mesh mass (inertia scaled with it), e.g. to carry the hand
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  ///< initial pose
+  int contact_faces = 3000;              ///< the mesh is decimated to about this many faces for contact (0: as read)
+  double cartilage_m = 0.0015;           ///< articular cartilage: sphere radius (moving) or surface margin (fixed)
+  double shell_spacing_m = 0.0;          ///< moving bones: least distance between shell spheres (0: every vertex)
+  /// Moving bones: radius of the shell spheres (0: the cartilage thickness). A larger sphere is
+  /// sunk into the bone along the vertex normal so its outside stays at the cartilage surface;
+  /// fewer, larger spheres make a smoother surface at the same spacing (and a faster model).
+  double shell_sphere_radius_m = 0.0;
+  ContactRegion articular;               ///< moving bones: shell spheres only here (empty: the whole bone)
+  /// Moving bones: a sparser shell outside the articular region (the shaft), so a bone that
+  /// swings far (deep flexion) meets the other bones instead of passing through them.
+  ContactRegion shaft;
+  double shaft_spacing_m = 0.005;
+  Material material{0.0, 0.0, 0.0, 0.0};
+  double linear_damping = 0.0, angular_damping = 0.0;
+  std::map<std::string, Eigen::Vector3d> landmarks_B;  ///< named points in the body frame [m]
+};
+
+/// A point on a bone (by name) in its body frame [m].
+struct PointSpec {
+  std::string bone;
+  Eigen::Vector3d p_B = Eigen::Vector3d::Zero();
+};
+
+struct TissueSpec {
+  std::string name;
+  TissueKind kind = TissueKind::ligament;
+  PointSpec origin, insertion;
+  std::vector<PointSpec> via;                 ///< the initial path passes through these
+  double stiffness_N_per_m = 0.0;             ///< whole tissue
+  double slack_length_m = 0.0;                ///< > 0: as given; 0: from reference_strain
+  double reference_strain = 0.0;              ///< strain at the initial pose when slack_length_m is 0
+  double damping_Ns_per_m = 0.0;
+  int segments = 1;                           ///< springs in the chain (segments - 1 nodes)
+  double node_radius_m = 0.001;
+  double node_mass_kg = 0.002;
+  double node_damping = 0.0;
+  double max_isometric_force_N = 0.0;         ///< muscles
+};
+
+/// Soft-tissue bulk that bones meet before they meet each other (the flexor masses of arm and
+/// forearm end flexion): a fixed cylinder from `from_m` to `to_m` (world frame [m]) of a radius.
+struct BulkSpec {
+  std::string name;
+  Eigen::Vector3d from_m = Eigen::Vector3d::Zero(), to_m = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+};
+
+/// Which bones and landmarks the analysis measures: the proximal bone's and the distal bone's
+/// anatomical frames (sim/analysis.h) and, optionally, a radius for pronation-supination.
+struct JointRoles {
+  analysis::Side side = analysis::Side::right;
+  std::string proximal, distal, radius;        ///< bone names (radius may be empty)
+  /// The joint's centre in the proximal bone's frame (a point of its flexion axis, e.g. the
+  /// capitellum's centre); NaN: the proximal anatomical frame's origin.
+  Eigen::Vector3d centre_P = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// The run stops with a ProcessError (the joint dislocated) when the centre carried by the
+  /// distal bone is this far from where the proximal bone has it.
+  double max_displacement_m = 0.015;
+};
+
+struct SettleSettings {
+  double duration_s = 0.5;
+};
+
+/// The flexion servo: torque about the proximal frame's Z only, the other five DOF free.
+struct ServoSettings {
+  double stiffness_Nm_per_rad = 20.0;
+  double damping_Nms_per_rad = 1.0;
+  double max_torque_Nm = 4.0;
+};
+
+/// Holds the forearm's pronation-supination at its starting angle, as the examiner's hand does in
+/// a passive test: an external torque about the forearm axis on the radius. 0 stiffness: free.
+struct PronationHold {
+  double stiffness_Nm_per_rad = 0.0;
+  double damping_Nms_per_rad = 0.0;
+  double max_torque_Nm = 2.0;
+};
+
+struct PassiveSettings {
+  double max_flexion_rad = 2.618;      ///< target turning point (150 deg: beyond the bony limit, so ROM is measured)
+  double min_flexion_rad = -0.1745;    ///< target at the end (-10 deg: into the extension stop)
+  double speed_rad_per_s = 1.5708;     ///< 90 deg/s
+  double hold_s = 0.3;                 ///< at each turning point
+  ServoSettings servo;
+  PronationHold pronation;
+};
+
+/// Muscles activated together on one schedule, a(t) after settling (added to the tone).
+struct ActivationGroup {
+  std::vector<std::string> muscles;
+  TimeProfile activation;
+};
+
+struct ActiveSettings {
+  std::vector<ActivationGroup> groups;  ///< flexors, and antagonists that brake them
+  double duration_s = 4.0;
+};
+
+struct LaxitySettings {
+  std::vector<double> loads_N{7.0, 15.0};
+  std::string landmark = "ulnar_styloid";  ///< on the distal bone: where the force acts
+  double ramp_s = 0.2;
+};
+
+struct OutputSettings {
+  double rate_hz = 200.0;                  ///< recorded frames per simulated second
+};
+
+struct JointSpec {
+  std::string name;
+  /// Activation of every muscle throughout every protocol (muscle tone): the co-contraction
+  /// that keeps a living joint's surfaces pressed together. The active protocol adds to it.
+  double muscle_tone = 0.0;
+  std::vector<BoneSpec> bones;
+  std::vector<TissueSpec> tissues;
+  std::vector<BulkSpec> bulk;
+  JointRoles roles;
+  Eigen::Vector3d gravity_W{0.0, -9.81, 0.0};
+  SolverSettings solver;
+  SettleSettings settle;
+  PassiveSettings passive;
+  ActiveSettings active;
+  LaxitySettings laxity;
+  OutputSettings output;
+};
+
+/// The built joint: the model and what the analysis needs to measure it.
+struct Joint {
+  JointSpec spec;
+  Model model;
+  int proximal = -1, distal = -1, radius = -1;   ///< body indices
+  Eigen::Isometry3d X_PA = Eigen::Isometry3d::Identity();  ///< proximal anatomical frame in its body frame
+  Eigen::Isometry3d X_DF = Eigen::Isometry3d::Identity();  ///< forearm frame in the distal body frame
+  Eigen::Vector3d p_D_track = Eigen::Vector3d::Zero();     ///< tracked point (four-point COR): the ulnar styloid
+  Eigen::Vector3d p_R_radial_styloid = Eigen::Vector3d::Zero();  ///< radius body frame
+  Eigen::Vector3d p_D_radial_styloid = Eigen::Vector3d::Zero();  ///< the same point carried by the ulna at the initial pose
+  std::vector<int> contact_faces;              ///< per bone, after decimation
+  std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
+  /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
+  /// compressed (allowed; bone surfaces that cross are a ProcessError).
+  double initial_gap_m = 0.0;
+};
+
+/// Reads the meshes and builds the model. Throws InputError naming the bone, tissue or landmark
+/// (missing mesh, unknown bone, missing landmark, bad value) and ProcessError when the bone
+/// surfaces (not their cartilage) start interpenetrating.
+Joint build_joint(const JointSpec& spec, Progress& progress);
+
+/// The flexion angle [rad] and its rate about the proximal frame's Z for body states `s`.
+struct FlexionReading {
+  double angle = 0.0, rate = 0.0;
+};
+FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s);
+
+/// Pronation [rad] (positive) of the radius about the forearm axis, from where the distal bone
+/// carried the radial styloid at the start, and its rate. Zero without a radius.
+FlexionReading pronation_of(const Joint& joint, const std::vector<BodyState>& s);
+
+}  // namespace arthro::sim

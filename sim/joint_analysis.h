@@ -1,0 +1,107 @@
+#pragma once
+// The kinematic analysis of a joint's recorded runs: joint angles, COR paths, ROM and what
+// limited it, valgus-varus laxity and moment arms. Reads only what a recording folder holds
+// (JointMeta + runs), so `arthro analyze` works from the folder alone.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sim/analysis.h"
+#include "sim/joint.h"
+#include "sim/protocol.h"
+
+namespace arthro::sim {
+
+/// What the analysis needs to know about the joint that was simulated.
+struct JointMeta {
+  std::string joint_name;
+  std::string protocol;
+  analysis::Side side = analysis::Side::right;
+  std::vector<std::string> bodies;
+  std::vector<bool> fixed;
+  std::vector<double> mass_kg;
+  std::vector<Eigen::Vector3d> p_B_com;
+  int proximal = -1, distal = -1, radius = -1;
+  Eigen::Isometry3d X_PA = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_DF = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d p_D_track = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_R_radial_styloid = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_D_radial_styloid = Eigen::Vector3d::Zero();
+  struct TissueMeta {
+    std::string name;
+    TissueKind kind = TissueKind::ligament;
+    Attachment origin, insertion;
+  };
+  std::vector<TissueMeta> tissues;
+  Eigen::Vector3d gravity_W = Eigen::Vector3d::Zero();
+  double max_flexion_target_rad = 0.0;   ///< the passive servo's turning points
+  double min_flexion_target_rad = 0.0;
+};
+
+JointMeta joint_meta(const Joint& joint, Protocol protocol);
+
+struct AnalysisOptions {
+  analysis::CorOptions cor;
+  double grid_step_rad = 0.0174533;         ///< curves are resampled every 1 deg of flexion
+  double moment_arm_half_window_rad = 0.0873;  ///< +-5 deg excursion fit
+  double laxity_at_rad = 1.5708;            ///< 90 deg
+  /// Moving-average window over the moving bones' poses before anything is measured (the
+  /// low-pass filter of motion capture; contact makes the simulated motion jitter). 0: raw.
+  double smoothing_s = 0.05;
+};
+
+/// The run with its moving bones' poses smoothed over +-window/2 and their velocities
+/// recomputed by central differences (sim/analysis.h smooth_poses).
+Run smoothed(const JointMeta& meta, const Run& run, double window_s);
+
+/// Angles of one run, per recorded frame [rad].
+struct RunAngles {
+  std::vector<double> time_s, flexion, valgus, internal, pronation;
+  std::vector<std::size_t> flexing;  ///< frames of the flexing branch (after settling, to the top)
+};
+
+RunAngles run_angles(const JointMeta& meta, const Run& run);
+
+struct RomResult {
+  double extension_rad = 0.0, flexion_rad = 0.0;
+  /// "bone contact", "tissue" or "not reached (servo target)", at each end.
+  std::string flexion_limited_by, extension_limited_by;
+  double flexion_tissue_moment_Nm = 0.0, flexion_contact_moment_Nm = 0.0;
+  double extension_tissue_moment_Nm = 0.0, extension_contact_moment_Nm = 0.0;
+};
+
+struct MomentArmCurve {
+  std::string muscle;
+  std::vector<double> flexion;           ///< grid [rad]
+  std::vector<double> excursion_m;       ///< -dL/dtheta
+  std::vector<double> perpendicular_m;   ///< line of action to the flexion axis
+  analysis::Peak excursion_peak, perpendicular_peak;
+};
+
+struct LaxityCurve {
+  double load_N = 0.0;                   ///< magnitude
+  std::vector<double> flexion;           ///< grid [rad]
+  std::vector<double> valgus_rad;        ///< valgus-loaded minus unloaded valgus angle
+  std::vector<double> varus_rad;         ///< varus-loaded minus unloaded (negative: varus opening)
+  double valgus_at_rad = 0.0, varus_at_rad = 0.0;  ///< at options.laxity_at_rad
+  /// Mean one-sided laxity at that angle: (valgus - varus) / 2.
+  double at_rad = 0.0;
+};
+
+struct JointReport {
+  std::map<std::string, RunAngles> angles;   ///< by run name
+  std::string reference_run;                 ///< the unloaded sweep the curves come from
+  RomResult rom;
+  double valgus_range_rad = 0.0;             ///< unloaded, over the flexing branch
+  std::vector<analysis::CorPath> cor;        ///< four_point, velocity, window_fit, helical_axis
+  std::vector<analysis::PathRange> cor_range;
+  std::vector<MomentArmCurve> moment_arms;
+  std::vector<LaxityCurve> laxity;
+  double max_penetration_m = 0.0;            ///< deepest bone-bone contact over all runs
+  std::string max_penetration_where;
+};
+
+/// Throws InputError when the runs are not what the analysis needs (no run with motion).
+JointReport analyze_joint(const JointMeta& meta, const std::vector<Run>& runs, const AnalysisOptions& options);
+
+}  // namespace arthro::sim

@@ -1,0 +1,34 @@
+#pragma once
+// The protocols a joint is put through (settle, passive and active flexion, laxity under
+// varus and valgus loads) and what each leaves: one or more recorded runs.
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "sim/joint.h"
+#include "sim/state.h"
+
+namespace arthro::sim {
+
+enum class Protocol { settle, flexion_active, flexion_passive, laxity };
+
+/// "settle", "flexion-active", "flexion-passive", "laxity"; InputError naming the choices otherwise.
+Protocol parse_protocol(const std::string& name);
+std::string protocol_name(Protocol p);
+
+/// One simulated run of a protocol.
+struct Run {
+  std::string name;             ///< "settle", "flexion", "unloaded", "valgus_7N", "varus_7N", ...
+  double load_N = 0.0;          ///< laxity force at the distal forearm: > 0 valgus, < 0 varus
+  double settle_end_s = 0.0;    ///< when the protocol's action started
+  Recording recording;
+  std::vector<double> servo_torque_Nm;   ///< per recorded frame (0 without servo)
+  std::vector<double> servo_target_rad;  ///< per recorded frame (NaN without servo)
+};
+
+/// Runs the protocol on the joint's model: every run starts from the spec's initial pose and
+/// settles for spec.settle.duration_s first. Frames are recorded at spec.output.rate_hz.
+/// ProcessError (from the engine's guard) names the body or tissue and the time.
+std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& progress);
+
+}  // namespace arthro::sim
