@@ -259,16 +259,17 @@ void apply_set(YAML::Node root, const std::string& set, const std::string& file)
     if (next.IsSequence()) {
       ++i;
       YAML::Node found;
+      bool any = false;
       for (auto item : next)
-        if (item.IsMap() && item["name"] && item["name"].Scalar() == parts[i]) found.reset(item);
-      if (!found) throw InputError(file, "", "--set " + key + ": no item named '" + parts[i] + "' in '" + parts[i - 1] + "'");
+        if (item.IsMap() && item["name"] && item["name"].Scalar() == parts[i]) found.reset(item), any = true;
+      if (!any) throw InputError(file, "", "--set " + key + ": no item named '" + parts[i] + "' in '" + parts[i - 1] + "'");
       if (i + 1 == parts.size()) throw InputError("--set " + key + ": name a key of '" + parts[i] + "'");
       node.reset(found);
       continue;
     }
     node.reset(next);
   }
-  if (!node.IsMap()) throw InputError("--set " + key + ": '" + parts.front() + "' is not a mapping");
+  if (!node.IsMap()) throw InputError("--set " + key + ": '" + (parts.size() > 1 ? parts[parts.size() - 2] : key) + "' is not a mapping");
   try {
     node[parts.back()] = YAML::Load(value);
   } catch (const YAML::Exception& e) {

@@ -144,6 +144,7 @@ void write_recording(const std::filesystem::path& dir, const sim::JointMeta& m, 
   j["frames"] = {{"X_PA", pose(m.X_PA)},
                  {"X_DF", pose(m.X_DF)},
                  {"p_D_track_m", vec(m.p_D_track)},
+                 {"p_D_centre_m", vec(m.p_D_centre)},
                  {"p_R_radial_styloid_m", vec(m.p_R_radial_styloid)},
                  {"p_D_radial_styloid_m", vec(m.p_D_radial_styloid)}};
   j["servo_targets_rad"] = {{"max", m.max_flexion_target_rad}, {"min", m.min_flexion_target_rad}};
@@ -203,6 +204,7 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     m.X_PA = pose_of(frames, "X_PA", file);
     m.X_DF = pose_of(frames, "X_DF", file);
     m.p_D_track = vec_of(frames, "p_D_track_m", file);
+    m.p_D_centre = vec_of(frames, "p_D_centre_m", file);
     m.p_R_radial_styloid = vec_of(frames, "p_R_radial_styloid_m", file);
     m.p_D_radial_styloid = vec_of(frames, "p_D_radial_styloid_m", file);
     m.max_flexion_target_rad = num(at(j, "servo_targets_rad", file), "max", file);

@@ -97,7 +97,7 @@ double pronation_angle(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W
 CorPath cor_four_point(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p, const CorOptions& o) {
   CorPath path{"four_point", {}, 0, 0};
   const std::size_t n = std::min(flexion.size(), p.size());
-  const double step = o.window_rad / 3.0;
+  const double step = o.four_point_span_rad / 3.0;
   for (std::size_t i = 0; i < n; ++i) {
     std::size_t idx[4] = {i, 0, 0, 0};
     bool complete = true;

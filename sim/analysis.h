@@ -66,7 +66,11 @@ struct CorPath {
 };
 
 struct CorOptions {
-  double window_rad = 0.1745;        ///< rotation a window spans (four-point, fit, helical): 10 deg
+  double window_rad = 0.1745;        ///< rotation a window spans (window fit, helical axis): 10 deg
+  /// Four-point: rotation between the first and the last of the four positions. The circle
+  /// through four positions of a marker on a short arc is as uncertain as the marker's noise
+  /// times 8 / angle^2, so the method needs a wider span than the others: 30 deg.
+  double four_point_span_rad = 0.5236;
   double min_rotation_rad = 0.0175;  ///< less rotation than this is degenerate: 1 deg
   /// Velocity method: slower frames are skipped (the screw axis of a nearly still bone is noise).
   double min_angular_speed_rad_per_s = 0.5;
@@ -79,7 +83,7 @@ struct CorOptions {
 };
 
 /// The thesis' four-point method (its equations 4.1–4.8): the sphere through four positions of a
-/// tracked point (p_A_track, one per frame) spaced by window_rad / 3 of flexion. When the four
+/// tracked point (p_A_track, one per frame) spaced by four_point_span_rad / 3 of flexion. When the four
 /// points are coplanar (a planar motion) the sphere's centre is undetermined along the plane's
 /// normal and the circle centre is used (counted in `planar`); collinear points are skipped.
 CorPath cor_four_point(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p_A_track, const CorOptions& options);

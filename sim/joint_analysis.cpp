@@ -90,6 +90,10 @@ JointMeta joint_meta(const Joint& joint, Protocol protocol) {
   m.X_PA = joint.X_PA;
   m.X_DF = joint.X_DF;
   m.p_D_track = joint.p_D_track;
+  const Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
+  const Body& dist = joint.model.bodies[static_cast<std::size_t>(joint.distal)];
+  const Eigen::Vector3d centre_P = joint.spec.roles.centre_P.allFinite() ? joint.spec.roles.centre_P : Eigen::Vector3d(joint.X_PA.translation());
+  m.p_D_centre = dist.X_WB.inverse() * (prox.X_WB * centre_P);
   m.p_R_radial_styloid = joint.p_R_radial_styloid;
   m.p_D_radial_styloid = joint.p_D_radial_styloid;
   for (const Tissue& t : joint.model.tissues) m.tissues.push_back({t.name, t.kind, t.origin, t.insertion});
@@ -212,7 +216,7 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
   // Valgus-varus range and COR paths over the flexing branch.
   std::vector<double> flexion;
   std::vector<Eigen::Isometry3d> X_AD;
-  std::vector<Eigen::Vector3d> p, v, w;
+  std::vector<Eigen::Vector3d> p, c, v, w;
   double vmin = std::numeric_limits<double>::infinity(), vmax = -vmin;
   const auto d = static_cast<std::size_t>(m.distal);
   for (const std::size_t i : branch) {
@@ -221,17 +225,20 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
     const Eigen::Isometry3d X = X_WA.inverse() * s.bodies[d].X_WB;
     flexion.push_back(a.flexion[i]);
     X_AD.push_back(X);
-    const Eigen::Vector3d p_W = s.bodies[d].X_WB * m.p_D_track;
+    // Four-point: the marker far from the axis. Velocity method: a point near the axis, whose
+    // velocity is small, so that errors in it move the screw axis least.
+    const Eigen::Vector3d c_W = s.bodies[d].X_WB * m.p_D_centre;
     const Eigen::Vector3d com_W = s.bodies[d].X_WB * m.p_B_com[d];
-    const Eigen::Vector3d v_W = s.bodies[d].v_W_com + s.bodies[d].w_W.cross(p_W - com_W);
-    p.push_back(X_WA.inverse() * p_W);
+    const Eigen::Vector3d v_W = s.bodies[d].v_W_com + s.bodies[d].w_W.cross(c_W - com_W);
+    p.push_back(X_WA.inverse() * (s.bodies[d].X_WB * m.p_D_track));
+    c.push_back(X_WA.inverse() * c_W);
     v.push_back(X_WA.linear().transpose() * v_W);
     w.push_back(X_WA.linear().transpose() * s.bodies[d].w_W);
     vmin = std::min(vmin, a.valgus[i]);
     vmax = std::max(vmax, a.valgus[i]);
   }
   r.valgus_range_rad = vmax - vmin;
-  r.cor = {analysis::cor_four_point(flexion, p, o.cor), analysis::cor_velocity(flexion, p, v, w, o.cor),
+  r.cor = {analysis::cor_four_point(flexion, p, o.cor), analysis::cor_velocity(flexion, c, v, w, o.cor),
            analysis::cor_window_fit(flexion, X_AD, o.cor), analysis::cor_helical_axis(flexion, X_AD, o.cor)};
   for (const auto& path : r.cor) r.cor_range.push_back(analysis::path_range(path));
 

@@ -24,7 +24,8 @@ struct JointMeta {
   int proximal = -1, distal = -1, radius = -1;
   Eigen::Isometry3d X_PA = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_DF = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d p_D_track = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_D_track = Eigen::Vector3d::Zero();   ///< four-point marker (the ulnar styloid)
+  Eigen::Vector3d p_D_centre = Eigen::Vector3d::Zero();  ///< velocity method: the joint centre carried by the distal bone
   Eigen::Vector3d p_R_radial_styloid = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_D_radial_styloid = Eigen::Vector3d::Zero();
   struct TissueMeta {

@@ -44,10 +44,14 @@ arthro_test(mesh_tests
 
 arthro_test(pipeline_tests
   pipeline/cli_test.cpp
-  pipeline/config_test.cpp)
+  pipeline/config_test.cpp
+  pipeline/joint_cli_test.cpp
+  pipeline/joint_config_test.cpp)
 add_dependencies(pipeline_tests arthro)
 
 arthro_test(sim_tests
+  sim/analysis_test.cpp
+  sim/joint_test.cpp
   sim/mass_properties_test.cpp
   sim/validation_test.cpp
   sim/world_test.cpp)

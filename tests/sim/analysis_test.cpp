@@ -111,7 +111,8 @@ TEST(CorEstimators, rolling_wheel_cor_is_the_moving_contact_point) {
     m.w.push_back(Eigen::Vector3d(0, 0, 1));
     m.v.push_back(Eigen::Vector3d(-r, 0, 0));
   }
-  const CorOptions o;
+  CorOptions o;
+  o.window_rad = 5 * kDeg;
   const CorPath vel = cor_velocity(m.flexion, m.p, m.v, m.w, o);
   for (const auto& cp : vel.points) EXPECT_LT((cp.p_A - Eigen::Vector3d(-r * cp.flexion, 0, 0)).norm(), 1e-9);
   EXPECT_NEAR(path_range(vel).range_sagittal_m, r * 1.0, 1e-6);
@@ -134,7 +135,7 @@ TEST(CorEstimators, noisy_markers_give_bounded_error_and_still_motion_is_skipped
   CorOptions o;
   double worst_short = 0, worst_long = 0;
   for (const double window_deg : {20.0, 60.0}) {
-    o.window_rad = window_deg * kDeg;
+    o.four_point_span_rad = window_deg * kDeg;
     const CorPath four = cor_four_point(m.flexion, m.p, o);
     ASSERT_FALSE(four.points.empty());
     double& worst = window_deg < 30 ? worst_short : worst_long;

@@ -77,4 +77,51 @@ TriMesh box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   return m;
 }
 
+TriMesh cylinder(double radius, double half_length, int segments, int rings) {
+  TriMesh m;
+  m.V.resize(segments * rings + 2, 3);
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const double a = 2 * M_PI * k / segments;
+      m.V.row(r * segments + k) << radius * std::cos(a), radius * std::sin(a), -half_length + 2 * half_length * r / (rings - 1);
+    }
+  const int bottom = segments * rings, top = bottom + 1;
+  m.V.row(bottom) << 0, 0, -half_length;
+  m.V.row(top) << 0, 0, half_length;
+  std::vector<Eigen::Vector3i> f;
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const int a = r * segments + k, b = r * segments + (k + 1) % segments, c = a + segments, d = b + segments;
+      f.push_back({a, b, d});
+      f.push_back({a, d, c});
+    }
+  for (int k = 0; k < segments; ++k) {
+    f.push_back({bottom, (k + 1) % segments, k});
+    f.push_back({top, (rings - 1) * segments + k, (rings - 1) * segments + (k + 1) % segments});
+  }
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = f[i].transpose();
+  return m;
+}
+
+TriMesh trough(double radius, double half_length, int segments, int rings) {
+  TriMesh m;
+  m.V.resize((segments + 1) * rings, 3);
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k <= segments; ++k) {
+      const double a = M_PI + M_PI * k / segments;
+      m.V.row(r * (segments + 1) + k) << radius * std::cos(a), radius * std::sin(a), -half_length + 2 * half_length * r / (rings - 1);
+    }
+  std::vector<Eigen::Vector3i> f;
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const int a = r * (segments + 1) + k, b = a + 1, c = a + segments + 1, d = c + 1;
+      f.push_back({a, d, b});
+      f.push_back({a, c, d});
+    }
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = f[i].transpose();
+  return m;
+}
+
 }  // namespace arthro::test

@@ -13,4 +13,11 @@ TriMesh torus(double R_m, double r_m, int n, int m);
 /// Axis-aligned box from two corners, 12 triangles.
 TriMesh box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
+/// Closed cylinder around z from -half_length to +half_length: `segments` around, `rings`
+/// vertex rings along the side, a centre vertex on each cap.
+TriMesh cylinder(double radius_m, double half_length_m, int segments, int rings);
+/// Open half-pipe around z (the half with y <= 0), faces towards the axis: a groove a cylinder
+/// of a slightly smaller radius lies in.
+TriMesh trough(double radius_m, double half_length_m, int segments, int rings);
+
 }  // namespace arthro::test

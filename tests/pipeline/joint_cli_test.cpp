@@ -1,0 +1,121 @@
+// arthro simulate and arthro analyze as a script uses them: a hinge joint written as files,
+// the recording folder, the report's contract keys, and the exit codes for bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "mesh/mesh_io.h"
+#include "support/run_cli.h"
+#include "support/shapes.h"
+#include "support/temp_dir.h"
+
+namespace arthro {
+namespace {
+
+test::CliResult arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+
+// The ideal hinge of tests/sim/joint_test.cpp as a spec file.
+void write_hinge(const test::TempDir& dir, const std::string& extra = "") {
+  mesh::write_mesh(dir / "groove.stl", test::trough(0.0105, 0.025, 96, 11));
+  mesh::write_mesh(dir / "spool.stl", test::cylinder(0.010, 0.020, 128, 9));
+  test::write_text(dir / "hinge.yaml", R"(name: hinge
+bones:
+  - name: groove
+    mesh: groove.stl
+    fixed: true
+    contact_faces: 0
+    cartilage_mm: 0
+    landmarks_mm: {medial_epicondyle: [0, 0, -20], lateral_epicondyle: [0, 0, 20], head_centre: [0, 300, 0]}
+  - name: spool
+    mesh: spool.stl
+    mass_kg: 2
+    contact_faces: 0
+    cartilage_mm: 0.5
+    landmarks_mm: {ulnar_styloid: [0, -250, 0], radial_styloid: [0, -250, 20]}
+ligaments:                           # on the axis: they hold the spool in the groove's length
+  - name: lateral
+    origin: {bone: groove, point_mm: [0, 0, 30]}
+    insertion: {bone: spool, point_mm: [0, 0, 20]}
+    stiffness_N_per_mm: 10
+    reference_strain: 0.01
+  - name: medial
+    origin: {bone: groove, point_mm: [0, 0, -30]}
+    insertion: {bone: spool, point_mm: [0, 0, -20]}
+    stiffness_N_per_mm: 10
+    reference_strain: 0.01
+muscles:
+  - name: flexor
+    origin: {bone: groove, point_mm: [15, 0, 0]}
+    insertion: {bone: spool, point_mm: [0, -9, 0]}
+    stiffness_N_per_mm: 0.1
+    reference_strain: -0.5
+joint: {proximal: groove, distal: spool}
+protocols:
+  settle: {duration_s: 0.2}
+  flexion_passive: {max_flexion_deg: 60, min_flexion_deg: 0, hold_s: 0.1, servo_stiffness_Nm_per_deg: 0.01, servo_damping_Nms_per_deg: 0.0005, max_torque_Nm: 2}
+  laxity: {loads_N: [1]}
+)" + extra);
+}
+
+TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
+  test::TempDir dir;
+  write_hinge(dir);
+  const auto sim = arthro("simulate " + (dir / "hinge.yaml").string() + " --protocol laxity --out " + (dir / "rec").string() + " --json " +
+                          (dir / "sim.json").string() + " -q");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  for (const char* f : {"recording.json", "unloaded.csv", "unloaded_contacts.csv", "valgus_1N.csv", "varus_1N.csv"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "rec" / f)) << f;
+  const auto ana = arthro("analyze " + (dir / "rec").string() + " --json " + (dir / "report.json").string());
+  ASSERT_EQ(ana.code, 0) << ana.out;
+  std::ifstream in(dir / "report.json");
+  const nlohmann::json r = nlohmann::json::parse(in);
+  for (const char* key : {"rom_deg", "valgus_varus_range_deg", "cor_path_range_mm", "moment_arm_peak_cm", "laxity_deg", "cor", "angle_curves"})
+    EXPECT_TRUE(r.contains(key)) << key;
+  EXPECT_GT(r["rom_deg"]["flexion"].get<double>(), 55.0);
+  EXPECT_LT(r["cor_path_range_mm"].get<double>(), 0.1);
+  EXPECT_TRUE(r["laxity_deg"].contains("load_1N"));
+  EXPECT_TRUE(r["moment_arm_peak_cm"].contains("flexor"));
+  for (const auto& plot : r["plots"]) EXPECT_TRUE(std::filesystem::exists(plot.get<std::string>())) << plot;
+  EXPECT_GE(r["plots"].size(), 5u);
+}
+
+TEST(JointCli, bad_spec_and_bad_recording_exit_2_naming_the_place) {
+  test::TempDir dir;
+  write_hinge(dir, "stray_key: 1\n");
+  auto r = arthro("simulate " + (dir / "hinge.yaml").string() + " --out " + (dir / "rec").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("hinge.yaml:line"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stray_key"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec"));
+  write_hinge(dir);
+  r = arthro("simulate " + (dir / "hinge.yaml").string() + " --protocol hop --out " + (dir / "rec").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = arthro("simulate " + (dir / "hinge.yaml").string() + " --out " + (dir / "rec").string() + " --set bones.spool.cartilage_mm=-1");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("cartilage_mm"), std::string::npos) << r.out;
+  r = arthro("analyze " + dir.path().string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("recording.json"), std::string::npos) << r.out;
+  // A truncated frame file names its line.
+  ASSERT_EQ(arthro("simulate " + (dir / "hinge.yaml").string() + " --protocol settle --out " + (dir / "rec").string() + " -q").code, 0);
+  std::string csv = test::read_bytes(dir / "rec" / "settle.csv");
+  test::write_text(dir / "rec" / "settle.csv", csv.substr(0, csv.size() / 2));
+  r = arthro("analyze " + (dir / "rec").string() + " --no-plots");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("settle.csv:line"), std::string::npos) << r.out;
+}
+
+TEST(JointCli, a_dislocating_joint_exits_1_and_writes_no_recording) {
+  test::TempDir dir;
+  write_hinge(dir, "gravity_m_per_s2: [0, 9.81, 0]\n");
+  const auto r = arthro("simulate " + (dir / "hinge.yaml").string() + " --protocol settle --out " + (dir / "rec").string() +
+                        " --set joint.max_displacement_mm=3");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("dislocated"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec"));
+}
+
+}  // namespace
+}  // namespace arthro

@@ -1,0 +1,112 @@
+// Reading joint specs: units converted once, every mistake named by file, line and key, and
+// --set overrides applied to the YAML before it is checked.
+#include "pipeline/joint_config.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "sim/joint.h"
+#include "support/temp_dir.h"
+
+namespace arthro::pipeline {
+namespace {
+
+const char* kSpec = R"(name: test joint
+side: left
+bones:
+  - name: humerus
+    mesh: h.stl
+    fixed: true
+    cartilage_mm: 0.5
+    landmarks_mm: {medial_epicondyle: [0, 0, -20], lateral_epicondyle: [0, 0, 20], head_centre: [0, 300, 0]}
+  - name: ulna
+    mesh: u.stl
+    position_mm: [1, 2, 3]
+    cartilage_mm: 0.75
+    landmarks_mm: {ulnar_styloid: [0, -250, 0], radial_styloid: [0, -250, 20]}
+ligaments:
+  - name: band
+    origin: {bone: humerus, point_mm: [0, 0, 20]}
+    insertion: {bone: ulna, point_mm: [0, -20, 20]}
+    stiffness_N_per_mm: 50
+    reference_strain: 0.02
+joint: {proximal: humerus, distal: ulna}
+protocols:
+  flexion_passive: {max_flexion_deg: 120, speed_deg_per_s: 60}
+)";
+
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    load_joint_spec_text(text, "joint.yaml", "/base", sets);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(JointConfig, reads_units_once_into_si) {
+  const sim::JointSpec s = load_joint_spec_text(kSpec, "joint.yaml", "/base");
+  ASSERT_EQ(s.bones.size(), 2u);
+  EXPECT_EQ(s.roles.side, sim::analysis::Side::left);
+  EXPECT_EQ(s.bones[0].mesh_file, std::filesystem::path("/base/h.stl"));
+  EXPECT_DOUBLE_EQ(s.bones[1].cartilage_m, 0.00075);
+  EXPECT_TRUE(s.bones[1].X_WB.translation().isApprox(Eigen::Vector3d(0.001, 0.002, 0.003)));
+  EXPECT_TRUE(s.bones[0].landmarks_B.at("head_centre").isApprox(Eigen::Vector3d(0, 0.3, 0)));
+  ASSERT_EQ(s.tissues.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.tissues[0].stiffness_N_per_m, 50000.0);
+  EXPECT_NEAR(s.passive.max_flexion_rad, 120 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(s.passive.speed_rad_per_s, 60 * M_PI / 180, 1e-12);
+}
+
+TEST(JointConfig, misspelt_key_names_file_line_and_the_nearest_key) {
+  const std::string e = error_of(replaced(kSpec, "cartilage_mm: 0.75", "cartilage_mn: 0.75"));
+  EXPECT_NE(e.find("joint.yaml:line 12"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'bones.cartilage_mm'"), std::string::npos) << e;
+}
+
+TEST(JointConfig, wrong_type_out_of_range_and_missing_keys_are_named) {
+  std::string e = error_of(replaced(kSpec, "stiffness_N_per_mm: 50", "stiffness_N_per_mm: stiff"));
+  EXPECT_NE(e.find("ligaments.stiffness_N_per_mm"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected a number"), std::string::npos) << e;
+  e = error_of(replaced(kSpec, "cartilage_mm: 0.5", "cartilage_mm: 50"));
+  EXPECT_NE(e.find("outside [0, 20]"), std::string::npos) << e;
+  e = error_of(replaced(kSpec, "    origin: {bone: humerus, point_mm: [0, 0, 20]}\n", ""));
+  EXPECT_NE(e.find("missing key 'ligaments.origin'"), std::string::npos) << e;
+  e = error_of(replaced(kSpec, "reference_strain: 0.02", "slack_length_mm: 20\n    reference_strain: 0.02"));
+  EXPECT_NE(e.find("exactly one of slack_length_mm and reference_strain"), std::string::npos) << e;
+  e = error_of(replaced(kSpec, "side: left", "side: both"));
+  EXPECT_NE(e.find("expected right or left"), std::string::npos) << e;
+  EXPECT_NE(error_of("bones: [").find("not valid YAML"), std::string::npos);
+}
+
+TEST(JointConfig, set_overrides_apply_by_dotted_key_and_item_name) {
+  const sim::JointSpec s = load_joint_spec_text(kSpec, "joint.yaml", "/base", {"bones.ulna.cartilage_mm=1.5", "protocols.flexion_passive.speed_deg_per_s=30"});
+  EXPECT_DOUBLE_EQ(s.bones[1].cartilage_m, 0.0015);
+  EXPECT_NEAR(s.passive.speed_rad_per_s, 30 * M_PI / 180, 1e-12);
+  EXPECT_NE(error_of(kSpec, {"bones.femur.cartilage_mm=1"}).find("no item named 'femur'"), std::string::npos);
+  EXPECT_NE(error_of(kSpec, {"bones.ulna.cartilage_mm=900"}).find("outside"), std::string::npos);
+  EXPECT_NE(error_of(kSpec, {"noequals"}).find("expected key=value"), std::string::npos);
+}
+
+TEST(JointConfig, a_tissue_on_an_unknown_bone_is_named_when_the_joint_is_built) {
+  test::TempDir dir;
+  const sim::JointSpec spec = load_joint_spec_text(replaced(kSpec, "insertion: {bone: ulna", "insertion: {bone: ulnaa"), "joint.yaml", dir.path());
+  Progress progress;
+  try {
+    sim::build_joint(spec, progress);
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    // The meshes are missing too; whichever comes first names what to fix.
+    const std::string m = e.what();
+    EXPECT_TRUE(m.find("h.stl") != std::string::npos || m.find("ulnaa") != std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace arthro::pipeline
