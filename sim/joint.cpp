@@ -151,6 +151,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     Body b;
     b.name = bulk.name;
     b.fixed = true;
+    b.touches_tissue = false;  // the muscles run through their own bulk
     b.shape.kind = ShapeKind::cylinder;
     b.shape.radius_m = bulk.radius_m;
     b.shape.half_extents_m = Eigen::Vector3d(0, 0, 0.5 * axis.norm());

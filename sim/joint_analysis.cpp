@@ -242,8 +242,10 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
            analysis::cor_window_fit(flexion, X_AD, o.cor), analysis::cor_helical_axis(flexion, X_AD, o.cor)};
   for (const auto& path : r.cor) r.cor_range.push_back(analysis::path_range(path));
 
-  // Moment arms of the muscles over the flexing branch.
-  const std::vector<double> g = grid(flexion.front(), flexion.back(), o.grid_step_rad);
+  // Moment arms of the muscles over the flexing branch, where the excursion fit's window lies
+  // inside the swept range (at its ends the angle stalls while the length still settles).
+  const auto [lo_it, hi_it] = std::minmax_element(flexion.begin(), flexion.end());
+  const std::vector<double> g = grid(*lo_it + o.moment_arm_half_window_rad, *hi_it - o.moment_arm_half_window_rad, o.grid_step_rad);
   for (std::size_t t = 0; t < m.tissues.size(); ++t) {
     if (m.tissues[t].kind != TissueKind::muscle) continue;
     MomentArmCurve c;

@@ -59,6 +59,8 @@ struct Body {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity(); ///< initial pose
   Eigen::Vector3d v_W_com = Eigen::Vector3d::Zero();      ///< initial COM velocity [m/s]
   Eigen::Vector3d w_W = Eigen::Vector3d::Zero();          ///< initial angular velocity [rad/s]
+  /// Tissue nodes collide with this body (false for soft-tissue bulk the tissues run through).
+  bool touches_tissue = true;
   double linear_damping = 0.0;  ///< fraction of velocity lost per second, [0, 1)
   double angular_damping = 0.0; ///< fraction of angular velocity lost per second, [0, 1)
 };

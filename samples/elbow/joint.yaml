@@ -6,6 +6,7 @@
 name: right elbow (Arm26 bones)
 side: right
 gravity_m_per_s2: [0, -9.81, 0]     # standing, upper arm vertical
+muscle_tone: 0.002                  # 0.2 % activation: keeps the muscle chains taut (moment arms)
 
 solver:
   time_step_s: 0.001
@@ -222,7 +223,7 @@ protocols:
     duration_s: 7
     groups:
       - muscles: [biceps, brachialis, brachioradialis]
-        activation: [[0, 0], [3.0, 0.04], [4.0, 0.04], [7.0, 0]]
+        activation: [[0, 0], [3.0, 0.038], [4.0, 0.038], [7.0, 0]]
   laxity:
     loads_N: [7, 15]
     landmark: ulnar_styloid

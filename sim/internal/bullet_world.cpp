@@ -262,8 +262,9 @@ void BulletWorld::add_body(const Body& b) {
   if (b.material.contact_stiffness_N_per_m > 0.0) rb->setContactStiffnessAndDamping(b.material.contact_stiffness_N_per_m, b.material.contact_damping_Ns_per_m);
   rb->setActivationState(DISABLE_DEACTIVATION);
   rb->setUserIndex(static_cast<int>(bodies_.size()) + 1);
-  if (b.fixed) world_->addRigidBody(rb.get(), kStaticGroup, kDynamicGroup | kNodeGroup);
-  else world_->addRigidBody(rb.get(), kDynamicGroup, kDynamicGroup | kStaticGroup | kNodeGroup);
+  const int nodes = b.touches_tissue ? kNodeGroup : 0;
+  if (b.fixed) world_->addRigidBody(rb.get(), kStaticGroup, kDynamicGroup | nodes);
+  else world_->addRigidBody(rb.get(), kDynamicGroup, kDynamicGroup | kStaticGroup | nodes);
   bodies_.push_back(std::move(rb));
 }
 
