@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 add_executable(sim_bench sim_bench.cpp)
-target_link_libraries(sim_bench PRIVATE arthro_sim arthro_test_support benchmark::benchmark)
+target_link_libraries(sim_bench PRIVATE arthro_pipeline arthro_sim arthro_test_support benchmark::benchmark)
 target_compile_definitions(sim_bench PRIVATE ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}")
 
 add_executable(imaging_bench imaging_bench.cpp)

@@ -1,6 +1,6 @@
 // Engine speed: steps per second of each validation scene, of a 20-segment chain wrapping the
 // sample humerus (a static triangle mesh), and of a moving concave body collided as a sphere
-// shell and as a convex decomposition. Also reports how closely each concave representation
+// shell and as a convex decomposition, and of the sample elbow's passive sweep. Also reports how closely each concave representation
 // follows the true surface of the sample ulna. Run: build/bench/sim_bench
 #include <benchmark/benchmark.h>
 
@@ -10,7 +10,10 @@
 #include "mesh/decimate.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
+#include "pipeline/joint_config.h"
 #include "sim/convex_decomposition.h"
+#include "sim/joint.h"
+#include "sim/protocol.h"
 #include "sim/validation.h"
 #include "sim/world.h"
 #include "support/shapes.h"
@@ -142,6 +145,22 @@ void BM_concave_body(benchmark::State& state) {
   state.SetLabel(hulls ? "convex_decomposition" : "sphere_shell");
 }
 
+// The sample elbow's full passive sweep (settle, 0 -> 150 deg target -> -10 deg at 90 deg/s,
+// 1 ms step, the validation scenes' accuracy): wall time and real-time factor on one core.
+void BM_elbow_passive_sweep(benchmark::State& state) {
+  const JointSpec spec = pipeline::load_joint_spec(std::string(ARTHRO_SOURCE_DIR) + "/samples/elbow/joint.yaml");
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  double simulated = 0;
+  for (auto _ : state) {
+    const std::vector<Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
+    simulated += runs.front().recording.frames.back().time_s;
+  }
+  state.counters["x_real_time"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["simulated_s"] = simulated / static_cast<double>(state.iterations());
+  state.counters["shell_spheres"] = joint.shell_spheres[1] + joint.shell_spheres[2];
+}
+
 // Fidelity, not speed: how far each representation's collision surface lies from the ulna.
 void report_fidelity() {
   const TriMesh ulna = sample("ulna");
@@ -174,6 +193,7 @@ int main(int argc, char** argv) {
   for (const auto& scene : scene_names()) benchmark::RegisterBenchmark(("scene/" + scene).c_str(), BM_scene, scene)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("chain20_over_humerus_mesh", BM_chain_over_humerus_mesh)->MinTime(2.0);
   benchmark::RegisterBenchmark("ulna_falling_on_humerus", BM_concave_body)->Arg(0)->Arg(1)->MinTime(2.0);
+  benchmark::RegisterBenchmark("elbow_passive_sweep", BM_elbow_passive_sweep)->Unit(benchmark::kSecond)->Iterations(3);
   benchmark::Initialize(&argc, argv);
   report_fidelity();
   benchmark::RunSpecifiedBenchmarks();

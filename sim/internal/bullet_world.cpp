@@ -12,7 +12,9 @@
 #include <BulletCollision/CollisionShapes/btTriangleIndexVertexArray.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -195,13 +197,28 @@ btCollisionShape* BulletWorld::make_shape(const Body& b) {
       return own(tri);
     }
     case ShapeKind::sphere_shell: {
-      auto* compound = new btCompoundShape(true, static_cast<int>(s.centres_B.rows()));
-      own(compound);
+      // Bullet's compound algorithm walks every child of a compound for every overlapping pair,
+      // each step: hundreds of spheres against a mesh and each tissue node cost that many
+      // visits. Spheres grouped into sub-compounds by a coarse grid keep those walks short.
       auto* sphere = own(new btSphereShape(s.radius_m * s_));
+      const double cell = std::max(8.0 * s.radius_m, 0.01);
+      std::map<std::array<long, 3>, std::vector<Eigen::Index>> cells;
       for (Eigen::Index i = 0; i < s.centres_B.rows(); ++i) {
-        btTransform T = btTransform::getIdentity();
-        T.setOrigin(bt(Eigen::Vector3d(s.centres_B.row(i).transpose()), s_));
-        compound->addChildShape(T, sphere);
+        std::array<long, 3> key;
+        for (int k = 0; k < 3; ++k) key[static_cast<std::size_t>(k)] = std::lround(std::floor(s.centres_B(i, k) / cell));
+        cells[key].push_back(i);
+      }
+      auto* compound = new btCompoundShape(true, static_cast<int>(cells.size()));
+      own(compound);
+      for (const auto& [key, members] : cells) {
+        auto* group = new btCompoundShape(true, static_cast<int>(members.size()));
+        own(group);
+        for (const Eigen::Index i : members) {
+          btTransform T = btTransform::getIdentity();
+          T.setOrigin(bt(Eigen::Vector3d(s.centres_B.row(i).transpose()), s_));
+          group->addChildShape(T, sphere);
+        }
+        compound->addChildShape(btTransform::getIdentity(), group);
       }
       return compound;
     }
