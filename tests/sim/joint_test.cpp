@@ -77,14 +77,26 @@ TEST(IdealHinge, cor_stays_fixed_and_varus_valgus_stays_zero) {
   for (const auto& p : r.cor[3].points) EXPECT_LT(p.p_A.head<2>().norm(), 1e-4);
 }
 
-TEST(IdealHinge, same_spec_gives_identical_recordings) {
-  test::TempDir dir;
+// A short sweep of the hinge (to 20 deg), from a fresh build each time.
+struct ShortSweep {
+  Joint joint;
+  std::vector<sim::Run> runs;
+};
+ShortSweep short_sweep(const test::TempDir& dir) {
   JointSpec spec = hinge_spec(dir);
   spec.passive.max_flexion_rad = 20 * kDeg;
   Progress progress;
-  const Joint joint = build_joint(spec, progress);
-  const auto a = run_protocol(joint, Protocol::flexion_passive, progress);
-  const auto b = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
+  ShortSweep s{build_joint(spec, progress), {}};
+  s.runs = run_protocol(s.joint, Protocol::flexion_passive, progress);
+  return s;
+}
+
+TEST(IdealHinge, same_spec_gives_identical_recordings) {
+  test::TempDir dir;
+  const ShortSweep first = short_sweep(dir), second = short_sweep(dir);
+  const auto& a = first.runs;
+  const auto& b = second.runs;
+  const Joint& joint = first.joint;
   const JointMeta meta = joint_meta(joint, Protocol::flexion_passive);
   std::filesystem::create_directories(dir / "a");
   std::filesystem::create_directories(dir / "b");
@@ -98,11 +110,9 @@ TEST(IdealHinge, same_spec_gives_identical_recordings) {
 
 TEST(IdealHinge, recording_folder_round_trips_exactly) {
   test::TempDir dir;
-  JointSpec spec = hinge_spec(dir);
-  spec.passive.max_flexion_rad = 20 * kDeg;
-  Progress progress;
-  const Joint joint = build_joint(spec, progress);
-  const auto runs = run_protocol(joint, Protocol::flexion_passive, progress);
+  const ShortSweep sweep = short_sweep(dir);
+  const Joint& joint = sweep.joint;
+  const auto& runs = sweep.runs;
   std::filesystem::create_directories(dir / "rec");
   pipeline::write_recording(dir / "rec", joint_meta(joint, Protocol::flexion_passive), runs, {});
   const pipeline::LoadedRecording back = pipeline::read_recording(dir / "rec");
