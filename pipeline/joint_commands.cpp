@@ -148,7 +148,6 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
   report["max_penetration_at"] = r.max_penetration_where;
   std::vector<Plot> plots;
   if (!r.reference_run.empty()) {
-    const sim::RunAngles& a = r.angles.at(r.reference_run);
     report["reference_run"] = r.reference_run;
     report["rom_deg"] = {{"extension", deg(r.rom.extension_rad)}, {"flexion", deg(r.rom.flexion_rad)}};
     report["rom_limited_by"] = {{"extension", r.rom.extension_limited_by}, {"flexion", r.rom.flexion_limited_by}};
@@ -209,7 +208,6 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     report["laxity_deg"] = lax;
 
     // Plots.
-    const std::vector<double> fx = scaled(pick(a.flexion, a.flexing), 1 / kDeg);
     Plot vv{"valgus_varus", "Valgus-varus angle vs flexion (flexing branch)", "flexion [deg]", "valgus (+) / varus (-) [deg]", false, false, {}};
     for (const auto& [name, ra] : r.angles)
       if (ra.flexing.size() > 2) vv.series.push_back({name, scaled(pick(ra.flexion, ra.flexing), 1 / kDeg), scaled(pick(ra.valgus, ra.flexing), 1 / kDeg)});
@@ -246,7 +244,6 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
       }
       plots.push_back(lp);
     }
-    (void)fx;
   }
   json plot_files = json::array();
   std::vector<std::pair<std::string, std::string>> svgs;

@@ -77,6 +77,63 @@ TEST(IdealHinge, cor_stays_fixed_and_varus_valgus_stays_zero) {
   for (const auto& p : r.cor[3].points) EXPECT_LT(p.p_A.head<2>().norm(), 1e-4);
 }
 
+// A tendon over a pulley: a drum of radius 10 mm on the groove's body, coaxial with the spool
+// (beyond its end). A muscle chain from a fixed origin to one side lies over the drum's top
+// and inserts on an arm of the spool at the drum's surface: turning the spool winds the tendon
+// off the drum at the radius it lies on (10 mm + 0.5 mm node radius), its moment arm.
+TEST(IdealHinge, tendon_over_a_pulley_has_the_pulley_radius_as_moment_arm) {
+  test::TempDir dir;
+  JointSpec spec = hinge_spec(dir);
+  TriMesh drum = test::cylinder(0.010, 0.005, 256, 3);
+  drum.V.col(2).array() += 0.03;
+  const TriMesh groove = test::trough(0.0105, 0.025, 96, 11);
+  TriMesh both;
+  both.V.resize(groove.num_vertices() + drum.num_vertices(), 3);
+  both.V << groove.V, drum.V;
+  both.F.resize(groove.num_faces() + drum.num_faces(), 3);
+  both.F << groove.F, (drum.F.array() + static_cast<int>(groove.num_vertices())).matrix();
+  mesh::write_mesh(dir / "groove_drum.stl", both);
+  spec.bones[0].mesh_file = dir / "groove_drum.stl";
+  spec.passive.max_flexion_rad = 80 * kDeg;
+  spec.passive.min_flexion_rad = 60 * kDeg;  // the moment arm is measured on the way up
+  spec.muscle_tone = 1.0;
+  TissueSpec t;
+  t.name = "tendon";
+  t.kind = TissueKind::muscle;
+  const double lie = 0.0105;  // radius the chain lies on
+  const double z = 0.03;
+  t.origin = {"groove", {-0.04, lie, z}};
+  t.insertion = {"spool", {lie, 0, z}};
+  t.via = {{"groove", {-0.004, lie, z}}, {"groove", {0.004, lie, z}}, {"groove", {lie * std::cos(M_PI / 4), lie * std::sin(M_PI / 4), z}}};
+  t.stiffness_N_per_m = 500;
+  t.reference_strain = 0.0;
+  t.segments = 12;
+  t.node_radius_m = 0.0005;
+  t.node_mass_kg = 0.01;
+  t.node_damping = 0.9;
+  t.max_isometric_force_N = 5;
+  spec.tissues = {t};
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  const auto runs = run_protocol(joint, Protocol::flexion_passive, progress);
+  const JointReport r = analyze_joint(joint_meta(joint, Protocol::flexion_passive), runs, AnalysisOptions{});
+  ASSERT_EQ(r.moment_arms.size(), 1u);
+  const MomentArmCurve& c = r.moment_arms[0];
+  // The 12-segment chain's nodes step over the drum, so the local slope varies by about 1 mm;
+  // its mean holds the radius (the free span's sag under gravity takes a few per cent off).
+  double sum = 0;
+  int checked = 0;
+  for (std::size_t k = 0; k < c.flexion.size(); ++k)
+    if (c.flexion[k] > 20 * kDeg && c.flexion[k] < 60 * kDeg) {
+      EXPECT_NEAR(c.excursion_m[k], lie, 0.0015) << "at " << c.flexion[k] / kDeg << " deg";
+      sum += c.excursion_m[k];
+      ++checked;
+    }
+  ASSERT_GT(checked, 30);
+  EXPECT_NEAR(sum / checked, lie, 0.0006);
+  std::printf("tendon over a %.1f mm pulley: mean excursion moment arm %.2f mm over 20-60 deg\n", lie * 1e3, sum / checked * 1e3);
+}
+
 // A short sweep of the hinge (to 20 deg), from a fresh build each time.
 struct ShortSweep {
   Joint joint;
@@ -186,7 +243,9 @@ TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
       EXPECT_GT(r.rom.flexion_rad, 100 * kDeg);
       EXPECT_LT(r.rom.extension_rad, 5 * kDeg);
     }
-    if (p == Protocol::laxity) EXPECT_EQ(r.laxity.size(), 2u);
+    if (p == Protocol::laxity) {
+      EXPECT_EQ(r.laxity.size(), 2u);
+    }
   }
 }
 
