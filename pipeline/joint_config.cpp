@@ -254,6 +254,7 @@ void apply_set(YAML::Node root, const std::string& set, const std::string& file)
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
   YAML::Node node = root;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!node.IsMap()) throw InputError(file, "", "--set " + key + ": '" + (i ? parts[i - 1] : key) + "' is not a mapping");
     YAML::Node next = node[parts[i]];
     if (!next) throw InputError(file, "", "--set " + key + ": no key '" + parts[i] + "' in the spec");
     if (next.IsSequence()) {
@@ -288,9 +289,9 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) throw InputError(name, "line 1", "a joint spec is a mapping (name, bones, ligaments, muscles, joint, protocols)");
-  for (const auto& s : sets) apply_set(root, s, name);
   sim::JointSpec spec;
   try {
+    for (const auto& s : sets) apply_set(root, s, name);
     Reader r(root, name, "");
     spec.name = r.text("name", "joint");
     const std::string side = r.text("side", "right");

@@ -92,6 +92,10 @@ TEST(JointConfig, set_overrides_apply_by_dotted_key_and_item_name) {
   EXPECT_NE(error_of(kSpec, {"bones.femur.cartilage_mm=1"}).find("no item named 'femur'"), std::string::npos);
   EXPECT_NE(error_of(kSpec, {"bones.ulna.cartilage_mm=900"}).find("outside"), std::string::npos);
   EXPECT_NE(error_of(kSpec, {"noequals"}).find("expected key=value"), std::string::npos);
+  // Found by fuzz_joint_spec: --set through a key whose value is a scalar threw a raw YAML
+  // exception (a crash of the CLI) instead of naming the key.
+  EXPECT_NE(error_of("name: x\nbones: just text\n", {"bones.humerus.contact_faces=1000"}).find("is not a mapping"), std::string::npos);
+  EXPECT_NE(error_of("just text", {"a.b=1"}).find("a joint spec is a mapping"), std::string::npos);
 }
 
 TEST(JointConfig, a_tissue_on_an_unknown_bone_is_named_when_the_joint_is_built) {
