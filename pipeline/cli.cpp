@@ -302,7 +302,7 @@ int main_cli(int argc, char** argv) {
   analyze->add_option("--json", ana.json_path, "write the report as JSON to FILE (- for stdout)");
   analyze->add_option("--plots", ana.plots_dir, "write the SVG plots into this folder (default: beside the JSON file, else DIR)");
   analyze->add_flag("--no-plots", ana.no_plots, "write no plots");
-  analyze->add_option("--cor-window-deg", ana.cor_window_deg, "flexion each COR window spans (four-point, window fit, helical axis)")
+  analyze->add_option("--cor-window-deg", ana.cor_window_deg, "flexion each window-fit and helical-axis COR window spans (the four-point method spans 30 deg)")
       ->check(CLI::Range(0.5, 90.0))
       ->capture_default_str();
   analyze->add_option("--smoothing-s", ana.smoothing_s, "moving-average window over the bone poses before measuring (0: raw)")
