@@ -161,6 +161,7 @@ muscles:
     max_force_N: 1059.9
   - name: brachialis
     origin: {bone: humerus, point_mm: [6.8, -173.9, -3.6]}
+    via: [{bone: humerus, point_mm: [20, -285, -8]}]   # in front of the trochlea: the straight line runs through it
     insertion: {bone: ulna, point_mm: [-3.2, -23.9, 0.9]}
     stiffness_N_per_mm: 0.3
     reference_strain: 0.0
@@ -223,7 +224,7 @@ protocols:
     duration_s: 7
     groups:
       - muscles: [biceps, brachialis, brachioradialis]
-        activation: [[0, 0], [3.0, 0.038], [4.0, 0.038], [7.0, 0]]
+        activation: [[0, 0], [3.0, 0.036], [4.0, 0.036], [7.0, 0]]
   laxity:
     loads_N: [7, 15]
     landmark: ulnar_styloid
