@@ -182,6 +182,8 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
   const Eigen::Vector3d elbow_centre_D = X_WD0.inverse() * (prox.X_WB * joint.X_PA.translation());
   joint.p_D_track = landmark(dist, "ulnar_styloid", "forearm");
   joint.X_DF = analysis::forearm_frame(joint.p_D_track, joint.p_D_radial_styloid, elbow_centre_D, roles.side);
+  joint.p_P_centre = roles.centre_P.allFinite() ? roles.centre_P : Eigen::Vector3d(joint.X_PA.translation());
+  joint.p_D_centre = X_WD0.inverse() * (prox.X_WB * joint.p_P_centre);
   if (!spec.bones[static_cast<std::size_t>(joint.proximal)].fixed)
     throw InputError("bones." + prox.name + ".fixed: the proximal bone must be fixed (the analysis measures the others against it)");
 

@@ -169,6 +169,8 @@ struct Joint {
   Eigen::Vector3d p_D_track = Eigen::Vector3d::Zero();     ///< tracked point (four-point COR): the ulnar styloid
   Eigen::Vector3d p_R_radial_styloid = Eigen::Vector3d::Zero();  ///< radius body frame
   Eigen::Vector3d p_D_radial_styloid = Eigen::Vector3d::Zero();  ///< the same point carried by the ulna at the initial pose
+  Eigen::Vector3d p_P_centre = Eigen::Vector3d::Zero();  ///< joint centre in the proximal bone (roles.centre_P or the frame origin)
+  Eigen::Vector3d p_D_centre = Eigen::Vector3d::Zero();  ///< ... carried by the distal bone from the initial pose
   std::vector<int> contact_faces;              ///< per bone, after decimation
   std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts

@@ -90,10 +90,7 @@ JointMeta joint_meta(const Joint& joint, Protocol protocol) {
   m.X_PA = joint.X_PA;
   m.X_DF = joint.X_DF;
   m.p_D_track = joint.p_D_track;
-  const Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
-  const Body& dist = joint.model.bodies[static_cast<std::size_t>(joint.distal)];
-  const Eigen::Vector3d centre_P = joint.spec.roles.centre_P.allFinite() ? joint.spec.roles.centre_P : Eigen::Vector3d(joint.X_PA.translation());
-  m.p_D_centre = dist.X_WB.inverse() * (prox.X_WB * centre_P);
+  m.p_D_centre = joint.p_D_centre;
   m.p_R_radial_styloid = joint.p_R_radial_styloid;
   m.p_D_radial_styloid = joint.p_D_radial_styloid;
   for (const Tissue& t : joint.model.tissues) m.tissues.push_back({t.name, t.kind, t.origin, t.insertion});

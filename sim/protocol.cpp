@@ -43,9 +43,6 @@ struct SweepTarget {
 class Runner {
  public:
   Runner(const Joint& joint, Run& run) : joint_(joint), run_(run), world_(model_for(joint, run.load_N)) {
-    const Model& m = joint.model;
-    centre_P_ = joint.spec.roles.centre_P.allFinite() ? joint.spec.roles.centre_P : Eigen::Vector3d(joint.X_PA.translation());
-    elbow_centre_D_ = m.bodies[static_cast<std::size_t>(joint.distal)].X_WB.inverse() * (m.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * centre_P_);
     const double dt = joint.model.solver.time_step_s;
     record_every_ = std::max<long>(1, std::lround(1.0 / (joint.spec.output.rate_hz * dt)));
     run_.recording.time_step_s = dt;
@@ -118,8 +115,8 @@ class Runner {
   // A joint held only by contact and tissue can dislocate: stop instead of recording it.
   void check_reduced() const {
     const auto& bodies = world_.state().bodies;
-    const Eigen::Vector3d o_W = bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * centre_P_;
-    const Eigen::Vector3d c_W = bodies[static_cast<std::size_t>(joint_.distal)].X_WB * elbow_centre_D_;
+    const Eigen::Vector3d o_W = bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.p_P_centre;
+    const Eigen::Vector3d c_W = bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.p_D_centre;
     const double d = (c_W - o_W).norm();
     if (d > joint_.spec.roles.max_displacement_m) {
       std::ostringstream msg;
@@ -139,8 +136,6 @@ class Runner {
   Run& run_;
   World world_;
   long record_every_ = 1;
-  Eigen::Vector3d centre_P_ = Eigen::Vector3d::Zero();        // the joint centre in the proximal bone
-  Eigen::Vector3d elbow_centre_D_ = Eigen::Vector3d::Zero();  // ... and carried by the distal bone
   long count_ = 0;
 };
 
