@@ -95,18 +95,7 @@ class YamlReader {
     for (const auto& entry : node_) {
       const std::string key = entry.first.as<std::string>();
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-      std::string message = "unknown key '" + prefix_ + key + "'";
-      const std::string near = nearest_key(key, known_);
-      if (!near.empty()) message += " (did you mean '" + prefix_ + near + "'?)";
-      else {
-        std::string list;
-        for (const auto& k : known_) {
-          if (!list.empty()) list += ", ";
-          list += k;
-        }
-        message += " (valid here: " + list + ")";
-      }
-      throw InputError(file_, line_of(entry.first), message);
+      throw InputError(file_, line_of(entry.first), unknown_key_message(key, known_, prefix_));
     }
   }
 
@@ -305,6 +294,15 @@ std::string nearest_key(const std::string& word, const std::vector<std::string>&
   }
   // Close means at most a third of the word changed (and at least one edit allowed).
   return best_distance <= std::max<std::size_t>(2, word.size() / 3) ? best : "";
+}
+
+std::string unknown_key_message(const std::string& key, const std::vector<std::string>& known, const std::string& prefix) {
+  std::string message = "unknown key '" + prefix + key + "'";
+  const std::string near = nearest_key(key, known);
+  if (!near.empty()) return message + " (did you mean '" + prefix + near + "'?)";
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  return message + " (valid here: " + list + ")";
 }
 
 void load_config_text(const std::string& text, const std::string& name, const std::filesystem::path& base, mesh::ScanToSurfaceConfig& config) {

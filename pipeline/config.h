@@ -31,4 +31,8 @@ nlohmann::json config_json(mesh::ScanToSurfaceConfig config);
 /// The closest of `candidates` to `word` by edit distance, or "" if none is close.
 std::string nearest_key(const std::string& word, const std::vector<std::string>& candidates);
 
+/// "unknown key 'PREFIXkey' (did you mean 'PREFIXnear'?)", or with the keys valid there when
+/// none is close: the message every YAML reader gives for a key it does not know.
+std::string unknown_key_message(const std::string& key, const std::vector<std::string>& known, const std::string& prefix);
+
 }  // namespace arthro::pipeline

@@ -120,16 +120,7 @@ class Reader {
     for (const auto& entry : node_) {
       const std::string key = entry.first.as<std::string>();
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-      std::string message = "unknown key '" + at(key) + "'";
-      const std::string near = nearest_key(key, known_);
-      if (!near.empty()) {
-        message += " (did you mean '" + at(near) + "'?)";
-      } else {
-        std::string all;
-        for (const auto& k : known_) all += (all.empty() ? "" : ", ") + k;
-        message += " (valid here: " + all + ")";
-      }
-      throw InputError(file_, line(entry.first), message);
+      throw InputError(file_, line(entry.first), unknown_key_message(key, known_, path_.empty() ? "" : path_ + "."));
     }
   }
 
