@@ -34,6 +34,7 @@ add_subdirectory(common)
 add_subdirectory(mesh)
 add_subdirectory(sim)
 add_subdirectory(imaging)
+add_subdirectory(export)
 add_subdirectory(pipeline)
 
 if(ARTHRO_BUILD_TESTS)

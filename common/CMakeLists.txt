@@ -8,6 +8,7 @@ add_library(arthro_common
   parallel.cpp
   plot.cpp
   progress.cpp
+  sha256.cpp
   units.cpp
 )
 target_include_directories(arthro_common PUBLIC ${ARTHRO_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -18,7 +18,12 @@ add_library(arthro_mesh
   scan_to_surface.cpp
   smooth.cpp
   subdivide.cpp
+  thickness.cpp
   topology.cpp
+  implant/distal_humerus.cpp
+  implant/family.cpp
+  implant/radial_head.cpp
+  implant/revolve.cpp
   internal/assimp_reader.cpp
   internal/cgal_mesh.cpp
   internal/knn.cpp

@@ -7,11 +7,18 @@
 #include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/stitch_borders.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <set>
+#include <unordered_map>
 
 #include "mesh/internal/cgal_mesh.h"
+#include "mesh/topology.h"
 
 namespace arthro::mesh {
 
@@ -38,25 +45,151 @@ std::size_t cycle_length(const SurfaceMesh& mesh, SurfaceMesh::Halfedge_index h)
   return n;
 }
 
+// Merges vertices closer than `tolerance` into the lowest-numbered one of their cluster (so the
+// result does not depend on hashing order) and returns how many were merged.
+std::int64_t merge_close_vertices(TriMesh& mesh, double tolerance) {
+  const auto n = static_cast<std::size_t>(mesh.num_vertices());
+  if (n == 0 || !(tolerance > 0)) return 0;
+  struct CellHash {
+    std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
+      return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
+    }
+  };
+  std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::size_t>, CellHash> grid;
+  const auto cell_of = [&](std::size_t v) {
+    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 0) / tolerance)),
+                                       static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 1) / tolerance)),
+                                       static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 2) / tolerance))};
+  };
+  for (std::size_t v = 0; v < n; ++v) grid[cell_of(v)].push_back(v);
+  std::vector<std::size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&](std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const double tol2 = tolerance * tolerance;
+  for (std::size_t v = 0; v < n; ++v) {
+    const auto c = cell_of(v);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == grid.end()) continue;
+          for (const std::size_t w : it->second) {
+            if (w <= v || (mesh.V.row(static_cast<Eigen::Index>(v)) - mesh.V.row(static_cast<Eigen::Index>(w))).squaredNorm() >= tol2) continue;
+            const std::size_t a = find(v), b = find(w);
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+          }
+        }
+  }
+  std::int64_t merged = 0;
+  for (std::size_t v = 0; v < n; ++v) merged += find(v) != v;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) mesh.F(f, k) = static_cast<int>(find(static_cast<std::size_t>(mesh.F(f, k))));
+  if (merged > 0) mesh = remove_unreferenced_vertices(mesh);
+  return merged;
+}
+
+// Removes faces repeating an index and faces whose three vertices another face already uses;
+// returns {degenerate, duplicate} counts.
+std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool duplicates) {
+  std::set<std::array<int, 3>> seen;
+  std::vector<Eigen::Index> keep;
+  std::int64_t degenerate = 0, duplicate = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    std::array<int, 3> key{mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
+    if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2]) {
+      ++degenerate;
+      continue;
+    }
+    std::sort(key.begin(), key.end());
+    if (duplicates && !seen.insert(key).second) {
+      ++duplicate;
+      continue;
+    }
+    keep.push_back(f);
+  }
+  if (degenerate + duplicate > 0) {
+    Eigen::MatrixX3i F(static_cast<Eigen::Index>(keep.size()), 3);
+    for (std::size_t i = 0; i < keep.size(); ++i) F.row(static_cast<Eigen::Index>(i)) = mesh.F.row(keep[i]);
+    mesh.F = F;
+  }
+  return {degenerate, duplicate};
+}
+
+// Faces of `after` that are faces of `before` (same three corner positions) with the opposite
+// orientation: what the repair's orientation steps flipped, whatever else they renumbered.
+std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
+  using Key = std::array<double, 9>;
+  // The corners sorted lexicographically, and whether that took an odd permutation.
+  const auto key_of = [](const TriMesh& m, Eigen::Index f, bool& odd) {
+    std::array<std::array<double, 3>, 3> c;
+    for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = {m.V(m.F(f, k), 0), m.V(m.F(f, k), 1), m.V(m.F(f, k), 2)};
+    odd = false;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2 - i; ++j)
+        if (c[static_cast<std::size_t>(j + 1)] < c[static_cast<std::size_t>(j)]) {
+          std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
+          odd = !odd;
+        }
+    Key key;
+    for (int k = 0; k < 9; ++k) key[static_cast<std::size_t>(k)] = c[static_cast<std::size_t>(k / 3)][static_cast<std::size_t>(k % 3)];
+    return key;
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const {
+      std::size_t h = 0;
+      for (const double x : k) h = h * 1000003u ^ std::hash<double>{}(x);
+      return h;
+    }
+  };
+  std::unordered_map<Key, bool, KeyHash> parity;
+  parity.reserve(static_cast<std::size_t>(before.num_faces()));
+  for (Eigen::Index f = 0; f < before.num_faces(); ++f) {
+    bool odd = false;
+    const Key key = key_of(before, f, odd);
+    parity.emplace(key, odd);
+  }
+  std::int64_t flipped = 0;
+  for (Eigen::Index f = 0; f < after.num_faces(); ++f) {
+    bool odd = false;
+    const auto it = parity.find(key_of(after, f, odd));
+    if (it != parity.end() && it->second != odd) ++flipped;
+  }
+  return flipped;
+}
+
 }  // namespace
 
 RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progress& progress) {
   internal::seed_cgal_random();
   RepairResult result;
-  for (const char* key : {"degenerate_faces_removed", "components_removed", "non_manifold_vertices_split", "holes_filled",
-                          "hole_faces_added", "self_intersections_removed", "orientation_reversed"})
+  for (const char* key : {"vertices_merged", "degenerate_faces_removed", "duplicate_faces_removed", "borders_stitched", "components_removed",
+                          "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "self_intersections_removed", "faces_reoriented"})
     result.fixes[key] = 0;
 
   auto step = progress.step("repair");
+  TriMesh indexed = input;
+  result.fixes["vertices_merged"] = merge_close_vertices(indexed, config.merge_tolerance_m);
+  const auto [repeated, duplicate] = remove_repeated_faces(indexed, config.remove_duplicate_faces);
+  result.fixes["degenerate_faces_removed"] = repeated;
+  result.fixes["duplicate_faces_removed"] = duplicate;
+
   std::size_t split = 0;
-  SurfaceMesh mesh = internal::to_surface_mesh(input, &split);
+  SurfaceMesh mesh = internal::to_surface_mesh(indexed, &split);
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(split);
 
+  if (config.stitch_borders && !CGAL::is_closed(mesh)) {
+    result.fixes["borders_stitched"] = static_cast<std::int64_t>(PMP::stitch_borders(mesh));
+    mesh.collect_garbage();
+  }
   {
+    // Zero-area faces (collinear corners) and the needles and caps CGAL collapses.
     const auto before = mesh.number_of_faces();
     PMP::remove_degenerate_faces(mesh);
     mesh.collect_garbage();
-    result.fixes["degenerate_faces_removed"] = static_cast<std::int64_t>(before) - static_cast<std::int64_t>(mesh.number_of_faces());
+    result.fixes["degenerate_faces_removed"] += static_cast<std::int64_t>(before) - static_cast<std::int64_t>(mesh.number_of_faces());
   }
   {
     std::size_t removed = 0;
@@ -117,12 +250,11 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
     result.self_intersections_left = count_self_intersections(mesh);
   }
 
-  if (CGAL::is_closed(mesh) && !PMP::is_outward_oriented(mesh)) {
-    PMP::reverse_face_orientations(mesh);
-    result.fixes["orientation_reversed"] = 1;
-  }
+  // Each closed component bounds its volume from outside (nested shells as cavities).
+  if (CGAL::is_closed(mesh)) PMP::orient_to_bound_a_volume(mesh);
   result.holes_left_open = static_cast<std::int64_t>(border_cycles(mesh).size());
   result.mesh = internal::to_tri_mesh(mesh);
+  result.fixes["faces_reoriented"] = count_flipped_faces(indexed, result.mesh);
   return result;
 }
 

@@ -11,6 +11,12 @@
 namespace arthro::mesh {
 
 struct RepairConfig {
+  /// Merge vertices closer than this [m] (0: only identical positions, which readers merge).
+  double merge_tolerance_m = 0.0;
+  /// Remove faces that repeat another face's three vertices (in any order).
+  bool remove_duplicate_faces = true;
+  /// Join border edges whose end points coincide when that keeps the mesh manifold.
+  bool stitch_borders = true;
   /// Keep only the largest edge-connected component (true) or every component with at least
   /// `min_component_fraction` of the largest one's faces (false).
   bool keep_largest_component = true;
@@ -24,6 +30,9 @@ struct RepairConfig {
 
   template <class Visitor>
   void visit(Visitor& v) {
+    v("merge_tolerance_m", merge_tolerance_m, "merge vertices closer than this [m]; 0 merges identical positions only", 0.0, 1.0);
+    v("remove_duplicate_faces", remove_duplicate_faces, "remove faces repeating another face's vertices");
+    v("stitch_borders", stitch_borders, "join coincident border edges where that keeps the mesh manifold");
     v("keep_largest_component", keep_largest_component, "keep only the largest connected component");
     v("min_component_fraction", min_component_fraction, "with keep_largest_component false: keep components with this fraction of the largest one's faces", 0.0, 1.0);
     v("fill_holes", fill_holes, "fill holes by triangulation, refinement and fairing");
@@ -35,9 +44,12 @@ struct RepairConfig {
 
 struct RepairResult {
   TriMesh mesh;
-  /// What was fixed and how often: degenerate_faces_removed, components_removed,
+  /// What was fixed and how often, in the order the steps run: vertices_merged,
+  /// degenerate_faces_removed, duplicate_faces_removed, borders_stitched, components_removed,
   /// non_manifold_vertices_split, holes_filled, hole_faces_added, self_intersections_removed,
-  /// orientation_reversed. Every key is present, zero when nothing was done.
+  /// faces_reoriented (output faces that are input faces with the opposite orientation: every
+  /// closed component bounds its volume from outside).
+  /// Every key is present, zero when nothing was done.
   std::map<std::string, std::int64_t> fixes;
   std::int64_t holes_left_open = 0;
   std::int64_t self_intersections_left = 0;

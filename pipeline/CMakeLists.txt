@@ -6,6 +6,9 @@ add_library(arthro_pipeline
   cli.cpp
   config.cpp
   display.cpp
+  export_commands.cpp
+  implant_commands.cpp
+  implant_config.cpp
   imaging_commands.cpp
   joint_commands.cpp
   joint_config.cpp
@@ -14,7 +17,7 @@ add_library(arthro_pipeline
   validate_command.cpp
 )
 target_link_libraries(arthro_pipeline
-  PUBLIC arthro_imaging arthro_sim arthro_mesh arthro_common nlohmann_json::nlohmann_json
+  PUBLIC arthro_imaging arthro_sim arthro_export arthro_mesh arthro_common nlohmann_json::nlohmann_json
   PRIVATE CLI11::CLI11 yaml-cpp Threads::Threads)
 
 add_executable(arthro main.cpp)

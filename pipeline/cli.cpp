@@ -17,6 +17,8 @@
 #include "mesh/scan_to_surface.h"
 #include "pipeline/config.h"
 #include "pipeline/display.h"
+#include "pipeline/export_commands.h"
+#include "pipeline/implant_commands.h"
 #include "pipeline/imaging_commands.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/report.h"
@@ -340,6 +342,58 @@ int main_cli(int argc, char** argv) {
   goniometer->add_option("--out", gon.out, "where to write the converted log (default: stdout)");
   goniometer->add_option("--json", gon.json_path, "write the report as JSON to FILE (- for stdout)");
 
+  RepairOptions rep;
+  auto* repair = app.add_subcommand("repair", "any mesh (a polygon soup is fine) -> verified, printable closed solid, or exit 1 saying what remains");
+  repair->add_option("IN", rep.in, "mesh: .stl .ply .obj .off .vtp (and assimp formats)")->required();
+  repair->add_option("--out", rep.out, "printable part: .stl (binary) .3mf .obj .ply; written only when the part is printable")->required();
+  repair->add_option("--json", rep.json_path, "write the report as JSON to FILE (- for stdout)");
+  repair->add_option("--units", rep.units, "unit of IN's coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  repair->add_option("--out-units", rep.out_units, "unit of the written coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  repair->add_flag("--ascii", rep.ascii, "write ASCII STL instead of binary");
+  repair->add_option("--merge-tolerance-mm", rep.merge_tolerance_mm, "merge vertices closer than this")->capture_default_str();
+  repair->add_option("--min-component-fraction", rep.min_component_fraction, "drop components with fewer faces than this fraction of the largest")->capture_default_str();
+  repair->add_option("--shape-tolerance", rep.shape_tolerance, "flag a repair changing volume or bounding box by more than this fraction")->capture_default_str();
+  repair->add_flag("--no-fill-holes", rep.no_fill_holes, "leave holes open (the part then fails verification if it has any)");
+  repair->add_flag("--keep-self-intersections", rep.keep_self_intersections, "do not remove self-intersections (the part then fails verification if it has any)");
+  repair->add_option("--profile", rep.profile.name, "check against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
+  repair->add_option("--min-wall-mm", rep.profile.min_wall_mm, "override the profile's minimum wall thickness");
+  repair->add_option("--min-feature-mm", rep.profile.min_feature_mm, "override the profile's minimum feature size");
+  repair->add_option("--layer-mm", rep.profile.layer_mm, "override the profile's layer thickness");
+
+  auto* implant = app.add_subcommand("implant", "parametric implants: print a family's parameters, make a mesh from a parameter file");
+  implant->require_subcommand(1);
+  ImplantDefaultsOptions idef;
+  auto* implant_defaults = implant->add_subcommand("defaults", "print a family's parameters (value, unit, lower and upper bound) as YAML");
+  implant_defaults->add_option("--family", idef.family, "implant family")->check(CLI::IsMember({"distal_humerus", "radial_head"}))->capture_default_str();
+  ImplantMakeOptions imake;
+  auto* implant_make = implant->add_subcommand("make", "closed, manifold implant mesh from a parameter file, checked for printability");
+  implant_make->add_option("PARAMS", imake.params, "parameter file (the shape `implant defaults` prints)")->required();
+  implant_make->add_option("--out", imake.out, "implant mesh: .stl (binary) .3mf .obj .ply")->required();
+  implant_make->add_option("--json", imake.json_path, "write the report as JSON to FILE (- for stdout)");
+  implant_make->add_option("--edge-mm", imake.edge_mm, "target edge length of the mesh")->capture_default_str();
+  implant_make->add_option("--out-units", imake.out_units, "unit of the written coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  implant_make->add_flag("--ascii", imake.ascii, "write ASCII STL instead of binary");
+  implant_make->add_option("--profile", imake.profile.name, "check against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
+  implant_make->add_option("--min-wall-mm", imake.profile.min_wall_mm, "override the profile's minimum wall thickness");
+  implant_make->add_option("--min-feature-mm", imake.profile.min_feature_mm, "override the profile's minimum feature size");
+  implant_make->add_option("--layer-mm", imake.profile.layer_mm, "override the profile's layer thickness");
+
+  auto* export_cmd = app.add_subcommand("export", "manufacturing output");
+  export_cmd->require_subcommand(1);
+  BatchOptions batch;
+  auto* export_batch = export_cmd->add_subcommand("batch", "one repaired, validated part per row of a parameter table, with a manifest; resumable");
+  export_batch->add_option("TABLE", batch.table, "CSV: header = parameter names with units (and an optional name column), one row per variant")->required();
+  export_batch->add_option("--out", batch.out, "output folder (parts, manifest.csv, manifest.json, rows/)")->required();
+  export_batch->add_option("--family", batch.family, "implant family of the table")->check(CLI::IsMember({"distal_humerus", "radial_head"}))->capture_default_str();
+  export_batch->add_option("--jobs", batch.jobs, "variants made in parallel (0: one per core)")->capture_default_str();
+  export_batch->add_option("--format", batch.format, "part format")->check(CLI::IsMember({"stl", "3mf", "obj", "ply"}))->capture_default_str();
+  export_batch->add_option("--edge-mm", batch.edge_mm, "target edge length of the meshes")->capture_default_str();
+  export_batch->add_option("--json", batch.json_path, "write a summary report as JSON to FILE (- for stdout)");
+  export_batch->add_option("--profile", batch.profile.name, "check every part against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
+  export_batch->add_option("--min-wall-mm", batch.profile.min_wall_mm, "override the profile's minimum wall thickness");
+  export_batch->add_option("--min-feature-mm", batch.profile.min_feature_mm, "override the profile's minimum feature size");
+  export_batch->add_option("--layer-mm", batch.profile.layer_mm, "override the profile's layer thickness");
+
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);
   auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key with its default, unit and meaning");
@@ -364,6 +418,10 @@ int main_cli(int argc, char** argv) {
     if (*laxity) return run_laxity(lax, g.verbosity());
     if (*calibrate) return run_camera_calibrate(cal, g.verbosity());
     if (*goniometer) return run_goniometer_fit(gon, g.verbosity());
+    if (*repair) return run_repair(rep, g.verbosity());
+    if (*implant_defaults) return run_implant_defaults(idef);
+    if (*implant_make) return run_implant_make(imake, g.verbosity());
+    if (*export_batch) return run_export_batch(batch, g.verbosity());
     if (*defaults) {
       std::fputs(config_defaults_yaml(mesh::ScanToSurfaceConfig{}).c_str(), stdout);
       return 0;

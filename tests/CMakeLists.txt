@@ -21,8 +21,10 @@ arthro_test(common_tests
   common/atomic_file_test.cpp
   common/csv_test.cpp
   common/file_name_test.cpp
+  common/parallel_test.cpp
   common/plot_test.cpp
   common/random_test.cpp
+  common/sha256_test.cpp
   common/units_test.cpp)
 
 arthro_test(mesh_io_tests

@@ -74,15 +74,75 @@ TEST(Repair, reverses_an_inward_mesh) {
   ASSERT_LT(signed_volume(m), 0);
   Progress progress;
   const RepairResult r = repair_mesh(m, {}, progress);
-  EXPECT_EQ(r.fixes.at("orientation_reversed"), 1);
+  EXPECT_EQ(r.fixes.at("faces_reoriented"), r.mesh.num_faces());
   EXPECT_GT(signed_volume(r.mesh), 0);
+}
+
+// Every corner of every face its own vertex, each moved by up to 0.4 um: a triangle soup.
+TriMesh jittered_soup(const TriMesh& m) {
+  TriMesh soup;
+  soup.V.resize(3 * m.num_faces(), 3);
+  soup.F.resize(m.num_faces(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Index v = 3 * f + k;
+      soup.V.row(v) = m.V.row(m.F(f, k)) + 0.4e-6 * Eigen::RowVector3d(std::sin(v * 1.3), std::cos(v * 0.7), std::sin(v * 2.1));
+      soup.F(f, k) = static_cast<int>(v);
+    }
+  return soup;
+}
+
+TEST(Repair, merges_a_jittered_soup_back_into_the_closed_solid) {
+  const TriMesh sphere = test::sphere(0.01, 3);
+  RepairConfig c;
+  c.merge_tolerance_m = 2e-6;
+  Progress progress;
+  const RepairResult r = repair_mesh(jittered_soup(sphere), c, progress);
+  EXPECT_EQ(r.fixes.at("vertices_merged"), 3 * sphere.num_faces() - sphere.num_vertices());
+  EXPECT_TRUE(topology(r.mesh).closed_manifold());
+  EXPECT_EQ(r.mesh.num_faces(), sphere.num_faces());
+}
+
+TEST(Repair, removes_duplicate_faces_in_either_orientation) {
+  TriMesh m = test::sphere(0.01, 2);
+  const Eigen::Index n = m.num_faces();
+  m.F.conservativeResize(n + 2, 3);
+  m.F.row(n) = m.F.row(0);
+  m.F.row(n + 1) << m.F(5, 0), m.F(5, 2), m.F(5, 1);
+  Progress progress;
+  const RepairResult r = repair_mesh(m, {}, progress);
+  EXPECT_EQ(r.fixes.at("duplicate_faces_removed"), 2);
+  EXPECT_TRUE(topology(r.mesh).closed_manifold());
+  EXPECT_EQ(r.mesh.num_faces(), n);
+}
+
+TEST(Repair, stitches_a_seam_of_duplicated_vertices) {
+  // A box whose top face has its own copies of the four top corners: a closed surface with
+  // an open seam until the borders are stitched.
+  const TriMesh box = test::box({0, 0, 0}, {0.01, 0.02, 0.03});
+  TriMesh m = box;
+  const Eigen::Index nv = m.num_vertices();
+  m.V.conservativeResize(2 * nv, 3);
+  m.V.bottomRows(nv) = box.V;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    bool top = true;
+    for (int k = 0; k < 3; ++k) top = top && box.V(box.F(f, k), 2) > 0.0299;
+    if (top) m.F.row(f).array() += static_cast<int>(nv);
+  }
+  m = remove_unreferenced_vertices(m);
+  ASSERT_GT(topology(m).boundary_edges, 0);
+  Progress progress;
+  const RepairResult r = repair_mesh(m, {}, progress);
+  EXPECT_GT(r.fixes.at("borders_stitched"), 0);
+  EXPECT_EQ(r.fixes.at("holes_filled"), 0);
+  EXPECT_TRUE(topology(r.mesh).closed_manifold());
 }
 
 TEST(Repair, reports_every_fix_key_even_when_nothing_was_wrong) {
   Progress progress;
   const RepairResult r = repair_mesh(test::sphere(0.01, 2), {}, progress);
   for (const auto& [key, count] : r.fixes) EXPECT_EQ(count, 0) << key;
-  EXPECT_EQ(r.fixes.size(), 7u);
+  EXPECT_EQ(r.fixes.size(), 10u);
 }
 
 TEST(Repair, the_arm26_humerus_becomes_a_closed_solid) {

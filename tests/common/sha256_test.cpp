@@ -1,0 +1,39 @@
+#include "common/sha256.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "common/error.h"
+#include "support/temp_dir.h"
+
+namespace arthro {
+namespace {
+
+// FIPS 180-4 / NIST example vectors.
+TEST(Sha256, MatchesNistVectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256_hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, IncrementalEqualsOneShot) {
+  std::string text;
+  for (int i = 0; i < 300; ++i) text += static_cast<char>(i * 7);
+  Sha256 h;
+  for (std::size_t at = 0; at < text.size(); at += 13) h.update(std::string_view(text).substr(at, 13));
+  EXPECT_EQ(h.hex(), sha256_hex(text));
+}
+
+TEST(Sha256, FileHashEqualsBytesHashAndMissingFileIsInputError) {
+  test::TempDir dir;
+  const auto path = dir.path() / "x.bin";
+  std::ofstream(path, std::ios::binary) << "hello\n";
+  EXPECT_EQ(sha256_file(path), sha256_hex("hello\n"));
+  EXPECT_THROW(sha256_file(dir.path() / "missing.bin"), InputError);
+}
+
+}  // namespace
+}  // namespace arthro
