@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <iomanip>
@@ -126,6 +127,15 @@ RawGeometry read_stl(const std::string& bytes, const std::string& file) {
   return read_stl_binary(bytes, file);  // reports the size mismatch
 }
 
+bool is_obj_statement(std::string_view word) {
+  static const char* const kStatements[] = {"v", "vt", "vn", "vp", "f", "l", "p", "g", "o", "s", "mg", "usemtl", "mtllib", "usemap", "maplib",
+                                            "cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end",
+                                            "con", "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech"};
+  for (const char* s : kStatements)
+    if (word == s) return true;
+  return false;
+}
+
 RawGeometry read_obj(const std::string& bytes, const std::string& file) {
   LineCursor cursor(bytes, file);
   RawGeometry raw;
@@ -154,6 +164,11 @@ RawGeometry read_obj(const std::string& bytes, const std::string& file) {
       if (polygon.size() < 3) cursor.fail("face with fewer than 3 vertices");
       for (std::size_t k = 1; k + 1 < polygon.size(); ++k)
         raw.faces.push_back({static_cast<std::int32_t>(polygon[0]), static_cast<std::int32_t>(polygon[k]), static_cast<std::int32_t>(polygon[k + 1])});
+    } else if (!is_obj_statement(tok[0])) {
+      // Statements other than v and f carry nothing a mesh needs; anything else is not OBJ.
+      std::string shown(tok[0].substr(0, 40));
+      for (char& c : shown) if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+      cursor.fail("'" + shown + "' is not an OBJ statement: is this an OBJ file?");
     }
   }
   return raw;
@@ -386,11 +401,11 @@ TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow
   const std::string file = path.string();
   const std::string ext = lower_extension(path);
   if (parsed_here(ext)) return read_mesh_bytes(internal::read_file_bytes(path), file, unit, allow_no_faces);
-  if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds") {
+  if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds" || ext == "3mf") {
     internal::read_file_bytes(path);  // same checks for existence, emptiness, size
     return to_mesh(internal::read_with_assimp(path), file, unit, allow_no_faces);
   }
-  throw InputError(file, "", "unknown mesh format '." + ext + "' (expected stl, ply, obj, off, vtp, dae, fbx, x, gltf, glb, 3ds)");
+  throw InputError(file, "", "unknown mesh format '." + ext + "' (expected stl, ply, obj, off, vtp, dae, fbx, x, gltf, glb, 3ds, 3mf)");
 }
 
 namespace {

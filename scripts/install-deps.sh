@@ -9,7 +9,7 @@ packages=(
   libassimp-dev
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  admesh
+  admesh prusa-slicer
   clang libclang-rt-14-dev
 )
 

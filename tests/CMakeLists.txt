@@ -34,6 +34,7 @@ arthro_test(mesh_io_tests
 arthro_test(mesh_tests
   mesh/cleanup_test.cpp
   mesh/decimate_test.cpp
+  mesh/implant_test.cpp
   mesh/metrics_test.cpp
   mesh/reconstruct_test.cpp
   mesh/remesh_test.cpp
@@ -42,11 +43,19 @@ arthro_test(mesh_tests
   mesh/scan_to_surface_test.cpp
   mesh/smooth_test.cpp
   mesh/subdivide_test.cpp
+  mesh/thickness_test.cpp
   mesh/topology_test.cpp)
+
+arthro_test(export_tests
+  export/print_repair_test.cpp
+  export/printability_test.cpp
+  export/slicer_validation_test.cpp
+  export/write_part_test.cpp)
 
 arthro_test(pipeline_tests
   pipeline/cli_test.cpp
   pipeline/config_test.cpp
+  pipeline/export_cli_test.cpp
   pipeline/joint_cli_test.cpp
   pipeline/joint_config_test.cpp)
 add_dependencies(pipeline_tests arthro)

@@ -7,8 +7,11 @@
 
 namespace arthro::test {
 
-CliResult run_arthro(const std::string& binary, const std::string& args) {
-  FILE* pipe = popen((binary + " " + args + " 2>&1").c_str(), "r");
+CliResult run_arthro(const std::string& binary, const std::string& args) { return run_command(binary + " " + args); }
+
+CliResult run_command(const std::string& command) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return {-1, "popen failed: " + command};
   std::string out;
   std::array<char, 4096> buf;
   while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);

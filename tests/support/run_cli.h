@@ -13,4 +13,8 @@ struct CliResult {
 /// ARTHRO_BINARY compile definition of the test target.
 CliResult run_arthro(const std::string& binary, const std::string& args);
 
+/// Any shell command line (other programs the tests check outputs with), stdout and stderr
+/// together.
+CliResult run_command(const std::string& command);
+
 }  // namespace arthro::test
