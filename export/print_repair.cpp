@@ -34,12 +34,14 @@ PrintRepairReport repair_for_print(const TriMesh& input, const PrintRepairConfig
   rc.fill_holes = config.fill_holes;
   rc.remove_self_intersections = config.remove_self_intersections;
   mesh::RepairResult repaired = mesh::repair_mesh(input, rc, progress);
+  // The repair counted the self-intersections on the final geometry (orienting changes none).
+  const std::int64_t self_intersections = repaired.self_intersections_left;
   report.fixes = std::move(repaired.fixes);
   report.mesh = std::move(repaired.mesh);
 
   {
     auto step = progress.step("verify");
-    report.check = check_printable(report.mesh, profile);
+    report.check = check_printable(report.mesh, profile, 20, self_intersections);
     report.check.split_vertices = report.fixes["non_manifold_vertices_split"];
   }
   const double before = std::abs(report.input_volume_m3);

@@ -25,13 +25,13 @@ std::string PrintCheck::problems() const {
   return s;
 }
 
-PrintCheck check_printable(const TriMesh& mesh, const ProcessProfile* profile, int max_violations) {
+PrintCheck check_printable(const TriMesh& mesh, const ProcessProfile* profile, int max_violations, std::int64_t known_self_intersections) {
   PrintCheck check;
-  const mesh::MeshMetrics metrics = mesh::mesh_metrics(mesh);
+  const mesh::MeshMetrics metrics = mesh::mesh_metrics(mesh, known_self_intersections < 0);
   check.faces = metrics.faces;
   check.vertices = metrics.vertices;
   check.topology = metrics.topology;
-  check.self_intersections = metrics.self_intersections;
+  check.self_intersections = known_self_intersections < 0 ? metrics.self_intersections : known_self_intersections;
   check.volume_m3 = metrics.volume_m3;
   check.area_m2 = metrics.area_m2;
   check.bbox_min_m = metrics.bbox_min_m;

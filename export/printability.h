@@ -48,6 +48,9 @@ struct PrintCheck {
 
 /// Checks `mesh` [m]; with a profile also its wall thickness (on the +z build direction for the
 /// layer check). At most `max_violations` regions of each kind are listed.
-PrintCheck check_printable(const TriMesh& mesh, const ProcessProfile* profile = nullptr, int max_violations = 20);
+/// `known_self_intersections` ≥ 0 is used instead of testing again (a repair that just counted
+/// them on this geometry).
+PrintCheck check_printable(const TriMesh& mesh, const ProcessProfile* profile = nullptr, int max_violations = 20,
+                           std::int64_t known_self_intersections = -1);
 
 }  // namespace arthro::exporter

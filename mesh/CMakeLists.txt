@@ -1,6 +1,8 @@
 find_package(CGAL 5.5 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(ZLIB REQUIRED)
+# TBB: CGAL's parallel self-intersection test (the costliest check of a repair).
+find_package(TBB REQUIRED)
 
 # The CGAL translation units are the slow ones to compile: one per algorithm family, and
 # CGAL headers never leave this folder's .cpp files (mesh/internal/cgal_mesh.h is private).
@@ -32,8 +34,8 @@ add_library(arthro_mesh
 )
 target_link_libraries(arthro_mesh
   PUBLIC arthro_common
-  PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB)
-target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED)
+  PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB TBB::tbb)
+target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED CGAL_LINKED_WITH_TBB)
 
 if(ARTHRO_SANITIZE)
   # CGAL 5.5's Poisson_reconstruction_function::Cell_hint::get() binds a reference to a null

@@ -20,7 +20,7 @@ using internal::Kernel;
 using internal::Point;
 using internal::SurfaceMesh;
 
-MeshMetrics mesh_metrics(const TriMesh& mesh) {
+MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections) {
   MeshMetrics m;
   m.faces = mesh.num_faces();
   m.vertices = mesh.num_vertices();
@@ -51,13 +51,13 @@ MeshMetrics mesh_metrics(const TriMesh& mesh) {
   m.min_angle_rad = mesh.num_faces() > 0 ? min_angle : 0.0;
   m.max_aspect_ratio = max_aspect;
   m.mean_aspect_ratio = mesh.num_faces() > 0 ? sum_aspect / static_cast<double>(mesh.num_faces()) : 0.0;
-  if (mesh.num_faces() > 0) {
-    const SurfaceMesh sm = internal::to_surface_mesh(mesh);
-    std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
-    CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
-    m.self_intersections = static_cast<std::int64_t>(pairs.size());
-  }
+  if (with_self_intersections) m.self_intersections = count_self_intersections(mesh);
   return m;
+}
+
+std::int64_t count_self_intersections(const TriMesh& mesh) {
+  if (mesh.num_faces() == 0) return 0;
+  return internal::count_self_intersections(internal::to_surface_mesh(mesh));
 }
 
 DistanceStats distance_stats(std::vector<double> d) {

@@ -22,7 +22,12 @@ struct MeshMetrics {
   Eigen::Vector3d bbox_max_m = Eigen::Vector3d::Zero();
 };
 
-MeshMetrics mesh_metrics(const TriMesh& mesh);
+/// All of the above. `with_self_intersections` false skips the (costliest) self-intersection
+/// test and leaves `self_intersections` 0: for callers that already know the count.
+MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections = true);
+
+/// Face pairs of `mesh` that intersect other than by sharing a vertex or an edge. Uses all cores.
+std::int64_t count_self_intersections(const TriMesh& mesh);
 
 struct DistanceStats {
   double mean_m = 0.0;

@@ -14,7 +14,8 @@
 #include <array>
 #include <cmath>
 #include <numeric>
-#include <set>
+#include <optional>
+#include <cstring>
 #include <unordered_map>
 
 #include "mesh/internal/cgal_mesh.h"
@@ -26,12 +27,6 @@ namespace PMP = CGAL::Polygon_mesh_processing;
 using internal::SurfaceMesh;
 
 namespace {
-
-std::int64_t count_self_intersections(const SurfaceMesh& mesh) {
-  std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
-  PMP::self_intersections(mesh, std::back_inserter(pairs));
-  return static_cast<std::int64_t>(pairs.size());
-}
 
 std::vector<SurfaceMesh::Halfedge_index> border_cycles(const SurfaceMesh& mesh) {
   std::vector<SurfaceMesh::Halfedge_index> cycles;
@@ -46,22 +41,34 @@ std::size_t cycle_length(const SurfaceMesh& mesh, SurfaceMesh::Halfedge_index h)
 }
 
 // Merges vertices closer than `tolerance` into the lowest-numbered one of their cluster (so the
-// result does not depend on hashing order) and returns how many were merged.
+// result does not depend on hashing order) and returns how many were merged. Vertices are
+// bucketed in a grid of `tolerance` cells sorted by cell; each cell is compared with itself and
+// its 13 forward neighbours, so each close pair is seen once.
 std::int64_t merge_close_vertices(TriMesh& mesh, double tolerance) {
   const auto n = static_cast<std::size_t>(mesh.num_vertices());
   if (n == 0 || !(tolerance > 0)) return 0;
+  using Cell = std::array<std::int64_t, 3>;
+  std::vector<std::pair<Cell, std::uint32_t>> bucket(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const auto i = static_cast<Eigen::Index>(v);
+    bucket[v] = {{static_cast<std::int64_t>(std::floor(mesh.V(i, 0) / tolerance)), static_cast<std::int64_t>(std::floor(mesh.V(i, 1) / tolerance)),
+                  static_cast<std::int64_t>(std::floor(mesh.V(i, 2) / tolerance))},
+                 static_cast<std::uint32_t>(v)};
+  }
+  std::sort(bucket.begin(), bucket.end());
   struct CellHash {
-    std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
+    std::size_t operator()(const Cell& c) const {
       return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
     }
   };
-  std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::size_t>, CellHash> grid;
-  const auto cell_of = [&](std::size_t v) {
-    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 0) / tolerance)),
-                                       static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 1) / tolerance)),
-                                       static_cast<std::int64_t>(std::floor(mesh.V(static_cast<Eigen::Index>(v), 2) / tolerance))};
-  };
-  for (std::size_t v = 0; v < n; ++v) grid[cell_of(v)].push_back(v);
+  std::unordered_map<Cell, std::pair<std::size_t, std::size_t>, CellHash> range;  // cell -> [begin, end) in bucket
+  range.reserve(n);
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    while (j < n && bucket[j].first == bucket[i].first) ++j;
+    range.emplace(bucket[i].first, std::make_pair(i, j));
+    i = j;
+  }
   std::vector<std::size_t> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   const auto find = [&](std::size_t x) {
@@ -69,50 +76,70 @@ std::int64_t merge_close_vertices(TriMesh& mesh, double tolerance) {
     return x;
   };
   const double tol2 = tolerance * tolerance;
-  for (std::size_t v = 0; v < n; ++v) {
-    const auto c = cell_of(v);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
-          if (it == grid.end()) continue;
-          for (const std::size_t w : it->second) {
-            if (w <= v || (mesh.V.row(static_cast<Eigen::Index>(v)) - mesh.V.row(static_cast<Eigen::Index>(w))).squaredNorm() >= tol2) continue;
-            const std::size_t a = find(v), b = find(w);
-            if (a != b) parent[std::max(a, b)] = std::min(a, b);
-          }
-        }
+  const auto close = [&](std::size_t v, std::size_t w) {
+    return (mesh.V.row(static_cast<Eigen::Index>(v)) - mesh.V.row(static_cast<Eigen::Index>(w))).squaredNorm() < tol2;
+  };
+  const auto unite = [&](std::size_t v, std::size_t w) {
+    const std::size_t a = find(v), b = find(w);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  // The 13 neighbours that come after a cell in lexicographic order.
+  static constexpr int kForward[13][3] = {{0, 0, 1}, {0, 1, -1}, {0, 1, 0}, {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
+                                          {1, 0, -1}, {1, 0, 0},  {1, 0, 1}, {1, 1, -1}, {1, 1, 0},  {1, 1, 1}};
+  for (const auto& [cell, span] : range) {
+    for (std::size_t i = span.first; i < span.second; ++i)
+      for (std::size_t j = i + 1; j < span.second; ++j)
+        if (close(bucket[i].second, bucket[j].second)) unite(bucket[i].second, bucket[j].second);
+    for (const auto& d : kForward) {
+      const auto it = range.find({cell[0] + d[0], cell[1] + d[1], cell[2] + d[2]});
+      if (it == range.end()) continue;
+      for (std::size_t i = span.first; i < span.second; ++i)
+        for (std::size_t j = it->second.first; j < it->second.second; ++j)
+          if (close(bucket[i].second, bucket[j].second)) unite(bucket[i].second, bucket[j].second);
+    }
   }
   std::int64_t merged = 0;
   for (std::size_t v = 0; v < n; ++v) merged += find(v) != v;
+  if (merged == 0) return 0;
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) mesh.F(f, k) = static_cast<int>(find(static_cast<std::size_t>(mesh.F(f, k))));
-  if (merged > 0) mesh = remove_unreferenced_vertices(mesh);
+  mesh = remove_unreferenced_vertices(mesh);
   return merged;
 }
 
 // Removes faces repeating an index and faces whose three vertices another face already uses;
 // returns {degenerate, duplicate} counts.
 std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool duplicates) {
-  std::set<std::array<int, 3>> seen;
-  std::vector<Eigen::Index> keep;
+  const auto n = static_cast<std::size_t>(mesh.num_faces());
+  std::vector<char> keep(n, 1);
   std::int64_t degenerate = 0, duplicate = 0;
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    std::array<int, 3> key{mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
+  std::vector<std::pair<std::array<int, 3>, std::uint32_t>> keys;
+  keys.reserve(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    const auto i = static_cast<Eigen::Index>(f);
+    std::array<int, 3> key{mesh.F(i, 0), mesh.F(i, 1), mesh.F(i, 2)};
     if (key[0] == key[1] || key[1] == key[2] || key[0] == key[2]) {
       ++degenerate;
+      keep[f] = 0;
       continue;
     }
     std::sort(key.begin(), key.end());
-    if (duplicates && !seen.insert(key).second) {
-      ++duplicate;
-      continue;
-    }
-    keep.push_back(f);
+    keys.emplace_back(key, static_cast<std::uint32_t>(f));
+  }
+  if (duplicates) {
+    // Sorted by (vertices, face): the first face of each run is the one kept.
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i)
+      if (keys[i].first == keys[i - 1].first) {
+        keep[keys[i].second] = 0;
+        ++duplicate;
+      }
   }
   if (degenerate + duplicate > 0) {
-    Eigen::MatrixX3i F(static_cast<Eigen::Index>(keep.size()), 3);
-    for (std::size_t i = 0; i < keep.size(); ++i) F.row(static_cast<Eigen::Index>(i)) = mesh.F.row(keep[i]);
+    Eigen::MatrixX3i F(static_cast<Eigen::Index>(n) - degenerate - duplicate, 3);
+    Eigen::Index out = 0;
+    for (std::size_t f = 0; f < n; ++f)
+      if (keep[f]) F.row(out++) = mesh.F.row(static_cast<Eigen::Index>(f));
     mesh.F = F;
   }
   return {degenerate, duplicate};
@@ -121,8 +148,8 @@ std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool 
 // Faces of `after` that are faces of `before` (same three corner positions) with the opposite
 // orientation: what the repair's orientation steps flipped, whatever else they renumbered.
 std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
-  using Key = std::array<double, 9>;
-  // The corners sorted lexicographically, and whether that took an odd permutation.
+  // A face is keyed by a 64-bit hash of its corners sorted lexicographically, with the parity of
+  // the sorting permutation. (A hash collision could only miscount this statistic.)
   const auto key_of = [](const TriMesh& m, Eigen::Index f, bool& odd) {
     std::array<std::array<double, 3>, 3> c;
     for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = {m.V(m.F(f, k), 0), m.V(m.F(f, k), 1), m.V(m.F(f, k), 2)};
@@ -133,22 +160,20 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
           std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
           odd = !odd;
         }
-    Key key;
-    for (int k = 0; k < 9; ++k) key[static_cast<std::size_t>(k)] = c[static_cast<std::size_t>(k / 3)][static_cast<std::size_t>(k % 3)];
-    return key;
+    std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the 72 bytes
+    for (const auto& p : c)
+      for (const double x : p) {
+        std::uint64_t bits;
+        std::memcpy(&bits, &x, 8);
+        for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xFF)) * 1099511628211ULL;
+      }
+    return h;
   };
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      std::size_t h = 0;
-      for (const double x : k) h = h * 1000003u ^ std::hash<double>{}(x);
-      return h;
-    }
-  };
-  std::unordered_map<Key, bool, KeyHash> parity;
+  std::unordered_map<std::uint64_t, bool> parity;
   parity.reserve(static_cast<std::size_t>(before.num_faces()));
   for (Eigen::Index f = 0; f < before.num_faces(); ++f) {
     bool odd = false;
-    const Key key = key_of(before, f, odd);
+    const std::uint64_t key = key_of(before, f, odd);
     parity.emplace(key, odd);
   }
   std::int64_t flipped = 0;
@@ -169,13 +194,16 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
                           "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "self_intersections_removed", "faces_reoriented"})
     result.fixes[key] = 0;
 
-  auto step = progress.step("repair");
+  // One timed step per stage of the repair (timings_s of the reports).
+  std::optional<ScopedStep> step;
+  step.emplace(progress, "repair.merge");
   TriMesh indexed = input;
   result.fixes["vertices_merged"] = merge_close_vertices(indexed, config.merge_tolerance_m);
   const auto [repeated, duplicate] = remove_repeated_faces(indexed, config.remove_duplicate_faces);
   result.fixes["degenerate_faces_removed"] = repeated;
   result.fixes["duplicate_faces_removed"] = duplicate;
 
+  step.emplace(progress, "repair.orient_and_stitch");
   std::size_t split = 0;
   SurfaceMesh mesh = internal::to_surface_mesh(indexed, &split);
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(split);
@@ -191,6 +219,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
     mesh.collect_garbage();
     result.fixes["degenerate_faces_removed"] += static_cast<std::int64_t>(before) - static_cast<std::int64_t>(mesh.number_of_faces());
   }
+  step.emplace(progress, "repair.components");
   {
     std::size_t removed = 0;
     if (config.keep_largest_component) {
@@ -213,6 +242,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   }
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(PMP::duplicate_non_manifold_vertices(mesh));
 
+  step.emplace(progress, "repair.holes");
   if (config.fill_holes) {
     // Holes are filled smallest first, so a large open end does not swallow small ones.
     auto cycles = border_cycles(mesh);
@@ -237,19 +267,21 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
     }
   }
 
+  step.emplace(progress, "repair.self_intersections");
   if (config.remove_self_intersections) {
-    const std::int64_t before = count_self_intersections(mesh);
+    const std::int64_t before = internal::count_self_intersections(mesh);
     if (before > 0) {
       PMP::experimental::remove_self_intersections(mesh);
       mesh.collect_garbage();
-      const std::int64_t after = count_self_intersections(mesh);
+      const std::int64_t after = internal::count_self_intersections(mesh);
       result.fixes["self_intersections_removed"] = before - after;
       result.self_intersections_left = after;
     }
   } else {
-    result.self_intersections_left = count_self_intersections(mesh);
+    result.self_intersections_left = internal::count_self_intersections(mesh);
   }
 
+  step.emplace(progress, "repair.outward");
   // Each closed component bounds its volume from outside (nested shells as cavities).
   if (CGAL::is_closed(mesh)) PMP::orient_to_bound_a_volume(mesh);
   result.holes_left_open = static_cast<std::int64_t>(border_cycles(mesh).size());
