@@ -16,4 +16,9 @@ void write_file_atomic(const std::filesystem::path& path,
 /// Convenience: writes `bytes` atomically.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 
+/// Removes the temporary files write_file_atomic left in `folder` when a process writing them
+/// was killed (`.NAME.tmp.PID.N` whose PID is no longer running); returns how many. A resumed
+/// run calls it on its output folders.
+int remove_stale_temporaries(const std::filesystem::path& folder);
+
 }  // namespace arthro

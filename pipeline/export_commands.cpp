@@ -257,6 +257,8 @@ int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
   std::error_code ec;
   fs::create_directories(records, ec);
   if (ec) throw InputError(o.out, "", "cannot create the output folder: " + ec.message());
+  // A batch killed mid-write leaves its temporary files; the parts it finished are reused below.
+  const int stale = remove_stale_temporaries(out) + remove_stale_temporaries(records);
 
   const auto params = family.parameters();
   std::vector<json> record(rows.size());
@@ -360,6 +362,7 @@ int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
   std::size_t reused = 0;
   for (const char r : resumed) reused += static_cast<std::size_t>(r);
   json report = {{"command", "export batch"}, {"rows", rows.size()}, {"valid", rows.size() - failed}, {"failed", failed}, {"resumed", reused},
+                 {"stale_temporaries_removed", stale},
                  {"manifest", (out / "manifest.json").string()}};
   add_steps(report, progress);
   if (!o.json_path.empty()) write_json(o.json_path, report);

@@ -174,6 +174,33 @@ TEST(BatchCli, a_failing_row_is_reported_and_does_not_stop_the_others) {
   EXPECT_TRUE(fs::exists(dir / "out" / "c.stl"));
 }
 
+TEST(BatchCli, killed_mid_run_leaves_only_complete_parts_and_resumes_to_the_same_result) {
+  TempDir dir;
+  std::string table = "name,thickness_mm\n";
+  for (int i = 0; i < 8; ++i) table += "v" + std::to_string(i) + "," + std::to_string(2.0 + 0.2 * i) + "\n";
+  write_text(dir / "t.csv", table);
+  const std::string args = " export batch " + (dir / "t.csv").string() + " --edge-mm 0.4 --jobs 1 -q --out ";
+  ASSERT_EQ(arthro(args + (dir / "whole").string()).code, 0);
+  // kill -9 part-way through (wherever it lands: the checks hold for any point).
+  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 0.8; kill -9 $pid; wait $pid)");
+  EXPECT_NE(killed.code, 0);
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir / "cut", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() == ".stl")  // a part that exists is complete: the uninterrupted run's bytes
+      EXPECT_TRUE(test::read_bytes(entry.path()) == test::read_bytes(dir / "whole" / name)) << name;
+    EXPECT_NE(name, "manifest.json");  // written only at the end
+  }
+  const Result resumed = arthro(args + (dir / "cut").string() + " --json -");
+  ASSERT_EQ(resumed.code, 0) << resumed.out;
+  EXPECT_TRUE(test::read_bytes(dir / "cut" / "manifest.json") == test::read_bytes(dir / "whole" / "manifest.json"));
+  EXPECT_TRUE(test::read_bytes(dir / "cut" / "manifest.csv") == test::read_bytes(dir / "whole" / "manifest.csv"));
+  for (const auto& entry : fs::directory_iterator(dir / "cut"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+  for (const auto& entry : fs::directory_iterator(dir / "cut" / "rows"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+}
+
 TEST(BatchCli, bad_tables_exit_2_naming_file_line_and_column_before_writing) {
   TempDir dir;
   const std::vector<std::pair<std::string, std::string>> cases = {
