@@ -33,6 +33,7 @@ PrintRepairReport repair_for_print(const TriMesh& input, const PrintRepairConfig
   rc.min_component_fraction = config.min_component_fraction;
   rc.fill_holes = config.fill_holes;
   rc.remove_self_intersections = config.remove_self_intersections;
+  rc.unite_overlapping_components = config.unite_overlapping_components;
   mesh::RepairResult repaired = mesh::repair_mesh(input, rc, progress);
   // The repair counted the self-intersections on the final geometry (orienting changes none).
   const std::int64_t self_intersections = repaired.self_intersections_left;

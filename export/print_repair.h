@@ -20,6 +20,8 @@ struct PrintRepairConfig {
   double min_component_fraction = 0.01;
   bool fill_holes = true;
   bool remove_self_intersections = true;
+  /// Overlapping closed components (intersecting shells) are joined by a boolean union.
+  bool unite_overlapping_components = true;
   /// A repair changing the volume by more than this fraction, or moving a bounding-box face by
   /// more than this fraction of the box diagonal, is flagged `shape_changed`.
   double shape_tolerance_rel = 0.01;

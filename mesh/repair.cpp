@@ -2,6 +2,8 @@
 
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_mesh_processing/intersection.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/repair.h>
 #include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
@@ -185,13 +187,60 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
   return flipped;
 }
 
+// Joins the closed components of `mesh` that intersect one another by boolean union, keeping
+// the others as they are; returns how many unions were made. Components that intersect
+// themselves (corefinement cannot take them) are left to the local removal that follows.
+std::int64_t unite_overlapping_components(SurfaceMesh& mesh, Progress& progress) {
+  std::vector<SurfaceMesh> parts;
+  PMP::split_connected_components(mesh, parts);
+  if (parts.size() < 2 || parts.size() > 1000) return 0;
+  std::vector<SurfaceMesh> bodies, rest;
+  for (auto& part : parts) {
+    if (internal::count_self_intersections(part) == 0 && PMP::does_bound_a_volume(part)) bodies.push_back(std::move(part));
+    else rest.push_back(std::move(part));
+  }
+  std::int64_t unions = 0;
+  // Greedy: each body is united with every earlier body it intersects.
+  std::vector<SurfaceMesh> merged;
+  for (auto& body : bodies) {
+    for (std::size_t i = 0; i < merged.size();) {
+      if (!PMP::do_intersect(merged[i], body)) {
+        ++i;
+        continue;
+      }
+      SurfaceMesh united;
+      bool ok = false;
+      try {
+        ok = PMP::corefine_and_compute_union(merged[i], body, united);
+      } catch (const std::exception&) {
+        ok = false;
+      }
+      if (!ok) {
+        progress.warn("the union of two overlapping components failed; their intersection is left to local removal");
+        ++i;
+        continue;
+      }
+      body = std::move(united);
+      merged.erase(merged.begin() + static_cast<std::ptrdiff_t>(i));
+      ++unions;
+    }
+    merged.push_back(std::move(body));
+  }
+  if (unions == 0) return 0;
+  SurfaceMesh out;
+  for (const auto& m : merged) out.join(m);
+  for (const auto& m : rest) out.join(m);
+  mesh = std::move(out);
+  return unions;
+}
+
 }  // namespace
 
 RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progress& progress) {
   internal::seed_cgal_random();
   RepairResult result;
   for (const char* key : {"vertices_merged", "degenerate_faces_removed", "duplicate_faces_removed", "borders_stitched", "components_removed",
-                          "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "self_intersections_removed", "faces_reoriented"})
+                          "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "components_united", "self_intersections_removed", "faces_reoriented"})
     result.fixes[key] = 0;
 
   // One timed step per stage of the repair (timings_s of the reports).
@@ -268,6 +317,8 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   }
 
   step.emplace(progress, "repair.self_intersections");
+  if (config.unite_overlapping_components && CGAL::is_closed(mesh) && internal::count_self_intersections(mesh) > 0)
+    result.fixes["components_united"] = unite_overlapping_components(mesh, progress);
   if (config.remove_self_intersections) {
     const std::int64_t before = internal::count_self_intersections(mesh);
     if (before > 0) {

@@ -27,6 +27,9 @@ struct RepairConfig {
   /// Fair the filled patches (smooth continuation of the surrounding surface).
   bool fair_holes = true;
   bool remove_self_intersections = true;
+  /// Closed components that overlap one another (intersecting shells, as CAD exports leave) are
+  /// joined by a boolean union (CGAL corefinement) before local self-intersection removal.
+  bool unite_overlapping_components = false;
 
   template <class Visitor>
   void visit(Visitor& v) {
@@ -39,6 +42,7 @@ struct RepairConfig {
     v("max_hole_edges", max_hole_edges, "holes with more boundary edges than this stay open", 3, 100000000);
     v("fair_holes", fair_holes, "fair filled holes so they continue the surrounding curvature");
     v("remove_self_intersections", remove_self_intersections, "remove self-intersecting faces and refill the gaps");
+    v("unite_overlapping_components", unite_overlapping_components, "join closed components that overlap by a boolean union");
   }
 };
 
@@ -46,7 +50,8 @@ struct RepairResult {
   TriMesh mesh;
   /// What was fixed and how often, in the order the steps run: vertices_merged,
   /// degenerate_faces_removed, duplicate_faces_removed, borders_stitched, components_removed,
-  /// non_manifold_vertices_split, holes_filled, hole_faces_added, self_intersections_removed,
+  /// non_manifold_vertices_split, holes_filled, hole_faces_added, components_united (overlapping
+  /// closed components joined by union), self_intersections_removed,
   /// faces_reoriented (output faces that are input faces with the opposite orientation: every
   /// closed component bounds its volume from outside).
   /// Every key is present, zero when nothing was done.

@@ -10,6 +10,8 @@
 #include "common/error.h"
 #include "common/file_name.h"
 #include "common/version.h"
+#include "export/process_profile.h"
+#include "mesh/implant/family.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
 #include "mesh/point_cloud_io.h"
@@ -74,6 +76,20 @@ bool is_point_format(const std::string& path) {
 }
 
 std::vector<std::string> unit_names() { return {"mm", "m", "in"}; }
+
+// --profile and its overrides, the same on every command that checks printability.
+void add_profile_options(CLI::App* command, ProfileOptions& profile, const std::string& what) {
+  std::vector<std::string> names;
+  std::string list;
+  for (const auto& p : exporter::process_profiles()) {
+    names.push_back(p.name);
+    list += (list.empty() ? "" : ", ") + p.name;
+  }
+  command->add_option("--profile", profile.name, what + ": " + list)->check(CLI::IsMember(names));
+  command->add_option("--min-wall-mm", profile.min_wall_mm, "override the profile's minimum wall thickness");
+  command->add_option("--min-feature-mm", profile.min_feature_mm, "override the profile's minimum feature size");
+  command->add_option("--layer-mm", profile.layer_mm, "override the profile's layer thickness");
+}
 
 // --- reconstruct ------------------------------------------------------------------------
 
@@ -354,17 +370,15 @@ int main_cli(int argc, char** argv) {
   repair->add_option("--min-component-fraction", rep.min_component_fraction, "drop components with fewer faces than this fraction of the largest")->capture_default_str();
   repair->add_option("--shape-tolerance", rep.shape_tolerance, "flag a repair changing volume or bounding box by more than this fraction")->capture_default_str();
   repair->add_flag("--no-fill-holes", rep.no_fill_holes, "leave holes open (the part then fails verification if it has any)");
+  repair->add_flag("--no-union", rep.no_union, "do not join overlapping closed components by boolean union");
   repair->add_flag("--keep-self-intersections", rep.keep_self_intersections, "do not remove self-intersections (the part then fails verification if it has any)");
-  repair->add_option("--profile", rep.profile.name, "check against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
-  repair->add_option("--min-wall-mm", rep.profile.min_wall_mm, "override the profile's minimum wall thickness");
-  repair->add_option("--min-feature-mm", rep.profile.min_feature_mm, "override the profile's minimum feature size");
-  repair->add_option("--layer-mm", rep.profile.layer_mm, "override the profile's layer thickness");
+  add_profile_options(repair, rep.profile, "check against a process profile");
 
   auto* implant = app.add_subcommand("implant", "parametric implants: print a family's parameters, make a mesh from a parameter file");
   implant->require_subcommand(1);
   ImplantDefaultsOptions idef;
   auto* implant_defaults = implant->add_subcommand("defaults", "print a family's parameters (value, unit, lower and upper bound) as YAML");
-  implant_defaults->add_option("--family", idef.family, "implant family")->check(CLI::IsMember({"distal_humerus", "radial_head"}))->capture_default_str();
+  implant_defaults->add_option("--family", idef.family, "implant family")->check(CLI::IsMember(mesh::implant::family_names()))->capture_default_str();
   ImplantMakeOptions imake;
   auto* implant_make = implant->add_subcommand("make", "closed, manifold implant mesh from a parameter file, checked for printability");
   implant_make->add_option("PARAMS", imake.params, "parameter file (the shape `implant defaults` prints)")->required();
@@ -373,10 +387,7 @@ int main_cli(int argc, char** argv) {
   implant_make->add_option("--edge-mm", imake.edge_mm, "target edge length of the mesh")->capture_default_str();
   implant_make->add_option("--out-units", imake.out_units, "unit of the written coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
   implant_make->add_flag("--ascii", imake.ascii, "write ASCII STL instead of binary");
-  implant_make->add_option("--profile", imake.profile.name, "check against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
-  implant_make->add_option("--min-wall-mm", imake.profile.min_wall_mm, "override the profile's minimum wall thickness");
-  implant_make->add_option("--min-feature-mm", imake.profile.min_feature_mm, "override the profile's minimum feature size");
-  implant_make->add_option("--layer-mm", imake.profile.layer_mm, "override the profile's layer thickness");
+  add_profile_options(implant_make, imake.profile, "check against a process profile");
 
   auto* export_cmd = app.add_subcommand("export", "manufacturing output");
   export_cmd->require_subcommand(1);
@@ -384,15 +395,12 @@ int main_cli(int argc, char** argv) {
   auto* export_batch = export_cmd->add_subcommand("batch", "one repaired, validated part per row of a parameter table, with a manifest; resumable");
   export_batch->add_option("TABLE", batch.table, "CSV: header = parameter names with units (and an optional name column), one row per variant")->required();
   export_batch->add_option("--out", batch.out, "output folder (parts, manifest.csv, manifest.json, rows/)")->required();
-  export_batch->add_option("--family", batch.family, "implant family of the table")->check(CLI::IsMember({"distal_humerus", "radial_head"}))->capture_default_str();
+  export_batch->add_option("--family", batch.family, "implant family of the table")->check(CLI::IsMember(mesh::implant::family_names()))->capture_default_str();
   export_batch->add_option("--jobs", batch.jobs, "variants made in parallel (0: one per core)")->capture_default_str();
   export_batch->add_option("--format", batch.format, "part format")->check(CLI::IsMember({"stl", "3mf", "obj", "ply"}))->capture_default_str();
   export_batch->add_option("--edge-mm", batch.edge_mm, "target edge length of the meshes")->capture_default_str();
   export_batch->add_option("--json", batch.json_path, "write a summary report as JSON to FILE (- for stdout)");
-  export_batch->add_option("--profile", batch.profile.name, "check every part against a process profile: ebm_ti6al4v, sla_resin, fdm_pla")->check(CLI::IsMember({"ebm_ti6al4v", "sla_resin", "fdm_pla"}));
-  export_batch->add_option("--min-wall-mm", batch.profile.min_wall_mm, "override the profile's minimum wall thickness");
-  export_batch->add_option("--min-feature-mm", batch.profile.min_feature_mm, "override the profile's minimum feature size");
-  export_batch->add_option("--layer-mm", batch.profile.layer_mm, "override the profile's layer thickness");
+  add_profile_options(export_batch, batch.profile, "check every part against a process profile");
 
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);

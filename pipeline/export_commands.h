@@ -34,6 +34,7 @@ struct RepairOptions {
   double shape_tolerance = 0.01;
   bool no_fill_holes = false;
   bool keep_self_intersections = false;
+  bool no_union = false;
   ProfileOptions profile;
 };
 int run_repair(const RepairOptions& options, Verbosity verbosity);

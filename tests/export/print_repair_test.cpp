@@ -95,8 +95,8 @@ TEST(PrintRepair, a_non_manifold_fin_and_small_debris_are_resolved) {
   EXPECT_EQ(r.fixes.at("components_removed"), 2);  // the speck and the split-off fin
 }
 
-TEST(PrintRepair, intersecting_shells_are_not_written_off_as_printable) {
-  // Two overlapping spheres as one file: self-intersecting; either repaired or reported.
+TEST(PrintRepair, overlapping_shells_are_united_into_one_solid) {
+  // Two overlapping spheres as one file ("overlapping surfaces"): joined by a boolean union.
   const TriMesh a = good();
   TriMesh m;
   m.V.resize(2 * a.num_vertices(), 3);
@@ -104,8 +104,17 @@ TEST(PrintRepair, intersecting_shells_are_not_written_off_as_printable) {
   m.F.resize(2 * a.num_faces(), 3);
   m.F << a.F, (a.F.array() + static_cast<int>(a.num_vertices())).matrix();
   const auto r = repair(m);
-  if (!r.printable()) EXPECT_FALSE(r.check.problems().empty());
-  else EXPECT_EQ(r.check.self_intersections, 0);
+  EXPECT_TRUE(r.printable()) << r.check.problems();
+  EXPECT_EQ(r.fixes.at("components_united"), 1);
+  EXPECT_EQ(r.check.topology.components, 1);
+  // Union volume: two r = 10 mm spheres 12.1 mm apart overlap by a lens of
+  // pi (4r + d)(2r - d)^2 / 12; the faceted spheres are 0.6 % smaller.
+  const double r0 = 0.01, d = std::sqrt(0.012 * 0.012 + 0.0013 * 0.0013 + 0.0007 * 0.0007);
+  const double exact = 2 * 4.0 / 3 * M_PI * r0 * r0 * r0 - M_PI * (4 * r0 + d) * (2 * r0 - d) * (2 * r0 - d) / 12;
+  EXPECT_NEAR(r.check.volume_m3 / exact, 1.0, 0.01);
+  PrintRepairConfig keep;
+  keep.unite_overlapping_components = false;
+  EXPECT_FALSE(repair(m, keep).printable());
 }
 
 TEST(PrintRepair, a_polygon_soup_is_rejected_with_the_reason) {
