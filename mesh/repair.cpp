@@ -317,10 +317,14 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   }
 
   step.emplace(progress, "repair.self_intersections");
-  if (config.unite_overlapping_components && CGAL::is_closed(mesh) && internal::count_self_intersections(mesh) > 0)
+  // The count is taken once and again only after something changed: on a million faces it is
+  // the costliest step of a repair.
+  std::int64_t before = internal::count_self_intersections(mesh);
+  if (before > 0 && config.unite_overlapping_components && CGAL::is_closed(mesh)) {
     result.fixes["components_united"] = unite_overlapping_components(mesh, progress);
+    if (result.fixes["components_united"] > 0) before = internal::count_self_intersections(mesh);
+  }
   if (config.remove_self_intersections) {
-    const std::int64_t before = internal::count_self_intersections(mesh);
     if (before > 0) {
       PMP::experimental::remove_self_intersections(mesh);
       mesh.collect_garbage();
@@ -329,7 +333,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
       result.self_intersections_left = after;
     }
   } else {
-    result.self_intersections_left = internal::count_self_intersections(mesh);
+    result.self_intersections_left = before;
   }
 
   step.emplace(progress, "repair.outward");
