@@ -1,7 +1,8 @@
 find_package(CGAL 5.5 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(ZLIB REQUIRED)
-# TBB: CGAL's parallel self-intersection test (the costliest check of a repair).
+# TBB: CGAL's parallel self-intersection test (the costliest check of a repair), and only that
+# (internal/self_intersections.cpp).
 find_package(TBB REQUIRED)
 
 # The CGAL translation units are the slow ones to compile: one per algorithm family, and
@@ -30,12 +31,14 @@ add_library(arthro_mesh
   internal/cgal_mesh.cpp
   internal/knn.cpp
   internal/parse.cpp
+  internal/self_intersections.cpp
   internal/ply_off.cpp
 )
 target_link_libraries(arthro_mesh
   PUBLIC arthro_common
   PRIVATE CGAL::CGAL assimp::assimp ZLIB::ZLIB TBB::tbb)
-target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED CGAL_LINKED_WITH_TBB)
+target_compile_definitions(arthro_mesh PRIVATE CGAL_EIGEN3_ENABLED)
+set_source_files_properties(internal/self_intersections.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_LINKED_WITH_TBB)
 
 if(ARTHRO_SANITIZE)
   # CGAL 5.5's Poisson_reconstruction_function::Cell_hint::get() binds a reference to a null

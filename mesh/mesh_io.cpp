@@ -34,16 +34,28 @@ struct CornerKey {
 };
 struct CornerHash {
   std::size_t operator()(const CornerKey& k) const {
-    std::size_t h = 1469598103934665603ull;
-    const auto* b = reinterpret_cast<const unsigned char*>(k.p.data());
-    for (std::size_t i = 0; i < sizeof k.p; ++i) h = (h ^ b[i]) * 1099511628211ull;
-    return h;
+    // The three coordinates' bits, each mixed (splitmix64 finaliser) into the running hash.
+    std::uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (const double c : k.p) {
+      std::uint64_t x;
+      std::memcpy(&x, &c, 8);
+      x ^= h;
+      x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+      x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+      h = x ^ (x >> 31);
+    }
+    return static_cast<std::size_t>(h);
   }
 };
 
 class CornerMerger {
  public:
   explicit CornerMerger(RawGeometry& raw) : raw_(raw) {}
+  /// Room for a closed mesh of `triangles` (about half as many distinct corners).
+  void reserve(std::size_t triangles) {
+    index_.reserve(triangles / 2 + 16);
+    raw_.positions.reserve(triangles / 2 + 16);
+  }
   std::int32_t add(const std::array<double, 3>& p) {
     std::array<double, 3> key = p;
     for (double& c : key) if (c == 0.0) c = 0.0;  // -0 and +0 are one position
@@ -67,6 +79,7 @@ RawGeometry read_stl_binary(const std::string& bytes, const std::string& file) {
   RawGeometry raw;
   raw.faces.reserve(n);
   CornerMerger merge(raw);
+  merge.reserve(n);
   for (std::uint32_t t = 0; t < n; ++t) {
     const char* rec = bytes.data() + 84 + 50ull * t;
     std::array<std::int32_t, 3> face{};

@@ -162,12 +162,15 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
           std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
           odd = !odd;
         }
-    std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the 72 bytes
+    std::uint64_t h = 0x9E3779B97F4A7C15ULL;  // each coordinate's bits mixed in (splitmix64 finaliser)
     for (const auto& p : c)
-      for (const double x : p) {
-        std::uint64_t bits;
-        std::memcpy(&bits, &x, 8);
-        for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xFF)) * 1099511628211ULL;
+      for (const double v : p) {
+        std::uint64_t x;
+        std::memcpy(&x, &v, 8);
+        x ^= h;
+        x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+        h = x ^ (x >> 31);
       }
     return h;
   };

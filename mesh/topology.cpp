@@ -43,11 +43,12 @@ void unite(std::vector<int>& parent, int a, int b) {
 
 }  // namespace
 
-std::vector<int> face_components(const TriMesh& mesh, int* count) {
-  const auto nf = static_cast<std::size_t>(mesh.num_faces());
+namespace {
+
+// Components of the faces joined across the edges of `edges` (sorted half-edges).
+std::vector<int> components_of(std::size_t nf, const std::vector<HalfEdge>& edges, int* count) {
   std::vector<int> parent(nf);
   std::iota(parent.begin(), parent.end(), 0);
-  const auto edges = sorted_half_edges(mesh);
   for (std::size_t i = 0; i + 1 < edges.size(); ++i)
     if (edges[i].lo == edges[i + 1].lo && edges[i].hi == edges[i + 1].hi) unite(parent, edges[i].face, edges[i + 1].face);
   std::vector<int> id(nf, -1), label(nf, -1);
@@ -61,24 +62,47 @@ std::vector<int> face_components(const TriMesh& mesh, int* count) {
   return id;
 }
 
+// Compressed rows: row r holds items[offset[r] .. offset[r + 1]).
+struct Rows {
+  std::vector<std::size_t> offset;
+  std::vector<int> items;
+};
+
+}  // namespace
+
+std::vector<int> face_components(const TriMesh& mesh, int* count) {
+  return components_of(static_cast<std::size_t>(mesh.num_faces()), sorted_half_edges(mesh), count);
+}
+
 Topology topology(const TriMesh& mesh) {
   Topology t;
   const auto nv = static_cast<std::size_t>(mesh.num_vertices());
+  const auto nf = static_cast<std::size_t>(mesh.num_faces());
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
     if (a == b || b == c || a == c) ++t.degenerate_faces;
   }
   const auto edges = sorted_half_edges(mesh);
-  // Per vertex: union the faces around it that share an edge through it (its fans).
-  std::vector<std::vector<int>> vertex_faces(nv);
-  std::vector<bool> used(nv, false);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const auto v = static_cast<std::size_t>(mesh.F(f, k));
-      used[v] = true;
-      if (vertex_faces[v].empty() || vertex_faces[v].back() != f) vertex_faces[v].push_back(static_cast<int>(f));
-    }
-  std::vector<std::vector<std::pair<int, int>>> vertex_links(nv);  // face pairs joined at an edge through v
+
+  // The faces around each vertex (ascending, as faces are visited in order) ...
+  Rows faces_of;
+  faces_of.offset.assign(nv + 1, 0);
+  const auto corner = [&](std::size_t f, int k) { return static_cast<std::size_t>(mesh.F(static_cast<Eigen::Index>(f), k)); };
+  const auto repeats = [&](std::size_t f, int k) { return (k > 0 && corner(f, k) == corner(f, 0)) || (k > 1 && corner(f, k) == corner(f, 1)); };
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      if (!repeats(f, k)) ++faces_of.offset[corner(f, k) + 1];
+  std::partial_sum(faces_of.offset.begin(), faces_of.offset.end(), faces_of.offset.begin());
+  faces_of.items.resize(faces_of.offset[nv]);
+  {
+    std::vector<std::size_t> fill(faces_of.offset.begin(), faces_of.offset.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k)
+        if (!repeats(f, k)) faces_of.items[fill[corner(f, k)]++] = static_cast<int>(f);
+  }
+  // ... and the face pairs joined at a two-face edge through it (its fans' links).
+  std::vector<std::size_t> link_offset(nv + 1, 0);
+  std::vector<std::size_t> two_face;  // index into edges of each two-face edge
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i;
     while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
@@ -87,26 +111,37 @@ Topology topology(const TriMesh& mesh) {
     else if (n > 2) ++t.non_manifold_edges;
     else if (edges[i].forward == edges[i + 1].forward) ++t.inconsistent_edges;
     if (n == 2) {
-      vertex_links[static_cast<std::size_t>(edges[i].lo)].push_back({edges[i].face, edges[i + 1].face});
-      vertex_links[static_cast<std::size_t>(edges[i].hi)].push_back({edges[i].face, edges[i + 1].face});
+      two_face.push_back(i);
+      ++link_offset[static_cast<std::size_t>(edges[i].lo) + 1];
+      ++link_offset[static_cast<std::size_t>(edges[i].hi) + 1];
     }
     i = j;
   }
+  std::partial_sum(link_offset.begin(), link_offset.end(), link_offset.begin());
+  std::vector<std::pair<int, int>> links(link_offset[nv]);
+  {
+    std::vector<std::size_t> fill(link_offset.begin(), link_offset.end() - 1);
+    for (const std::size_t i : two_face) {
+      const std::pair<int, int> link{edges[i].face, edges[i + 1].face};
+      links[fill[static_cast<std::size_t>(edges[i].lo)]++] = link;
+      links[fill[static_cast<std::size_t>(edges[i].hi)]++] = link;
+    }
+  }
+  std::vector<int> parent;
   for (std::size_t v = 0; v < nv; ++v) {
-    if (!used[v]) { ++t.isolated_vertices; continue; }
-    auto& faces = vertex_faces[v];
-    std::sort(faces.begin(), faces.end());
-    faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-    std::vector<int> parent(faces.size());
+    const int* faces = faces_of.items.data() + faces_of.offset[v];
+    const auto k = static_cast<int>(faces_of.offset[v + 1] - faces_of.offset[v]);
+    if (k == 0) { ++t.isolated_vertices; continue; }
+    parent.resize(static_cast<std::size_t>(k));
     std::iota(parent.begin(), parent.end(), 0);
-    auto local = [&](int face) { return static_cast<int>(std::lower_bound(faces.begin(), faces.end(), face) - faces.begin()); };
-    for (auto [a, b] : vertex_links[v]) unite(parent, local(a), local(b));
+    const auto local = [&](int face) { return static_cast<int>(std::lower_bound(faces, faces + k, face) - faces); };
+    for (std::size_t l = link_offset[v]; l < link_offset[v + 1]; ++l) unite(parent, local(links[l].first), local(links[l].second));
     int fans = 0;
-    for (std::size_t k = 0; k < parent.size(); ++k) if (find(parent, static_cast<int>(k)) == static_cast<int>(k)) ++fans;
+    for (int i = 0; i < k; ++i) if (find(parent, i) == i) ++fans;
     if (fans > 1) ++t.non_manifold_vertices;
   }
   int components = 0;
-  face_components(mesh, &components);
+  components_of(nf, edges, &components);
   t.components = components;
   return t;
 }

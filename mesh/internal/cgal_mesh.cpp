@@ -2,7 +2,6 @@
 
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Random.h>
 
 namespace arthro::mesh::internal {
@@ -42,12 +41,6 @@ SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertice
   SurfaceMesh soup;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, soup);
   return soup;
-}
-
-std::int64_t count_self_intersections(const SurfaceMesh& mesh) {
-  std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
-  PMP::self_intersections<CGAL::Parallel_if_available_tag>(mesh, std::back_inserter(pairs));
-  return static_cast<std::int64_t>(pairs.size());
 }
 
 void seed_cgal_random(unsigned seed) { CGAL::get_default_random() = CGAL::Random(seed); }
