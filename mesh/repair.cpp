@@ -190,6 +190,75 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
   return flipped;
 }
 
+// Orients the faces of `mesh` consistently across every two-face edge by breadth-first
+// propagation from the lowest-numbered face of each component. Returns false, leaving `mesh` as
+// it was, when an edge has more than two faces or a component cannot be oriented (Möbius): CGAL's
+// polygon-soup orientation handles those. Much faster than it on large, merely flipped meshes.
+bool orient_consistently(TriMesh& mesh) {
+  struct Half {
+    int lo, hi, face;
+    bool forward;
+    bool operator<(const Half& o) const { return lo != o.lo ? lo < o.lo : (hi != o.hi ? hi < o.hi : face < o.face); }
+  };
+  const auto nf = static_cast<std::size_t>(mesh.num_faces());
+  std::vector<Half> halves;
+  halves.reserve(3 * nf);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      halves.push_back({std::min(a, b), std::max(a, b), static_cast<int>(f), a < b});
+    }
+  std::sort(halves.begin(), halves.end());
+  // Face adjacency in compressed rows; `opposite` says the two faces traverse the edge the same
+  // way, i.e. one of them must flip relative to the other.
+  std::vector<std::size_t> offset(nf + 1, 0);
+  std::vector<std::size_t> pairs;
+  for (std::size_t i = 0; i < halves.size();) {
+    std::size_t j = i;
+    while (j < halves.size() && halves[j].lo == halves[i].lo && halves[j].hi == halves[i].hi) ++j;
+    if (j - i > 2) return false;
+    if (j - i == 2) {
+      pairs.push_back(i);
+      ++offset[static_cast<std::size_t>(halves[i].face) + 1];
+      ++offset[static_cast<std::size_t>(halves[i + 1].face) + 1];
+    }
+    i = j;
+  }
+  std::partial_sum(offset.begin(), offset.end(), offset.begin());
+  std::vector<std::pair<int, bool>> neighbour(offset[nf]);
+  {
+    std::vector<std::size_t> fill(offset.begin(), offset.end() - 1);
+    for (const std::size_t i : pairs) {
+      const bool same_way = halves[i].forward == halves[i + 1].forward;
+      neighbour[fill[static_cast<std::size_t>(halves[i].face)]++] = {halves[i + 1].face, same_way};
+      neighbour[fill[static_cast<std::size_t>(halves[i + 1].face)]++] = {halves[i].face, same_way};
+    }
+  }
+  std::vector<signed char> flip(nf, -1);  // -1 unvisited, 0 keep, 1 flip
+  std::vector<int> queue;
+  for (std::size_t seed = 0; seed < nf; ++seed) {
+    if (flip[seed] >= 0) continue;
+    flip[seed] = 0;
+    queue.assign(1, static_cast<int>(seed));
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const auto f = static_cast<std::size_t>(queue[q]);
+      for (std::size_t n = offset[f]; n < offset[f + 1]; ++n) {
+        const auto g = static_cast<std::size_t>(neighbour[n].first);
+        const signed char want = static_cast<signed char>(flip[f] ^ (neighbour[n].second ? 1 : 0));
+        if (flip[g] < 0) {
+          flip[g] = want;
+          queue.push_back(static_cast<int>(g));
+        } else if (flip[g] != want) {
+          return false;  // not orientable
+        }
+      }
+    }
+  }
+  for (std::size_t f = 0; f < nf; ++f)
+    if (flip[f] == 1) std::swap(mesh.F(static_cast<Eigen::Index>(f), 1), mesh.F(static_cast<Eigen::Index>(f), 2));
+  return true;
+}
+
 // Joins the closed components of `mesh` that intersect one another by boolean union, keeping
 // the others as they are; returns how many unions were made. Components that intersect
 // themselves (corefinement cannot take them) are left to the local removal that follows.
@@ -257,7 +326,9 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
 
   step.emplace(progress, "repair.orient_and_stitch");
   std::size_t split = 0;
-  SurfaceMesh mesh = internal::to_surface_mesh(indexed, &split);
+  TriMesh oriented = indexed;
+  orient_consistently(oriented);  // when it cannot, the polygon-soup path of to_surface_mesh does
+  SurfaceMesh mesh = internal::to_surface_mesh(oriented, &split);
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(split);
 
   if (config.stitch_borders && !CGAL::is_closed(mesh)) {
