@@ -39,6 +39,7 @@ measure() {  # prints "seconds max_rss_kb" for one run of the command
   cat "$out/time"
 }
 median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR + 1) / 2)]}'; }
+fastest() { sort -g | head -1; }
 
 for tool in arthro admesh; do
   : > "$out/$tool.t"; : > "$out/$tool.m"
@@ -54,19 +55,20 @@ for tool in arthro admesh; do
     echo "$s" >> "$out/$tool.t"; echo "$kb" >> "$out/$tool.m"
   done
 done
-ta=$(median < "$out/arthro.t"); ma=$(median < "$out/arthro.m")
-tb=$(median < "$out/admesh.t"); mb=$(median < "$out/admesh.m")
-python3 - "$out/a.json" "$ta" "$ma" "$tb" "$mb" "$runs" <<'PY'
+ta=$(median < "$out/arthro.t"); ma=$(median < "$out/arthro.m"); fa=$(fastest < "$out/arthro.t")
+tb=$(median < "$out/admesh.t"); mb=$(median < "$out/admesh.m"); fb=$(fastest < "$out/admesh.t")
+python3 - "$out/a.json" "$ta" "$ma" "$tb" "$mb" "$runs" "$fa" "$fb" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
 ta, ma, tb, mb, runs = float(sys.argv[2]), float(sys.argv[3]) / 1024, float(sys.argv[4]), float(sys.argv[5]) / 1024, sys.argv[6]
+fa, fb = float(sys.argv[7]), float(sys.argv[8])
 print(f"arthro repair: printable={r['printable']} faces {r['input']['faces']} -> {r['result']['faces']}, fixes "
       + ", ".join(f"{k} {v}" for k, v in r['fixes'].items() if v))
 print(f"arthro steps (last run): " + ", ".join(f"{k} {v:.2f} s" for k, v in r['timings_s'].items()))
 print()
-print(f"| tool | wall s (median of {runs}) | peak memory MB |")
-print("|---|---|---|")
-print(f"| arthro repair (repair + verify + write) | {ta:.2f} | {ma:.0f} |")
-print(f"| admesh (default repair + write) | {tb:.2f} | {mb:.0f} |")
-print(f"| ratio arthro / admesh | {ta / tb:.2f} | {ma / mb:.2f} |")
+print(f"| tool | wall s (median of {runs}) | fastest s | peak memory MB |")
+print("|---|---|---|---|")
+print(f"| arthro repair (repair + verify + write) | {ta:.2f} | {fa:.2f} | {ma:.0f} |")
+print(f"| admesh (default repair + write) | {tb:.2f} | {fb:.2f} | {mb:.0f} |")
+print(f"| ratio arthro / admesh | {ta / tb:.2f} | {fa / fb:.2f} | {ma / mb:.2f} |")
 PY
