@@ -211,10 +211,17 @@ RawGeometry read_ply(const std::string& bytes, const std::string& file) {
       for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
         const Property& p = e.properties[pi];
         if (p.is_list) {
+          const auto where = [&] { return format == Format::ascii ? "line " + std::to_string(ascii.cursor().line_number()) : "byte " + std::to_string(bin.pos()); };
           double n = value(p.count_type, "list length");
-          if (n < 0 || n > 1e6) throw InputError(file, format == Format::ascii ? "line " + std::to_string(ascii.cursor().line_number()) : "byte " + std::to_string(bin.pos()), "list length " + std::to_string(n) + " is absurd");
+          if (!(n >= 0 && n <= 1e6)) throw InputError(file, where(), "list length " + std::to_string(n) + " is absurd");
           polygon.clear();
-          for (int k = 0; k < static_cast<int>(n); ++k) polygon.push_back(static_cast<std::int64_t>(value(p.type, "list entry")));
+          for (int k = 0; k < static_cast<int>(n); ++k) {
+            // A float-typed list can hold anything: only whole numbers in the index range are indices.
+            const double entry = value(p.type, "list entry");
+            if (!(entry >= -2147483648.0 && entry <= 2147483647.0) || entry != std::floor(entry))
+              throw InputError(file, where(), "list entry " + std::to_string(entry) + " is not a vertex index");
+            polygon.push_back(static_cast<std::int64_t>(entry));
+          }
           if (static_cast<int>(pi) == ifaces)
             fan_split(polygon, raw, file, "face " + std::to_string(r));
         } else {

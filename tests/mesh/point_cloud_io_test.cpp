@@ -104,6 +104,19 @@ TEST(PlyReader, header_that_lies_about_count_is_refused_before_reading) {
   expect_input_error(dir / "a.ply", {"a.ply", "1000000000"});
 }
 
+// Regression (fuzz_point_cloud, CI of issue 6): a face list typed float held 1e30, and casting it
+// to an index was undefined behaviour (UBSan). Now an InputError naming the byte.
+TEST(PlyReader, float_list_entry_that_is_no_index_is_refused) {
+  TempDir dir;
+  std::string body(12, '\0');
+  body += '\x03';
+  const float entries[3] = {0.0f, 1e30f, 0.5f};
+  body.append(reinterpret_cast<const char*>(entries), sizeof entries);
+  write_text(dir / "a.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+                            "element face 1\nproperty list uchar float vertex_indices\nend_header\n" + body);
+  expect_input_error(dir / "a.ply", {"a.ply", "byte", "not a vertex index"});
+}
+
 TEST(PlyReader, truncated_binary_names_the_byte) {
   TempDir dir;
   write_text(dir / "a.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n" + std::string(30, '\0'));
