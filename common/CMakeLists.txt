@@ -8,6 +8,7 @@ add_library(arthro_common
   parallel.cpp
   plot.cpp
   progress.cpp
+  read_file.cpp
   sha256.cpp
   units.cpp
 )

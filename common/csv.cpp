@@ -1,10 +1,10 @@
 #include "common/csv.h"
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "common/error.h"
+#include "common/read_file.h"
 
 namespace arthro {
 
@@ -88,11 +88,7 @@ CsvTable parse_csv(const std::string& text, const std::string& name) {
 }
 
 CsvTable read_csv(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", "cannot open the table");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_csv(s.str(), path.string());
+  return parse_csv(read_file(path, "table"), path.string());
 }
 
 }  // namespace arthro

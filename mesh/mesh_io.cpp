@@ -13,6 +13,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/file_name.h"
+#include "mesh/internal/hash.h"
 #include "mesh/internal/parse.h"
 #include "mesh/internal/raw_geometry.h"
 
@@ -34,16 +35,8 @@ struct CornerKey {
 };
 struct CornerHash {
   std::size_t operator()(const CornerKey& k) const {
-    // The three coordinates' bits, each mixed (splitmix64 finaliser) into the running hash.
-    std::uint64_t h = 0x9E3779B97F4A7C15ull;
-    for (const double c : k.p) {
-      std::uint64_t x;
-      std::memcpy(&x, &c, 8);
-      x ^= h;
-      x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-      x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-      h = x ^ (x >> 31);
-    }
+    std::uint64_t h = internal::kHashSeed;
+    for (const double c : k.p) h = internal::hash_mix(h, c);
     return static_cast<std::size_t>(h);
   }
 };

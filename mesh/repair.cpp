@@ -21,6 +21,7 @@
 #include <unordered_map>
 
 #include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/hash.h"
 #include "mesh/topology.h"
 
 namespace arthro::mesh {
@@ -162,16 +163,9 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
           std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
           odd = !odd;
         }
-    std::uint64_t h = 0x9E3779B97F4A7C15ULL;  // each coordinate's bits mixed in (splitmix64 finaliser)
+    std::uint64_t h = internal::kHashSeed;
     for (const auto& p : c)
-      for (const double v : p) {
-        std::uint64_t x;
-        std::memcpy(&x, &v, 8);
-        x ^= h;
-        x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-        h = x ^ (x >> 31);
-      }
+      for (const double v : p) h = internal::hash_mix(h, v);
     return h;
   };
   std::unordered_map<std::uint64_t, bool> parity;

@@ -3,7 +3,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -11,6 +10,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/read_file.h"
 #include "common/units.h"
 #include "mesh/mesh_io.h"
 
@@ -325,12 +325,7 @@ void load_config_text(const std::string& text, const std::string& name, const st
 }
 
 void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string(), "", "no such config file");
-  std::ifstream in(file, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) throw InputError(file.string(), "", "cannot read");
-  load_config_text(text, file.string(), file.parent_path(), config);
+  load_config_text(read_file(file, "config file"), file.string(), file.parent_path(), config);
 }
 
 std::string config_defaults_yaml(const mesh::ScanToSurfaceConfig& config) {

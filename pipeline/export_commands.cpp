@@ -1,10 +1,8 @@
 #include "pipeline/export_commands.h"
 
 #include <cmath>
-#include <fstream>
-#include <map>
-#include <sstream>
 #include <cstdio>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -12,6 +10,7 @@
 #include "common/csv.h"
 #include "common/error.h"
 #include "common/parallel.h"
+#include "common/read_file.h"
 #include "common/sha256.h"
 #include "common/units.h"
 #include "common/version.h"
@@ -27,12 +26,6 @@ namespace arthro::pipeline {
 
 namespace {
 
-std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 using nlohmann::json;
 constexpr double kMm = 1e3;
@@ -281,7 +274,7 @@ int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
         // Resume: a valid record for the same parameters whose part still has the recorded hash.
         try {
           if (fs::exists(record_file) && fs::exists(part)) {
-            const json old = json::parse(read_text_file(record_file));
+            const json old = json::parse(read_file(record_file, "row record"));
             if (old.value("status", "") == "valid" && old.value("parameter_hash", "") == hash && old.value("file", "") == file &&
                 old.value("sha256", "") == sha256_file(part)) {
               record[i] = old;

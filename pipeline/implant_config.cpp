@@ -1,9 +1,8 @@
 #include "pipeline/implant_config.h"
 
 #include <charconv>
-#include <fstream>
-#include <sstream>
 
+#include "common/read_file.h"
 #include "pipeline/internal/yaml_reader.h"
 
 namespace arthro::pipeline {
@@ -71,11 +70,7 @@ ImplantParameters parse_implant_parameters(const std::string& text, const std::s
 }
 
 ImplantParameters read_implant_parameters(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "", "cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_implant_parameters(text.str(), file.string());
+  return parse_implant_parameters(read_file(file, "parameter file"), file.string());
 }
 
 std::string implant_defaults_yaml(const mesh::implant::Family& family) {

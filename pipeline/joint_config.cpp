@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "common/error.h"
+#include "common/read_file.h"
 #include "common/units.h"
 #include "pipeline/config.h"
 #include "pipeline/internal/yaml_reader.h"
@@ -257,11 +257,7 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
 }
 
 sim::JointSpec load_joint_spec(const std::filesystem::path& file, const std::vector<std::string>& sets) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file.string(), "", "no such joint spec file");
-  std::ifstream in(file, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return load_joint_spec_text(text, file.string(), file.parent_path(), sets);
+  return load_joint_spec_text(read_file(file, "joint spec file"), file.string(), file.parent_path(), sets);
 }
 
 }  // namespace arthro::pipeline
