@@ -5,6 +5,7 @@ add_library(arthro_common
   csv.cpp
   error.cpp
   file_name.cpp
+  number_text.cpp
   parallel.cpp
   plot.cpp
   progress.cpp

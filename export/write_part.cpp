@@ -2,25 +2,19 @@
 
 #include <zlib.h>
 
-#include <charconv>
 #include <cstdint>
 #include <cstring>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/file_name.h"
+#include "common/number_text.h"
 #include "common/version.h"
 #include "mesh/mesh_io.h"
 
 namespace arthro::exporter {
 
 namespace {
-
-void append_number(std::string& s, double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  s.append(buf, r.ptr);
-}
 
 std::string xml_escape(const std::string& text) {
   std::string out;

@@ -96,8 +96,7 @@ std::string violations_text(const exporter::PrintCheck& check) {
 int run_repair(const RepairOptions& o, Verbosity verbosity) {
   check_output(o.out, o.in);
   if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.in);
-  const exporter::PartFormat format = exporter::part_format(o.out, o.ascii);
-  (void)format;
+  exporter::part_format(o.out, o.ascii);  // an unknown extension fails before any work
   if (!(o.merge_tolerance_mm >= 0) || o.merge_tolerance_mm > 1)
     throw InputError("--merge-tolerance-mm must be in [0, 1], got " + std::to_string(o.merge_tolerance_mm));
   if (!(o.min_component_fraction >= 0) || o.min_component_fraction > 1)

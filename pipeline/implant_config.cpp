@@ -1,7 +1,7 @@
 #include "pipeline/implant_config.h"
 
-#include <charconv>
 
+#include "common/number_text.h"
 #include "common/read_file.h"
 #include "pipeline/internal/yaml_reader.h"
 
@@ -11,11 +11,7 @@ namespace {
 
 using internal::Reader;
 
-std::string number(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
+std::string number(double x) { return number_text(x); }
 
 }  // namespace
 

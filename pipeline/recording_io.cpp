@@ -1,6 +1,5 @@
 #include "pipeline/recording_io.h"
 
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -8,6 +7,7 @@
 #include "common/atomic_file.h"
 #include "common/csv.h"
 #include "common/error.h"
+#include "common/number_text.h"
 #include "common/version.h"
 
 namespace arthro::pipeline {
@@ -16,11 +16,7 @@ using nlohmann::json;
 
 namespace {
 
-void put(std::string& out, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
+void put(std::string& out, double v) { append_number(out, v); }
 
 json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 json pose(const Eigen::Isometry3d& X) {

@@ -23,7 +23,7 @@ out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
 mkdir -p "$out" "$here/fuzz/findings"
 flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
        -I"$here" -I/usr/include/eigen3)
-common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp common/read_file.cpp
+common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp common/read_file.cpp common/number_text.cpp
                 mesh/point_cloud_io.cpp mesh/mesh_io.cpp mesh/internal/parse.cpp mesh/internal/ply_off.cpp mesh/internal/assimp_reader.cpp)
 objects=()
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp

@@ -1,9 +1,9 @@
 #include "mesh/implant/family.h"
 
-#include <charconv>
 #include <cmath>
 
 #include "common/error.h"
+#include "common/number_text.h"
 #include "common/sha256.h"
 
 namespace arthro::mesh::implant {
@@ -13,11 +13,7 @@ const Family& radial_head_family();
 
 namespace {
 
-std::string number(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
+std::string number(double x) { return number_text(x); }
 
 }  // namespace
 
