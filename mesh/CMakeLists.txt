@@ -25,6 +25,7 @@ add_library(arthro_mesh
   topology.cpp
   implant/distal_humerus.cpp
   implant/family.cpp
+  implant/install.cpp
   implant/radial_head.cpp
   implant/revolve.cpp
   internal/assimp_reader.cpp

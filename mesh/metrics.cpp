@@ -4,6 +4,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Side_of_triangle_mesh.h>
 
 #include <algorithm>
 #include <cmath>
@@ -85,6 +86,24 @@ std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, cons
       d[i] = std::sqrt(tree.squared_distance(Point(points(r, 0), points(r, 1), points(r, 2))));
     }
   });
+  return d;
+}
+
+std::vector<double> signed_distances(const Eigen::MatrixX3d& points, const TriMesh& mesh) {
+  using Primitive = CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>;
+  using Traits = CGAL::AABB_traits<Kernel, Primitive>;
+  using Tree = CGAL::AABB_tree<Traits>;
+  const SurfaceMesh sm = internal::to_surface_mesh(mesh);
+  Tree tree(faces(sm).first, faces(sm).second, sm);
+  tree.accelerate_distance_queries();
+  const CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel, CGAL::Default, Tree> side(tree);
+  std::vector<double> d(static_cast<std::size_t>(points.rows()));
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    const Point p(points(r, 0), points(r, 1), points(r, 2));
+    const double unsigned_distance = std::sqrt(tree.squared_distance(p));
+    d[i] = side(p) == CGAL::ON_BOUNDED_SIDE ? -unsigned_distance : unsigned_distance;
+  }
   return d;
 }
 

@@ -41,6 +41,9 @@ DistanceStats distance_stats(std::vector<double> distances);
 /// Unsigned distance from each point to the surface of `mesh` [m].
 std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, const TriMesh& mesh);
 
+/// Signed distance from each point to the closed, outward-oriented `mesh` [m]: negative inside.
+std::vector<double> signed_distances(const Eigen::MatrixX3d& points, const TriMesh& mesh);
+
 /// `n` points spread uniformly by area over the surface, from a seeded generator.
 Eigen::MatrixX3d sample_surface(const TriMesh& mesh, int n, std::uint64_t seed);
 

@@ -1,4 +1,5 @@
 #include "mesh/repair.h"
+#include "mesh/boolean.h"
 
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
@@ -20,6 +21,7 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "common/error.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/hash.h"
 #include "mesh/topology.h"
@@ -411,6 +413,31 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   result.mesh = internal::to_tri_mesh(mesh);
   result.fixes["faces_reoriented"] = count_flipped_faces(indexed, result.mesh);
   return result;
+}
+
+TriMesh boolean(const TriMesh& a, const TriMesh& b, BooleanOp op, const std::string& what) {
+  // Corefinement's box intersection draws pivots from CGAL's default generator: the order of
+  // the new vertices (not the surface) depended on what ran before.
+  internal::seed_cgal_random();
+  SurfaceMesh sa = internal::to_surface_mesh(a), sb = internal::to_surface_mesh(b);
+  for (const auto& [m, name] : {std::pair<const SurfaceMesh*, const char*>{&sa, "first"}, {&sb, "second"}}) {
+    if (!CGAL::is_closed(*m) || !PMP::does_bound_a_volume(*m))
+      throw ProcessError(what + ": the " + std::string(name) + " solid is not closed or does not bound a volume");
+    if (internal::count_self_intersections(*m) > 0) throw ProcessError(what + ": the " + std::string(name) + " solid intersects itself");
+  }
+  SurfaceMesh out;
+  bool ok = false;
+  try {
+    switch (op) {
+      case BooleanOp::union_: ok = PMP::corefine_and_compute_union(sa, sb, out); break;
+      case BooleanOp::difference: ok = PMP::corefine_and_compute_difference(sa, sb, out); break;
+      case BooleanOp::intersection: ok = PMP::corefine_and_compute_intersection(sa, sb, out); break;
+    }
+  } catch (const std::exception& e) {
+    throw ProcessError(what + ": corefinement failed: " + e.what());
+  }
+  if (!ok) throw ProcessError(what + ": the result would not be a manifold surface (the solids touch along an edge or at a vertex)");
+  return internal::to_tri_mesh(out);
 }
 
 }  // namespace arthro::mesh

@@ -71,7 +71,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       const BoneSpec& bs = spec.bones[i];
       for (std::size_t j = 0; j < i; ++j)
         if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
-      const TriMesh full = mesh::read_mesh(bs.mesh_file, bs.units);
+      const TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
       TriMesh contact = full;
       if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces) {
         mesh::DecimateConfig dc;

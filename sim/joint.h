@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct ContactRegion {
 struct BoneSpec {
   std::string name;
   std::filesystem::path mesh_file;       ///< a closed surface mesh, body frame
+  /// When set, this mesh [m] (body frame) instead of `mesh_file`: a bone made in memory, such
+  /// as an implanted bone the optimiser builds for each evaluation.
+  std::shared_ptr<const TriMesh> mesh;
   LengthUnit units = LengthUnit::mm;
   bool fixed = false;
   double density_kg_per_m3 = 1900.0;     ///< cortical/cancellous average

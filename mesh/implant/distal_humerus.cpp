@@ -123,12 +123,56 @@ class DistalHumerus final : public Family {
     const double r_max = std::max({v[kMedialRidge], v[kLateralRidge], v[kCapitellumSagittal]});
     const int segments = std::max(24, static_cast<int>(std::ceil(arc * r_max / edge_mm)));
     TriMesh m = sweep_strip(loop, -arc / 2, arc / 2, segments);
-    const Eigen::Matrix3d R = (Eigen::AngleAxisd(v[kInternalExternal] * kDeg, Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(v[kVarusValgus] * kDeg, Eigen::Vector3d::UnitZ()))
-                                  .toRotationMatrix();
-    const Eigen::RowVector3d offset(v[kOffsetX], v[kOffsetY], v[kOffsetZ]);
-    m.V = ((m.V * R.transpose()).rowwise() + offset) * 1e-3;
+    place(m, v);
     return m;
+  }
+
+  TriMesh resection(const std::vector<double>& v, const MakeOptions& options) const override {
+    check(v);
+    const Profile p(v);
+    const double edge_mm = options.edge_m * 1e3;
+    const double r_max = std::max({v[kMedialRidge], v[kLateralRidge], v[kCapitellumSagittal]});
+    // From just inside the bed (the implant overlaps the remaining bone there, so no faces
+    // coincide) to a margin outside the highest ridge, 1 mm past each end of the implant and
+    // over the articular arc less 1 deg at each end.
+    const double r_in = bed_radius(v) + kBedOverlapMm, r_out = r_max + kResectionMarginMm;
+    const double x0 = p.x_min() - 1.0, x1 = p.x_max() + 1.0;
+    const std::vector<Eigen::Vector2d> loop{{x0, r_out}, {x1, r_out}, {x1, r_in}, {x0, r_in}};
+    const double half = (v[kArc] / 2 - 1.0) * kDeg;
+    const int segments = std::max(24, static_cast<int>(std::ceil(2 * half * r_out / std::max(edge_mm, 0.5))));
+    TriMesh m = sweep_strip(loop, -half, half, segments);
+    place(m, v);
+    return m;
+  }
+
+  double articular_distance(const std::vector<double>& v, const Eigen::Vector3d& p_I) const override {
+    const Profile p(v);
+    const Eigen::Vector3d q = rotation(v).transpose() * (p_I * 1e3 - Eigen::Vector3d(v[kOffsetX], v[kOffsetY], v[kOffsetZ]));
+    const double r = std::hypot(q.y(), q.z());
+    const double x = std::clamp(q.x(), p.x_min(), p.x_max());
+    return std::hypot(q.x() - x, r - p(x)) * 1e-3;
+  }
+
+ private:
+  static constexpr double kBedOverlapMm = 0.3;
+  static constexpr double kResectionMarginMm = 5.0;
+
+  static double bed_radius(const std::vector<double>& v) {
+    const Profile p(v);
+    const int n = 400;
+    double r_min = p(p.x_min());
+    for (int i = 1; i <= n; ++i) r_min = std::min(r_min, p(p.x_min() + (p.x_max() - p.x_min()) * i / n));
+    return r_min - v[kThickness];
+  }
+  static Eigen::Matrix3d rotation(const std::vector<double>& v) {
+    return (Eigen::AngleAxisd(v[kInternalExternal] * kDeg, Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(v[kVarusValgus] * kDeg, Eigen::Vector3d::UnitZ()))
+        .toRotationMatrix();
+  }
+  // Turns and moves a mesh in mm from the unplaced frame to frame I, in metres.
+  static void place(TriMesh& m, const std::vector<double>& v) {
+    const Eigen::RowVector3d offset(v[kOffsetX], v[kOffsetY], v[kOffsetZ]);
+    m.V = ((m.V * rotation(v).transpose()).rowwise() + offset) * 1e-3;
   }
 };
 

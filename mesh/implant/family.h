@@ -1,6 +1,7 @@
 #pragma once
 // Parametric implant families: named parameters with units, defaults and bounds, and the
 // closed solid a parameter vector describes.
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,6 +39,14 @@ class Family {
   /// The implant [m] in the family's frame (documented per family): closed, outward-oriented,
   /// manifold, free of self-intersections for every `values` that passes `check`.
   virtual TriMesh make(const std::vector<double>& values, const MakeOptions& options = {}) const = 0;
+  /// The bone a surgeon removes to seat the implant [m], family frame: a closed solid that
+  /// covers the implant's articular surface (plus a margin outside it) and stops short of its
+  /// bed, so (bone − resection) ∪ implant is the implanted bone.
+  virtual TriMesh resection(const std::vector<double>& values, const MakeOptions& options = {}) const = 0;
+  /// Distance [m] from the point `p_I` (family frame [m]) to the articular surface of the
+  /// implant `values` describe (beyond the surface's ends: to its rim). Used to fit the family
+  /// to a native bone.
+  virtual double articular_distance(const std::vector<double>& values, const Eigen::Vector3d& p_I) const = 0;
 };
 
 /// The family called `name` (`distal_humerus`, `radial_head`); InputError listing the known

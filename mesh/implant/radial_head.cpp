@@ -69,6 +69,41 @@ class RadialHead final : public Family {
     m.V *= 1e-3;
     return m;
   }
+
+  TriMesh resection(const std::vector<double>& v, const MakeOptions& options) const override {
+    check(v);
+    // The head above the neck cut: a cylinder about the head's axis a margin wider and taller
+    // than the head, starting just above the cut (z = 0) so the implant overlaps the remaining
+    // bone there and no faces coincide.
+    const double R = v[kRadius] + kMarginMm, bottom = kBedOverlapMm, top = v[kHeight] + kMarginMm;
+    const std::vector<Eigen::Vector2d> profile{{0, top}, {R, top}, {R, bottom}, {0, bottom}};
+    const int segments = std::max(24, static_cast<int>(std::ceil(2 * M_PI * R / std::max(options.edge_m * 1e3, 0.5))));
+    TriMesh m = revolve_about_z(profile, segments);
+    m.V.col(0).array() += v[kOffset];
+    m.V *= 1e-3;
+    return m;
+  }
+
+  double articular_distance(const std::vector<double>& v, const Eigen::Vector3d& p_I) const override {
+    const Eigen::Vector3d q = p_I * 1e3 - Eigen::Vector3d(v[kOffset], 0, 0);
+    const double R = v[kRadius], H = v[kHeight], Rd = v[kDishRadius], rim = v[kDishFraction] * R;
+    const double rho = std::hypot(q.x(), q.y());
+    // The nearest of the dish (a spherical cap), the flat rim and the side.
+    const Eigen::Vector3d centre(0, 0, H - depth(v) + Rd);
+    // The dish is the part of its sphere below the centre within the rim: the sphere's nearest
+    // point when that lies on the cap, else the rim circle.
+    const Eigen::Vector3d radial = q - centre;
+    const Eigen::Vector3d nearest = radial.norm() > 1e-12 ? Eigen::Vector3d(centre + Rd * radial.normalized()) : Eigen::Vector3d(centre - Eigen::Vector3d(0, 0, Rd));
+    const bool on_cap = nearest.z() < centre.z() && std::hypot(nearest.x(), nearest.y()) <= rim;
+    const double on_dish = on_cap ? std::abs(Rd - radial.norm()) : std::hypot(rho - rim, q.z() - H);
+    const double on_rim = std::hypot(std::max({0.0, rim - rho, rho - R}), q.z() - H);
+    const double on_side = std::hypot(rho - R, std::max({0.0, q.z() - H, -q.z()}));
+    return std::min({on_dish, on_rim, on_side}) * 1e-3;
+  }
+
+ private:
+  static constexpr double kMarginMm = 2.0;
+  static constexpr double kBedOverlapMm = 0.3;
 };
 
 }  // namespace
