@@ -35,6 +35,7 @@ add_subdirectory(mesh)
 add_subdirectory(sim)
 add_subdirectory(imaging)
 add_subdirectory(export)
+add_subdirectory(optimize)
 add_subdirectory(pipeline)
 
 if(ARTHRO_BUILD_TESTS)

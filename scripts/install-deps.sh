@@ -10,6 +10,7 @@ packages=(
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   admesh prusa-slicer
+  libnlopt-dev
   clang libclang-rt-14-dev
 )
 

@@ -1,0 +1,249 @@
+#include "optimize/implant_objective.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "common/error.h"
+#include "mesh/mesh_io.h"
+#include "mesh/metrics.h"
+#include "sim/joint_analysis.h"
+#include "sim/protocol.h"
+
+namespace arthro::optimize {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Linear interpolation of a path sampled at increasing `t`.
+template <typename T>
+T interpolate(const std::vector<double>& t, const std::vector<T>& y, double at) {
+  const auto it = std::upper_bound(t.begin(), t.end(), at);
+  if (it == t.begin()) return y.front();
+  if (it == t.end()) return y.back();
+  const std::size_t i = static_cast<std::size_t>(it - t.begin());
+  const double s = (at - t[i - 1]) / (t[i] - t[i - 1]);
+  return y[i - 1] + s * (y[i] - y[i - 1]);
+}
+
+// Mean one-sided laxity at a flexion angle from a laxity curve.
+double laxity_at(const sim::LaxityCurve& c, double flexion) {
+  if (c.flexion.empty() || flexion < c.flexion.front() || flexion > c.flexion.back()) return std::numeric_limits<double>::quiet_NaN();
+  return (interpolate(c.flexion, c.valgus_rad, flexion) - interpolate(c.flexion, c.varus_rad, flexion)) / 2;
+}
+
+}  // namespace
+
+JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, Progress& progress) {
+  sim::JointSpec spec = spec_in;
+  const bool laxity = laxity_load_N > 0;
+  if (laxity) spec.laxity.loads_N = {laxity_load_N};
+  const sim::Joint joint = sim::build_joint(spec, progress);
+  const sim::Protocol protocol = laxity ? sim::Protocol::laxity : sim::Protocol::flexion_passive;
+  const std::vector<sim::Run> runs = sim::run_protocol(joint, protocol, progress);
+  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, sim::AnalysisOptions{});
+
+  JointMeasure m;
+  const auto helical = std::find_if(report.cor.begin(), report.cor.end(), [](const auto& p) { return p.method == "helical_axis"; });
+  if (helical == report.cor.end() || helical->points.size() < 2) throw ProcessError("the joint's COR path has fewer than two points");
+  std::vector<sim::analysis::CorPoint> points = helical->points;
+  std::stable_sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.flexion < b.flexion; });
+  for (const auto& p : points) {
+    if (!m.cor_flexion_rad.empty() && p.flexion <= m.cor_flexion_rad.back()) continue;
+    m.cor_flexion_rad.push_back(p.flexion);
+    m.cor_A.push_back(p.p_A);
+  }
+  m.extension_rad = report.rom.extension_rad;
+  m.flexion_rad = report.rom.flexion_rad;
+  m.valgus_range_rad = report.valgus_range_rad;
+  if (laxity && !report.laxity.empty()) {
+    m.laxity_30_rad = laxity_at(report.laxity.front(), 30 * kDeg);
+    m.laxity_90_rad = report.laxity.front().at_rad;
+  }
+  for (const sim::Run& run : runs) {
+    for (const sim::State& s : run.recording.frames) {
+      double sum = 0;
+      for (const auto& c : s.body_contacts) sum += c.force_N;
+      m.peak_contact_force_N = std::max(m.peak_contact_force_N, sum);
+    }
+    if (!run.recording.frames.empty()) m.simulated_s += run.recording.frames.back().time_s;
+  }
+  m.max_penetration_m = report.max_penetration_m;
+  for (const auto& t : joint.model.tissues) m.slack_length_m.push_back(t.slack_length_m);
+  return m;
+}
+
+double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vector3d>& pa, const std::vector<double>& fb,
+                    const std::vector<Eigen::Vector3d>& pb, double step_rad, double min_overlap_rad) {
+  if (fa.size() < 2 || fb.size() < 2) throw ProcessError("COR path with fewer than two points");
+  const double lo = std::max(fa.front(), fb.front()), hi = std::min(fa.back(), fb.back());
+  if (!(hi - lo >= min_overlap_rad))
+    throw ProcessError("the COR paths share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
+                       std::to_string(min_overlap_rad / kDeg));
+  double sum = 0;
+  int n = 0;
+  for (double f = lo; f <= hi + 1e-12; f += step_rad, ++n) sum += (interpolate(fa, pa, f) - interpolate(fb, pb, f)).squaredNorm();
+  return std::sqrt(sum / n);
+}
+
+ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::implant::Placement& placement, const ObjectiveSettings& settings,
+                                   const Targets& targets, const std::vector<double>& fixed_values)
+    : native_(native), placement_(placement), settings_(settings), targets_(targets), fixed_(fixed_values) {
+  family_ = &mesh::implant::family(settings.family);
+  const auto params = family_->parameters();
+  if (fixed_.size() != params.size())
+    throw InputError("implant objective: " + std::to_string(fixed_.size()) + " values for the " + std::to_string(params.size()) + " parameters of " + family_->name());
+  if (settings.free.empty()) {
+    free_.resize(params.size());
+    std::iota(free_.begin(), free_.end(), 0);
+  } else {
+    for (const std::string& name : settings.free) {
+      const int i = mesh::implant::parameter_index(*family_, name);
+      if (i < 0) throw InputError("optimize.free: '" + name + "' is not a parameter of " + family_->name());
+      if (std::find(free_.begin(), free_.end(), i) != free_.end()) throw InputError("optimize.free: '" + name + "' is listed twice");
+      free_.push_back(i);
+    }
+  }
+  const std::string bone = settings.bone.empty() ? native.roles.proximal : settings.bone;
+  for (std::size_t b = 0; b < native.bones.size(); ++b)
+    if (native.bones[b].name == bone) bone_ = static_cast<int>(b);
+  if (bone_ < 0) throw InputError("implant objective: no bone called '" + bone + "' in the joint");
+  const sim::BoneSpec& bs = native.bones[static_cast<std::size_t>(bone_)];
+  bone_mesh_ = bs.mesh ? bs.mesh : std::make_shared<const TriMesh>(mesh::read_mesh(bs.mesh_file, bs.units));
+  // The moving bones' vertices within 40 mm of the joint centre, for seating.
+  const Eigen::Isometry3d X_WP = bs.X_WB;
+  std::vector<Eigen::Vector3d> near;
+  for (const sim::BoneSpec& other : native.bones) {
+    if (other.fixed) continue;
+    const TriMesh m = other.mesh ? *other.mesh : mesh::read_mesh(other.mesh_file, other.units);
+    for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+      const Eigen::Vector3d p_P = X_WP.inverse() * (other.X_WB * Eigen::Vector3d(m.V.row(v).transpose()));
+      if ((p_P - placement.p_BI).norm() < 0.04) near.push_back(p_P);
+    }
+  }
+  moving_points_P_.resize(static_cast<Eigen::Index>(near.size()), 3);
+  for (std::size_t i = 0; i < near.size(); ++i) moving_points_P_.row(static_cast<Eigen::Index>(i)) = near[i].transpose();
+  if (targets.native.slack_length_m.size() != native.tissues.size())
+    throw InputError("implant objective: the native measure has " + std::to_string(targets.native.slack_length_m.size()) + " slack lengths for " +
+                     std::to_string(native.tissues.size()) + " tissues");
+  if (!settings.explicit_rom_rad.empty() && settings.explicit_rom_rad.size() != 2)
+    throw InputError("implant objective: a ROM target is {extension, flexion}");
+}
+
+std::vector<double> ImplantObjective::values(const std::vector<double>& x) const {
+  if (x.size() != free_.size()) throw InputError("implant objective: " + std::to_string(x.size()) + " values for " + std::to_string(free_.size()) + " free parameters");
+  std::vector<double> v = fixed_;
+  for (std::size_t j = 0; j < free_.size(); ++j) v[static_cast<std::size_t>(free_[j])] = x[j];
+  return v;
+}
+
+std::vector<double> ImplantObjective::lower() const {
+  const auto params = family_->parameters();
+  std::vector<double> out;
+  for (int i : free_) out.push_back(params[static_cast<std::size_t>(i)].lower);
+  return out;
+}
+
+std::vector<double> ImplantObjective::upper() const {
+  const auto params = family_->parameters();
+  std::vector<double> out;
+  for (int i : free_) out.push_back(params[static_cast<std::size_t>(i)].upper);
+  return out;
+}
+
+std::vector<double> ImplantObjective::start() const {
+  std::vector<double> out;
+  for (int i : free_) out.push_back(fixed_[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, mesh::implant::Installation* installation, double* seat_m) const {
+  mesh::implant::MakeOptions mo;
+  mo.edge_m = settings_.edge_m;
+  sim::JointSpec spec = native_;
+  sim::BoneSpec& bs = spec.bones[static_cast<std::size_t>(bone_)];
+  mesh::implant::Installation inst = mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
+  bs.mesh = std::make_shared<const TriMesh>(inst.bone);
+  for (std::size_t t = 0; t < spec.tissues.size(); ++t) spec.tissues[t].slack_length_m = targets_.native.slack_length_m[t];
+
+  // Seat the forearm: where the implant overlaps the moving bones, push them out together,
+  // each step along the overlap-weighted mean direction away from the flexion axis (the
+  // articular surface's normal) by the deepest overlap, until the clearance holds.
+  const Eigen::Vector3d axis = placement_.A_BI.col(0).normalized(), on_axis = placement_.p_BI;
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (int iteration = 0;; ++iteration) {
+    const Eigen::MatrixX3d moved = moving_points_P_.rowwise() + shift.transpose();
+    const std::vector<double> d = mesh::signed_distances(moved, inst.bone);
+    Eigen::Vector3d push = Eigen::Vector3d::Zero();
+    double deepest = 0.0;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      const double overlap = settings_.seat_clearance_m - d[k];
+      if (overlap <= 0) continue;
+      Eigen::Vector3d radial = moved.row(static_cast<Eigen::Index>(k)).transpose() - on_axis;
+      radial -= radial.dot(axis) * axis;
+      if (radial.norm() > 1e-9) push += overlap * radial.normalized();
+      deepest = std::max(deepest, overlap);
+    }
+    if (deepest == 0.0) break;
+    if (iteration == 40 || !(push.norm() > 1e-12) || shift.norm() > settings_.max_seat_m)
+      throw ProcessError("the implant overlaps the forearm bones by " + std::to_string(deepest * 1e3) + " mm and they cannot be seated within " +
+                         std::to_string(settings_.max_seat_m * 1e3) + " mm (max_seat_mm)");
+    shift += std::max(deepest, 2e-5) * push.normalized();
+  }
+  const double seat = shift.norm();
+  if (seat > 0) {
+    const Eigen::Vector3d shift_W = bs.X_WB.linear() * shift;
+    for (sim::BoneSpec& other : spec.bones)
+      if (!other.fixed) other.X_WB.pretranslate(shift_W);
+  }
+  if (seat_m) *seat_m = seat;
+  if (installation) *installation = std::move(inst);
+  return spec;
+}
+
+JointMeasure ImplantObjective::measure(const std::vector<double>& v, double* seat_m) const {
+  Progress quiet;
+  const double laxity_load = settings_.weights.laxity_per_deg > 0 || settings_.measure_laxity ? settings_.laxity_load_N : 0.0;
+  return measure_joint(implanted_spec(v, nullptr, seat_m), laxity_load, quiet);
+}
+
+std::map<std::string, double> ImplantObjective::terms(const JointMeasure& m) const {
+  const JointMeasure& n = targets_.native;
+  std::map<std::string, double> t;
+  t["cor_rms_mm"] = cor_path_rms(n.cor_flexion_rad, n.cor_A, m.cor_flexion_rad, m.cor_A, settings_.cor_step_rad, settings_.min_overlap_rad) * 1e3;
+  const double ext_target = settings_.explicit_rom_rad.empty() ? n.extension_rad : settings_.explicit_rom_rad[0];
+  const double flex_target = settings_.explicit_rom_rad.empty() ? n.flexion_rad : settings_.explicit_rom_rad[1];
+  t["rom_deficit_deg"] = (std::max(0.0, flex_target - m.flexion_rad) + std::max(0.0, m.extension_rad - ext_target)) / kDeg;
+  double laxity_excess = 0.0;
+  if (std::isfinite(m.laxity_90_rad))
+    laxity_excess = std::max({0.0, settings_.laxity_low_rad - m.laxity_90_rad, m.laxity_90_rad - settings_.laxity_high_rad}) / kDeg;
+  t["laxity_excess_deg"] = laxity_excess;
+  t["penetration_excess_mm"] = std::max(0.0, m.max_penetration_m - settings_.penetration_allowance_m) * 1e3;
+  const CostWeights& w = settings_.weights;
+  t["cost"] = w.cor_rms_per_mm * t["cor_rms_mm"] + w.rom_deficit_per_deg * t["rom_deficit_deg"] + w.laxity_per_deg * laxity_excess +
+              w.penetration_per_mm * t["penetration_excess_mm"];
+  t["extension_deg"] = m.extension_rad / kDeg;
+  t["flexion_deg"] = m.flexion_rad / kDeg;
+  t["valgus_range_deg"] = m.valgus_range_rad / kDeg;
+  t["laxity_30_deg"] = m.laxity_30_rad / kDeg;
+  t["laxity_90_deg"] = m.laxity_90_rad / kDeg;
+  t["peak_contact_force_N"] = m.peak_contact_force_N;
+  t["max_penetration_mm"] = m.max_penetration_m * 1e3;
+  return t;
+}
+
+Evaluation ImplantObjective::operator()(const std::vector<double>& x) const {
+  const std::vector<double> v = values(x);
+  family_->check(v);
+  Evaluation e;
+  e.x = x;
+  double seat = 0.0;
+  e.terms = terms(measure(v, &seat));
+  e.terms["seat_mm"] = seat * 1e3;
+  e.cost = e.terms.at("cost");
+  return e;
+}
+
+}  // namespace arthro::optimize

@@ -1,0 +1,126 @@
+#pragma once
+// The implant objective: parameter vector → implant → installed on the resected bone → the
+// implanted joint built and put through its protocols → kinematics → cost terms against the
+// native joint's. What the optimiser minimises and the sensitivity study varies.
+#include <Eigen/Core>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "common/tri_mesh.h"
+#include "mesh/implant/family.h"
+#include "mesh/implant/install.h"
+#include "optimize/optimizer.h"
+#include "sim/joint.h"
+
+namespace arthro::optimize {
+
+/// The kinematics a joint is judged by, from one simulation of its protocols.
+struct JointMeasure {
+  std::vector<double> cor_flexion_rad;        ///< helical-axis COR path on the flexing branch, by flexion
+  std::vector<Eigen::Vector3d> cor_A;         ///< ... in the proximal anatomical frame [m]
+  double extension_rad = 0.0, flexion_rad = 0.0;  ///< ROM
+  double valgus_range_rad = 0.0;
+  double laxity_30_rad = std::numeric_limits<double>::quiet_NaN();  ///< mean one-sided laxity (laxity protocol only)
+  double laxity_90_rad = std::numeric_limits<double>::quiet_NaN();
+  double peak_contact_force_N = 0.0;          ///< largest summed bone-bone contact force of a frame
+  double max_penetration_m = 0.0;
+  double simulated_s = 0.0;
+  std::vector<double> slack_length_m;         ///< per tissue of the spec, as built
+};
+
+/// Builds the joint, runs the passive sweep (or, with `laxity_load_N` > 0, the laxity protocol
+/// at that load, whose unloaded run is the passive sweep) and measures it. ProcessError from the
+/// builder or the engine's guard passes through.
+JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress);
+
+/// RMS distance [m] between two COR paths at matched flexion angles (both interpolated every
+/// `step_rad` over the flexion range they share). ProcessError when they share less than
+/// `min_overlap_rad`.
+double cor_path_rms(const std::vector<double>& flexion_a, const std::vector<Eigen::Vector3d>& path_a, const std::vector<double>& flexion_b,
+                    const std::vector<Eigen::Vector3d>& path_b, double step_rad, double min_overlap_rad);
+
+struct CostWeights {
+  double cor_rms_per_mm = 1.0;
+  double rom_deficit_per_deg = 0.05;
+  double laxity_per_deg = 0.0;       ///< > 0 runs the laxity protocol (three sweeps instead of one)
+  double penetration_per_mm = 1.0;
+};
+
+struct ObjectiveSettings {
+  std::string family = "distal_humerus";
+  std::string bone;                    ///< the bone the implant is installed on (empty: the joint's proximal bone)
+  std::vector<std::string> free;       ///< parameters varied (empty: all)
+  double edge_m = 1.0e-3;              ///< implant mesh resolution while optimising
+  CostWeights weights;
+  double laxity_load_N = 7.0;
+  bool measure_laxity = false;         ///< run the laxity protocol even when laxity_per_deg is 0 (sensitivity outputs)
+  double laxity_low_rad = 0.0209;      ///< band 2.7 ± 1.5 deg
+  double laxity_high_rad = 0.0733;
+  double penetration_allowance_m = 1.0e-3;  ///< deeper bone-bone contact than this is penalised
+  double cor_step_rad = 0.0873;        ///< matched flexion every 5 deg
+  double min_overlap_rad = 0.7854;     ///< the paths must share 45 deg of flexion
+  std::vector<double> explicit_rom_rad;  ///< {extension, flexion}: a ROM target instead of the native ROM
+  /// Seating: when the implanted bone would overlap a moving bone at the initial pose, the
+  /// moving bones are moved together distally (along the implant's -y) by the least distance
+  /// that leaves this clearance, at most max_seat_m (more: the evaluation fails).
+  double seat_clearance_m = 0.2e-3;
+  double max_seat_m = 5e-3;
+};
+
+/// The native joint's kinematics the implanted joint must reproduce.
+struct Targets {
+  JointMeasure native;
+};
+
+class ImplantObjective {
+ public:
+  /// `native` is the joint spec as read (its bone meshes loaded here once); `placement` puts the
+  /// family frame on the bone (from a fit or the spec's joint centre). InputError for an
+  /// unknown family, bone or free parameter.
+  ImplantObjective(const sim::JointSpec& native, const mesh::implant::Placement& placement, const ObjectiveSettings& settings,
+                   const Targets& targets, const std::vector<double>& fixed_values);
+
+  const mesh::implant::Family& family() const { return *family_; }
+  const std::vector<int>& free() const { return free_; }
+  /// All parameter values with the free ones set from x.
+  std::vector<double> values(const std::vector<double>& x) const;
+  std::vector<double> lower() const;
+  std::vector<double> upper() const;
+  std::vector<double> start() const;  ///< the free parameters' fixed_values
+
+  /// The implanted joint's spec for a full parameter set (the implanted bone in memory).
+  /// Tissues keep the native joint's slack lengths. `seat_m` receives the seating distance.
+  sim::JointSpec implanted_spec(const std::vector<double>& values, mesh::implant::Installation* installation = nullptr,
+                                double* seat_m = nullptr) const;
+  /// The implanted joint's measure for a full parameter set; `seat_m` as above.
+  JointMeasure measure(const std::vector<double>& values, double* seat_m = nullptr) const;
+  /// Cost terms of a measure: cor_rms_mm, rom_deficit_deg, laxity_excess_deg,
+  /// penetration_excess_mm, and the weighted sum `cost`.
+  std::map<std::string, double> terms(const JointMeasure& m) const;
+  /// One evaluation of the free parameters x (throws when the implant or simulation fails; the
+  /// optimiser penalises that).
+  Evaluation operator()(const std::vector<double>& x) const;
+
+  const ObjectiveSettings& settings() const { return settings_; }
+  const Targets& targets() const { return targets_; }
+  const mesh::implant::Placement& placement() const { return placement_; }
+  int bone_index() const { return bone_; }
+
+ private:
+  sim::JointSpec native_;
+  mesh::implant::Placement placement_;
+  ObjectiveSettings settings_;
+  Targets targets_;
+  std::vector<double> fixed_;
+  const mesh::implant::Family* family_ = nullptr;
+  std::vector<int> free_;
+  int bone_ = -1;
+  std::shared_ptr<const TriMesh> bone_mesh_;
+  Eigen::MatrixX3d moving_points_P_;  ///< moving bones' vertices near the joint, in the implanted bone's frame
+};
+
+}  // namespace arthro::optimize

@@ -1,0 +1,76 @@
+#pragma once
+// Bounded derivative-free minimisation with NLopt (only optimizer.cpp includes nlopt.h), every
+// evaluation logged and cached by its parameter values so a restarted run replays the cached
+// ones and continues where it stopped. A failed evaluation gets a finite penalty and is logged;
+// it never ends the run.
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace arthro::optimize {
+
+/// Local: bobyqa, cobyla, neldermead, sbplx. Global (followed by a local polish from the best
+/// point): direct_l, crs2, isres.
+struct OptimizerSettings {
+  std::string algorithm = "bobyqa";
+  std::string polish = "bobyqa";       ///< local method after a global one ("none": no polish)
+  int max_evaluations = 200;           ///< over the global search and the polish together
+  double max_time_s = 0.0;             ///< 0: no limit
+  double x_tolerance = 1e-4;           ///< stop when a step changes every parameter by less than this fraction of its range
+  double f_tolerance = 0.0;            ///< stop when the cost changes by less than this (0: off)
+  double initial_step = 0.1;           ///< first step, fraction of each parameter's range
+  double global_fraction = 0.6;        ///< share of max_evaluations a global method may use
+  std::uint64_t seed = 1;              ///< crs2 and isres draw random points
+  double failure_penalty = 1e3;        ///< cost of an evaluation that failed
+};
+
+/// "bobyqa" etc.: InputError naming the choices otherwise.
+void check_algorithm(const std::string& name, bool allow_none = false);
+bool is_global(const std::string& algorithm);
+std::vector<std::string> algorithm_names();
+
+/// One evaluation of the objective.
+struct Evaluation {
+  std::vector<double> x;
+  double cost = 0.0;
+  std::map<std::string, double> terms;  ///< cost terms and measured outputs, by name
+  bool ok = true;
+  std::string error;                    ///< why it failed (ok == false)
+  double time_s = 0.0;
+  bool cached = false;                  ///< replayed from an earlier run
+  std::string phase;                    ///< the algorithm that asked for it
+};
+
+/// The objective: cost and terms for x; throwing is a failed evaluation (penalised).
+using Objective = std::function<Evaluation(const std::vector<double>& x)>;
+
+/// Evaluations by the exact text of their parameter values.
+class EvaluationCache {
+ public:
+  static std::string key(const std::vector<double>& x);
+  const Evaluation* find(const std::vector<double>& x) const;
+  void insert(const Evaluation& e);
+  std::size_t size() const { return by_key_.size(); }
+
+ private:
+  std::map<std::string, Evaluation> by_key_;
+};
+
+struct OptimizerResult {
+  std::vector<double> x;       ///< best point found
+  double cost = 0.0;
+  int evaluations = 0;         ///< objective calls including cached ones
+  int cached = 0, failed = 0;
+  std::string stop_reason;     ///< NLopt's, in words
+  double time_s = 0.0;
+};
+
+/// Minimises `objective` over [lower, upper] from x0 (clamped into the bounds). `on_evaluation`
+/// sees every evaluation in order (for the history log). InputError for bad bounds or settings.
+OptimizerResult minimize(const Objective& objective, const std::vector<double>& x0, const std::vector<double>& lower,
+                         const std::vector<double>& upper, const OptimizerSettings& settings, EvaluationCache& cache,
+                         const std::function<void(const Evaluation&)>& on_evaluation = {});
+
+}  // namespace arthro::optimize

@@ -1,0 +1,117 @@
+#include "optimize/optimizer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "common/error.h"
+
+namespace arthro::optimize {
+namespace {
+
+Evaluation quadratic(const std::vector<double>& x) {
+  Evaluation e;
+  e.cost = (x[0] - 0.3) * (x[0] - 0.3) + 10 * (x[1] + 1.2) * (x[1] + 1.2);
+  e.terms["a"] = x[0];
+  return e;
+}
+
+class Algorithms : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Algorithms, find_the_minimum_of_a_bounded_quadratic) {
+  OptimizerSettings s;
+  s.algorithm = GetParam();
+  s.max_evaluations = 3000;
+  s.x_tolerance = 1e-7;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(quadratic, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache);
+  EXPECT_NEAR(r.x[0], 0.3, 0.02) << r.stop_reason;
+  EXPECT_NEAR(r.x[1], -1.2, 0.02) << r.stop_reason;
+  EXPECT_LE(r.evaluations, 3000);
+}
+
+INSTANTIATE_TEST_SUITE_P(Optimizer, Algorithms, ::testing::Values("bobyqa", "cobyla", "neldermead", "sbplx", "direct_l", "crs2", "isres"));
+
+TEST(Optimizer, minimum_on_a_bound_is_found_there) {
+  OptimizerSettings s;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(quadratic, {0.0, 0.0}, {0.5, -1}, {2, 2}, s, cache);
+  EXPECT_NEAR(r.x[0], 0.5, 1e-6);
+  EXPECT_NEAR(r.x[1], -1, 1e-6);
+}
+
+TEST(Optimizer, failed_evaluations_are_penalised_and_logged_not_fatal) {
+  OptimizerSettings s;
+  s.failure_penalty = 50;
+  s.max_evaluations = 200;
+  int failures = 0;
+  auto objective = [](const std::vector<double>& x) {
+    if (x[0] > 1.0) throw ProcessError("simulation diverged");
+    return quadratic(x);
+  };
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(objective, {0.9, 0.0}, {-2, -2}, {2, 2}, s, cache, [&](const Evaluation& e) {
+    if (!e.ok) {
+      ++failures;
+      EXPECT_EQ(e.cost, 50);
+      EXPECT_EQ(e.error, "simulation diverged");
+    }
+  });
+  EXPECT_GT(failures, 0);
+  EXPECT_EQ(r.failed, failures);
+  EXPECT_NEAR(r.x[0], 0.3, 0.02);
+}
+
+TEST(Optimizer, a_restart_replays_cached_evaluations_and_ends_at_the_same_point) {
+  OptimizerSettings s;
+  s.max_evaluations = 60;
+  s.x_tolerance = 0;  // run to the budget
+  int calls = 0;
+  auto counted = [&](const std::vector<double>& x) {
+    ++calls;
+    return quadratic(x);
+  };
+  EvaluationCache first;
+  const OptimizerResult a = minimize(counted, {1.0, 1.0}, {-2, -2}, {2, 2}, s, first);
+  const int calls_first = calls;
+  ASSERT_EQ(a.evaluations, 60);
+  // Interrupted after 25 evaluations: only those are in the cache of the second run.
+  EvaluationCache partial;
+  int seen = 0;
+  calls = 0;
+  s.max_evaluations = 25;
+  minimize(counted, {1.0, 1.0}, {-2, -2}, {2, 2}, s, partial, [&](const Evaluation&) { ++seen; });
+  s.max_evaluations = 60;
+  calls = 0;
+  const OptimizerResult b = minimize(counted, {1.0, 1.0}, {-2, -2}, {2, 2}, s, partial);
+  EXPECT_EQ(b.x, a.x);
+  EXPECT_EQ(b.cost, a.cost);
+  EXPECT_GE(b.cached, 25);               // the replay (and any point the method revisits)
+  EXPECT_LE(calls, calls_first - 25);    // only the points after the interruption are evaluated
+}
+
+TEST(Optimizer, stops_at_the_evaluation_budget) {
+  OptimizerSettings s;
+  s.max_evaluations = 7;
+  s.x_tolerance = 0;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(quadratic, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache);
+  EXPECT_EQ(r.evaluations, 7);
+  EXPECT_EQ(r.stop_reason, "max_evaluations reached");
+}
+
+TEST(Optimizer, bad_settings_are_refused) {
+  OptimizerSettings s;
+  EvaluationCache cache;
+  EXPECT_THROW(minimize(quadratic, {0, 0}, {1, -2}, {0, 2}, s, cache), InputError);
+  EXPECT_THROW(minimize(quadratic, {NAN, 0}, {-2, -2}, {2, 2}, s, cache), InputError);
+  s.algorithm = "bfgs";
+  EXPECT_THROW(minimize(quadratic, {0, 0}, {-2, -2}, {2, 2}, s, cache), InputError);
+  s.algorithm = "direct_l";
+  s.polish = "isres";
+  EXPECT_THROW(minimize(quadratic, {0, 0}, {-2, -2}, {2, 2}, s, cache), InputError);
+}
+
+}  // namespace
+}  // namespace arthro::optimize
