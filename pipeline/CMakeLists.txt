@@ -12,12 +12,14 @@ add_library(arthro_pipeline
   imaging_commands.cpp
   joint_commands.cpp
   joint_config.cpp
+  optimize_commands.cpp
   recording_io.cpp
   report.cpp
+  study_config.cpp
   validate_command.cpp
 )
 target_link_libraries(arthro_pipeline
-  PUBLIC arthro_imaging arthro_sim arthro_export arthro_mesh arthro_common nlohmann_json::nlohmann_json
+  PUBLIC arthro_optimize arthro_imaging arthro_sim arthro_export arthro_mesh arthro_common nlohmann_json::nlohmann_json
   PRIVATE CLI11::CLI11 yaml-cpp Threads::Threads)
 
 add_executable(arthro main.cpp)

@@ -21,6 +21,8 @@
 #include "pipeline/display.h"
 #include "pipeline/export_commands.h"
 #include "pipeline/implant_commands.h"
+#include "pipeline/optimize_commands.h"
+#include "pipeline/study_config.h"
 #include "pipeline/imaging_commands.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/report.h"
@@ -389,6 +391,43 @@ int main_cli(int argc, char** argv) {
   implant_make->add_flag("--ascii", imake.ascii, "write ASCII STL instead of binary");
   add_profile_options(implant_make, imake.profile, "check against a process profile");
 
+  ImplantFitOptions ifit;
+  auto* implant_fit = implant->add_subcommand("fit", "least-squares fit of a family to the native articular surface of the joint's proximal bone");
+  implant_fit->add_option("JOINT", ifit.joint, "joint spec (YAML); the family is fitted to its proximal bone")->required();
+  implant_fit->add_option("--out", ifit.out, "fitted parameter file (the shape `implant make` reads)")->required();
+  implant_fit->add_option("--family", ifit.family, "implant family")->check(CLI::IsMember(mesh::implant::family_names()))->capture_default_str();
+  implant_fit->add_option("--region-mm", ifit.region_mm, "bone vertices this close to the default implant's surface are fitted")->capture_default_str();
+  implant_fit->add_option("--json", ifit.json_path, "write the report as JSON to FILE (- for stdout)");
+
+  OptimizeOptions opt;
+  auto* optimize_cmd = app.add_subcommand("optimize", "optimise implant parameters so the implanted joint's COR path and ROM match the native joint's");
+  optimize_cmd->add_option("STUDY", opt.config, "study config (YAML; `arthro config defaults --study` prints every key)");
+  optimize_cmd->add_option("--out", opt.out, "output folder: best.yaml, implant.stl, implanted_bone.stl, history.csv, plots, optimize.json; resumable");
+  optimize_cmd->add_option("--json", opt.json_path, "also write the report as JSON to FILE (- for stdout)");
+  RecoverOptions recover;
+  auto* recover_cmd = optimize_cmd->add_subcommand("recover", "recovery test: a synthetic patient whose articular surface is the family member TRUTH, optimised from the defaults");
+  recover_cmd->add_option("--truth", recover.truth, "parameter file of the synthetic patient's implant (`implant defaults` shape)")->required();
+  recover_cmd->add_option("--out", recover.out, "output folder: recover.json, recovered.yaml, history.csv; resumable")->required();
+  recover_cmd->add_option("--json", recover.json_path, "also write the report as JSON to FILE (- for stdout)");
+  recover_cmd->add_option("--joint", recover.joint, "the joint whose bones the patient is built on")->capture_default_str();
+  recover_cmd->add_option("--config", recover.config, "study config for the optimiser, cost and free parameters (its joint key is replaced by --joint)");
+  recover_cmd->add_option("--max-evaluations", recover.max_evaluations, "override the optimiser's evaluation budget (0: the config's)")->capture_default_str();
+  recover_cmd->add_option("--free", recover.free, "parameters to recover (default: the config's free list, else all)");
+
+  SensitivityOptions sens;
+  auto* sensitivity_cmd = app.add_subcommand("sensitivity", "sensitivity of the implanted joint's kinematics to the implant parameters (local, Morris, Sobol)");
+  sensitivity_cmd->add_option("STUDY", sens.config, "study config (YAML; its sensitivity section)");
+  sensitivity_cmd->add_option("--out", sens.out, "output folder: points/, shard_I_of_N.csv, sensitivity.csv/json; resumable");
+  sensitivity_cmd->add_option("--shard", sens.shard, "evaluate slice i of N (i/N, 1-based; a job array's task) and write its shard file")->capture_default_str();
+  sensitivity_cmd->add_option("--jobs", sens.jobs, "points evaluated in parallel (0: one per core)")->capture_default_str();
+  sensitivity_cmd->add_option("--json", sens.json_path, "also write the report as JSON to FILE (- for stdout)");
+  SensitivityMergeOptions merge;
+  auto* merge_cmd = sensitivity_cmd->add_subcommand("merge", "combine the shard folders of one study and analyse them");
+  merge_cmd->add_option("STUDY", merge.config, "the study config the shards were run with")->required();
+  merge_cmd->add_option("SHARDS", merge.shards, "shard output folders")->required();
+  merge_cmd->add_option("--out", merge.out, "output folder: sensitivity.csv, sensitivity.json")->required();
+  merge_cmd->add_option("--json", merge.json_path, "also write the report as JSON to FILE (- for stdout)");
+
   auto* export_cmd = app.add_subcommand("export", "manufacturing output");
   export_cmd->require_subcommand(1);
   BatchOptions batch;
@@ -404,7 +443,9 @@ int main_cli(int argc, char** argv) {
 
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);
-  auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key with its default, unit and meaning");
+  auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key (or, with --study, every optimize/sensitivity study key) with its default, unit and meaning");
+  bool study_defaults = false;
+  defaults->add_flag("--study", study_defaults, "the study config of `optimize` and `sensitivity` instead");
 
   try {
     app.parse(argc, argv);
@@ -430,6 +471,21 @@ int main_cli(int argc, char** argv) {
     if (*implant_defaults) return run_implant_defaults(idef);
     if (*implant_make) return run_implant_make(imake, g.verbosity());
     if (*export_batch) return run_export_batch(batch, g.verbosity());
+    if (*implant_fit) return run_implant_fit(ifit, g.verbosity());
+    if (*recover_cmd) return run_optimize_recover(recover, g.verbosity());
+    if (*optimize_cmd) {
+      if (opt.config.empty() || opt.out.empty()) throw InputError("optimize: give STUDY and --out (or the recover subcommand)");
+      return run_optimize(opt, g.verbosity());
+    }
+    if (*merge_cmd) return run_sensitivity_merge(merge, g.verbosity());
+    if (*sensitivity_cmd) {
+      if (sens.config.empty() || sens.out.empty()) throw InputError("sensitivity: give STUDY and --out (or the merge subcommand)");
+      return run_sensitivity(sens, g.verbosity());
+    }
+    if (*defaults && study_defaults) {
+      std::fputs(study_defaults_yaml().c_str(), stdout);
+      return 0;
+    }
     if (*defaults) {
       std::fputs(config_defaults_yaml(mesh::ScanToSurfaceConfig{}).c_str(), stdout);
       return 0;

@@ -35,6 +35,7 @@ arthro_test(mesh_tests
   mesh/cleanup_test.cpp
   mesh/decimate_test.cpp
   mesh/implant_test.cpp
+  mesh/install_test.cpp
   mesh/metrics_test.cpp
   mesh/reconstruct_test.cpp
   mesh/remesh_test.cpp
@@ -57,8 +58,14 @@ arthro_test(pipeline_tests
   pipeline/config_test.cpp
   pipeline/export_cli_test.cpp
   pipeline/joint_cli_test.cpp
-  pipeline/joint_config_test.cpp)
+  pipeline/joint_config_test.cpp
+  pipeline/optimize_cli_test.cpp)
 add_dependencies(pipeline_tests arthro)
+
+arthro_test(optimize_tests
+  optimize/fit_test.cpp
+  optimize/optimizer_test.cpp
+  optimize/sensitivity_test.cpp)
 
 arthro_test(sim_tests
   sim/analysis_test.cpp

@@ -1,0 +1,44 @@
+#pragma once
+// `arthro implant fit`, `arthro optimize`, `arthro optimize recover`, `arthro sensitivity` and
+// `arthro sensitivity merge`: the implant fitted to the native bone, optimised so the implanted
+// joint moves like the native one, and which parameters matter.
+#include <string>
+#include <vector>
+
+#include "pipeline/display.h"
+
+namespace arthro::pipeline {
+
+struct ImplantFitOptions {
+  std::string joint, family = "distal_humerus", out, json_path;
+  double region_mm = 4.0;
+};
+int run_implant_fit(const ImplantFitOptions& options, Verbosity verbosity);
+
+struct OptimizeOptions {
+  std::string config, out, json_path;
+};
+int run_optimize(const OptimizeOptions& options, Verbosity verbosity);
+
+struct RecoverOptions {
+  std::string truth, out, json_path;
+  std::string joint = "samples/elbow/joint.yaml";
+  std::string config;          ///< optional study config (optimiser, cost, free parameters)
+  int max_evaluations = 0;     ///< > 0: overrides the config's
+  std::vector<std::string> free;
+};
+int run_optimize_recover(const RecoverOptions& options, Verbosity verbosity);
+
+struct SensitivityOptions {
+  std::string config, out, json_path, shard = "1/1";
+  int jobs = 0;
+};
+int run_sensitivity(const SensitivityOptions& options, Verbosity verbosity);
+
+struct SensitivityMergeOptions {
+  std::string config, out, json_path;
+  std::vector<std::string> shards;  ///< folders written by `sensitivity --shard i/N`
+};
+int run_sensitivity_merge(const SensitivityMergeOptions& options, Verbosity verbosity);
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,123 @@
+// `arthro implant fit`, `arthro optimize recover`, `arthro sensitivity` (with shards and merge)
+// on the sample elbow, at budgets small enough for CI: exit codes, reports, resume, shard/merge
+// equality and config errors.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "support/run_cli.h"
+#include "support/temp_dir.h"
+
+namespace arthro {
+namespace {
+
+using test::TempDir;
+using test::write_text;
+using Result = test::CliResult;
+namespace fs = std::filesystem;
+
+Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_bytes(p)); }
+std::string sample_joint() { return test::source_path("samples/elbow/joint.yaml").string(); }
+
+// A study on the sample joint with a tiny local-sensitivity design (one factor: 3 points).
+fs::path write_study(const TempDir& dir, const std::string& extra = "") {
+  const fs::path p = dir / "study.yaml";
+  write_text(p, "joint: " + sample_joint() +
+                    "\nimplant:\n  start: defaults\n  free: [axis_offset_y_mm]\noptimize:\n  max_evaluations: 3\n"
+                    "sensitivity:\n  method: local\n  step_fraction: 0.1\n" + extra);
+  return p;
+}
+
+TEST(ImplantFitCli, fits_the_sample_humerus_and_writes_a_parameter_file_make_reads) {
+  TempDir dir;
+  const Result r = arthro("implant fit " + sample_joint() + " --out " + (dir / "fit.yaml").string() + " --json " + (dir / "fit.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = read_json(dir / "fit.json");
+  EXPECT_LT(j["rms_mm"].get<double>(), 2.0);
+  EXPECT_GT(j["points_used"].get<int>(), 1000);
+  EXPECT_EQ(arthro("implant make " + (dir / "fit.yaml").string() + " --out " + (dir / "fit.stl").string()).code, 0);
+}
+
+TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its_history) {
+  TempDir dir;
+  ASSERT_EQ(test::run_command(std::string(ARTHRO_BINARY) + " implant defaults --family distal_humerus > " + (dir / "truth.yaml").string()).code, 0);
+  std::string truth = test::read_bytes(dir / "truth.yaml");
+  const std::string key = "axis_offset_y_mm: {value: 0,";
+  ASSERT_NE(truth.find(key), std::string::npos);
+  truth.replace(truth.find(key), key.size(), "axis_offset_y_mm: {value: 0.8,");
+  write_text(dir / "truth.yaml", truth);
+  const std::string cmd = "optimize recover --truth " + (dir / "truth.yaml").string() + " --joint " + sample_joint() + " --out " + (dir / "out").string() +
+                          " --max-evaluations 3 --free axis_offset_y_mm --json " + (dir / "r.json").string();
+  const Result r = arthro(cmd);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = read_json(dir / "r.json");
+  ASSERT_EQ(j["parameters"].size(), 1u);
+  const auto& p = j["parameters"][0];
+  EXPECT_EQ(p["name"], "axis_offset_y_mm");
+  EXPECT_EQ(p["truth"].get<double>(), 0.8);
+  EXPECT_NEAR(p["error"].get<double>(), p["recovered"].get<double>() - 0.8, 1e-6);
+  EXPECT_EQ(j["evaluations"].get<int>(), 3);
+  EXPECT_TRUE(j["cor_rms_mm"].is_number());
+  const std::string recovered = test::read_bytes(dir / "out" / "recovered.yaml");
+  // A second run replays the history instead of simulating again and ends in the same place.
+  const Result again = arthro(cmd);
+  ASSERT_EQ(again.code, 0) << again.out;
+  EXPECT_EQ(read_json(dir / "r.json")["cached_evaluations"].get<int>(), 3);
+  EXPECT_EQ(test::read_bytes(dir / "out" / "recovered.yaml"), recovered);
+}
+
+TEST(SensitivityCli, shards_merged_equal_the_single_run) {
+  TempDir dir;
+  const fs::path study = write_study(dir);
+  ASSERT_EQ(arthro("sensitivity " + study.string() + " --out " + (dir / "all").string()).code, 0);
+  for (const char* s : {"1/2", "2/2"}) {
+    const std::string name = std::string("s") + s[0];
+    const Result r = arthro("sensitivity " + study.string() + " --out " + (dir / name).string() + " --shard " + s);
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  const Result m = arthro("sensitivity merge " + study.string() + " " + (dir / "s1").string() + " " + (dir / "s2").string() + " --out " + (dir / "m").string());
+  ASSERT_EQ(m.code, 0) << m.out;
+  const std::string single = test::read_bytes(dir / "all" / "sensitivity.csv");
+  EXPECT_EQ(test::read_bytes(dir / "m" / "sensitivity.csv"), single);
+  EXPECT_NE(single.find("cor_rms_mm,axis_offset_y_mm,"), std::string::npos) << single;
+  // A merge missing a shard says how many points are missing.
+  const Result partial = arthro("sensitivity merge " + study.string() + " " + (dir / "s1").string() + " --out " + (dir / "p").string());
+  EXPECT_EQ(partial.code, 2);
+  EXPECT_NE(partial.out.find("points are in none of the 1 shard files"), std::string::npos) << partial.out;
+}
+
+TEST(StudyConfigCli, unknown_key_wrong_value_and_unknown_parameter_exit_2_naming_file_and_line) {
+  TempDir dir;
+  const fs::path p = dir / "bad.yaml";
+  write_text(p, "joint: " + sample_joint() + "\noptimize:\n  max_evaluation: 3\n");
+  Result r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("bad.yaml:line 3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("max_evaluations"), std::string::npos) << r.out;  // the suggestion
+  write_text(p, "joint: " + sample_joint() + "\noptimize:\n  algorithm: bfgs\n");
+  r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("line 3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bobyqa"), std::string::npos) << r.out;
+  write_text(p, "joint: " + sample_joint() + "\nimplant:\n  free: [axis_offset_w_mm]\n");
+  r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("'axis_offset_w_mm' is not a parameter of distal_humerus"), std::string::npos) << r.out;
+  write_text(p, "joint: " + sample_joint() + "\ncost:\n  laxity_band_deg: [4, 1]\n");
+  r = arthro("sensitivity " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("laxity_band_deg"), std::string::npos) << r.out;
+  EXPECT_EQ(arthro("sensitivity " + write_study(dir).string() + " --out " + (dir / "o").string() + " --shard 3/2").code, 2);
+  EXPECT_FALSE(fs::exists(dir / "o" / "history.csv"));
+}
+
+TEST(StudyConfigCli, defaults_print_every_section) {
+  const Result r = arthro("config defaults --study");
+  ASSERT_EQ(r.code, 0);
+  for (const char* key : {"joint:", "implant:", "optimize:", "cost:", "sensitivity:", "max_evaluations:", "cor_rms_per_mm:", "bootstrap:"})
+    EXPECT_NE(r.out.find(key), std::string::npos) << key;
+}
+
+}  // namespace
+}  // namespace arthro
