@@ -134,4 +134,62 @@ std::string plot_svg(const Plot& p) {
   return s;
 }
 
+std::string bar_chart_svg(const BarChart& c) {
+  const double bar = 24, gap = 10, left = 230, right = 40, top = 50, bottom = 50;
+  const std::size_t rows = c.categories.size(), groups = std::max<std::size_t>(1, c.groups.size());
+  const double row_height = bar * static_cast<double>(groups) + gap;
+  const double height = top + bottom + row_height * static_cast<double>(rows);
+  // Value range: always includes 0; whiskers count.
+  double lo = 0, hi = 0;
+  auto extend = [&](const std::vector<std::vector<double>>& v) {
+    for (const auto& g : v)
+      for (double x : g)
+        if (std::isfinite(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+  };
+  extend(c.values);
+  extend(c.low);
+  extend(c.high);
+  if (hi - lo <= 0) hi = lo + 1;
+  const double plot_w = kWidth - left - right;
+  auto X = [&](double v) { return left + (v - lo) / (hi - lo) * plot_w; };
+  std::string out = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + num(kWidth) + "\" height=\"" + num(height) +
+                    "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  out += "<text x=\"" + num(kWidth / 2) + "\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">" + escape(c.title) + "</text>\n";
+  for (std::size_t r = 0; r < rows; ++r) {
+    const double y0 = top + row_height * static_cast<double>(r);
+    out += "<text x=\"" + num(left - 8) + "\" y=\"" + num(y0 + row_height / 2) + "\" text-anchor=\"end\" dominant-baseline=\"middle\">" +
+           escape(c.categories[r]) + "</text>\n";
+    for (std::size_t g = 0; g < c.values.size(); ++g) {
+      const double v = r < c.values[g].size() ? c.values[g][r] : std::nan("");
+      const double y = y0 + bar * static_cast<double>(g);
+      if (std::isfinite(v)) {
+        const double a = X(std::min(0.0, v)), b = X(std::max(0.0, v));
+        out += "<rect x=\"" + num(a) + "\" y=\"" + num(y + 2) + "\" width=\"" + num(std::max(0.5, b - a)) + "\" height=\"" + num(bar - 4) +
+               "\" fill=\"" + kColours[g % 10] + "\"><title>" + escape(c.categories[r]) + ": " + num(v) + "</title></rect>\n";
+      }
+      if (g < c.low.size() && g < c.high.size() && r < c.low[g].size() && r < c.high[g].size() && std::isfinite(c.low[g][r]) &&
+          std::isfinite(c.high[g][r])) {
+        const double ym = y + bar / 2;
+        out += "<path d=\"M" + num(X(c.low[g][r])) + " " + num(ym) + " H" + num(X(c.high[g][r])) + " M" + num(X(c.low[g][r])) + " " + num(ym - 5) + " V" +
+               num(ym + 5) + " M" + num(X(c.high[g][r])) + " " + num(ym - 5) + " V" + num(ym + 5) + "\" stroke=\"black\" fill=\"none\"/>\n";
+      }
+    }
+  }
+  // Value axis with five ticks and the zero line.
+  const double axis_y = top + row_height * static_cast<double>(rows);
+  out += "<line x1=\"" + num(left) + "\" y1=\"" + num(axis_y) + "\" x2=\"" + num(left + plot_w) + "\" y2=\"" + num(axis_y) + "\" stroke=\"black\"/>\n";
+  out += "<line x1=\"" + num(X(0)) + "\" y1=\"" + num(top) + "\" x2=\"" + num(X(0)) + "\" y2=\"" + num(axis_y) + "\" stroke=\"#888\"/>\n";
+  for (int t = 0; t <= 4; ++t) {
+    const double v = lo + (hi - lo) * t / 4;
+    out += "<text x=\"" + num(X(v)) + "\" y=\"" + num(axis_y + 16) + "\" text-anchor=\"middle\">" + num(v) + "</text>\n";
+  }
+  out += "<text x=\"" + num(left + plot_w / 2) + "\" y=\"" + num(axis_y + 36) + "\" text-anchor=\"middle\">" + escape(c.value_label) + "</text>\n";
+  for (std::size_t g = 0; g < c.groups.size(); ++g) {
+    const double x = left + 150 * static_cast<double>(g);
+    out += "<rect x=\"" + num(x) + "\" y=\"32\" width=\"12\" height=\"12\" fill=\"" + kColours[g % 10] + "\"/><text x=\"" + num(x + 16) +
+           "\" y=\"42\">" + escape(c.groups[g]) + "</text>\n";
+  }
+  return out + "</svg>\n";
+}
+
 }  // namespace arthro

@@ -25,4 +25,18 @@ struct Plot {
 /// non-positive ones on a log axis, are left out. Deterministic text for the same plot.
 std::string plot_svg(const Plot& plot);
 
+/// Horizontal bars, one row per category, one bar per group in each row (e.g. Sobol first-order
+/// and total indices), with optional interval whiskers: tornado charts and index bars.
+struct BarChart {
+  std::string title, value_label;
+  std::vector<std::string> categories;           ///< row labels, top to bottom
+  std::vector<std::string> groups;               ///< one legend entry per bar of a row
+  std::vector<std::vector<double>> values;       ///< [group][category]
+  std::vector<std::vector<double>> low, high;    ///< optional whiskers, same shape (empty: none)
+};
+
+/// The chart as SVG (800 px wide, 24 px per bar); non-finite values are drawn as no bar.
+/// Deterministic text for the same chart.
+std::string bar_chart_svg(const BarChart& chart);
+
 }  // namespace arthro

@@ -4,6 +4,7 @@ find_package(ZLIB REQUIRED)
 # self-intersections) comes from mesh/.
 add_library(arthro_export
   batch.cpp
+  overhang.cpp
   print_repair.cpp
   printability.cpp
   process_profile.cpp

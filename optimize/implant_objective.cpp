@@ -36,14 +36,16 @@ double laxity_at(const sim::LaxityCurve& c, double flexion) {
 
 }  // namespace
 
-JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, Progress& progress) {
+JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, Progress& progress, double cor_window_rad) {
   sim::JointSpec spec = spec_in;
   const bool laxity = laxity_load_N > 0;
   if (laxity) spec.laxity.loads_N = {laxity_load_N};
   const sim::Joint joint = sim::build_joint(spec, progress);
   const sim::Protocol protocol = laxity ? sim::Protocol::laxity : sim::Protocol::flexion_passive;
   const std::vector<sim::Run> runs = sim::run_protocol(joint, protocol, progress);
-  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, sim::AnalysisOptions{});
+  sim::AnalysisOptions options;
+  options.cor.window_rad = cor_window_rad;
+  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, options);
 
   JointMeasure m;
   const auto helical = std::find_if(report.cor.begin(), report.cor.end(), [](const auto& p) { return p.method == "helical_axis"; });
@@ -72,13 +74,19 @@ JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, 
   }
   m.max_penetration_m = report.max_penetration_m;
   for (const auto& t : joint.model.tissues) m.slack_length_m.push_back(t.slack_length_m);
+  if (const auto it = report.angles.find(report.reference_run); it != report.angles.end())
+    for (std::size_t f : it->second.flexing) {
+      m.valgus_flexion_rad.push_back(it->second.flexion[f]);
+      m.valgus_rad.push_back(it->second.valgus[f]);
+    }
+  for (const auto& c : report.moment_arms) m.moment_arms.push_back({c.muscle, c.flexion, c.excursion_m});
   return m;
 }
 
 double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vector3d>& pa, const std::vector<double>& fb,
-                    const std::vector<Eigen::Vector3d>& pb, double step_rad, double min_overlap_rad) {
+                    const std::vector<Eigen::Vector3d>& pb, double step_rad, double min_overlap_rad, double trim_rad) {
   if (fa.size() < 2 || fb.size() < 2) throw ProcessError("COR path with fewer than two points");
-  const double lo = std::max(fa.front(), fb.front()), hi = std::min(fa.back(), fb.back());
+  const double lo = std::max(fa.front(), fb.front()) + trim_rad, hi = std::min(fa.back(), fb.back()) - trim_rad;
   if (!(hi - lo >= min_overlap_rad))
     throw ProcessError("the COR paths share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
                        std::to_string(min_overlap_rad / kDeg));
@@ -206,13 +214,14 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
 JointMeasure ImplantObjective::measure(const std::vector<double>& v, double* seat_m) const {
   Progress quiet;
   const double laxity_load = settings_.weights.laxity_per_deg > 0 || settings_.measure_laxity ? settings_.laxity_load_N : 0.0;
-  return measure_joint(implanted_spec(v, nullptr, seat_m), laxity_load, quiet);
+  return measure_joint(implanted_spec(v, nullptr, seat_m), laxity_load, quiet, settings_.cor_window_rad);
 }
 
 std::map<std::string, double> ImplantObjective::terms(const JointMeasure& m) const {
   const JointMeasure& n = targets_.native;
   std::map<std::string, double> t;
-  t["cor_rms_mm"] = cor_path_rms(n.cor_flexion_rad, n.cor_A, m.cor_flexion_rad, m.cor_A, settings_.cor_step_rad, settings_.min_overlap_rad) * 1e3;
+  t["cor_rms_mm"] = cor_path_rms(n.cor_flexion_rad, n.cor_A, m.cor_flexion_rad, m.cor_A, settings_.cor_step_rad, settings_.min_overlap_rad,
+                                   settings_.cor_trim_rad) * 1e3;
   const double ext_target = settings_.explicit_rom_rad.empty() ? n.extension_rad : settings_.explicit_rom_rad[0];
   const double flex_target = settings_.explicit_rom_rad.empty() ? n.flexion_rad : settings_.explicit_rom_rad[1];
   t["rom_deficit_deg"] = (std::max(0.0, flex_target - m.flexion_rad) + std::max(0.0, m.extension_rad - ext_target)) / kDeg;

@@ -30,18 +30,29 @@ struct JointMeasure {
   double max_penetration_m = 0.0;
   double simulated_s = 0.0;
   std::vector<double> slack_length_m;         ///< per tissue of the spec, as built
+  /// Curves for the native vs implanted comparison: valgus-varus angle over the flexing branch
+  /// (every recorded frame) and each muscle's excursion moment arm on the 1 deg grid.
+  std::vector<double> valgus_flexion_rad, valgus_rad;
+  struct MomentArm {
+    std::string muscle;
+    std::vector<double> flexion_rad, moment_arm_m;
+  };
+  std::vector<MomentArm> moment_arms;
 };
 
 /// Builds the joint, runs the passive sweep (or, with `laxity_load_N` > 0, the laxity protocol
 /// at that load, whose unloaded run is the passive sweep) and measures it. ProcessError from the
 /// builder or the engine's guard passes through.
-JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress);
+/// `cor_window_rad`: the rotation each finite helical axis spans (longer windows average out
+/// the contact jitter).
+JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress, double cor_window_rad = 0.1745);
 
 /// RMS distance [m] between two COR paths at matched flexion angles (both interpolated every
-/// `step_rad` over the flexion range they share). ProcessError when they share less than
+/// `step_rad` over the flexion range they share less `trim_rad` at each end, where the motion
+/// starts and turns and the axis is ill-defined). ProcessError when that leaves less than
 /// `min_overlap_rad`.
 double cor_path_rms(const std::vector<double>& flexion_a, const std::vector<Eigen::Vector3d>& path_a, const std::vector<double>& flexion_b,
-                    const std::vector<Eigen::Vector3d>& path_b, double step_rad, double min_overlap_rad);
+                    const std::vector<Eigen::Vector3d>& path_b, double step_rad, double min_overlap_rad, double trim_rad = 0.0);
 
 struct CostWeights {
   double cor_rms_per_mm = 1.0;
@@ -62,7 +73,9 @@ struct ObjectiveSettings {
   double laxity_high_rad = 0.0733;
   double penetration_allowance_m = 1.0e-3;  ///< deeper bone-bone contact than this is penalised
   double cor_step_rad = 0.0873;        ///< matched flexion every 5 deg
-  double min_overlap_rad = 0.7854;     ///< the paths must share 45 deg of flexion
+  double min_overlap_rad = 0.7854;     ///< the paths must share 45 deg of flexion (after trimming)
+  double cor_trim_rad = 0.2618;        ///< 15 deg left out at each end of the shared range
+  double cor_window_rad = 0.3491;      ///< helical axes over 20 deg of rotation
   std::vector<double> explicit_rom_rad;  ///< {extension, flexion}: a ROM target instead of the native ROM
   /// Seating: when the implanted bone would overlap a moving bone at the initial pose, the
   /// moving bones are moved together distally (along the implant's -y) by the least distance

@@ -390,6 +390,10 @@ int main_cli(int argc, char** argv) {
   implant_make->add_option("--out-units", imake.out_units, "unit of the written coordinates")->check(CLI::IsMember(unit_names()))->capture_default_str();
   implant_make->add_flag("--ascii", imake.ascii, "write ASCII STL instead of binary");
   add_profile_options(implant_make, imake.profile, "check against a process profile");
+  implant_make->add_option("--max-overhang-deg", imake.max_overhang_deg,
+                           "fail on downward surfaces flatter than this angle from the horizontal (unsupported overhangs; 0: no check)")->capture_default_str();
+  implant_make->add_option("--build-direction", imake.build_direction, "the printer's up as X Y Z in the implant's frame")->expected(3)->capture_default_str();
+  implant_make->add_option("--min-overhang-area-mm2", imake.min_overhang_area_mm2, "overhang regions smaller than this are reported, not failed")->capture_default_str();
 
   ImplantFitOptions ifit;
   auto* implant_fit = implant->add_subcommand("fit", "least-squares fit of a family to the native articular surface of the joint's proximal bone");

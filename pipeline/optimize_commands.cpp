@@ -163,7 +163,7 @@ Study prepare(const StudyConfig& config, Progress& progress) {
   }
   {
     auto step = progress.step("native joint");
-    s.native = optimize::measure_joint(s.spec, 0.0, progress);
+    s.native = optimize::measure_joint(s.spec, 0.0, progress, config.objective.cor_window_rad);
   }
   return s;
 }
@@ -232,6 +232,49 @@ std::string write_cor_plot(const fs::path& out, const optimize::JointMeasure& na
     }
     plot.series.push_back(s);
   }
+  write_file_atomic(out, plot_svg(plot));
+  return out.filename().string();
+}
+
+std::string write_valgus_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
+  Plot plot;
+  plot.name = "valgus_varus";
+  plot.title = "Valgus-varus angle over passive flexion";
+  plot.x_label = "flexion [deg]";
+  plot.y_label = "valgus (+) [deg]";
+  for (const auto* m : {&native, &implanted}) {
+    Series s;
+    s.name = m == &native ? "native" : "implanted (optimum)";
+    s.dashed = m != &native;
+    for (std::size_t i = 0; i < m->valgus_rad.size(); ++i) {
+      s.x.push_back(m->valgus_flexion_rad[i] / kDeg);
+      s.y.push_back(m->valgus_rad[i] / kDeg);
+    }
+    plot.series.push_back(s);
+  }
+  write_file_atomic(out, plot_svg(plot));
+  return out.filename().string();
+}
+
+std::string write_moment_arm_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
+  Plot plot;
+  plot.name = "moment_arms";
+  plot.title = "Muscle moment arms (tendon excursion): native solid, implanted dashed";
+  plot.x_label = "flexion [deg]";
+  plot.y_label = "moment arm [mm]";
+  for (const auto* m : {&native, &implanted})
+    for (std::size_t k = 0; k < m->moment_arms.size(); ++k) {
+      const auto& c = m->moment_arms[k];
+      Series s;
+      s.name = c.muscle + (m == &native ? "" : " (implanted)");
+      s.dashed = m != &native;
+      s.colour = static_cast<int>(k);
+      for (std::size_t i = 0; i < c.flexion_rad.size(); ++i) {
+        s.x.push_back(c.flexion_rad[i] / kDeg);
+        s.y.push_back(c.moment_arm_m[i] * 1e3);
+      }
+      plot.series.push_back(s);
+    }
   write_file_atomic(out, plot_svg(plot));
   return out.filename().string();
 }
@@ -355,7 +398,7 @@ int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
     exporter::write_part(out / "implant.stl", mesh::implant::place(study.family->make(best, {config.final_edge_mm * 1e-3}), mesh::implant::Placement{}), wo);
     exporter::write_part(out / "implanted_bone.stl", inst.bone, wo);
     Progress quiet;
-    implanted = optimize::measure_joint(spec, 0.0, quiet);
+    implanted = optimize::measure_joint(spec, 0.0, quiet, config.objective.cor_window_rad);
     outputs["implant"] = "implant.stl";
     outputs["implanted_bone"] = "implanted_bone.stl";
   }
@@ -364,11 +407,18 @@ int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
   outputs["history"] = "history.csv";
   outputs["convergence_plot"] = write_convergence_plot(out / "convergence.svg", run.history);
   outputs["cor_plot"] = write_cor_plot(out / "cor_paths.svg", study.native, implanted, "implanted (optimum)");
+  outputs["valgus_plot"] = write_valgus_plot(out / "valgus_varus.svg", study.native, implanted);
+  outputs["moment_arm_plot"] = write_moment_arm_plot(out / "moment_arms.svg", study.native, implanted);
 
   json terms = json::object();
   for (const auto& [k, v] : best_eval->terms) terms[k] = std::isfinite(v) ? json(round_to(v, 6)) : json(nullptr);
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   const int fresh = run.result.evaluations - run.result.cached;
+  std::vector<double> times;
+  for (const auto& e : run.history)
+    if (!e.cached) times.push_back(e.time_s);
+  std::sort(times.begin(), times.end());
+  const json median_time = times.empty() ? json(nullptr) : json(round_to(times[times.size() / 2], 3));
   json report = {{"command", "optimize"},
                  {"arthro_version", kVersion},
                  {"study_hash", study.hash},
@@ -384,6 +434,7 @@ int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
                  {"failed_evaluations", run.result.failed},
                  {"stop_reason", run.result.stop_reason},
                  {"optimise_time_s", round_to(seconds, 3)},
+                 {"median_evaluation_time_s", median_time},
                  {"evaluations_per_minute_per_core", fresh > 0 ? json(round_to(fresh / (seconds / 60.0) / cores, 3)) : json(nullptr)},
                  {"native", measure_json(study.native)},
                  {"implanted_final", measure_json(implanted)},
@@ -415,7 +466,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   optimize::JointMeasure native, patient;
   {
     auto step = progress.step("synthetic patient");
-    native = optimize::measure_joint(spec, 0.0, progress);
+    native = optimize::measure_joint(spec, 0.0, progress, config.objective.cor_window_rad);
     const optimize::ImplantObjective build(spec, placement, config.objective, optimize::Targets{native}, truth.values);
     patient = build.measure(truth.values);
     patient.slack_length_m = native.slack_length_m;
@@ -433,6 +484,25 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   const std::vector<double> recovered = objective.values(run.result.x);
   const auto best_eval = std::min_element(run.history.begin(), run.history.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
 
+  // The objective's noise floor: the COR RMS of the truth itself, moved by a millionth of each
+  // free parameter's range. The simulated motion is chaotic (contact): what the optimiser can
+  // resolve is bounded by this.
+  json noise = json::array();
+  {
+    auto step = progress.step("noise floor");
+    const std::vector<double> lo = objective.lower(), hi = objective.upper();
+    for (double sign : {1.0, -1.0}) {
+      std::vector<double> x;
+      for (std::size_t j = 0; j < objective.free().size(); ++j)
+        x.push_back(std::clamp(truth.values[static_cast<std::size_t>(objective.free()[j])] + sign * 1e-6 * (hi[j] - lo[j]), lo[j], hi[j]));
+      try {
+        noise.push_back(round_to(objective(x).terms.at("cor_rms_mm"), 6));
+      } catch (const std::exception& e) {
+        noise.push_back(nullptr);
+        progress.warn(std::string("noise-floor evaluation failed: ") + e.what());
+      }
+    }
+  }
   json per = json::array();
   const auto params = family.parameters();
   for (int i : objective.free()) {
@@ -458,6 +528,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
                  {"failed_evaluations", run.result.failed},
                  {"stop_reason", run.result.stop_reason},
                  {"time_s", round_to(seconds, 3)},
+                 {"noise_floor_cor_rms_mm", noise},
                  {"patient", measure_json(patient)},
                  {"native", measure_json(native)}};
   add_steps(report, progress);
@@ -593,8 +664,56 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
     effects.push_back(je);
   }
   write_file_atomic(out / "sensitivity.csv", csv);
+  json plots = json::array();
+  // One chart per output: tornado (local), mu*-sigma (Morris), index bars with intervals (Sobol).
+  const std::size_t k = d.factors.size();
+  for (std::size_t o = 0; o < outputs.size(); ++o) {
+    const std::string file = "sensitivity_" + outputs[o] + ".svg";
+    if (morris) {
+      Plot plot;
+      plot.name = file;
+      plot.title = "Morris screening: " + outputs[o];
+      plot.x_label = "mu* (per full parameter range)";
+      plot.y_label = "sigma";
+      for (std::size_t i = 0; i < k; ++i) {
+        const auto& e = r.effects[o * k + i];
+        plot.series.push_back({e.factor, {e.mu_star}, {e.sigma}, false, -1});
+      }
+      write_file_atomic(out / file, plot_svg(plot));
+    } else {
+      BarChart chart;
+      chart.title = (local ? "Local sensitivity (tornado): " : "Sobol indices: ") + outputs[o];
+      chart.value_label = local ? outputs[o] + " change over each parameter's full range" : "index (95 % bootstrap interval)";
+      std::vector<std::size_t> order(k);
+      for (std::size_t i = 0; i < k; ++i) order[i] = i;
+      if (local)  // tornado: largest effect on top
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+          const double ea = std::abs(r.effects[o * k + a].range_effect), eb = std::abs(r.effects[o * k + b].range_effect);
+          return (std::isfinite(ea) ? ea : -1) > (std::isfinite(eb) ? eb : -1);
+        });
+      chart.groups = local ? std::vector<std::string>{"range effect"} : std::vector<std::string>{"first order", "total"};
+      chart.values.resize(chart.groups.size());
+      if (!local) chart.low.resize(2), chart.high.resize(2);
+      for (std::size_t i : order) {
+        const auto& e = r.effects[o * k + i];
+        chart.categories.push_back(e.factor);
+        if (local) {
+          chart.values[0].push_back(e.range_effect);
+        } else {
+          chart.values[0].push_back(e.first);
+          chart.values[1].push_back(e.total);
+          chart.low[0].push_back(e.first_low);
+          chart.high[0].push_back(e.first_high);
+          chart.low[1].push_back(e.total_low);
+          chart.high[1].push_back(e.total_high);
+        }
+      }
+      write_file_atomic(out / file, bar_chart_svg(chart));
+    }
+    plots.push_back(file);
+  }
   json report = {{"method", optimize::method_name(r.method)}, {"points", d.points.size()}, {"failed_points", r.failed_points},
-                 {"samples_used", r.samples_used},              {"effects", effects}};
+                 {"samples_used", r.samples_used},              {"effects", effects}, {"plots", plots}};
   if (local) report["nominal_output"] = r.nominal_output;
   return report;
 }

@@ -95,6 +95,8 @@ StudyConfig parse_study_config(const std::string& text, const std::string& name,
   o.penetration_allowance_m = cost.number("penetration_allowance_mm", o.penetration_allowance_m * 1e3, 0, 10) * 1e-3;
   o.cor_step_rad = cost.number("cor_step_deg", o.cor_step_rad / kDeg, 0.5, 30) * kDeg;
   o.min_overlap_rad = cost.number("min_overlap_deg", o.min_overlap_rad / kDeg, 5, 170) * kDeg;
+  o.cor_trim_rad = cost.number("cor_trim_deg", o.cor_trim_rad / kDeg, 0, 60) * kDeg;
+  o.cor_window_rad = cost.number("cor_window_deg", o.cor_window_rad / kDeg, 2, 60) * kDeg;
   if (cost.has("rom_target_deg")) {
     const std::vector<double> rom = cost.numbers("rom_target_deg", {}, -60, 200);
     if (rom.size() != 2 || !(rom[0] < rom[1])) cost.fail(cost.raw("rom_target_deg"), "rom_target_deg", "expected [extension, flexion] with extension < flexion");
@@ -169,7 +171,9 @@ std::string study_defaults_yaml() {
   y += "  laxity_load_N: " + n(o.laxity_load_N) + "\n";
   y += "  penetration_allowance_mm: " + n(o.penetration_allowance_m * 1e3) + "\n";
   y += "  cor_step_deg: " + n(o.cor_step_rad / kDeg) + "\n";
-  y += "  min_overlap_deg: " + n(o.min_overlap_rad / kDeg) + "              # the COR paths must share this much flexion\n";
+  y += "  min_overlap_deg: " + n(o.min_overlap_rad / kDeg) + "              # the COR paths must share this much flexion (after trimming)\n";
+  y += "  cor_trim_deg: " + n(o.cor_trim_rad / kDeg) + "                 # left out at each end of the shared flexion range\n";
+  y += "  cor_window_deg: " + n(o.cor_window_rad / kDeg) + "               # rotation each helical axis spans\n";
   y += "  # rom_target_deg: [0, 140]      # an explicit ROM target instead of the native ROM\n";
   y += "sensitivity:\n";
   y += "  method: " + optimize::method_name(ss.method) + "                  # local, morris, sobol\n";

@@ -49,6 +49,7 @@ arthro_test(mesh_tests
 
 arthro_test(export_tests
   export/print_repair_test.cpp
+  export/overhang_test.cpp
   export/printability_test.cpp
   export/slicer_validation_test.cpp
   export/write_part_test.cpp)

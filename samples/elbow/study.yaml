@@ -6,7 +6,7 @@ implant:
   start: fit                 # the family fitted to the sample humerus' trochlea and capitellum
   # The parameters the kinematics determine: the axis position and the articular radii.
   # Widths, thickness and arc barely move the COR path (see docs/optimize.md) and stay at the fit.
-  free: [axis_offset_x_mm, axis_offset_y_mm, axis_offset_z_mm, capitellum_sagittal_radius_mm, trochlear_sulcus_radius_mm]
+  free: [axis_offset_y_mm, axis_offset_z_mm, capitellum_sagittal_radius_mm, trochlear_sulcus_radius_mm]
   edge_mm: 1.0
 optimize:
   algorithm: bobyqa

@@ -174,6 +174,23 @@ TEST(BatchCli, a_failing_row_is_reported_and_does_not_stop_the_others) {
   EXPECT_TRUE(fs::exists(dir / "out" / "c.stl"));
 }
 
+TEST(ImplantCli, overhang_check_when_asked_fails_naming_where_and_writes_nothing) {
+  TempDir dir;
+  ASSERT_EQ(test::run_command(std::string(ARTHRO_BINARY) + " implant defaults --family radial_head > " + (dir / "p.yaml").string()).code, 0);
+  // Head up (the dish on top): its underside rests on the plate, nothing overhangs.
+  const std::string make = "implant make " + (dir / "p.yaml").string() + " --max-overhang-deg 45 --json " + (dir / "r.json").string() + " --out ";
+  ASSERT_EQ(arthro(make + (dir / "up.stl").string() + " --build-direction 0 0 1").code, 0);
+  EXPECT_TRUE(read_json(dir / "r.json")["overhangs"]["ok"].get<bool>());
+  // Upside down, the dish faces the plate: an unsupported overhang above it.
+  const Result down = arthro(make + (dir / "down.stl").string() + " --build-direction 0 0 -1");
+  EXPECT_EQ(down.code, 1) << down.out;
+  EXPECT_NE(down.out.find("unsupported overhang"), std::string::npos) << down.out;
+  EXPECT_FALSE(fs::exists(dir / "down.stl"));
+  EXPECT_FALSE(read_json(dir / "r.json")["overhangs"]["ok"].get<bool>());
+  EXPECT_EQ(arthro(make + (dir / "x.stl").string() + " --max-overhang-deg 95").code, 2);
+  EXPECT_EQ(arthro(make + (dir / "x.stl").string() + " --build-direction 0 0 0").code, 2);
+}
+
 TEST(BatchCli, killed_mid_run_leaves_only_complete_parts_and_resumes_to_the_same_result) {
   TempDir dir;
   std::string table = "name,thickness_mm\n";

@@ -87,6 +87,32 @@ TEST(SensitivityCli, shards_merged_equal_the_single_run) {
   EXPECT_NE(partial.out.find("points are in none of the 1 shard files"), std::string::npos) << partial.out;
 }
 
+TEST(SensitivityCli, killed_mid_study_leaves_only_complete_points_and_resumes_to_the_same_result) {
+  TempDir dir;
+  const fs::path study = dir / "study.yaml";
+  write_text(study, "joint: " + sample_joint() +
+                        "\nimplant:\n  start: defaults\nsensitivity:\n  method: local\n  step_fraction: 0.1\n"
+                        "  factors: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n");
+  const std::string args = " sensitivity " + study.string() + " --jobs 1 -q --out ";
+  ASSERT_EQ(arthro(args + (dir / "whole").string()).code, 0);
+  // kill -9 part-way through (wherever it lands: the checks hold for any point).
+  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 9; kill -9 $pid; wait $pid)");
+  EXPECT_NE(killed.code, 0);
+  EXPECT_FALSE(fs::exists(dir / "cut" / "sensitivity.csv"));  // written only at the end
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir / "cut" / "points", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find(".tmp.") != std::string::npos) continue;  // a killed write; removed on resume
+    EXPECT_EQ(test::read_bytes(entry.path()), test::read_bytes(dir / "whole" / "points" / name)) << name;
+  }
+  const Result resumed = arthro(args + (dir / "cut").string());
+  ASSERT_EQ(resumed.code, 0) << resumed.out;
+  EXPECT_EQ(test::read_bytes(dir / "cut" / "sensitivity.csv"), test::read_bytes(dir / "whole" / "sensitivity.csv"));
+  EXPECT_EQ(test::read_bytes(dir / "cut" / "shard_1_of_1.csv"), test::read_bytes(dir / "whole" / "shard_1_of_1.csv"));
+  for (const auto& entry : fs::directory_iterator(dir / "cut" / "points"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+}
+
 TEST(StudyConfigCli, unknown_key_wrong_value_and_unknown_parameter_exit_2_naming_file_and_line) {
   TempDir dir;
   const fs::path p = dir / "bad.yaml";
