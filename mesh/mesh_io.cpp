@@ -172,9 +172,7 @@ RawGeometry read_obj(const std::string& bytes, const std::string& file) {
         raw.faces.push_back({static_cast<std::int32_t>(polygon[0]), static_cast<std::int32_t>(polygon[k]), static_cast<std::int32_t>(polygon[k + 1])});
     } else if (!is_obj_statement(tok[0])) {
       // Statements other than v and f carry nothing a mesh needs; anything else is not OBJ.
-      std::string shown(tok[0].substr(0, 40));
-      for (char& c : shown) if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
-      cursor.fail("'" + shown + "' is not an OBJ statement: is this an OBJ file?");
+      cursor.fail("'" + internal::printable_text(tok[0]) + "' is not an OBJ statement: is this an OBJ file?");
     }
   }
   return raw;
@@ -255,6 +253,10 @@ std::string decode_binary_array(std::string_view body, const VtpContext& ctx) {
     const std::uint64_t csize = read_word(header, (3 + b) * word);
     const std::uint64_t usize = (b + 1 == blocks && last_size != 0) ? last_size : block_size;
     if (at + csize > data.size() || usize > (1ull << 32)) throw InputError(ctx.file, "", "compressed DataArray block " + std::to_string(b) + " is truncated");
+    // Deflate expands at most 1032:1: a larger announced size is refused before allocating it.
+    if (usize > 1032 * csize + 64)
+      throw InputError(ctx.file, "", "compressed DataArray block " + std::to_string(b) + " announces " + std::to_string(usize) + " bytes from " +
+                                         std::to_string(csize) + " compressed: more than deflate can produce");
     std::string plain(usize, '\0');
     uLongf dest = static_cast<uLongf>(usize);
     if (uncompress(reinterpret_cast<Bytef*>(plain.data()), &dest, reinterpret_cast<const Bytef*>(data.data() + at), static_cast<uLong>(csize)) != Z_OK || dest != usize)
@@ -377,6 +379,7 @@ bool parsed_here(const std::string& ext) { return ext == "stl" || ext == "ply" |
 TriMesh to_mesh(const RawGeometry& raw, const std::string& file, LengthUnit unit, bool allow_no_faces) {
   if (raw.faces.empty() && !allow_no_faces) throw InputError(file, "", "mesh has no faces");
   if (raw.positions.empty()) throw InputError(file, "", "file has no vertices");
+  internal::check_coordinates(raw, file, "vertex");
   const double scale = metres_per(unit);
   TriMesh mesh;
   mesh.V.resize(static_cast<Eigen::Index>(raw.positions.size()), 3);

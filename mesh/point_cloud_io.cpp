@@ -217,6 +217,11 @@ RawGeometry read_pcd(const std::string& bytes, const std::string& file, Progress
     std::memcpy(&uncompressed, bytes.data() + data_start + 4, 4);
     if (compressed > bytes.size() - data_start - 8)
       throw InputError(file, "byte " + std::to_string(data_start), "compressed size " + std::to_string(compressed) + " exceeds the file (truncated?)");
+    // LZF expands at most about 88:1 (a 3-byte back-reference copies 264 bytes): a larger
+    // announced size is refused before it is allocated.
+    if (uncompressed > 90ull * compressed + 64)
+      throw InputError(file, "byte " + std::to_string(data_start + 4),
+                       "uncompressed size " + std::to_string(uncompressed) + " is more than LZF can make of " + std::to_string(compressed) + " bytes");
     if (uncompressed != n * record)
       throw InputError(file, "byte " + std::to_string(data_start + 4),
                        "uncompressed size " + std::to_string(uncompressed) + " does not match POINTS x record size = " + std::to_string(n * record));
@@ -342,6 +347,7 @@ PointCloud read_point_cloud_bytes(const std::string& bytes, const std::string& f
   else if (ext == "igs" || ext == "iges") raw = read_iges(bytes, file);
   else throw InputError(file, "", "unknown point cloud format '." + ext + "' (expected xyz, ply, pcd, off, igs)");
   if (raw.positions.empty()) throw InputError(file, "", "no points in file");
+  internal::check_coordinates(raw, file, "point");
 
   const double scale = metres_per(unit);
   PointCloud cloud;

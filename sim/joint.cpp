@@ -121,7 +121,12 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       } else {
         if (!(bs.density_kg_per_m3 > 0) || !std::isfinite(bs.density_kg_per_m3))
           throw InputError("bones." + bs.name + ".density_kg_per_m3: must be positive, got " + std::to_string(bs.density_kg_per_m3));
-        body = body_from_mesh(bs.name, full, bs.density_kg_per_m3, std::move(shape));
+        try {
+          body = body_from_mesh(bs.name, full, bs.density_kg_per_m3, std::move(shape));
+        } catch (const InputError& e) {
+          // Name the file the bone came from: the fix is there (arthro repair).
+          throw InputError(bs.mesh ? std::string(e.what()) : bs.mesh_file.string() + ": bones." + bs.name + ": " + e.what());
+        }
         if (bs.mass_kg > 0) {
           body.I_com_B *= bs.mass_kg / body.mass_kg;
           body.mass_kg = bs.mass_kg;

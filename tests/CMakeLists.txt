@@ -55,6 +55,7 @@ arthro_test(export_tests
   export/write_part_test.cpp)
 
 arthro_test(pipeline_tests
+  pipeline/bad_input_test.cpp
   pipeline/cli_test.cpp
   pipeline/config_test.cpp
   pipeline/export_cli_test.cpp

@@ -1,3 +1,4 @@
+#include <cstdio>
 #include "mesh/internal/parse.h"
 
 #include <algorithm>
@@ -87,6 +88,21 @@ std::string trim(std::string_view text) {
   if (b == std::string_view::npos) return {};
   std::size_t e = text.find_last_not_of(kSpace);
   return std::string(text.substr(b, e - b + 1));
+}
+
+std::string printable_text(std::string_view line) {
+  std::string out;
+  for (char c : line.substr(0, 60)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 32 && u < 127) {
+      out += c;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", u);
+      out += hex;
+    }
+  }
+  return line.size() > 60 ? out + "..." : out;
 }
 
 }  // namespace arthro::mesh::internal

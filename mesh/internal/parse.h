@@ -47,4 +47,7 @@ std::int64_t parse_count(std::string_view token, const LineCursor& cursor, const
 
 std::string trim(std::string_view text);
 
+/// Text from a file for a message: non-printable bytes as \xHH, at most 60 characters.
+std::string printable_text(std::string_view text);
+
 }  // namespace arthro::mesh::internal

@@ -1,4 +1,5 @@
 // PLY and OFF readers, shared by point_cloud_io and mesh_io.
+#include <cstdio>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -10,6 +11,7 @@
 namespace arthro::mesh::internal {
 
 namespace {
+
 
 enum class Scalar { i8, u8, i16, u16, i32, u32, f32, f64 };
 
@@ -173,7 +175,7 @@ RawGeometry read_ply(const std::string& bytes, const std::string& file) {
       header_done = true;
       break;
     } else {
-      cursor.fail("unexpected header line '" + std::string(line) + "'");
+      cursor.fail("unexpected header line '" + printable_text(line) + "'");
     }
   }
   if (!header_done) cursor.fail("header has no end_header");
@@ -301,6 +303,19 @@ void check_face_indices(const RawGeometry& raw, const std::string& file) {
       if (idx < 0 || idx >= n)
         throw InputError(file, "face " + std::to_string(f),
                          "vertex index " + std::to_string(idx) + " out of range (" + std::to_string(n) + " vertices)");
+}
+
+void check_coordinates(const RawGeometry& raw, const std::string& file, const char* what) {
+  for (std::size_t i = 0; i < raw.positions.size(); ++i)
+    for (double v : raw.positions[i]) {
+      if (!std::isfinite(v)) throw InputError(file, std::string(what) + " " + std::to_string(i), "coordinate is not finite");
+      if (std::abs(v) > kMaxCoordinate) {
+        char text[64];
+        std::snprintf(text, sizeof text, "%g", v);
+        throw InputError(file, std::string(what) + " " + std::to_string(i),
+                         std::string("coordinate ") + text + " is beyond +-1e7 file units: a corrupt file or the wrong units");
+      }
+    }
 }
 
 }  // namespace arthro::mesh::internal

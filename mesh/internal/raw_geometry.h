@@ -21,4 +21,11 @@ RawGeometry read_off(const std::string& bytes, const std::string& file);
 /// Checks every face index is within the positions; InputError naming the face otherwise.
 void check_face_indices(const RawGeometry& raw, const std::string& file);
 
+/// Coordinates beyond this magnitude (file units: 10 km in millimetres) are a corrupt file or
+/// wrong units, not a bone: CGAL's predicates and the simulation would overflow on them.
+inline constexpr double kMaxCoordinate = 1e7;
+/// InputError naming the first position (`what` + index) that is not finite or is beyond
+/// kMaxCoordinate, and the value.
+void check_coordinates(const RawGeometry& raw, const std::string& file, const char* what);
+
 }  // namespace arthro::mesh::internal

@@ -1,0 +1,3 @@
+family: distal_humerus
+parameters:
+  thickness_mm: 60

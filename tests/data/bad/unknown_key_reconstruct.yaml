@@ -1,0 +1,2 @@
+cleanup:
+  outlier_neigbours: 24
