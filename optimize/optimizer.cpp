@@ -46,6 +46,7 @@ std::string result_text(nlopt_result r) {
     case NLOPT_OUT_OF_MEMORY: return "NLopt: out of memory";
     case NLOPT_ROUNDOFF_LIMITED: return "stopped by roundoff";
     case NLOPT_FORCED_STOP: return "stopped";
+    default: break;  // NLopt's count sentinels
   }
   return "NLopt result " + std::to_string(static_cast<int>(r));
 }

@@ -3,7 +3,7 @@
 # each for SECONDS (default 60) on the corpus in fuzz/corpus/TARGET. New inputs go to a scratch
 # corpus; --merge folds the ones that add coverage back into fuzz/corpus. A crash, leak, hang or
 # allocation over the limit stops the run with the reproducer in fuzz/findings/.
-# Usage: scripts/fuzz.sh [SECONDS] [--merge] [TARGET...]   (targets: point_cloud mesh config joint_spec table implant)
+# Usage: scripts/fuzz.sh [SECONDS] [--merge] [TARGET...]   (targets: point_cloud mesh config joint_spec table implant study)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 seconds=60
@@ -16,7 +16,7 @@ for arg in "$@"; do
     *) targets+=("$arg") ;;
   esac
 done
-((${#targets[@]})) || targets=(point_cloud mesh config joint_spec table implant)
+((${#targets[@]})) || targets=(point_cloud mesh config joint_spec table implant study)
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
 out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
@@ -28,7 +28,8 @@ common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/pr
 objects=()
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp
                  mesh/topology.cpp common/sha256.cpp)
-for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp "${implant_sources[@]}"; do
+study_sources=(pipeline/study_config.cpp optimize/optimizer.cpp optimize/sensitivity.cpp)
+for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp "${implant_sources[@]}" "${study_sources[@]}"; do
   obj=$out/$(echo "$src" | tr '/' '_').o
   if [[ ! -f $obj || $here/$src -nt $obj ]]; then clang++ "${flags[@]}" -c "$here/$src" -o "$obj"; fi
   objects+=("$obj")
@@ -43,6 +44,11 @@ for target in "${targets[@]}"; do
     libs+=(-lyaml-cpp)
     extra=("$out/pipeline_config.cpp.o")
     for src in "${implant_sources[@]}"; do extra+=("$out/$(echo "$src" | tr '/' '_').o"); done
+  fi
+  if [[ $target == study ]]; then
+    libs+=(-lyaml-cpp -lnlopt)
+    extra=("$out/pipeline_config.cpp.o")
+    for src in "${implant_sources[@]}" "${study_sources[@]}"; do extra+=("$out/$(echo "$src" | tr '/' '_').o"); done
   fi
   clang++ "${flags[@]}" -fsanitize=fuzzer "$here/fuzz/fuzz_$target.cpp" "${objects[@]:0:${#common_sources[@]}}" "${extra[@]}" "${libs[@]}" -o "$out/fuzz_$target"
   scratch=$out/corpus_$target

@@ -1,0 +1,3 @@
+joint: ../../../samples/elbow/joint.yaml
+optimize:
+  initial_step: 7

@@ -1,0 +1,15 @@
+// libFuzzer target: the optimize / sensitivity study config reader.
+#include <cstdint>
+#include <string>
+
+#include "common/error.h"
+#include "pipeline/study_config.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    arthro::pipeline::parse_study_config(text, "fuzz.yaml", "/nonexistent");
+  } catch (const arthro::InputError&) {
+  }
+  return 0;
+}
