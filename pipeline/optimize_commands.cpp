@@ -325,9 +325,14 @@ std::string write_convergence_plot(const fs::path& out, const std::vector<optimi
   return out.filename().string();
 }
 
-void prepare_out(const std::string& out) {
+// Inputs are read and checked before the output folder is made: bad input leaves nothing.
+void check_out(const std::string& out) {
   if (out.empty()) throw InputError("--out: an output folder is required");
   if (fs::exists(out) && !fs::is_directory(out)) throw InputError("--out " + out + ": exists and is not a folder");
+}
+
+void prepare_out(const std::string& out) {
+  check_out(out);
   fs::create_directories(out);
   remove_stale_temporaries(out);
 }
@@ -367,10 +372,11 @@ int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
 int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
   StudyConfig config = read_study_config(o.config);
   config.objective.measure_laxity = false;
-  prepare_out(o.out);
+  check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   const Study study = prepare(config, progress);
+  prepare_out(o.out);
   const optimize::ImplantObjective objective(study.spec, study.placement, config.objective, optimize::Targets{study.native}, study.start);
   const fs::path out(o.out);
   const auto t0 = std::chrono::steady_clock::now();
@@ -457,12 +463,13 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   if (!o.free.empty()) config.objective.free = o.free;
   const ImplantParameters truth = read_implant_parameters(o.truth);
   config.objective.family = truth.family;
-  prepare_out(o.out);
+  check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   const sim::JointSpec spec = load_joint_spec(config.joint);
   const auto& family = mesh::implant::family(truth.family);
   const mesh::implant::Placement placement = placement_for(spec, family);
+  prepare_out(o.out);
   optimize::JointMeasure native, patient;
   {
     auto step = progress.step("synthetic patient");
@@ -723,11 +730,11 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
 int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) {
   const optimize::Shard shard = optimize::parse_shard(o.shard);
   if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
-  read_study_config(o.config);  // config errors before anything is written
-  prepare_out(o.out);
+  check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   SensitivitySetup s = sensitivity_setup(o.config, progress);
+  prepare_out(o.out);
   const fs::path out(o.out);
   const std::vector<std::size_t> mine = optimize::shard_points(s.design.points.size(), shard);
   const fs::path points_dir = out / "points";
@@ -799,8 +806,7 @@ int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) {
 
 int run_sensitivity_merge(const SensitivityMergeOptions& o, Verbosity verbosity) {
   if (o.shards.empty()) throw InputError("sensitivity merge: give the shard folders to merge");
-  read_study_config(o.config);
-  prepare_out(o.out);
+  check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   SensitivitySetup s = sensitivity_setup(o.config, progress);
@@ -821,6 +827,7 @@ int run_sensitivity_merge(const SensitivityMergeOptions& o, Verbosity verbosity)
   if (missing > 0)
     throw InputError("sensitivity merge: " + std::to_string(missing) + " of " + std::to_string(have.size()) + " points are in none of the " +
                      std::to_string(files) + " shard files (run the missing shards first)");
+  prepare_out(o.out);
   json report = {{"command", "sensitivity merge"}, {"arthro_version", kVersion}, {"study_hash", s.design.hash}, {"shard_files", files}};
   report["analysis"] = analyse_and_write(fs::path(o.out), s.design, s.outputs, y);
   add_steps(report, progress);

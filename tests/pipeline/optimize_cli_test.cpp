@@ -85,6 +85,7 @@ TEST(SensitivityCli, shards_merged_equal_the_single_run) {
   const Result partial = arthro("sensitivity merge " + study.string() + " " + (dir / "s1").string() + " --out " + (dir / "p").string());
   EXPECT_EQ(partial.code, 2);
   EXPECT_NE(partial.out.find("points are in none of the 1 shard files"), std::string::npos) << partial.out;
+  EXPECT_FALSE(fs::exists(dir / "p"));
 }
 
 TEST(SensitivityCli, killed_mid_study_leaves_only_complete_points_and_resumes_to_the_same_result) {
@@ -135,7 +136,13 @@ TEST(StudyConfigCli, unknown_key_wrong_value_and_unknown_parameter_exit_2_naming
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("laxity_band_deg"), std::string::npos) << r.out;
   EXPECT_EQ(arthro("sensitivity " + write_study(dir).string() + " --out " + (dir / "o").string() + " --shard 3/2").code, 2);
-  EXPECT_FALSE(fs::exists(dir / "o" / "history.csv"));
+  EXPECT_FALSE(fs::exists(dir / "o"));  // nothing made for bad input
+  // A joint spec that does not exist: exit 2 before the output folder is made.
+  write_text(p, "joint: missing_joint.yaml\n");
+  r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("missing_joint.yaml"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "o"));
 }
 
 TEST(StudyConfigCli, defaults_print_every_section) {
