@@ -144,7 +144,10 @@ Study prepare(const StudyConfig& config, Progress& progress) {
   Sha256 h;
   h.update(config.text);
   h.update(read_file(config.joint, "joint spec"));
-  h.update(sha256_file(bone.mesh_file));
+  // Every bone's mesh and the arthro version: a cached evaluation is only valid for the same
+  // joint simulated by the same code.
+  for (const auto& b : s.spec.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
+  h.update(std::string("arthro ") + kVersion + "\n");
   s.hash = h.hex();
   if (config.start == "defaults") {
     s.start = mesh::implant::default_values(*s.family);
@@ -482,6 +485,8 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   const optimize::ImplantObjective objective(spec, placement, config.objective, optimize::Targets{patient}, defaults);
   Sha256 h;
   h.update("recover\n" + read_file(o.truth, "truth") + config.text + read_file(config.joint, "joint spec"));
+  for (const auto& b : spec.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
+  h.update(std::string("arthro ") + kVersion + "\n");
   for (const auto& n : config.objective.free) h.update(n + "\n");
   h.update(std::to_string(config.optimizer.max_evaluations));
   const fs::path out(o.out);
