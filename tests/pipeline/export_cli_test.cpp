@@ -204,8 +204,9 @@ TEST(BatchCli, killed_mid_run_leaves_only_complete_parts_and_resumes_to_the_same
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir / "cut", ec)) {
     const std::string name = entry.path().filename().string();
-    if (entry.path().extension() == ".stl")  // a part that exists is complete: the uninterrupted run's bytes
+    if (entry.path().extension() == ".stl") {  // a part that exists is complete: the uninterrupted run's bytes
       EXPECT_TRUE(test::read_bytes(entry.path()) == test::read_bytes(dir / "whole" / name)) << name;
+    }
     EXPECT_NE(name, "manifest.json");  // written only at the end
   }
   const Result resumed = arthro(args + (dir / "cut").string() + " --json -");

@@ -60,11 +60,28 @@ TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its
   EXPECT_EQ(j["evaluations"].get<int>(), 3);
   EXPECT_TRUE(j["cor_rms_mm"].is_number());
   const std::string recovered = test::read_bytes(dir / "out" / "recovered.yaml");
+  const std::string history = test::read_bytes(dir / "out" / "history.csv");
   // A second run replays the history instead of simulating again and ends in the same place.
   const Result again = arthro(cmd);
   ASSERT_EQ(again.code, 0) << again.out;
   EXPECT_EQ(read_json(dir / "r.json")["cached_evaluations"].get<int>(), 3);
   EXPECT_EQ(test::read_bytes(dir / "out" / "recovered.yaml"), recovered);
+  // kill -9 part-way through a fresh run (wherever it lands): its history holds only whole
+  // rows of the uninterrupted one, and the resumed run ends with the same history and result.
+  std::string cut = cmd;
+  cut.replace(cut.find((dir / "out").string()), (dir / "out").string().size(), (dir / "cut").string());
+  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + " " + cut + " -q & pid=$!; sleep 8; kill -9 $pid; wait $pid)");
+  EXPECT_NE(killed.code, 0);
+  if (fs::exists(dir / "cut" / "history.csv")) {
+    const std::string partial = test::read_bytes(dir / "cut" / "history.csv");
+    EXPECT_EQ(history.compare(0, partial.size(), partial), 0) << partial;
+  }
+  const Result resumed = arthro(cut);
+  ASSERT_EQ(resumed.code, 0) << resumed.out;
+  EXPECT_EQ(test::read_bytes(dir / "cut" / "history.csv"), history);
+  EXPECT_EQ(test::read_bytes(dir / "cut" / "recovered.yaml"), recovered);
+  for (const auto& entry : fs::directory_iterator(dir / "cut"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
 
 TEST(SensitivityCli, shards_merged_equal_the_single_run) {
