@@ -114,6 +114,14 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
       free_.push_back(i);
     }
   }
+  for (const auto& [name, range] : settings.bounds) {
+    const int i = mesh::implant::parameter_index(*family_, name);
+    if (i < 0) throw InputError("implant.bounds: '" + name + "' is not a parameter of " + family_->name());
+    const auto& p = params[static_cast<std::size_t>(i)];
+    if (!(range.first < range.second && range.first >= p.lower && range.second <= p.upper))
+      throw InputError("implant.bounds." + name + ": [" + std::to_string(range.first) + ", " + std::to_string(range.second) +
+                       "] must be increasing and inside the family's [" + std::to_string(p.lower) + ", " + std::to_string(p.upper) + "]");
+  }
   const std::string bone = settings.bone.empty() ? native.roles.proximal : settings.bone;
   for (std::size_t b = 0; b < native.bones.size(); ++b)
     if (native.bones[b].name == bone) bone_ = static_cast<int>(b);
@@ -150,14 +158,22 @@ std::vector<double> ImplantObjective::values(const std::vector<double>& x) const
 std::vector<double> ImplantObjective::lower() const {
   const auto params = family_->parameters();
   std::vector<double> out;
-  for (int i : free_) out.push_back(params[static_cast<std::size_t>(i)].lower);
+  for (int i : free_) {
+    const auto& p = params[static_cast<std::size_t>(i)];
+    const auto it = settings_.bounds.find(p.name);
+    out.push_back(it == settings_.bounds.end() ? p.lower : it->second.first);
+  }
   return out;
 }
 
 std::vector<double> ImplantObjective::upper() const {
   const auto params = family_->parameters();
   std::vector<double> out;
-  for (int i : free_) out.push_back(params[static_cast<std::size_t>(i)].upper);
+  for (int i : free_) {
+    const auto& p = params[static_cast<std::size_t>(i)];
+    const auto it = settings_.bounds.find(p.name);
+    out.push_back(it == settings_.bounds.end() ? p.upper : it->second.second);
+  }
   return out;
 }
 

@@ -65,6 +65,9 @@ struct ObjectiveSettings {
   std::string family = "distal_humerus";
   std::string bone;                    ///< the bone the implant is installed on (empty: the joint's proximal bone)
   std::vector<std::string> free;       ///< parameters varied (empty: all)
+  /// Narrower bounds for some parameters (name → {lower, upper}, the family's units), inside the
+  /// family's: the optimiser's box and the sensitivity factors' ranges.
+  std::map<std::string, std::pair<double, double>> bounds;
   double edge_m = 1.0e-3;              ///< implant mesh resolution while optimising
   CostWeights weights;
   double laxity_load_N = 7.0;

@@ -96,7 +96,7 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
   for (const Factor& f : factors) {
     if (!(std::isfinite(f.lower) && std::isfinite(f.upper) && f.lower < f.upper))
       throw InputError("sensitivity: factor '" + f.name + "': lower " + number_text(f.lower) + " must be below upper " + number_text(f.upper));
-    if (!(f.nominal >= f.lower && f.nominal <= f.upper))
+    if (settings.method == SensitivityMethod::local && !(f.nominal >= f.lower && f.nominal <= f.upper))
       throw InputError("sensitivity: factor '" + f.name + "': nominal " + number_text(f.nominal) + " is outside [" + number_text(f.lower) +
                        ", " + number_text(f.upper) + "]");
   }
@@ -263,7 +263,7 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
           for (std::size_t o = 0; o < m; ++o) ee[o][i].push_back((ev.y[base + s][o] - ev.y[base + s - 1][o]) / step);
         }
       }
-      if (r.samples_used == 0) throw ProcessError("sensitivity: every Morris trajectory has a failed evaluation");
+      if (r.samples_used == 0) throw ProcessError("sensitivity: every Morris trajectory has a failed evaluation (each failure's reason is in the log; narrow the factors' ranges)");
       for (std::size_t o = 0; o < m; ++o)
         for (std::size_t i = 0; i < k; ++i) {
           FactorEffect& e = effect(o, i);
@@ -287,7 +287,7 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
         if (all) rows.push_back(j);
       }
       r.samples_used = static_cast<int>(rows.size());
-      if (rows.size() < 2) throw ProcessError("sensitivity: fewer than 2 Sobol base samples without a failed evaluation");
+      if (rows.size() < 2) throw ProcessError("sensitivity: fewer than 2 Sobol base samples without a failed evaluation (each failure's reason is in the log; narrow the factors' ranges)");
       Rng rng(d.settings.seed ^ 0x5b0b0075ull);
       const double tail = (1.0 - d.settings.confidence) / 2.0;
       r.output_variance.assign(m, kNaN);

@@ -46,7 +46,7 @@ struct Design {
   std::string hash;
 };
 
-/// InputError for an empty factor list, lower >= upper, a nominal outside the bounds, or
+/// InputError for an empty factor list, lower >= upper, a nominal outside the bounds (local), or
 /// settings out of range (samples < 2, odd or < 2 levels, step_fraction outside (0, 0.5]).
 Design make_design(const std::vector<Factor>& factors, const StudySettings& settings);
 

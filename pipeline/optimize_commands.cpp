@@ -598,9 +598,10 @@ SensitivitySetup sensitivity_setup(const std::string& config_file, Progress& pro
   s.objective = std::make_unique<optimize::ImplantObjective>(s.study.spec, s.study.placement, os, optimize::Targets{s.study.native}, nominal);
   const auto params = family.parameters();
   std::vector<optimize::Factor> factors;
-  for (int i : s.objective->free()) {
-    const auto u = static_cast<std::size_t>(i);
-    factors.push_back({params[u].name, params[u].lower, params[u].upper, nominal[u]});
+  const std::vector<double> lower = s.objective->lower(), upper = s.objective->upper();
+  for (std::size_t j = 0; j < s.objective->free().size(); ++j) {
+    const auto u = static_cast<std::size_t>(s.objective->free()[j]);
+    factors.push_back({params[u].name, lower[j], upper[j], nominal[u]});
   }
   s.design = optimize::make_design(factors, config.sensitivity);
   s.outputs = sensitivity_outputs(os.measure_laxity || os.weights.laxity_per_deg > 0);

@@ -49,6 +49,17 @@ StudyConfig parse_study_config(const std::string& text, const std::string& name,
   if (c.start != "fit" && c.start != "defaults") c.start = (base / c.start).string();
   o.free = implant.names("free");
   check_parameter_names(implant, "free", o.free, *family);
+  if (implant.has_child("bounds")) {
+    Reader bounds = implant.child("bounds");
+    for (const auto& p : family->parameters()) {
+      if (!bounds.has(p.name.c_str())) continue;
+      const std::vector<double> range = bounds.numbers(p.name.c_str(), {}, p.lower, p.upper);
+      if (range.size() != 2 || !(range[0] < range[1]))
+        bounds.fail(bounds.raw(p.name.c_str()), p.name, "expected [lower, upper] with lower < upper, inside the family's bounds");
+      o.bounds[p.name] = {range[0], range[1]};
+    }
+    bounds.done();
+  }
   o.edge_m = implant.number("edge_mm", o.edge_m * 1e3, 0.2, 5) * 1e-3;
   c.final_edge_mm = implant.number("final_edge_mm", c.final_edge_mm, 0.05, 5);
   c.fit_region_mm = implant.number("fit_region_mm", c.fit_region_mm, 0.5, 20);
@@ -146,6 +157,7 @@ std::string study_defaults_yaml() {
   y += "  family: " + o.family + "           # implant family (arthro implant defaults --family NAME)\n";
   y += "  start: " + c.start + "                       # fit (to the native bone), defaults, or a parameter file\n";
   y += "  free: []                         # parameters the optimiser varies (empty: all)\n";
+  y += "  bounds: {}                       # narrower [lower, upper] per parameter, e.g. {trochlear_sulcus_radius_mm: [8, 9.8]}: the optimiser's box and the sensitivity ranges\n";
   y += "  edge_mm: " + n(o.edge_m * 1e3) + "                       # implant mesh edge while optimising\n";
   y += "  final_edge_mm: " + n(c.final_edge_mm) + "               # edge of the implant written at the optimum\n";
   y += "  fit_region_mm: " + n(c.fit_region_mm) + "                 # bone vertices this close to the start surface are fitted\n";

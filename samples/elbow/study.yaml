@@ -7,6 +7,9 @@ implant:
   # The parameters the kinematics determine: the axis position and the articular radii.
   # Widths, thickness and arc barely move the COR path (see docs/optimize.md) and stay at the fit.
   free: [axis_offset_y_mm, axis_offset_z_mm, capitellum_sagittal_radius_mm, trochlear_sulcus_radius_mm]
+  # The fitted ridges stay fixed, so the sulcus must stay below the lower one (9.88 mm); axis
+  # moves of 3 mm proximal made the sensitivity study's evaluations fail.
+  bounds: {axis_offset_y_mm: [-2, 2], axis_offset_z_mm: [-2, 2], trochlear_sulcus_radius_mm: [7.5, 9.8], capitellum_sagittal_radius_mm: [10, 13]}
   edge_mm: 1.0
 optimize:
   algorithm: bobyqa
@@ -20,6 +23,6 @@ cost:
   penetration_per_mm: 1
 sensitivity:
   method: morris
-  samples: 4
+  samples: 6
   levels: 4
   factors: [axis_offset_y_mm, axis_offset_z_mm, capitellum_sagittal_radius_mm, trochlear_sulcus_radius_mm]

@@ -160,6 +160,8 @@ TEST(Sensitivity, bad_settings_are_refused) {
   StudySettings s;
   EXPECT_THROW(make_design({}, s), InputError);
   EXPECT_THROW(make_design({{"a", 1, 1, 1}}, s), InputError);
+  EXPECT_NO_THROW(make_design({{"a", 0, 1, 2}}, s));  // the nominal matters to the local method only
+  s.method = SensitivityMethod::local;
   EXPECT_THROW(make_design({{"a", 0, 1, 2}}, s), InputError);
   s.method = SensitivityMethod::morris;
   s.levels = 3;

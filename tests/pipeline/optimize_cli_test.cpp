@@ -148,6 +148,14 @@ TEST(StudyConfigCli, unknown_key_wrong_value_and_unknown_parameter_exit_2_naming
   r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("'axis_offset_w_mm' is not a parameter of distal_humerus"), std::string::npos) << r.out;
+  write_text(p, "joint: " + sample_joint() + "\nimplant:\n  bounds: {thickness_mm: [2, 9]}\n");
+  r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("implant.bounds.thickness_mm"), std::string::npos) << r.out;  // 9 is beyond the family's 6
+  write_text(p, "joint: " + sample_joint() + "\nimplant:\n  bounds: {thickness_mm: [2, 3], thicknes_mm: [2, 3]}\n");
+  r = arthro("optimize " + p.string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("did you mean 'implant.bounds.thickness_mm'"), std::string::npos) << r.out;
   write_text(p, "joint: " + sample_joint() + "\ncost:\n  laxity_band_deg: [4, 1]\n");
   r = arthro("sensitivity " + p.string() + " --out " + (dir / "o").string());
   EXPECT_EQ(r.code, 2);
