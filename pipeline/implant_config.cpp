@@ -15,6 +15,10 @@ std::string number(double x) { return number_text(x); }
 
 }  // namespace
 
+namespace {
+ImplantParameters parse_parameters(const YAML::Node& root, const std::string& name);
+}  // namespace
+
 ImplantParameters parse_implant_parameters(const std::string& text, const std::string& name) {
   YAML::Node root;
   try {
@@ -23,6 +27,17 @@ ImplantParameters parse_implant_parameters(const std::string& text, const std::s
     throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
   }
   if (!root || root.IsNull()) throw InputError(name, "line 1", "empty parameter file: expected 'family:' and 'parameters:'");
+  try {
+    return parse_parameters(root, name);
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
+  }
+}
+
+namespace {
+
+ImplantParameters parse_parameters(const YAML::Node& root, const std::string& name) {
   Reader top(root, name, "");
   ImplantParameters out;
   out.family = top.required_text("family");
@@ -64,6 +79,8 @@ ImplantParameters parse_implant_parameters(const std::string& text, const std::s
   }
   return out;
 }
+
+}  // namespace
 
 ImplantParameters read_implant_parameters(const std::filesystem::path& file) {
   return parse_implant_parameters(read_file(file, "parameter file"), file.string());

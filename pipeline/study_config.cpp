@@ -22,6 +22,10 @@ void check_parameter_names(Reader& r, const char* key, const std::vector<std::st
 
 }  // namespace
 
+namespace {
+StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base);
+}  // namespace
+
 StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base) {
   YAML::Node root;
   try {
@@ -30,6 +34,17 @@ StudyConfig parse_study_config(const std::string& text, const std::string& name,
     throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
   }
   if (!root || root.IsNull()) throw InputError(name, "line 1", "empty study config: expected at least 'joint:'");
+  try {
+    return parse_study(root, text, name, base);
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
+  }
+}
+
+namespace {
+
+StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base) {
   StudyConfig c;
   c.file = name;
   c.text = text;
@@ -140,6 +155,8 @@ StudyConfig parse_study_config(const std::string& text, const std::string& name,
   top.done();
   return c;
 }
+
+}  // namespace
 
 StudyConfig read_study_config(const std::filesystem::path& file) {
   return parse_study_config(read_file(file, "study config"), file.string(), file.parent_path());

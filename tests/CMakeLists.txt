@@ -61,7 +61,8 @@ arthro_test(pipeline_tests
   pipeline/export_cli_test.cpp
   pipeline/joint_cli_test.cpp
   pipeline/joint_config_test.cpp
-  pipeline/optimize_cli_test.cpp)
+  pipeline/optimize_cli_test.cpp
+  pipeline/study_config_test.cpp)
 add_dependencies(pipeline_tests arthro)
 
 arthro_test(optimize_tests

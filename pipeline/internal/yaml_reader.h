@@ -117,7 +117,8 @@ class Reader {
 
   void done() const {
     for (const auto& entry : node_) {
-      const std::string key = entry.first.as<std::string>();
+      if (!entry.first.IsScalar()) throw InputError(file_, line(entry.first), "a key must be a name, not a list or mapping");
+      const std::string key = entry.first.Scalar();
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
       throw InputError(file_, line(entry.first), unknown_key_message(key, known_, path_.empty() ? "" : path_ + "."));
     }

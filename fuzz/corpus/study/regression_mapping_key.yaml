@@ -1,0 +1,3 @@
+joint: ../../../mplaml
+optimize:
+?  initial_step: /7

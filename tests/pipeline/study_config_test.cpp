@@ -1,0 +1,50 @@
+#include "pipeline/study_config.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "pipeline/implant_config.h"
+
+namespace arthro::pipeline {
+namespace {
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(StudyConfig, reads_bounds_free_parameters_and_the_optimiser) {
+  const StudyConfig c = parse_study_config(
+      "joint: j.yaml\nimplant:\n  free: [axis_offset_y_mm]\n  bounds: {axis_offset_y_mm: [-1, 2]}\noptimize:\n  algorithm: crs2\n  polish: none\n",
+      "s.yaml", "/base");
+  EXPECT_EQ(c.joint, std::filesystem::path("/base/j.yaml"));
+  ASSERT_EQ(c.objective.free.size(), 1u);
+  EXPECT_EQ(c.objective.bounds.at("axis_offset_y_mm"), std::make_pair(-1.0, 2.0));
+  EXPECT_EQ(c.optimizer.algorithm, "crs2");
+  EXPECT_EQ(c.optimizer.polish, "none");
+}
+
+// Regression (fuzz_study, first CI run): a key that is itself a mapping ("? key: value") made
+// yaml-cpp throw out of the reader's unknown-key check, and the CLI would have aborted.
+TEST(StudyConfig, a_key_that_is_a_mapping_is_an_input_error_naming_the_line) {
+  const std::string text = "joint: j.yaml\noptimize:\n?  initial_step: /7\n";
+  EXPECT_NE(message_of([&] { parse_study_config(text, "s.yaml", "/"); }).find("s.yaml:line 3"), std::string::npos);
+  EXPECT_NE(message_of([&] { parse_implant_parameters("family: distal_humerus\n? [a, b]: 1\n", "p.yaml"); }).find("p.yaml:line 2"),
+            std::string::npos);
+}
+
+TEST(StudyConfig, bounds_outside_the_family_or_reversed_are_refused) {
+  EXPECT_NE(message_of([] { parse_study_config("joint: j.yaml\nimplant:\n  bounds: {thickness_mm: [3, 2]}\n", "s.yaml", "/"); })
+                .find("implant.bounds.thickness_mm"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { parse_study_config("joint: j.yaml\nimplant:\n  bounds: {thickness_mm: [0.5, 2]}\n", "s.yaml", "/"); })
+                .find("outside"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace arthro::pipeline
