@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "common/read_file.h"
+#include "pipeline/internal/yaml_reader.h"
 #include "common/units.h"
 #include "mesh/mesh_io.h"
 
@@ -306,22 +307,14 @@ std::string unknown_key_message(const std::string& key, const std::vector<std::s
 }
 
 void load_config_text(const std::string& text, const std::string& name, const std::filesystem::path& base, mesh::ScanToSurfaceConfig& config) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = internal::load_yaml(text, name);
   if (root.IsNull()) return;  // an empty file keeps every default
   if (!root.IsMap()) throw InputError(name, "line 1", "a config is a mapping of sections (cleanup, reconstruct, ...)");
-  try {
+  internal::guard_yaml(name, [&] {
     YamlReader reader(root, name, "", base);
     config.visit(reader);
     reader.reject_unknown();
-  } catch (const YAML::Exception& e) {
-    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
-  }
+  });
 }
 
 void load_config(const std::filesystem::path& file, mesh::ScanToSurfaceConfig& config) {

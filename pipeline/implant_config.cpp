@@ -20,19 +20,9 @@ ImplantParameters parse_parameters(const YAML::Node& root, const std::string& na
 }  // namespace
 
 ImplantParameters parse_implant_parameters(const std::string& text, const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = internal::load_yaml(text, name);
   if (!root || root.IsNull()) throw InputError(name, "line 1", "empty parameter file: expected 'family:' and 'parameters:'");
-  try {
-    return parse_parameters(root, name);
-  } catch (const YAML::Exception& e) {
-    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
-  }
+  return internal::guard_yaml(name, [&] { return parse_parameters(root, name); });
 }
 
 namespace {

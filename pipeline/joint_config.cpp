@@ -139,15 +139,10 @@ void apply_set(YAML::Node root, const std::string& set, const std::string& file)
 
 sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& name, const std::filesystem::path& base,
                                     const std::vector<std::string>& sets) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
-  }
+  YAML::Node root = internal::load_yaml(text, name);
   if (!root.IsMap()) throw InputError(name, "line 1", "a joint spec is a mapping (name, bones, ligaments, muscles, joint, protocols)");
   sim::JointSpec spec;
-  try {
+  internal::guard_yaml(name, [&] {
     for (const auto& s : sets) apply_set(root, s, name);
     Reader r(root, name, "");
     spec.name = r.text("name", "joint");
@@ -250,9 +245,7 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     }
     p.done();
     r.done();
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
-  }
+  });
   return spec;
 }
 

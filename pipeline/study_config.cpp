@@ -27,19 +27,9 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
 }  // namespace
 
 StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
-  }
+  const YAML::Node root = internal::load_yaml(text, name);
   if (!root || root.IsNull()) throw InputError(name, "line 1", "empty study config: expected at least 'joint:'");
-  try {
-    return parse_study(root, text, name, base);
-  } catch (const YAML::Exception& e) {
-    // yaml-cpp raises for shapes our checks did not anticipate (a key that is itself a map).
-    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
-  }
+  return internal::guard_yaml(name, [&] { return parse_study(root, text, name, base); });
 }
 
 namespace {

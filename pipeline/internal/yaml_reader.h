@@ -156,4 +156,24 @@ class Reader {
   std::vector<std::string> known_;
 };
 
+// Parses a whole YAML document; a syntax error is an InputError naming the file and line.
+inline YAML::Node load_yaml(const std::string& text, const std::string& name) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
+  }
+}
+
+// Runs a parser over a loaded document. yaml-cpp raises for shapes the readers' checks did
+// not anticipate (a key that is itself a mapping); those become InputErrors naming the line.
+template <class Parse>
+auto guard_yaml(const std::string& name, Parse&& parse) -> decltype(parse()) {
+  try {
+    return parse();
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "unexpected YAML structure: " + e.msg);
+  }
+}
+
 }  // namespace arthro::pipeline::internal
