@@ -155,26 +155,17 @@ std::vector<double> ImplantObjective::values(const std::vector<double>& x) const
   return v;
 }
 
-std::vector<double> ImplantObjective::lower() const {
+ImplantObjective::Box ImplantObjective::bounds() const {
   const auto params = family_->parameters();
-  std::vector<double> out;
+  Box box;
   for (int i : free_) {
     const auto& p = params[static_cast<std::size_t>(i)];
     const auto it = settings_.bounds.find(p.name);
-    out.push_back(it == settings_.bounds.end() ? p.lower : it->second.first);
+    const bool narrowed = it != settings_.bounds.end();
+    box.lower.push_back(narrowed ? it->second.first : p.lower);
+    box.upper.push_back(narrowed ? it->second.second : p.upper);
   }
-  return out;
-}
-
-std::vector<double> ImplantObjective::upper() const {
-  const auto params = family_->parameters();
-  std::vector<double> out;
-  for (int i : free_) {
-    const auto& p = params[static_cast<std::size_t>(i)];
-    const auto it = settings_.bounds.find(p.name);
-    out.push_back(it == settings_.bounds.end() ? p.upper : it->second.second);
-  }
-  return out;
+  return box;
 }
 
 std::vector<double> ImplantObjective::start() const {

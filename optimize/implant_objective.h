@@ -104,8 +104,11 @@ class ImplantObjective {
   const std::vector<int>& free() const { return free_; }
   /// All parameter values with the free ones set from x.
   std::vector<double> values(const std::vector<double>& x) const;
-  std::vector<double> lower() const;
-  std::vector<double> upper() const;
+  /// The free parameters' box: the family's bounds, narrowed by settings.bounds.
+  struct Box {
+    std::vector<double> lower, upper;
+  };
+  Box bounds() const;
   std::vector<double> start() const;  ///< the free parameters' fixed_values
 
   /// The implanted joint's spec for a full parameter set (the implanted bone in memory).

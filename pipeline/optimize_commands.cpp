@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -220,66 +221,69 @@ int load_history(const fs::path& file, const std::string& hash, const optimize::
   return static_cast<int>(cache.size());
 }
 
-std::string write_cor_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted, const std::string& label) {
-  Plot plot;
-  plot.name = "cor_paths";
-  plot.title = "COR path (helical axis), sagittal plane of the humerus frame";
-  plot.x_label = "anterior [mm]";
-  plot.y_label = "proximal [mm]";
+// The native joint's curves solid and the implanted joint's dashed. `curves` gives one joint's
+// series; a single unnamed series takes the joint's name, named ones get "(implanted)" appended.
+Plot comparison_plot(Plot plot, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted, const std::string& implanted_name,
+                     const std::function<std::vector<Series>(const optimize::JointMeasure&)>& curves) {
   for (const auto* m : {&native, &implanted}) {
-    Series s;
-    s.name = m == &native ? "native" : label;
-    for (const auto& p : m->cor_A) {
-      s.x.push_back(p.x() * 1e3);
-      s.y.push_back(p.y() * 1e3);
+    const bool is_native = m == &native;
+    std::vector<Series> list = curves(*m);
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      Series& s = list[k];
+      if (s.name.empty()) s.name = is_native ? "native" : implanted_name;
+      else if (!is_native) s.name += " (implanted)";
+      s.dashed = !is_native;
+      if (list.size() > 1) s.colour = static_cast<int>(k);
+      plot.series.push_back(std::move(s));
     }
-    plot.series.push_back(s);
   }
+  return plot;
+}
+
+std::string write_plot(const fs::path& out, const Plot& plot) {
   write_file_atomic(out, plot_svg(plot));
   return out.filename().string();
+}
+
+std::string write_cor_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted, const std::string& label) {
+  Plot plot{"cor_paths", "COR path (helical axis), sagittal plane of the humerus frame", "anterior [mm]", "proximal [mm]"};
+  return write_plot(out, comparison_plot(plot, native, implanted, label, [](const optimize::JointMeasure& m) {
+                      Series s;
+                      for (const auto& p : m.cor_A) {
+                        s.x.push_back(p.x() * 1e3);
+                        s.y.push_back(p.y() * 1e3);
+                      }
+                      return std::vector<Series>{s};
+                    }));
 }
 
 std::string write_valgus_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
-  Plot plot;
-  plot.name = "valgus_varus";
-  plot.title = "Valgus-varus angle over passive flexion";
-  plot.x_label = "flexion [deg]";
-  plot.y_label = "valgus (+) [deg]";
-  for (const auto* m : {&native, &implanted}) {
-    Series s;
-    s.name = m == &native ? "native" : "implanted (optimum)";
-    s.dashed = m != &native;
-    for (std::size_t i = 0; i < m->valgus_rad.size(); ++i) {
-      s.x.push_back(m->valgus_flexion_rad[i] / kDeg);
-      s.y.push_back(m->valgus_rad[i] / kDeg);
-    }
-    plot.series.push_back(s);
-  }
-  write_file_atomic(out, plot_svg(plot));
-  return out.filename().string();
+  Plot plot{"valgus_varus", "Valgus-varus angle over passive flexion", "flexion [deg]", "valgus (+) [deg]"};
+  return write_plot(out, comparison_plot(plot, native, implanted, "implanted (optimum)", [](const optimize::JointMeasure& m) {
+                      Series s;
+                      for (std::size_t i = 0; i < m.valgus_rad.size(); ++i) {
+                        s.x.push_back(m.valgus_flexion_rad[i] / kDeg);
+                        s.y.push_back(m.valgus_rad[i] / kDeg);
+                      }
+                      return std::vector<Series>{s};
+                    }));
 }
 
 std::string write_moment_arm_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
-  Plot plot;
-  plot.name = "moment_arms";
-  plot.title = "Muscle moment arms (tendon excursion): native solid, implanted dashed";
-  plot.x_label = "flexion [deg]";
-  plot.y_label = "moment arm [mm]";
-  for (const auto* m : {&native, &implanted})
-    for (std::size_t k = 0; k < m->moment_arms.size(); ++k) {
-      const auto& c = m->moment_arms[k];
-      Series s;
-      s.name = c.muscle + (m == &native ? "" : " (implanted)");
-      s.dashed = m != &native;
-      s.colour = static_cast<int>(k);
-      for (std::size_t i = 0; i < c.flexion_rad.size(); ++i) {
-        s.x.push_back(c.flexion_rad[i] / kDeg);
-        s.y.push_back(c.moment_arm_m[i] * 1e3);
-      }
-      plot.series.push_back(s);
-    }
-  write_file_atomic(out, plot_svg(plot));
-  return out.filename().string();
+  Plot plot{"moment_arms", "Muscle moment arms (tendon excursion): native solid, implanted dashed", "flexion [deg]", "moment arm [mm]"};
+  return write_plot(out, comparison_plot(plot, native, implanted, "", [](const optimize::JointMeasure& m) {
+                      std::vector<Series> list;
+                      for (const auto& c : m.moment_arms) {
+                        Series s;
+                        s.name = c.muscle;
+                        for (std::size_t i = 0; i < c.flexion_rad.size(); ++i) {
+                          s.x.push_back(c.flexion_rad[i] / kDeg);
+                          s.y.push_back(c.moment_arm_m[i] * 1e3);
+                        }
+                        list.push_back(std::move(s));
+                      }
+                      return list;
+                    }));
 }
 
 struct OptimizationRun {
@@ -296,8 +300,9 @@ OptimizationRun optimise(const optimize::ImplantObjective& objective, const opti
   OptimizationRun run;
   std::string text = "# study " + hash + "\n" + history_header(objective);
   auto step = progress.step("optimise");
+  const auto box = objective.bounds();
   run.result = optimize::minimize(
-      [&](const std::vector<double>& x) { return objective(x); }, x0, objective.lower(), objective.upper(), settings, cache,
+      [&](const std::vector<double>& x) { return objective(x); }, x0, box.lower, box.upper, settings, cache,
       [&](const optimize::Evaluation& e) {
         run.history.push_back(e);
         text += history_row(static_cast<int>(run.history.size()), e);
@@ -502,7 +507,9 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   json noise = json::array();
   {
     auto step = progress.step("noise floor");
-    const std::vector<double> lo = objective.lower(), hi = objective.upper();
+    const auto box = objective.bounds();
+    const std::vector<double>& lo = box.lower;
+    const std::vector<double>& hi = box.upper;
     for (double sign : {1.0, -1.0}) {
       std::vector<double> x;
       for (std::size_t j = 0; j < objective.free().size(); ++j)
@@ -598,10 +605,10 @@ SensitivitySetup sensitivity_setup(const std::string& config_file, Progress& pro
   s.objective = std::make_unique<optimize::ImplantObjective>(s.study.spec, s.study.placement, os, optimize::Targets{s.study.native}, nominal);
   const auto params = family.parameters();
   std::vector<optimize::Factor> factors;
-  const std::vector<double> lower = s.objective->lower(), upper = s.objective->upper();
+  const auto box = s.objective->bounds();
   for (std::size_t j = 0; j < s.objective->free().size(); ++j) {
     const auto u = static_cast<std::size_t>(s.objective->free()[j]);
-    factors.push_back({params[u].name, lower[j], upper[j], nominal[u]});
+    factors.push_back({params[u].name, box.lower[j], box.upper[j], nominal[u]});
   }
   s.design = optimize::make_design(factors, config.sensitivity);
   s.outputs = sensitivity_outputs(os.measure_laxity || os.weights.laxity_per_deg > 0);
