@@ -17,6 +17,7 @@
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/knn.h"
 #include "mesh/normals.h"
+#include "mesh/topology.h"
 
 namespace arthro::mesh {
 
@@ -66,7 +67,8 @@ TriMesh poisson(const PointCloud& cloud, double spacing, const ReconstructConfig
     throw ProcessError("Poisson contouring found no surface; the normals may point inward or the cloud may be too sparse for the spacing");
   SurfaceMesh mesh;
   CGAL::facets_in_complex_2_to_triangle_mesh(complex, mesh);
-  return internal::to_tri_mesh(mesh);
+  // The mesher's output order follows the triangulation's memory addresses.
+  return canonical_order(internal::to_tri_mesh(mesh));
 }
 
 TriMesh advancing_front(const PointCloud& cloud, Progress& progress) {
@@ -81,7 +83,7 @@ TriMesh advancing_front(const PointCloud& cloud, Progress& progress) {
   mesh.F.resize(static_cast<Eigen::Index>(facets.size()), 3);
   for (std::size_t f = 0; f < facets.size(); ++f)
     for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = static_cast<int>(facets[f][static_cast<std::size_t>(k)]);
-  return mesh;
+  return canonical_order(mesh);
 }
 
 

@@ -1,6 +1,7 @@
 #include "mesh/topology.h"
 
 #include <algorithm>
+#include <array>
 #include <numeric>
 
 namespace arthro::mesh {
@@ -178,6 +179,37 @@ TriMesh remove_unreferenced_vertices(const TriMesh& mesh) {
   out.V.resize(next, 3);
   for (std::size_t v = 0; v < map.size(); ++v)
     if (map[v] >= 0) out.V.row(map[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
+  return out;
+}
+
+TriMesh canonical_order(const TriMesh& mesh) {
+  const Eigen::Index n = mesh.num_vertices();
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    for (int k = 0; k < 3; ++k)
+      if (mesh.V(a, k) != mesh.V(b, k)) return mesh.V(a, k) < mesh.V(b, k);
+    return false;
+  });
+  std::vector<int> new_index(static_cast<std::size_t>(n));
+  TriMesh out;
+  out.V.resize(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int old = order[static_cast<std::size_t>(i)];
+    new_index[static_cast<std::size_t>(old)] = static_cast<int>(i);
+    out.V.row(i) = mesh.V.row(old);
+  }
+  std::vector<std::array<int, 3>> faces(static_cast<std::size_t>(mesh.num_faces()));
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    std::array<int, 3> t{};
+    for (int k = 0; k < 3; ++k) t[static_cast<std::size_t>(k)] = new_index[static_cast<std::size_t>(mesh.F(f, k))];
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    faces[static_cast<std::size_t>(f)] = t;
+  }
+  std::sort(faces.begin(), faces.end());
+  out.F.resize(mesh.num_faces(), 3);
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) out.F(static_cast<Eigen::Index>(f), k) = faces[f][static_cast<std::size_t>(k)];
   return out;
 }
 

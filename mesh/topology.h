@@ -38,4 +38,10 @@ double surface_area(const TriMesh& mesh);
 /// The mesh without isolated vertices, indices renumbered in order of first use.
 TriMesh remove_unreferenced_vertices(const TriMesh& mesh);
 
+/// The same surface in a canonical order: vertices sorted by position (x, then y, then z), each
+/// face rotated to start at its smallest index (orientation kept), faces sorted. Algorithms
+/// whose output order follows memory addresses (CGAL's surface mesher) give the same bytes
+/// this way whatever the heap layout.
+TriMesh canonical_order(const TriMesh& mesh);
+
 }  // namespace arthro::mesh

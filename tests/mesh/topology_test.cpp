@@ -7,6 +7,24 @@
 namespace arthro::mesh {
 namespace {
 
+TEST(Topology, canonical_order_is_the_same_for_any_vertex_and_face_order) {
+  const TriMesh m = test::sphere(1.0, 2);
+  // The same surface with its vertices reversed, faces reversed and each face rotated.
+  TriMesh p;
+  const Eigen::Index n = m.num_vertices();
+  p.V = m.V.colwise().reverse();
+  p.F.resize(m.num_faces(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Index g = m.num_faces() - 1 - f;
+    for (int k = 0; k < 3; ++k) p.F(f, k) = static_cast<int>(n - 1 - m.F(g, (k + static_cast<int>(f)) % 3));
+  }
+  const TriMesh a = canonical_order(m), b = canonical_order(p);
+  EXPECT_EQ(a.V, b.V);
+  EXPECT_EQ(a.F, b.F);
+  EXPECT_NEAR(signed_volume(a), signed_volume(m), 1e-15);  // orientation kept
+  for (Eigen::Index v = 1; v < a.num_vertices(); ++v) EXPECT_LE(a.V(v - 1, 0), a.V(v, 0));
+}
+
 TEST(Topology, icosphere_is_a_closed_manifold) {
   const Topology t = topology(test::sphere(1.0, 2));
   EXPECT_TRUE(t.closed_manifold());

@@ -99,18 +99,23 @@ TEST(Cli, scan_sim_reconstruct_metrics_round_trip_with_json_report) {
   EXPECT_EQ(m["closed_manifold"], true);
 }
 
-// Determinism as users see it: two runs of the same command give the same bytes. (Within one
-// process a second reconstruction can differ: CGAL's surface mesher breaks ties by handle
-// address, which depends on what the allocator handed out before.)
-TEST(Cli, reconstruct_twice_gives_identical_bytes) {
+// Determinism as users see it: runs of the same command give the same bytes, whatever the heap
+// layout. CGAL's surface mesher orders its output by handle address, which follows what the
+// allocator handed out before; the reconstruction puts it in canonical order. MALLOC_TOP_PAD_
+// moves the heap as a different binary or earlier allocations would (it made the bytes differ
+// before the canonical order).
+TEST(Cli, reconstruct_gives_identical_bytes_whatever_the_heap_layout) {
   TempDir dir;
   const std::string truth = test::source_path("samples/elbow/truth/ulna_truth.stl").string();
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 6000 --seed 9 -q").code, 0);
-  for (const char* out : {"a.stl", "b.stl"})
-    ASSERT_EQ(arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / out).string() + " --target-faces 2000 -q").code, 0);
+  const std::string args = " reconstruct " + (dir / "s.xyz").string() + " --target-faces 2000 -q --out ";
+  ASSERT_EQ(arthro(args + (dir / "a.stl").string()).code, 0);
+  ASSERT_EQ(test::run_arthro("MALLOC_TOP_PAD_=1000000 " ARTHRO_BINARY, args + (dir / "b.stl").string()).code, 0);
+  ASSERT_EQ(test::run_arthro("MALLOC_TOP_PAD_=3000000 " ARTHRO_BINARY, args + (dir / "c.stl").string()).code, 0);
   const std::string a = test::read_bytes(dir / "a.stl");
   EXPECT_EQ(a.size(), 84u + 50u * 2000u);
   EXPECT_EQ(a, test::read_bytes(dir / "b.stl"));
+  EXPECT_EQ(a, test::read_bytes(dir / "c.stl"));
 }
 
 TEST(Cli, a_bone_mesh_in_metres_read_as_millimetres_draws_a_warning) {
