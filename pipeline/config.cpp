@@ -93,6 +93,7 @@ class YamlReader {
   }
 
   void reject_unknown() const {
+    internal::reject_duplicate_keys(node_, file_, prefix_);
     for (const auto& entry : node_) {
       const std::string key = entry.first.as<std::string>();
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;

@@ -18,6 +18,21 @@ namespace arthro::pipeline::internal {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// yaml-cpp keeps one of two equal keys silently, so which value was meant is unknowable: an
+// InputError naming both lines. `prefix` is the mapping's dotted path with a trailing dot.
+inline void reject_duplicate_keys(const YAML::Node& map, const std::string& file, const std::string& prefix) {
+  std::vector<std::pair<std::string, int>> seen;
+  for (const auto& entry : map) {
+    if (!entry.first.IsScalar()) continue;
+    const std::string key = entry.first.Scalar();
+    for (const auto& [other, line] : seen)
+      if (other == key)
+        throw InputError(file, "line " + std::to_string(entry.first.Mark().line + 1),
+                         "key '" + prefix + key + "' appears twice (first on line " + std::to_string(line + 1) + ")");
+    seen.emplace_back(key, entry.first.Mark().line);
+  }
+}
+
 // One YAML mapping: typed getters that record the keys they read, so that done()
 // can reject everything else with the nearest valid key.
 class Reader {
@@ -116,6 +131,7 @@ class Reader {
   }
 
   void done() const {
+    reject_duplicate_keys(node_, file_, path_.empty() ? "" : path_ + ".");
     for (const auto& entry : node_) {
       if (!entry.first.IsScalar()) throw InputError(file_, line(entry.first), "a key must be a name, not a list or mapping");
       const std::string key = entry.first.Scalar();

@@ -46,6 +46,14 @@ TEST(Config, unknown_key_names_file_line_and_suggests) {
   EXPECT_NE(e.find("did you mean 'decimate.target_faces'"), std::string::npos) << e;
 }
 
+TEST(Config, a_key_given_twice_is_refused_naming_both_lines) {
+  TempDir dir;
+  write_text(dir / "c.yaml", "decimate:\n  target_faces: 100\n  roi_weight: 10\n  target_faces: 200\n");
+  const std::string e = error_of(dir / "c.yaml");
+  EXPECT_NE(e.find("c.yaml:line 4"), std::string::npos) << e;
+  EXPECT_NE(e.find("'decimate.target_faces' appears twice (first on line 2)"), std::string::npos) << e;
+}
+
 TEST(Config, wrong_type_and_out_of_range_are_rejected_with_the_value) {
   TempDir dir;
   write_text(dir / "a.yaml", "smooth:\n  iterations: many\n");
