@@ -14,13 +14,46 @@ add_library(arthro_pipeline
   joint_config.cpp
   optimize_commands.cpp
   recording_io.cpp
+  mesh_commands.cpp
   report.cpp
+  run_command.cpp
+  run_config.cpp
+  run_report.cpp
   study_config.cpp
   validate_command.cpp
+  web_assets.cpp
 )
 target_link_libraries(arthro_pipeline
   PUBLIC arthro_optimize arthro_imaging arthro_sim arthro_export arthro_mesh arthro_common nlohmann_json::nlohmann_json
   PRIVATE CLI11::CLI11 yaml-cpp Threads::Threads)
+
+# The report's browser library (pipeline/web/package.json, locked): installed with npm at configure
+# time into the build tree and compiled into the binary with the report's own script and style,
+# so report.html needs no network when it is viewed and arthro no installed files.
+set(web_src ${CMAKE_CURRENT_SOURCE_DIR}/web)
+set(web_dir ${CMAKE_BINARY_DIR}/web)
+set(plotly_js ${web_dir}/node_modules/plotly.js-dist-min/plotly.min.js)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${web_src}/package-lock.json ${web_src}/report.js ${web_src}/report.css)
+file(SHA256 ${web_src}/package-lock.json web_lock_hash)
+if(NOT EXISTS ${plotly_js} OR NOT web_lock_hash STREQUAL "${ARTHRO_WEB_LOCK_HASH}")
+  find_program(NPM_PROGRAM npm)
+  if(NOT NPM_PROGRAM)
+    message(FATAL_ERROR "npm not found: the report's browser library is installed with npm (scripts/install-deps.sh installs it)")
+  endif()
+  file(COPY ${web_src}/package.json ${web_src}/package-lock.json DESTINATION ${web_dir})
+  execute_process(COMMAND ${NPM_PROGRAM} ci --no-audit --no-fund --loglevel=error WORKING_DIRECTORY ${web_dir} RESULT_VARIABLE npm_rc)
+  if(NOT npm_rc EQUAL 0 OR NOT EXISTS ${plotly_js})
+    message(FATAL_ERROR "npm ci in ${web_dir} failed (exit ${npm_rc}): the npm registry must be reachable to build arthro")
+  endif()
+  set(ARTHRO_WEB_LOCK_HASH ${web_lock_hash} CACHE INTERNAL "package-lock.json the web folder was installed from")
+endif()
+file(SHA256 ${plotly_js} h1)
+file(SHA256 ${web_src}/report.js h2)
+file(SHA256 ${web_src}/report.css h3)
+string(SHA256 web_hash "${h1}${h2}${h3}")
+set_source_files_properties(web_assets.cpp PROPERTIES
+  OBJECT_DEPENDS "${plotly_js};${web_src}/report.js;${web_src}/report.css"
+  COMPILE_DEFINITIONS "ARTHRO_PLOTLY_JS=\"${plotly_js}\";ARTHRO_PLOTLY_LICENCE=\"${web_dir}/node_modules/plotly.js-dist-min/LICENSE\";ARTHRO_REPORT_JS=\"${web_src}/report.js\";ARTHRO_REPORT_CSS=\"${web_src}/report.css\";ARTHRO_WEB_HASH=\"${web_hash}\"")
 
 add_executable(arthro main.cpp)
 target_link_libraries(arthro PRIVATE arthro_pipeline)

@@ -25,7 +25,10 @@
 #include "pipeline/study_config.h"
 #include "pipeline/imaging_commands.h"
 #include "pipeline/joint_commands.h"
+#include "pipeline/mesh_commands.h"
 #include "pipeline/report.h"
+#include "pipeline/run_command.h"
+#include "pipeline/run_config.h"
 #include "pipeline/validate_command.h"
 #include "sim/validation.h"
 
@@ -35,47 +38,11 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kMm = 1e3;
-
 struct GlobalOptions {
   bool quiet = false;
   bool verbose = false;
   Verbosity verbosity() const { return quiet ? Verbosity::quiet : (verbose ? Verbosity::verbose : Verbosity::normal); }
 };
-
-json distance_json(const mesh::DistanceStats& d) {
-  return {{"mean", round_to(d.mean_m * kMm, 6)}, {"p99", round_to(d.p99_m * kMm, 6)}, {"max", round_to(d.max_m * kMm, 6)}, {"samples", d.samples}};
-}
-
-json metrics_json(const mesh::MeshMetrics& m) {
-  return {{"faces", m.faces},
-          {"vertices", m.vertices},
-          {"closed_manifold", m.topology.closed_manifold()},
-          {"self_intersections", m.self_intersections},
-          {"components", m.topology.components},
-          {"boundary_edges", m.topology.boundary_edges},
-          {"non_manifold_edges", m.topology.non_manifold_edges},
-          {"non_manifold_vertices", m.topology.non_manifold_vertices},
-          {"inconsistent_edges", m.topology.inconsistent_edges},
-          {"volume_mm3", round_to(m.volume_m3 * 1e9, 4)},
-          {"area_mm2", round_to(m.area_m2 * 1e6, 4)},
-          {"min_angle_deg", round_to(m.min_angle_rad / kDegToRad, 4)},
-          {"max_aspect_ratio", round_to(m.max_aspect_ratio, 4)},
-          {"mean_aspect_ratio", round_to(m.mean_aspect_ratio, 4)},
-          {"bbox_mm", {{"min", {m.bbox_min_m.x() * kMm, m.bbox_min_m.y() * kMm, m.bbox_min_m.z() * kMm}},
-                       {"max", {m.bbox_max_m.x() * kMm, m.bbox_max_m.y() * kMm, m.bbox_max_m.z() * kMm}}}}};
-}
-
-void print_summary(const mesh::MeshMetrics& m, const std::string& label) {
-  std::fprintf(stderr, "%s: %lld faces, %lld vertices, closed 2-manifold: %s, self-intersections: %lld, volume %.1f mm^3\n", label.c_str(),
-               static_cast<long long>(m.faces), static_cast<long long>(m.vertices), m.topology.closed_manifold() ? "yes" : "no",
-               static_cast<long long>(m.self_intersections), m.volume_m3 * 1e9);
-}
-
-bool is_point_format(const std::string& path) {
-  const std::string ext = lower_extension(path);
-  return ext == "xyz" || ext == "txt" || ext == "asc" || ext == "pts" || ext == "pcd" || ext == "igs" || ext == "iges";
-}
 
 std::vector<std::string> unit_names() { return {"mm", "m", "in"}; }
 
@@ -91,160 +58,6 @@ void add_profile_options(CLI::App* command, ProfileOptions& profile, const std::
   command->add_option("--min-wall-mm", profile.min_wall_mm, "override the profile's minimum wall thickness");
   command->add_option("--min-feature-mm", profile.min_feature_mm, "override the profile's minimum feature size");
   command->add_option("--layer-mm", profile.layer_mm, "override the profile's layer thickness");
-}
-
-// --- reconstruct ------------------------------------------------------------------------
-
-struct ReconstructOptions {
-  std::string scan, out, config, json_path, units = "mm", out_units = "mm", method;
-  int target_faces = -1;
-  bool ascii = false;
-};
-
-int run_reconstruct(const ReconstructOptions& o, const GlobalOptions& g) {
-  mesh::ScanToSurfaceConfig config;
-  if (!o.config.empty()) load_config(o.config, config);
-  if (o.target_faces >= 0) config.decimate.target_faces = o.target_faces;
-  if (!o.method.empty()) config.reconstruct.method = o.method == "poisson" ? mesh::ReconstructionMethod::poisson : mesh::ReconstructionMethod::advancing_front;
-  check_output(o.out, o.scan);
-  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.scan);
-  const std::string ext = lower_extension(o.out);
-  if (ext != "stl" && ext != "ply" && ext != "obj" && ext != "off") throw InputError(o.out, "", "output must be .stl, .ply, .obj or .off");
-
-  ProgressDisplay display(g.verbosity());
-  Progress progress(display.observer());
-  const LengthUnit unit = parse_length_unit(o.units, "--units");
-  PointCloud scan;
-  {
-    auto step = progress.step("read");
-    scan = mesh::read_point_cloud(o.scan, unit, progress);
-  }
-  display.info("read " + std::to_string(scan.size()) + " points from " + o.scan + (scan.has_normals() ? " (with normals)" : " (no normals)"));
-  mesh::ScanToSurfaceResult result = mesh::scan_to_surface(scan, config, progress);
-  {
-    auto step = progress.step("write");
-    mesh::MeshWriteOptions write;
-    write.unit = parse_length_unit(o.out_units, "--out-units");
-    write.ascii_stl = o.ascii;
-    write.header = std::string("arthro ") + kVersion + " reconstruct";
-    mesh::write_mesh(o.out, result.mesh, write);
-  }
-  if (g.verbosity() != Verbosity::quiet) print_summary(result.metrics, o.out);
-  if (!o.json_path.empty()) {
-    json report = metrics_json(result.metrics);
-    report["command"] = "reconstruct";
-    report["arthro_version"] = kVersion;
-    report["input"] = {{"file", o.scan}, {"units", o.units}, {"points", scan.size()}, {"normals_given", scan.has_normals()}};
-    report["output"] = {{"file", o.out}, {"units", o.out_units}};
-    report["distance_to_reference_mm"] = distance_json(result.scan_to_mesh);
-    report["distance_reference"] = "cleaned scan points to the output surface";
-    report["cleanup"] = {{"input_points", result.cleanup.input_points},
-                         {"outliers_removed", result.cleanup.outliers_removed},
-                         {"plane_outliers_removed", result.cleanup.plane_outliers_removed},
-                         {"simplified_away", result.cleanup.simplified_away},
-                         {"normals_estimated", result.cleanup.normals_estimated},
-                         {"unoriented_removed", result.cleanup.normals_unoriented_removed},
-                         {"average_spacing_mm", round_to(result.cleanup.average_spacing_m * kMm, 6)}};
-    report["fixes"] = result.fixes;
-    report["config"] = config_json(config);
-    add_steps(report, progress);
-    write_json(o.json_path, report);
-  }
-  return 0;
-}
-
-// --- scan-sim ---------------------------------------------------------------------------
-
-struct ScanSimOptions {
-  std::string mesh, out, units = "mm", out_units = "mm";
-  double noise_mm = 0.05, hole_radius_mm = 1.5, outliers = 0.01;
-  int points = 30000, holes = 3;
-  bool no_normals = false;
-  std::uint64_t seed = 1;
-};
-
-int run_scan_sim(const ScanSimOptions& o, const GlobalOptions& g) {
-  check_output(o.out, o.mesh);
-  ProgressDisplay display(g.verbosity());
-  Progress progress(display.observer());
-  const LengthUnit unit = parse_length_unit(o.units, "--units");
-  const TriMesh mesh = mesh::read_mesh(o.mesh, unit);
-  mesh::warn_if_unit_looks_wrong(mesh.V, unit, o.mesh, progress);
-  mesh::ScanSimConfig config;
-  config.points = o.points;
-  config.noise_m = o.noise_mm * 1e-3;
-  config.outlier_fraction = o.outliers;
-  config.holes = o.holes;
-  config.hole_radius_m = o.hole_radius_mm * 1e-3;
-  config.normals = !o.no_normals;
-  config.seed = o.seed;
-  const PointCloud scan = mesh::simulate_scan(mesh, config);
-  mesh::write_point_cloud(o.out, scan, parse_length_unit(o.out_units, "--out-units"));
-  if (g.verbosity() != Verbosity::quiet)
-    std::fprintf(stderr, "%s: %lld points (%s normals)\n", o.out.c_str(), static_cast<long long>(scan.size()), scan.has_normals() ? "with" : "without");
-  return 0;
-}
-
-// --- metrics ----------------------------------------------------------------------------
-
-struct MetricsOptions {
-  std::string mesh, reference, json_path, units = "mm", reference_units;
-  int samples = 200000;
-  std::uint64_t seed = 1;
-};
-
-int run_metrics(const MetricsOptions& o, const GlobalOptions& g) {
-  if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.mesh);
-  ProgressDisplay display(g.verbosity());
-  Progress progress(display.observer());
-  const LengthUnit unit = parse_length_unit(o.units, "--units");
-  const TriMesh mesh = mesh::read_mesh(o.mesh, unit);
-  mesh::warn_if_unit_looks_wrong(mesh.V, unit, o.mesh, progress);
-  mesh::MeshMetrics metrics;
-  {
-    auto step = progress.step("metrics");
-    metrics = mesh::mesh_metrics(mesh);
-  }
-  json report = metrics_json(metrics);
-  report["command"] = "metrics";
-  report["arthro_version"] = kVersion;
-  report["file"] = o.mesh;
-  if (!o.reference.empty()) {
-    auto step = progress.step("distance");
-    const LengthUnit ref_unit = parse_length_unit(o.reference_units.empty() ? o.units : o.reference_units, "--reference-units");
-    TriMesh ref;
-    bool points_only = is_point_format(o.reference);
-    PointCloud cloud;
-    if (points_only) {
-      cloud = mesh::read_point_cloud(o.reference, ref_unit, progress);
-    } else {
-      ref = mesh::read_mesh(o.reference, ref_unit, /*allow_no_faces=*/true);
-      mesh::warn_if_unit_looks_wrong(ref.V, ref_unit, o.reference, progress);
-      if (ref.empty()) { points_only = true; cloud.P = ref.V; }
-    }
-    if (points_only) {
-      const auto to_mesh = mesh::distance_stats(mesh::point_to_mesh_distances(cloud.P, mesh));
-      report["distance_to_reference_mm"] = distance_json(to_mesh);
-      report["distance_reference"] = {{"file", o.reference}, {"kind", "points"}, {"direction", "reference points to mesh surface"}};
-    } else {
-      const auto d = mesh::mesh_to_mesh_distance(mesh, ref, o.samples, o.seed);
-      report["distance_to_reference_mm"] = distance_json(d.both);
-      report["distance_mesh_to_reference_mm"] = distance_json(d.forward);
-      report["distance_reference_to_mesh_mm"] = distance_json(d.backward);
-      report["distance_reference"] = {{"file", o.reference}, {"kind", "mesh"}, {"direction", "both ways, pooled; max is the symmetric Hausdorff distance"}};
-    }
-  }
-  add_steps(report, progress);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  if (o.json_path != "-" && g.verbosity() != Verbosity::quiet) {
-    print_summary(metrics, o.mesh);
-    if (report.contains("distance_to_reference_mm")) {
-      const auto& d = report["distance_to_reference_mm"];
-      std::fprintf(stderr, "distance to %s: mean %.4f mm, p99 %.4f mm, max %.4f mm\n", o.reference.c_str(), d["mean"].get<double>(), d["p99"].get<double>(),
-                   d["max"].get<double>());
-    }
-  }
-  return 0;
 }
 
 }  // namespace
@@ -445,11 +258,21 @@ int main_cli(int argc, char** argv) {
   export_batch->add_option("--json", batch.json_path, "write a summary report as JSON to FILE (- for stdout)");
   add_profile_options(export_batch, batch.profile, "check every part against a process profile");
 
+  RunOptions runo;
+  auto* run_cmd = app.add_subcommand("run", "the whole chain, scans to printable implant and report, as cached stages in DIR/NN-stage/");
+  run_cmd->add_option("PIPELINE", runo.config, "pipeline config (YAML; `arthro config defaults --pipeline` prints every key)")->required();
+  run_cmd->add_option("--out", runo.out, "run folder: one folder per stage, report.html, report.json")->required();
+  run_cmd->add_option("--from", runo.from, "rerun this stage and every later one (reconstruct joint native optimize sensitivity export report)");
+  run_cmd->add_option("--only", runo.only, "rerun just this stage (the earlier ones must be cached)");
+  run_cmd->add_flag("--force", runo.force, "rerun every stage, ignoring the cache");
+  run_cmd->add_option("--json", runo.json_path, "write a summary (each stage: ran, cached or off, and its time) as JSON to FILE (- for stdout)");
+
   auto* config = app.add_subcommand("config", "configuration files");
   config->require_subcommand(1);
-  auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key (or, with --study, every optimize/sensitivity study key) with its default, unit and meaning");
-  bool study_defaults = false;
+  auto* defaults = config->add_subcommand("defaults", "print every reconstruct config key (or, with --study / --pipeline, every study / pipeline key) with its default, unit and meaning");
+  bool study_defaults = false, pipeline_defaults = false;
   defaults->add_flag("--study", study_defaults, "the study config of `optimize` and `sensitivity` instead");
+  defaults->add_flag("--pipeline", pipeline_defaults, "the pipeline config of `run` instead (its own sections, then the study's)");
 
   try {
     app.parse(argc, argv);
@@ -462,9 +285,9 @@ int main_cli(int argc, char** argv) {
     return 0;
   }
   try {
-    if (*reconstruct) return run_reconstruct(rec, g);
-    if (*scan_sim) return run_scan_sim(sim, g);
-    if (*metrics) return run_metrics(met, g);
+    if (*reconstruct) return run_reconstruct(rec, g.verbosity());
+    if (*scan_sim) return run_scan_sim(sim, g.verbosity());
+    if (*metrics) return run_metrics(met, g.verbosity());
     if (*validate) return run_validate(val, g.verbosity());
     if (*simulate) return run_simulate(simo, g.verbosity());
     if (*analyze) return run_analyze(ana, g.verbosity());
@@ -485,6 +308,12 @@ int main_cli(int argc, char** argv) {
     if (*sensitivity_cmd) {
       if (sens.config.empty() || sens.out.empty()) throw InputError("sensitivity: give STUDY and --out (or the merge subcommand)");
       return run_sensitivity(sens, g.verbosity());
+    }
+    if (*run_cmd) return run_pipeline(runo, g.verbosity());
+    if (*defaults && study_defaults && pipeline_defaults) throw InputError("config defaults: give --study or --pipeline, not both");
+    if (*defaults && pipeline_defaults) {
+      std::fputs((pipeline_defaults_yaml() + study_defaults_yaml()).c_str(), stdout);
+      return 0;
     }
     if (*defaults && study_defaults) {
       std::fputs(study_defaults_yaml().c_str(), stdout);

@@ -195,6 +195,10 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
           d["within_murray_range"] = v >= m->lo_cm && v <= m->hi_cm && at >= m->angle_lo_deg && at <= m->angle_hi_deg;
         }
       }
+      json curve = json::array();
+      for (std::size_t i = 0; i < c.flexion.size(); ++i)
+        if (std::isfinite(c.excursion_m[i])) curve.push_back({deg(c.flexion[i]), round_to(c.excursion_m[i] * 100, 4)});
+      d["curve"] = curve;  // [flexion_deg, excursion moment arm cm]
       arms_detail[c.muscle] = d;
     }
     report["moment_arm_peak_cm"] = arms;

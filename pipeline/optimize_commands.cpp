@@ -27,6 +27,7 @@
 #include "pipeline/implant_config.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/report.h"
+#include "pipeline/recording_io.h"
 #include "pipeline/study_config.h"
 
 namespace arthro::pipeline {
@@ -138,13 +139,19 @@ struct Study {
 Study prepare(const StudyConfig& config, Progress& progress) {
   Study s;
   s.config = config;
-  s.spec = load_joint_spec(config.joint);
+  s.spec = load_joint_spec(config.joint, config.joint_sets);
   s.family = &mesh::implant::family(config.objective.family);
   s.placement = placement_for(s.spec, *s.family);
   const sim::BoneSpec& bone = bone_named(s.spec, s.spec.roles.proximal);
   Sha256 h;
   h.update(config.text);
   h.update(read_file(config.joint, "joint spec"));
+  // A set that replaces a bone's mesh enters by the mesh's bytes (below), not its path: a run
+  // folder moved elsewhere keeps its history.
+  for (const auto& set : config.joint_sets) {
+    const std::string key = set.substr(0, set.find('='));
+    h.update("set " + (key.size() > 5 && key.compare(key.size() - 5, 5, ".mesh") == 0 ? key : set) + "\n");
+  }
   // Every bone's mesh and the arthro version: a cached evaluation is only valid for the same
   // joint simulated by the same code.
   for (const auto& b : s.spec.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
@@ -246,7 +253,7 @@ std::string write_plot(const fs::path& out, const Plot& plot) {
 }
 
 std::string write_cor_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted, const std::string& label) {
-  Plot plot{"cor_paths", "COR path (helical axis), sagittal plane of the humerus frame", "anterior [mm]", "proximal [mm]"};
+  Plot plot{"cor_paths", "COR path (helical axis), sagittal plane of the humerus frame", "anterior [mm]", "proximal [mm]", false, false, {}};
   return write_plot(out, comparison_plot(plot, native, implanted, label, [](const optimize::JointMeasure& m) {
                       Series s;
                       for (const auto& p : m.cor_A) {
@@ -258,7 +265,7 @@ std::string write_cor_plot(const fs::path& out, const optimize::JointMeasure& na
 }
 
 std::string write_valgus_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
-  Plot plot{"valgus_varus", "Valgus-varus angle over passive flexion", "flexion [deg]", "valgus (+) [deg]"};
+  Plot plot{"valgus_varus", "Valgus-varus angle over passive flexion", "flexion [deg]", "valgus (+) [deg]", false, false, {}};
   return write_plot(out, comparison_plot(plot, native, implanted, "implanted (optimum)", [](const optimize::JointMeasure& m) {
                       Series s;
                       for (std::size_t i = 0; i < m.valgus_rad.size(); ++i) {
@@ -270,7 +277,7 @@ std::string write_valgus_plot(const fs::path& out, const optimize::JointMeasure&
 }
 
 std::string write_moment_arm_plot(const fs::path& out, const optimize::JointMeasure& native, const optimize::JointMeasure& implanted) {
-  Plot plot{"moment_arms", "Muscle moment arms (tendon excursion): native solid, implanted dashed", "flexion [deg]", "moment arm [mm]"};
+  Plot plot{"moment_arms", "Muscle moment arms (tendon excursion): native solid, implanted dashed", "flexion [deg]", "moment arm [mm]", false, false, {}};
   return write_plot(out, comparison_plot(plot, native, implanted, "", [](const optimize::JointMeasure& m) {
                       std::vector<Series> list;
                       for (const auto& c : m.moment_arms) {
@@ -377,8 +384,9 @@ int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
   return 0;
 }
 
-int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
-  StudyConfig config = read_study_config(o.config);
+int run_optimize(const OptimizeOptions& o, Verbosity verbosity) { return run_optimize_study(read_study_config(o.config), o, verbosity); }
+
+int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity verbosity) {
   config.objective.measure_laxity = false;
   check_out(o.out);
   ProgressDisplay display(verbosity);
@@ -409,11 +417,20 @@ int run_optimize(const OptimizeOptions& o, Verbosity verbosity) {
     exporter::PartWriteOptions wo;
     wo.parameter_hash = mesh::implant::parameter_hash(*study.family, best);
     wo.name = study.family->name();
-    exporter::write_part(out / "implant.stl", mesh::implant::place(study.family->make(best, {config.final_edge_mm * 1e-3}), mesh::implant::Placement{}), wo);
+    const TriMesh implant = study.family->make(best, {config.final_edge_mm * 1e-3});
+    exporter::write_part(out / "implant.stl", mesh::implant::place(implant, mesh::implant::Placement{}), wo);
+    exporter::write_part(out / "implant_on_bone.stl", mesh::implant::place(implant, study.placement), wo);
     exporter::write_part(out / "implanted_bone.stl", inst.bone, wo);
     Progress quiet;
-    implanted = optimize::measure_joint(spec, 0.0, quiet, config.objective.cor_window_rad);
+    optimize::JointRecording recording;
+    // The laxity protocol: its unloaded run is the passive sweep, and the loaded ones give the
+    // implanted joint's laxity for the comparison.
+    implanted = optimize::measure_joint(spec, config.objective.laxity_load_N, quiet, config.objective.cor_window_rad, &recording);
+    fs::create_directories(out / "implanted_recording");
+    write_recording(out / "implanted_recording", recording.meta, recording.runs, {{"command", "optimize"}, {"arthro_version", kVersion}});
     outputs["implant"] = "implant.stl";
+    outputs["implanted_recording"] = "implanted_recording";
+    outputs["implant_on_bone"] = "implant_on_bone.stl";
     outputs["implanted_bone"] = "implanted_bone.stl";
   }
   write_file_atomic(out / "best.yaml", parameters_yaml(*study.family, best, "optimum of " + o.config + " (arthro optimize), cost " + number(run.result.cost)));
@@ -589,9 +606,8 @@ struct SensitivitySetup {
   std::vector<std::string> outputs;
 };
 
-SensitivitySetup sensitivity_setup(const std::string& config_file, Progress& progress) {
+SensitivitySetup sensitivity_setup(const StudyConfig& config, Progress& progress) {
   SensitivitySetup s;
-  StudyConfig config = read_study_config(config_file);
   s.study = prepare(config, progress);
   const auto& family = *s.study.family;
   std::vector<double> nominal = s.study.start;
@@ -740,13 +756,15 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
 
 }  // namespace
 
-int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) {
+int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) { return run_sensitivity_study(read_study_config(o.config), o, verbosity); }
+
+int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o, Verbosity verbosity) {
   const optimize::Shard shard = optimize::parse_shard(o.shard);
   if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
   check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
-  SensitivitySetup s = sensitivity_setup(o.config, progress);
+  SensitivitySetup s = sensitivity_setup(config, progress);
   prepare_out(o.out);
   const fs::path out(o.out);
   const std::vector<std::size_t> mine = optimize::shard_points(s.design.points.size(), shard);
@@ -822,7 +840,7 @@ int run_sensitivity_merge(const SensitivityMergeOptions& o, Verbosity verbosity)
   check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
-  SensitivitySetup s = sensitivity_setup(o.config, progress);
+  SensitivitySetup s = sensitivity_setup(read_study_config(o.config), progress);
   std::vector<std::vector<double>> y(s.design.points.size());
   std::vector<char> have(s.design.points.size(), 0);
   int files = 0;

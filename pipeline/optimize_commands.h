@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "pipeline/display.h"
+#include "pipeline/study_config.h"
 
 namespace arthro::pipeline {
 
@@ -19,6 +20,9 @@ struct OptimizeOptions {
   std::string config, out, json_path;
 };
 int run_optimize(const OptimizeOptions& options, Verbosity verbosity);
+/// The same on a study config already read (`arthro run`'s optimisation stage); options.config
+/// only names it in the outputs.
+int run_optimize_study(StudyConfig config, const OptimizeOptions& options, Verbosity verbosity);
 
 struct RecoverOptions {
   std::string truth, out, json_path;
@@ -34,6 +38,7 @@ struct SensitivityOptions {
   int jobs = 0;
 };
 int run_sensitivity(const SensitivityOptions& options, Verbosity verbosity);
+int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& options, Verbosity verbosity);
 
 struct SensitivityMergeOptions {
   std::string config, out, json_path;

@@ -23,22 +23,26 @@ void check_parameter_names(Reader& r, const char* key, const std::vector<std::st
 }  // namespace
 
 namespace {
-StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base);
+StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base,
+                        const std::vector<std::string>& other_sections);
 }  // namespace
 
-StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base) {
+StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base,
+                               const std::vector<std::string>& other_sections) {
   const YAML::Node root = internal::load_yaml(text, name);
   if (!root || root.IsNull()) throw InputError(name, "line 1", "empty study config: expected at least 'joint:'");
-  return internal::guard_yaml(name, [&] { return parse_study(root, text, name, base); });
+  return internal::guard_yaml(name, [&] { return parse_study(root, text, name, base, other_sections); });
 }
 
 namespace {
 
-StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base) {
+StudyConfig parse_study(const YAML::Node& root, const std::string& text, const std::string& name, const std::filesystem::path& base,
+                        const std::vector<std::string>& other_sections) {
   StudyConfig c;
   c.file = name;
   c.text = text;
   Reader top(root, name, "");
+  for (const auto& section : other_sections) top.has(section.c_str());
   c.joint = base / top.required_text("joint");
 
   Reader implant = top.child("implant");

@@ -24,12 +24,15 @@ struct StudyConfig {
   optimize::StudySettings sensitivity;
   std::vector<std::string> factors;    ///< sensitivity factors (empty: the free parameters)
   std::string nominal;                 ///< local sensitivity point: a parameter file (empty: the start)
+  std::vector<std::string> joint_sets; ///< dotted.key=value overrides of the joint spec (a pipeline's reconstructed bones)
 };
 
 /// InputError naming file, line and key: unknown keys (nearest valid one suggested), values out
 /// of range, unknown family, algorithm, method or parameter.
 StudyConfig read_study_config(const std::filesystem::path& file);
-StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base);
+/// `other_sections`: top-level keys another reader takes (the pipeline config's), not rejected.
+StudyConfig parse_study_config(const std::string& text, const std::string& name, const std::filesystem::path& base,
+                               const std::vector<std::string>& other_sections = {});
 
 /// The default study config as YAML, every key with its default and meaning.
 std::string study_defaults_yaml();

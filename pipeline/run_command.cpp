@@ -1,0 +1,396 @@
+#include "pipeline/run_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/number_text.h"
+#include "common/read_file.h"
+#include "common/sha256.h"
+#include "common/version.h"
+#include "pipeline/config.h"
+#include "pipeline/implant_commands.h"
+#include "pipeline/implant_config.h"
+#include "pipeline/joint_commands.h"
+#include "pipeline/joint_config.h"
+#include "pipeline/mesh_commands.h"
+#include "pipeline/optimize_commands.h"
+#include "pipeline/report.h"
+#include "pipeline/run_config.h"
+#include "pipeline/run_report.h"
+
+namespace arthro::pipeline {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct StageDef {
+  std::string name, dir;
+};
+
+const std::vector<StageDef>& stage_defs() {
+  static const std::vector<StageDef> defs = {{"reconstruct", "01-reconstruct"}, {"joint", "02-joint"},   {"native", "03-native"},
+                                             {"optimize", "04-optimize"},       {"sensitivity", "05-sensitivity"},
+                                             {"export", "06-export"},           {"report", "07-report"}};
+  return defs;
+}
+
+std::string key_of(const std::vector<std::string>& parts) {
+  Sha256 h;
+  h.update(std::string("arthro ") + kVersion + "\n");
+  for (const auto& p : parts) h.update(std::to_string(p.size()) + ":" + p + "\n");
+  return h.hex();
+}
+
+// Everything the stages read, checked before anything is written.
+struct Plan {
+  PipelineConfig config;
+  fs::path config_file, out;
+  sim::JointSpec spec;                 ///< the native spec as written
+  std::vector<std::string> sets;       ///< its scanned bones' meshes replaced by the reconstructed ones
+  std::map<std::string, std::string> key;
+  std::map<std::string, json> inputs;  ///< per stage: file -> sha256
+};
+
+// The hash of a file the config names; InputError naming the config and key when it cannot be read.
+std::string hash_input(const fs::path& file, const PipelineConfig& c, const std::string& key) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(c.file, "key " + key, file.string() + " does not exist or is not a file");
+  return sha256_file(file);
+}
+
+fs::path stage_dir(const Plan& p, const std::string& name) {
+  for (const auto& d : stage_defs())
+    if (d.name == name) return p.out / d.dir;
+  throw InputError("no stage called '" + name + "'");
+}
+
+bool enabled(const Plan& p, const std::string& name) { return name != "sensitivity" || p.config.sensitivity; }
+
+Plan make_plan(const RunOptions& o) {
+  Plan p;
+  p.config_file = o.config;
+  p.out = o.out;
+  p.config = read_pipeline_config(o.config);
+  const PipelineConfig& c = p.config;
+  const std::string joint_hash = hash_input(c.study.joint, c, "joint");
+  p.spec = load_joint_spec(c.study.joint);
+
+  // Reconstruction: the config file, each scan and reference.
+  json rin = json::object();
+  std::vector<std::string> rparts{"reconstruct", c.sections.at("scans")};
+  if (!c.reconstruct_config.empty()) {
+    mesh::ScanToSurfaceConfig check;
+    load_config(c.reconstruct_config, check);
+    rin[c.reconstruct_config.string()] = hash_input(c.reconstruct_config, c, "scans.config");
+    rparts.push_back(rin[c.reconstruct_config.string()]);
+  }
+  const fs::path spec_dir = fs::absolute(c.study.joint).parent_path();
+  for (const ScanInput& s : c.scans) {
+    if (std::none_of(p.spec.bones.begin(), p.spec.bones.end(), [&](const auto& b) { return b.name == s.bone; }))
+      throw InputError(c.file, "key scans.bones", "'" + s.bone + "' is not a bone of " + c.study.joint.string());
+    for (const fs::path& f : {s.scan, s.reference}) {
+      if (f.empty()) continue;
+      rin[f.string()] = hash_input(f, c, "scans.bones");
+      rparts.push_back(rin[f.string()]);
+    }
+    const fs::path mesh = fs::absolute(p.out) / "01-reconstruct" / (s.bone + ".stl");
+    p.sets.push_back("bones." + s.bone + ".mesh=" + fs::relative(mesh, spec_dir).string());
+  }
+  p.key["reconstruct"] = key_of(rparts);
+  p.inputs["reconstruct"] = rin;
+
+  // The joint: its spec and the meshes of the bones not rebuilt from scans.
+  json jin = json::object();
+  std::vector<std::string> jparts{"joint", p.key["reconstruct"], c.sections.at("joint")};
+  jin[c.study.joint.string()] = joint_hash;
+  jparts.push_back(jin[c.study.joint.string()]);
+  for (const auto& b : p.spec.bones) {
+    if (std::any_of(c.scans.begin(), c.scans.end(), [&](const ScanInput& s) { return s.bone == b.name; })) continue;
+    jin[b.mesh_file.string()] = sha256_file(b.mesh_file);
+    jparts.push_back(jin[b.mesh_file.string()]);
+  }
+  // The reconstructed meshes enter through the reconstruction's key, not their path: a run
+  // folder moved elsewhere keeps its cache.
+  p.key["joint"] = key_of(jparts);
+  p.inputs["joint"] = jin;
+  p.key["native"] = key_of({"native", p.key["joint"]});
+
+  json oin = json::object();
+  std::vector<std::string> oparts{"optimize", p.key["joint"], c.sections.at("implant"), c.sections.at("optimize"), c.sections.at("cost")};
+  if (c.study.start != "fit" && c.study.start != "defaults") {
+    oin[c.study.start] = hash_input(c.study.start, c, "implant.start");
+    read_implant_parameters(c.study.start);
+    oparts.push_back(oin[c.study.start]);
+  }
+  p.key["optimize"] = key_of(oparts);
+  p.inputs["optimize"] = oin;
+
+  json sin = json::object();
+  std::vector<std::string> sparts{"sensitivity", p.key["optimize"], c.sections.at("sensitivity")};
+  if (!c.study.nominal.empty()) {
+    sin[c.study.nominal] = hash_input(c.study.nominal, c, "sensitivity.nominal");
+    read_implant_parameters(c.study.nominal);
+    sparts.push_back(sin[c.study.nominal]);
+  }
+  p.key["sensitivity"] = key_of(sparts);
+  p.inputs["sensitivity"] = sin;
+
+  resolve_profile(c.profile);
+  p.key["export"] = key_of({"export", p.key["optimize"], c.sections.at("export")});
+  p.key["report"] = key_of({"report", p.key["reconstruct"], p.key["native"], p.key["optimize"], c.sensitivity ? p.key["sensitivity"] : "off",
+                            p.key["export"], c.sections.at("report")});
+  return p;
+}
+
+// --- the stages --------------------------------------------------------------------------
+
+json stage_reconstruct(const Plan& p, const fs::path& dir, Verbosity v) {
+  json bones = json::object();
+  for (const ScanInput& s : p.config.scans) {
+    ReconstructOptions r;
+    r.scan = s.scan.string();
+    r.out = (dir / (s.bone + ".stl")).string();
+    r.config = p.config.reconstruct_config.string();
+    r.units = s.units;
+    r.target_faces = s.target_faces;
+    r.json_path = (dir / (s.bone + ".json")).string();
+    run_reconstruct(r, v);
+    json entry = {{"mesh", s.bone + ".stl"}, {"report", s.bone + ".json"}};
+    if (!s.reference.empty()) {
+      MetricsOptions m;
+      m.mesh = r.out;
+      m.reference = s.reference.string();
+      m.json_path = (dir / (s.bone + "_accuracy.json")).string();
+      run_metrics(m, Verbosity::quiet);
+      entry["accuracy"] = s.bone + "_accuracy.json";
+    }
+    bones[s.bone] = entry;
+  }
+  return {{"bones", bones}};
+}
+
+// The joint (its scanned bones' meshes replaced) through a protocol into DIR/NAME, with a
+// summary NAME.json beside it.
+void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, const std::string& name, const std::vector<std::string>& extra_sets,
+              Verbosity v) {
+  SimulateOptions s;
+  s.spec = p.config.study.joint.string();
+  s.protocol = protocol;
+  s.out_dir = (dir / name).string();
+  s.sets = p.sets;
+  s.sets.insert(s.sets.end(), extra_sets.begin(), extra_sets.end());
+  s.json_path = (dir / (name + ".json")).string();
+  run_simulate(s, v);
+}
+
+json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
+  simulate(p, "settle", dir, "settle", {}, v);
+  const sim::JointSpec spec = load_joint_spec(p.config.study.joint, p.sets);
+  json bones = json::object();
+  for (const auto& b : spec.bones) bones[b.name] = {{"mesh", b.mesh_file.string()}, {"sha256", sha256_file(b.mesh_file)}};
+  write_json((dir / "joint.json").string(), {{"spec", p.config.study.joint.string()}, {"sets", p.sets}, {"bones", bones}});
+  return {{"joint", "joint.json"}, {"settle", "settle"}};
+}
+
+json stage_native(const Plan& p, const fs::path& dir, Verbosity v) {
+  // The laxity protocol: its unloaded run is the passive sweep, its loaded ones the laxity, at
+  // the study's load (the implanted joint is measured at the same one).
+  simulate(p, "laxity", dir, "recording", {"protocols.laxity.loads_N=[" + number_text(p.config.study.objective.laxity_load_N) + "]"}, v);
+  AnalyzeOptions a;
+  a.dir = (dir / "recording").string();
+  a.json_path = (dir / "analysis.json").string();
+  a.plots_dir = dir.string();
+  run_analyze(a, v);
+  return {{"recording", "recording"}, {"analysis", "analysis.json"}};
+}
+
+StudyConfig study_of(const Plan& p) {
+  StudyConfig study = p.config.study;
+  study.joint_sets = p.sets;
+  // The study's hash covers the sections it reads, not the pipeline's others (export, report).
+  study.text = p.config.sections.at("joint") + p.config.sections.at("implant") + p.config.sections.at("optimize") + p.config.sections.at("cost") +
+               p.config.sections.at("sensitivity");
+  return study;
+}
+
+json stage_optimize(const Plan& p, const fs::path& dir, Verbosity v) {
+  OptimizeOptions o;
+  o.config = p.config_file.string();
+  o.out = dir.string();
+  run_optimize_study(study_of(p), o, v);
+  return {{"report", "optimize.json"}, {"parameters", "best.yaml"}};
+}
+
+json stage_sensitivity(const Plan& p, const fs::path& dir, Verbosity v) {
+  StudyConfig study = study_of(p);
+  // Local sensitivities are taken at the optimum unless the study names another point.
+  if (study.nominal.empty()) study.nominal = (stage_dir(p, "optimize") / "best.yaml").string();
+  SensitivityOptions o;
+  o.config = p.config_file.string();
+  o.out = dir.string();
+  run_sensitivity_study(study, o, v);
+  return {{"report", "sensitivity.json"}};
+}
+
+json stage_export(const Plan& p, const fs::path& dir, Verbosity v) {
+  const fs::path opt = stage_dir(p, "optimize");
+  json files = json::object();
+  for (const std::string& format : p.config.formats) {
+    ImplantMakeOptions m;
+    m.params = (opt / "best.yaml").string();
+    m.out = (dir / ("implant." + format)).string();
+    m.edge_mm = p.config.study.final_edge_mm;
+    m.profile = p.config.profile;
+    m.json_path = (dir / ("implant_" + format + ".json")).string();
+    run_implant_make(m, v);
+    files["implant_" + format] = "implant." + format;
+  }
+  RepairOptions r;
+  r.in = (opt / "implanted_bone.stl").string();
+  r.out = (dir / "implanted_bone.stl").string();
+  r.json_path = (dir / "implanted_bone.json").string();
+  run_repair(r, v);
+  files["implanted_bone"] = "implanted_bone.stl";
+  return files;
+}
+
+using StageFn = std::function<json(const Plan&, const fs::path&, Verbosity)>;
+
+StageFn stage_fn(const std::string& name, const json& summaries) {
+  if (name == "reconstruct") return stage_reconstruct;
+  if (name == "joint") return stage_joint;
+  if (name == "native") return stage_native;
+  if (name == "optimize") return stage_optimize;
+  if (name == "sensitivity") return stage_sensitivity;
+  if (name == "export") return stage_export;
+  return [&summaries](const Plan& p, const fs::path& dir, Verbosity) {
+    RunReportInputs in{p.config, p.config_file, p.out, dir, summaries, p.sets};
+    return write_run_report(in);
+  };
+}
+
+// --- stage bookkeeping -------------------------------------------------------------------
+
+json read_stage_json(const fs::path& dir) {
+  const fs::path f = dir / "stage.json";
+  if (!fs::exists(f)) return nullptr;
+  try {
+    return json::parse(read_file(f, "stage record"));
+  } catch (const std::exception&) {
+    return nullptr;  // not ours or damaged: the stage runs again
+  }
+}
+
+bool cached(const Plan& p, const std::string& name) {
+  const json s = read_stage_json(stage_dir(p, name));
+  return s.is_object() && s.value("status", "") == "ok" && s.value("key", "") == p.key.at(name);
+}
+
+void say(Verbosity v, const std::string& text) {
+  if (v != Verbosity::quiet) std::fprintf(stderr, "%s\n", text.c_str());
+}
+
+}  // namespace
+
+const std::vector<std::string>& stage_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const auto& d : stage_defs()) n.push_back(d.name);
+    return n;
+  }();
+  return names;
+}
+
+int run_pipeline(const RunOptions& o, Verbosity verbosity) {
+  if (o.out.empty()) throw InputError("--out: an output folder is required");
+  if (!o.from.empty() && !o.only.empty()) throw InputError("--from and --only exclude each other");
+  for (const std::string* s : {&o.from, &o.only})
+    if (!s->empty() && std::find(stage_names().begin(), stage_names().end(), *s) == stage_names().end()) {
+      const std::string near = nearest_key(*s, stage_names());
+      throw InputError("no stage called '" + *s + "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                       "; stages: reconstruct, joint, native, optimize, sensitivity, export, report");
+    }
+  std::error_code ec;
+  if (fs::exists(o.out, ec) && !fs::is_directory(o.out, ec)) throw InputError(o.out, "", "--out exists and is not a folder");
+  const fs::path parent = fs::absolute(o.out).parent_path();
+  if (!fs::is_directory(parent, ec)) throw InputError(o.out, "", "--out: the parent folder does not exist");
+  const Plan plan = make_plan(o);
+  const std::string& chosen = o.only.empty() ? o.from : o.only;
+  if (!chosen.empty() && !enabled(plan, chosen)) throw InputError("--" + std::string(o.only.empty() ? "from" : "only") + " " + chosen + ": the stage is off (stages.sensitivity)");
+
+  const auto& names = stage_names();
+  const auto index = [&](const std::string& n) { return std::find(names.begin(), names.end(), n) - names.begin(); };
+  if (!o.only.empty())
+    for (const auto& n : names) {
+      if (index(n) >= index(o.only)) break;
+      if (enabled(plan, n) && !cached(plan, n))
+        throw InputError("--only " + o.only + ": stage '" + n + "' (" + stage_dir(plan, n).string() +
+                         ") is missing or out of date; run without --only first");
+    }
+
+  fs::create_directories(plan.out);
+  json summaries = json::object();
+  json run_report = {{"command", "run"}, {"arthro_version", kVersion}, {"config", o.config}, {"out", o.out}, {"stages", json::array()}};
+  for (const auto& name : names) {
+    const fs::path dir = stage_dir(plan, name);
+    if (!enabled(plan, name)) {
+      run_report["stages"].push_back({{"stage", name}, {"status", "off"}});
+      continue;
+    }
+    if (!o.only.empty() && name != o.only) {
+      if (index(name) < index(o.only)) summaries[name] = read_stage_json(dir);
+      continue;
+    }
+    const bool forced = o.force || (!o.only.empty() && name == o.only) || (!o.from.empty() && index(name) >= index(o.from));
+    if (!forced && cached(plan, name)) {
+      summaries[name] = read_stage_json(dir);
+      run_report["stages"].push_back({{"stage", name}, {"status", "cached"}, {"seconds", summaries[name].value("seconds", 0.0)}});
+      say(verbosity, dir.filename().string() + ": cached");
+      continue;
+    }
+    // A stage that ran for another key, or is forced, starts from an empty folder; a failed or
+    // interrupted run of the same key keeps its files (optimize and sensitivity resume from them).
+    const json previous = read_stage_json(dir);
+    if (forced || !previous.is_object() || previous.value("key", "") != plan.key.at(name)) fs::remove_all(dir);
+    fs::create_directories(dir);
+    remove_stale_temporaries(dir);
+    json record = {{"stage", name},
+                   {"key", plan.key.at(name)},
+                   {"arthro_version", kVersion},
+                   {"config", plan.config_file.string()},
+                   {"inputs", plan.inputs.count(name) ? plan.inputs.at(name) : json::object()},
+                   {"status", "running"}};
+    write_json((dir / "stage.json").string(), record);
+    say(verbosity, dir.filename().string() + ": running");
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      record["outputs"] = stage_fn(name, summaries)(plan, dir, verbosity);
+    } catch (const std::exception& e) {
+      record["status"] = "failed";
+      record["error"] = e.what();
+      record["seconds"] = round_to(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 3);
+      write_json((dir / "stage.json").string(), record);
+      std::fprintf(stderr, "arthro run: stage %s failed (%s); earlier stages are kept and the next run resumes here\n", dir.filename().string().c_str(),
+                   (dir / "stage.json").string().c_str());
+      throw;
+    }
+    record["status"] = "ok";
+    record["seconds"] = round_to(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 3);
+    write_json((dir / "stage.json").string(), record);
+    summaries[name] = record;
+    run_report["stages"].push_back({{"stage", name}, {"status", "ran"}, {"seconds", record["seconds"]}});
+    say(verbosity, dir.filename().string() + ": done in " + number_text(record["seconds"].get<double>()) + " s");
+  }
+  if (!o.json_path.empty()) write_json(o.json_path, run_report);
+  return 0;
+}
+
+}  // namespace arthro::pipeline

@@ -1,0 +1,43 @@
+// report.html in headless Chromium (Debian's chromium, driven by playwright-core from the build
+// tree's npm install): it loads offline with no console errors, its charts and 3D view render
+// and play, and every number it shows equals report.json's. The checks are in report_check.cjs.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "support/run_cli.h"
+#include "support/temp_dir.h"
+
+namespace arthro {
+namespace {
+
+using test::TempDir;
+using test::write_text;
+namespace fs = std::filesystem;
+
+std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
+
+TEST(ReportBrowser, the_report_loads_offline_renders_plays_and_shows_report_json_numbers) {
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
+  TempDir dir;
+  // The sample pipeline at a CI budget, with a local sensitivity study so its charts are there.
+  write_text(dir / "p.yaml", "joint: " + sample("joint.yaml") + "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") +
+                                 ", reference: " + sample("truth/humerus_truth.stl") +
+                                 "}\nstages:\n  sensitivity: true\nimplant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
+                                 "  bounds: {axis_offset_y_mm: [-2, 2], capitellum_sagittal_radius_mm: [10, 13]}\n  edge_mm: 1.5\n"
+                                 "optimize:\n  max_evaluations: 3\nsensitivity:\n  method: local\n  step_fraction: 0.1\nreport:\n  playback_frames: 20\n");
+  const auto run = test::run_arthro(ARTHRO_BINARY, "run " + (dir / "p.yaml").string() + " --out " + (dir / "out").string() + " -q");
+  ASSERT_EQ(run.code, 0) << run.out;
+  const auto check = test::run_command("NODE_PATH=" ARTHRO_WEB_MODULES " node " + test::source_path("tests/pipeline/report_check.cjs").string() + " " +
+                                       (dir / "out/report.html").string() + " " + (dir / "out/report.json").string() + " " + (dir / "shots").string());
+  EXPECT_EQ(check.code, 0) << check.out;
+  const auto start = check.out.find('{');
+  ASSERT_NE(start, std::string::npos) << check.out;
+  const auto summary = nlohmann::json::parse(check.out.substr(start));
+  EXPECT_GE(summary["numbers_checked"].get<int>(), 50);
+  EXPECT_GE(summary["charts"].get<int>(), 6);  // valgus, laxity, COR, moment arms, history, sensitivity
+  EXPECT_EQ(summary["network_requests"], 0);
+}
+
+}  // namespace
+}  // namespace arthro
