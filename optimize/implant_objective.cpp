@@ -36,7 +36,7 @@ double laxity_at(const sim::LaxityCurve& c, double flexion) {
 
 }  // namespace
 
-JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, Progress& progress, double cor_window_rad) {
+JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, Progress& progress, double cor_window_rad, JointRecording* recording) {
   sim::JointSpec spec = spec_in;
   const bool laxity = laxity_load_N > 0;
   if (laxity) spec.laxity.loads_N = {laxity_load_N};
@@ -80,6 +80,7 @@ JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, 
       m.valgus_rad.push_back(it->second.valgus[f]);
     }
   for (const auto& c : report.moment_arms) m.moment_arms.push_back({c.muscle, c.flexion, c.excursion_m});
+  if (recording) *recording = {sim::joint_meta(joint, protocol), runs};
   return m;
 }
 

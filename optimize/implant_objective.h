@@ -15,6 +15,7 @@
 #include "mesh/implant/install.h"
 #include "optimize/optimizer.h"
 #include "sim/joint.h"
+#include "sim/joint_analysis.h"
 
 namespace arthro::optimize {
 
@@ -45,7 +46,14 @@ struct JointMeasure {
 /// builder or the engine's guard passes through.
 /// `cor_window_rad`: the rotation each finite helical axis spans (longer windows average out
 /// the contact jitter).
-JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress, double cor_window_rad = 0.1745);
+/// `recording`, when given, receives the simulated runs (a recording folder's content: the
+/// report's motion playback).
+struct JointRecording {
+  sim::JointMeta meta;
+  std::vector<sim::Run> runs;
+};
+JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress, double cor_window_rad = 0.1745,
+                           JointRecording* recording = nullptr);
 
 /// RMS distance [m] between two COR paths at matched flexion angles (both interpolated every
 /// `step_rad` over the flexion range they share less `trim_rad` at each end, where the motion
