@@ -12,7 +12,12 @@ packages=(
   admesh prusa-slicer
   libnlopt-dev
   clang libclang-rt-14-dev
+  chromium
 )
+# Node.js and npm (the report's plotly.js and the browser test's playwright-core come from the
+# npm registry at configure time): the machine's own when present (playwright-core needs
+# Node.js 20), else Debian's.
+if ! command -v npm > /dev/null; then packages+=(nodejs npm); fi
 
 missing=()
 for p in "${packages[@]}"; do
