@@ -28,7 +28,7 @@ common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/pr
 objects=()
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp
                  mesh/topology.cpp common/sha256.cpp)
-study_sources=(pipeline/study_config.cpp optimize/optimizer.cpp optimize/sensitivity.cpp)
+study_sources=(pipeline/study_config.cpp pipeline/run_config.cpp export/process_profile.cpp optimize/optimizer.cpp optimize/sensitivity.cpp)
 for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp "${implant_sources[@]}" "${study_sources[@]}"; do
   obj=$out/$(echo "$src" | tr '/' '_').o
   if [[ ! -f $obj || $here/$src -nt $obj ]]; then clang++ "${flags[@]}" -c "$here/$src" -o "$obj"; fi

@@ -1,0 +1,6 @@
+joint: j.yaml
+scans:
+  bones:
+    - {bone: a, scan: a.xyz}
+    - {bone: a, scan: b.xyz}
+export: {profile: ebm, formats: [obj]}
