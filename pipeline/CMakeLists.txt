@@ -13,12 +13,14 @@ add_library(arthro_pipeline
   joint_commands.cpp
   joint_config.cpp
   optimize_commands.cpp
+  parameter_table.cpp
   recording_io.cpp
   mesh_commands.cpp
   report.cpp
   run_command.cpp
   run_config.cpp
   run_report.cpp
+  slurm_script.cpp
   study_config.cpp
   validate_command.cpp
   web_assets.cpp

@@ -29,6 +29,7 @@
 #include "pipeline/report.h"
 #include "pipeline/run_command.h"
 #include "pipeline/run_config.h"
+#include "pipeline/slurm_script.h"
 #include "pipeline/validate_command.h"
 #include "sim/validation.h"
 
@@ -245,6 +246,33 @@ int main_cli(int argc, char** argv) {
   merge_cmd->add_option("--out", merge.out, "output folder: sensitivity.csv, sensitivity.json")->required();
   merge_cmd->add_option("--json", merge.json_path, "also write the report as JSON to FILE (- for stdout)");
 
+  SweepOptions sweep;
+  auto* sweep_cmd = app.add_subcommand("sweep", "the implanted joint simulated at each row of a parameter table, on all cores or one shard; merge; Slurm arrays");
+  sweep_cmd->add_option("STUDY", sweep.config, "study config (joint, implant family and start, cost)");
+  sweep_cmd->add_option("TABLE", sweep.table, "CSV: header = parameter names with units (and an optional name column), one row per variant");
+  sweep_cmd->add_option("--out", sweep.out, "output folder: points/, shard_I_of_N.csv, sweep.csv (whole runs), sweep.json");
+  sweep_cmd->add_option("--shard", sweep.shard, "run slice i of N (1-based; a deterministic partition of the rows)")->capture_default_str();
+  sweep_cmd->add_option("--jobs", sweep.jobs, "rows simulated in parallel (0: one per core)")->capture_default_str();
+  sweep_cmd->add_option("--json", sweep.json_path, "also write the report as JSON to FILE (- for stdout)");
+  SweepMergeOptions sweep_merge;
+  auto* sweep_merge_cmd = sweep_cmd->add_subcommand("merge", "combine the shard folders of one sweep into sweep.csv");
+  sweep_merge_cmd->add_option("STUDY", sweep_merge.config, "the study config the shards were run with")->required();
+  sweep_merge_cmd->add_option("TABLE", sweep_merge.table, "the parameter table the shards were run with")->required();
+  sweep_merge_cmd->add_option("SHARDS", sweep_merge.shards, "shard output folders")->required();
+  sweep_merge_cmd->add_option("--out", sweep_merge.out, "output folder: sweep.csv, sweep.json")->required();
+  sweep_merge_cmd->add_option("--json", sweep_merge.json_path, "also write the report as JSON to FILE (- for stdout)");
+  SlurmOptions slurm;
+  auto* slurm_cmd = sweep_cmd->add_subcommand("slurm", "write a Slurm job array (one shard per task) and a merge job for a sweep, or without TABLE for the study's sensitivity design");
+  slurm_cmd->add_option("STUDY", slurm.config, "study config")->required();
+  slurm_cmd->add_option("TABLE", slurm.table, "parameter table of the sweep (omit: the study's sensitivity study)");
+  slurm_cmd->add_option("--out", slurm.out, "folder of sweep.sbatch, merge.sbatch, submit.sh, and of the jobs' shards/, logs/, merged/")->required();
+  slurm_cmd->add_option("--shards", slurm.shards, "array tasks (shards)")->required();
+  slurm_cmd->add_option("--cpus-per-task", slurm.cpus_per_task, "cores per task (the points of a shard run in parallel on them)")->capture_default_str();
+  slurm_cmd->add_option("--time", slurm.time, "time limit per task, [D-]HH:MM:SS")->capture_default_str();
+  slurm_cmd->add_option("--partition", slurm.partition, "Slurm partition (default: the cluster's)");
+  slurm_cmd->add_option("--mem-mb", slurm.mem_mb, "memory per task in MB (0: the cluster's default)")->capture_default_str();
+  slurm_cmd->add_option("--arthro", slurm.arthro, "the arthro executable the jobs run (default: this one)");
+
   auto* export_cmd = app.add_subcommand("export", "manufacturing output");
   export_cmd->require_subcommand(1);
   BatchOptions batch;
@@ -305,6 +333,12 @@ int main_cli(int argc, char** argv) {
       return run_optimize(opt, g.verbosity());
     }
     if (*merge_cmd) return run_sensitivity_merge(merge, g.verbosity());
+    if (*sweep_merge_cmd) return run_sweep_merge(sweep_merge, g.verbosity());
+    if (*slurm_cmd) return run_sweep_slurm(slurm, g.verbosity());
+    if (*sweep_cmd) {
+      if (sweep.config.empty() || sweep.table.empty() || sweep.out.empty()) throw InputError("sweep: give STUDY, TABLE and --out (or the merge or slurm subcommand)");
+      return run_sweep(sweep, g.verbosity());
+    }
     if (*sensitivity_cmd) {
       if (sens.config.empty() || sens.out.empty()) throw InputError("sensitivity: give STUDY and --out (or the merge subcommand)");
       return run_sensitivity(sens, g.verbosity());

@@ -20,6 +20,7 @@
 #include "mesh/mesh_io.h"
 #include "mesh/point_cloud_io.h"
 #include "pipeline/config.h"
+#include "pipeline/parameter_table.h"
 #include "pipeline/report.h"
 
 namespace arthro::pipeline {
@@ -173,69 +174,6 @@ int run_repair(const RepairOptions& o, Verbosity verbosity) {
   return 0;
 }
 
-namespace {
-
-struct BatchRow {
-  std::string name;
-  int line = 0;
-  std::vector<double> values;
-};
-
-bool safe_file_name(const std::string& name) {
-  if (name.empty() || name == "." || name == ".." || name.size() > 200) return false;
-  for (const char c : name)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) return false;
-  return true;
-}
-
-// Reads and checks the whole table before anything is made: a bad cell stops the batch here.
-std::vector<BatchRow> read_batch_table(const std::string& file, const mesh::implant::Family& family) {
-  const CsvTable table = read_csv(file);
-  const auto params = family.parameters();
-  std::vector<std::string> known{"name"};
-  for (const auto& p : params) known.push_back(p.name);
-  std::vector<int> parameter_of_column(table.header.size(), -1);
-  int name_column = -1;
-  for (std::size_t c = 0; c < table.header.size(); ++c) {
-    const std::string& h = table.header[c];
-    if (h == "name") { name_column = static_cast<int>(c); continue; }
-    const int i = mesh::implant::parameter_index(family, h);
-    if (i < 0) throw InputError(file, "line 1", "column '" + h + "': " + unknown_key_message(h, known, "") + " (" + family.name() + " parameters)");
-    for (std::size_t d = 0; d < c; ++d)
-      if (table.header[d] == h) throw InputError(file, "line 1", "column '" + h + "' appears twice");
-    parameter_of_column[c] = i;
-  }
-  if (table.rows.empty()) throw InputError(file, "line 2", "the table has a header but no rows");
-  std::vector<BatchRow> rows;
-  std::map<std::string, int> seen;
-  for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    BatchRow row;
-    row.line = table.lines[r];
-    const std::string where = "line " + std::to_string(row.line);
-    row.name = name_column >= 0 ? table.rows[r][static_cast<std::size_t>(name_column)] : "variant_" + std::to_string(r + 1);
-    if (!safe_file_name(row.name))
-      throw InputError(file, where, "column 'name': '" + row.name + "' is not a file name (letters, digits, _ - . only)");
-    if (const auto [it, fresh] = seen.emplace(row.name, row.line); !fresh)
-      throw InputError(file, where, "column 'name': '" + row.name + "' is also the name on line " + std::to_string(it->second));
-    row.values = mesh::implant::default_values(family);
-    for (std::size_t c = 0; c < table.header.size(); ++c) {
-      if (parameter_of_column[c] < 0) continue;
-      const double x = table.number(r, static_cast<int>(c));
-      if (!std::isfinite(x)) throw InputError(file, where, "column '" + table.header[c] + "': value is not finite");
-      row.values[static_cast<std::size_t>(parameter_of_column[c])] = x;
-    }
-    try {
-      family.check(row.values);
-    } catch (const InputError& e) {
-      throw InputError(file, where, e.what());
-    }
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-}  // namespace
-
 int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
   if (o.jobs < 0 || o.jobs > 256) throw InputError("--jobs must be in [0, 256] (0: one per core), got " + std::to_string(o.jobs));
   if (!(o.edge_mm >= 0.05 && o.edge_mm <= 5)) throw InputError("--edge-mm must be in [0.05, 5], got " + std::to_string(o.edge_mm));
@@ -243,7 +181,7 @@ int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
   exporter::part_format("x" + extension);
   const auto profile = resolve_profile(o.profile);
   const auto& family = mesh::implant::family(o.family);
-  const std::vector<BatchRow> rows = read_batch_table(o.table, family);
+  const std::vector<ParameterRow> rows = read_parameter_table(o.table, family, mesh::implant::default_values(family)).rows;
 
   namespace fs = std::filesystem;
   const fs::path out(o.out), records = out / "rows";
@@ -266,7 +204,7 @@ int run_export_batch(const BatchOptions& o, Verbosity verbosity) {
     auto step = progress.step("batch of " + std::to_string(rows.size()));
     parallel_tasks(rows.size(), [&](std::size_t i) {
       {
-        const BatchRow& row = rows[i];
+        const ParameterRow& row = rows[i];
         const std::string file = row.name + extension;
         const fs::path part = out / file, record_file = records / (row.name + ".json");
         const std::string hash = mesh::implant::parameter_hash(family, row.values);

@@ -27,6 +27,7 @@
 #include "pipeline/implant_config.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/report.h"
+#include "pipeline/parameter_table.h"
 #include "pipeline/recording_io.h"
 #include "pipeline/study_config.h"
 
@@ -756,31 +757,26 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
 
 }  // namespace
 
-int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) { return run_sensitivity_study(read_study_config(o.config), o, verbosity); }
+namespace {
 
-int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o, Verbosity verbosity) {
-  const optimize::Shard shard = optimize::parse_shard(o.shard);
-  if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
-  check_out(o.out);
-  ProgressDisplay display(verbosity);
-  Progress progress(display.observer());
-  SensitivitySetup s = sensitivity_setup(config, progress);
-  prepare_out(o.out);
-  const fs::path out(o.out);
+// Evaluates this shard's points of `s.design` in parallel. Each point's row is its own file in
+// OUT/points, written atomically as it finishes, and reused when present: a killed study
+// resumes from them. Writes OUT/shard_I_of_N.csv and returns the shard's report entries.
+json evaluate_shard(const SensitivitySetup& s, const fs::path& out, const std::string& shard_text, int jobs, const std::string& what, Progress& progress,
+                    Verbosity verbosity) {
+  const optimize::Shard shard = optimize::parse_shard(shard_text);
   const std::vector<std::size_t> mine = optimize::shard_points(s.design.points.size(), shard);
   const fs::path points_dir = out / "points";
   fs::create_directories(points_dir);
   remove_stale_temporaries(points_dir);
   const std::string header = points_header(s.design, s.outputs);
-
-  // Each point's row is its own file, written atomically: a killed study resumes from them.
   std::vector<std::string> rows(mine.size());
   std::vector<char> done(mine.size(), 0);
   int reused = 0;
   for (std::size_t m = 0; m < mine.size(); ++m) {
     const fs::path f = points_dir / (std::to_string(mine[m]) + ".csv");
     if (!fs::exists(f)) continue;
-    const std::string text = read_file(f, "sensitivity point");
+    const std::string text = read_file(f, what + " point");
     if (text.rfind(header, 0) != 0) continue;
     rows[m] = text.substr(header.size());
     done[m] = 1;
@@ -813,22 +809,111 @@ int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o
             progress.warn("point " + std::to_string(i) + " failed: " + e.error);
           }
         },
-        static_cast<unsigned>(o.jobs));
+        static_cast<unsigned>(jobs));
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::string shard_text = header;
-  for (const auto& r : rows) shard_text += r;
+  std::string text = header;
+  for (const auto& r : rows) text += r;
   const std::string shard_name = "shard_" + std::to_string(shard.index) + "_of_" + std::to_string(shard.count) + ".csv";
-  write_file_atomic(out / shard_name, shard_text);
-  json report = {{"command", "sensitivity"},  {"arthro_version", kVersion},        {"study_hash", s.design.hash},
-                 {"shard", o.shard},          {"points_in_shard", mine.size()},    {"points_reused", reused},
-                 {"points_failed", failed},   {"evaluate_time_s", round_to(seconds, 3)}, {"shard_file", shard_name}};
-  if (shard.count == 1) {
-    std::vector<std::vector<double>> y(s.design.points.size());
-    std::vector<char> have(s.design.points.size(), 0);
-    read_points(out / shard_name, s.design, s.outputs, y, have);
-    report["analysis"] = analyse_and_write(out, s.design, s.outputs, y);
+  write_file_atomic(out / shard_name, text);
+  return {{"arthro_version", kVersion},   {"study_hash", s.design.hash},   {"shard", shard_text},
+          {"points_in_shard", mine.size()}, {"points_reused", reused},      {"points_failed", failed},
+          {"evaluate_time_s", round_to(seconds, 3)}, {"shard_file", shard_name}};
+}
+
+// Every point's outputs from the shard files in `dirs`; InputError when one is missing.
+std::vector<std::vector<double>> merge_shards(const SensitivitySetup& s, const std::vector<std::string>& dirs, const std::string& command, int* files_read) {
+  std::vector<std::vector<double>> y(s.design.points.size());
+  std::vector<char> have(s.design.points.size(), 0);
+  int files = 0;
+  for (const std::string& dir : dirs) {
+    if (!fs::is_directory(dir)) throw InputError(command + ": '" + dir + "' is not a folder");
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("shard_", 0) == 0 && entry.path().extension() == ".csv") {
+        read_points(entry.path(), s.design, s.outputs, y, have);
+        ++files;
+      }
+    }
   }
+  const auto missing = std::count(have.begin(), have.end(), 0);
+  if (missing > 0)
+    throw InputError(command + ": " + std::to_string(missing) + " of " + std::to_string(have.size()) + " points are in none of the " +
+                     std::to_string(files) + " shard files (run the missing shards first)");
+  if (files_read) *files_read = files;
+  return y;
+}
+
+// A sweep: the study's objective at each row of a parameter table (its columns are the free
+// parameters; the others keep the study's start values).
+struct SweepSetup {
+  SensitivitySetup points;
+  std::vector<std::string> names;  ///< row names, in table order
+};
+
+SweepSetup sweep_setup(const StudyConfig& config, const std::string& table, Progress& progress) {
+  SweepSetup w;
+  SensitivitySetup& s = w.points;
+  s.study = prepare(config, progress);
+  const auto& family = *s.study.family;
+  const ParameterTable t = read_parameter_table(table, family, s.study.start);
+  optimize::ObjectiveSettings os = config.objective;
+  os.free = t.columns;
+  s.objective = std::make_unique<optimize::ImplantObjective>(s.study.spec, s.study.placement, os, optimize::Targets{s.study.native}, s.study.start);
+  const auto params = family.parameters();
+  for (const int i : s.objective->free()) {
+    const auto& p = params[static_cast<std::size_t>(i)];
+    s.design.factors.push_back({p.name, p.lower, p.upper, s.study.start[static_cast<std::size_t>(i)]});
+  }
+  for (const ParameterRow& row : t.rows) {
+    std::vector<double> x;
+    for (const int i : s.objective->free()) x.push_back(row.values[static_cast<std::size_t>(i)]);
+    s.design.points.push_back(x);
+    w.names.push_back(row.name);
+  }
+  s.outputs = kTerms;
+  s.design.hash = sha256_hex("sweep\n" + read_file(table, "parameter table") + s.study.hash);
+  return w;
+}
+
+// sweep.csv: one row per table row, in table order: name, status, the free parameters, every term.
+void write_sweep_csv(const fs::path& file, const SweepSetup& w, const std::vector<std::vector<double>>& y) {
+  const SensitivitySetup& s = w.points;
+  std::string csv = "name,status";
+  for (const auto& f : s.design.factors) csv += "," + f.name;
+  for (const auto& o : s.outputs) csv += "," + o;
+  csv += "\n";
+  for (std::size_t i = 0; i < s.design.points.size(); ++i) {
+    const bool ok = std::any_of(y[i].begin(), y[i].end(), [](double v) { return std::isfinite(v); });
+    std::vector<double> x = s.design.points[i];
+    csv += point_row(i, x, y[i], ok ? "ok" : "failed").replace(0, std::to_string(i).size(), w.names[i]);
+  }
+  write_file_atomic(file, csv);
+}
+
+std::vector<std::vector<double>> shard_outputs(const SensitivitySetup& s, const fs::path& shard_file) {
+  std::vector<std::vector<double>> y(s.design.points.size());
+  std::vector<char> have(s.design.points.size(), 0);
+  read_points(shard_file, s.design, s.outputs, y, have);
+  return y;
+}
+
+}  // namespace
+
+int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) { return run_sensitivity_study(read_study_config(o.config), o, verbosity); }
+
+int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o, Verbosity verbosity) {
+  optimize::parse_shard(o.shard);
+  if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
+  check_out(o.out);
+  ProgressDisplay display(verbosity);
+  Progress progress(display.observer());
+  const SensitivitySetup s = sensitivity_setup(config, progress);
+  prepare_out(o.out);
+  const fs::path out(o.out);
+  json report = evaluate_shard(s, out, o.shard, o.jobs, "sensitivity", progress, verbosity);
+  report["command"] = "sensitivity";
+  if (optimize::parse_shard(o.shard).count == 1) report["analysis"] = analyse_and_write(out, s.design, s.outputs, shard_outputs(s, out / report["shard_file"].get<std::string>()));
   add_steps(report, progress);
   write_json((out / "sensitivity.json").string(), report);
   if (!o.json_path.empty()) write_json(o.json_path, report);
@@ -840,29 +925,58 @@ int run_sensitivity_merge(const SensitivityMergeOptions& o, Verbosity verbosity)
   check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
-  SensitivitySetup s = sensitivity_setup(read_study_config(o.config), progress);
-  std::vector<std::vector<double>> y(s.design.points.size());
-  std::vector<char> have(s.design.points.size(), 0);
+  const SensitivitySetup s = sensitivity_setup(read_study_config(o.config), progress);
   int files = 0;
-  for (const std::string& dir : o.shards) {
-    if (!fs::is_directory(dir)) throw InputError("sensitivity merge: '" + dir + "' is not a folder");
-    for (const auto& entry : fs::directory_iterator(dir)) {
-      const std::string name = entry.path().filename().string();
-      if (name.rfind("shard_", 0) == 0 && entry.path().extension() == ".csv") {
-        read_points(entry.path(), s.design, s.outputs, y, have);
-        ++files;
-      }
-    }
-  }
-  const auto missing = std::count(have.begin(), have.end(), 0);
-  if (missing > 0)
-    throw InputError("sensitivity merge: " + std::to_string(missing) + " of " + std::to_string(have.size()) + " points are in none of the " +
-                     std::to_string(files) + " shard files (run the missing shards first)");
+  const auto y = merge_shards(s, o.shards, "sensitivity merge", &files);
   prepare_out(o.out);
   json report = {{"command", "sensitivity merge"}, {"arthro_version", kVersion}, {"study_hash", s.design.hash}, {"shard_files", files}};
   report["analysis"] = analyse_and_write(fs::path(o.out), s.design, s.outputs, y);
   add_steps(report, progress);
   write_json((fs::path(o.out) / "sensitivity.json").string(), report);
+  if (!o.json_path.empty()) write_json(o.json_path, report);
+  return 0;
+}
+
+int run_sweep(const SweepOptions& o, Verbosity verbosity) {
+  optimize::parse_shard(o.shard);
+  if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
+  check_out(o.out);
+  ProgressDisplay display(verbosity);
+  Progress progress(display.observer());
+  const SweepSetup w = sweep_setup(read_study_config(o.config), o.table, progress);
+  prepare_out(o.out);
+  const fs::path out(o.out);
+  json report = evaluate_shard(w.points, out, o.shard, o.jobs, "sweep", progress, verbosity);
+  report["command"] = "sweep";
+  report["rows"] = w.names.size();
+  if (optimize::parse_shard(o.shard).count == 1) {
+    write_sweep_csv(out / "sweep.csv", w, shard_outputs(w.points, out / report["shard_file"].get<std::string>()));
+    report["sweep_file"] = "sweep.csv";
+  }
+  add_steps(report, progress);
+  write_json((out / "sweep.json").string(), report);
+  if (!o.json_path.empty()) write_json(o.json_path, report);
+  if (report["points_failed"].get<int>() > 0) {
+    say(verbosity, std::to_string(report["points_failed"].get<int>()) + " rows failed (status in the shard file)");
+    return 1;
+  }
+  return 0;
+}
+
+int run_sweep_merge(const SweepMergeOptions& o, Verbosity verbosity) {
+  if (o.shards.empty()) throw InputError("sweep merge: give the shard folders to merge");
+  check_out(o.out);
+  ProgressDisplay display(verbosity);
+  Progress progress(display.observer());
+  const SweepSetup w = sweep_setup(read_study_config(o.config), o.table, progress);
+  int files = 0;
+  const auto y = merge_shards(w.points, o.shards, "sweep merge", &files);
+  prepare_out(o.out);
+  write_sweep_csv(fs::path(o.out) / "sweep.csv", w, y);
+  json report = {{"command", "sweep merge"}, {"arthro_version", kVersion}, {"study_hash", w.points.design.hash}, {"shard_files", files},
+                 {"rows", w.names.size()},   {"sweep_file", "sweep.csv"}};
+  add_steps(report, progress);
+  write_json((fs::path(o.out) / "sweep.json").string(), report);
   if (!o.json_path.empty()) write_json(o.json_path, report);
   return 0;
 }

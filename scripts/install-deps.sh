@@ -13,6 +13,7 @@ packages=(
   libnlopt-dev
   clang libclang-rt-14-dev
   chromium
+  slurm-wlm
 )
 # Node.js and npm (the report's plotly.js and the browser test's playwright-core come from the
 # npm registry at configure time): the machine's own when present (playwright-core needs

@@ -64,7 +64,8 @@ arthro_test(pipeline_tests
   pipeline/optimize_cli_test.cpp
   pipeline/report_browser_test.cpp
   pipeline/run_cli_test.cpp
-  pipeline/study_config_test.cpp)
+  pipeline/study_config_test.cpp
+  pipeline/sweep_cli_test.cpp)
 add_dependencies(pipeline_tests arthro)
 # The report's browser test runs playwright-core from the npm install pipeline/ made.
 target_compile_definitions(pipeline_tests PRIVATE ARTHRO_WEB_MODULES="${CMAKE_BINARY_DIR}/web/node_modules")

@@ -16,14 +16,15 @@ using test::write_text;
 
 using Result = test::CliResult;
 
-Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+using test::arthro;
 
 TEST(Cli, version_and_help) {
   const Result v = arthro("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("arthro 0."), std::string::npos);
   for (const char* sub : {"reconstruct", "scan-sim", "metrics", "validate", "simulate", "analyze", "laxity", "camera-calibrate", "goniometer-fit", "config defaults",
-                          "repair", "implant defaults", "implant make", "export batch"}) {
+                          "repair", "implant defaults", "implant make", "export batch", "implant fit", "optimize", "optimize recover", "sensitivity",
+                          "sensitivity merge", "run", "sweep", "sweep merge", "sweep slurm"}) {
     const Result h = arthro(std::string(sub) + " --help");
     EXPECT_EQ(h.code, 0) << sub;
     EXPECT_NE(h.out.find("Usage"), std::string::npos) << sub;

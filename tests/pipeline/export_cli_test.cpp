@@ -16,7 +16,7 @@ using test::write_text;
 using Result = test::CliResult;
 namespace fs = std::filesystem;
 
-Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+using test::arthro;
 std::string data(const std::string& name) { return test::source_path("tests/data/defective_stl/" + name).string(); }
 nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_bytes(p)); }
 

@@ -16,7 +16,7 @@ using test::write_text;
 using Result = test::CliResult;
 namespace fs = std::filesystem;
 
-Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+using test::arthro;
 nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_bytes(p)); }
 std::string sample_joint() { return test::source_path("samples/elbow/joint.yaml").string(); }
 

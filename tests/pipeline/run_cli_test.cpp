@@ -17,7 +17,7 @@ using Result = test::CliResult;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Result arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
+using test::arthro;
 json read_json(const fs::path& p) { return json::parse(test::read_bytes(p)); }
 std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
 

@@ -17,4 +17,9 @@ CliResult run_arthro(const std::string& binary, const std::string& args);
 /// together.
 CliResult run_command(const std::string& command);
 
+#ifdef ARTHRO_BINARY
+/// `arthro ARGS` with the binary of this test target.
+inline CliResult arthro(const std::string& args) { return run_arthro(ARTHRO_BINARY, args); }
+#endif
+
 }  // namespace arthro::test
