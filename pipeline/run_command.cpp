@@ -74,6 +74,18 @@ fs::path stage_dir(const Plan& p, const std::string& name) {
 
 bool enabled(const Plan& p, const std::string& name) { return name != "sensitivity" || p.config.sensitivity; }
 
+// The config sections a stage reads (its key covers them), as written in the config.
+json stage_config(const Plan& p, const std::string& name) {
+  static const std::map<std::string, std::vector<std::string>> sections = {
+      {"reconstruct", {"scans"}},        {"joint", {"joint", "scans"}},         {"native", {"joint"}},
+      {"optimize", {"implant", "optimize", "cost"}}, {"sensitivity", {"implant", "cost", "sensitivity"}},
+      {"export", {"export"}},            {"report", {"report"}}};
+  json out = {{"file", p.config_file.string()}};
+  for (const auto& s : sections.at(name)) out[s] = p.config.sections.at(s);
+  if (name == "native") out["cost.laxity_load_N"] = p.config.study.objective.laxity_load_N;
+  return out;
+}
+
 Plan make_plan(const RunOptions& o) {
   Plan p;
   p.config_file = o.config;
@@ -121,7 +133,8 @@ Plan make_plan(const RunOptions& o) {
   // folder moved elsewhere keeps its cache.
   p.key["joint"] = key_of(jparts);
   p.inputs["joint"] = jin;
-  p.key["native"] = key_of({"native", p.key["joint"]});
+  // The native joint is measured at the study's laxity load (and the implanted one at the same).
+  p.key["native"] = key_of({"native", p.key["joint"], number_text(c.study.objective.laxity_load_N)});
 
   json oin = json::object();
   std::vector<std::string> oparts{"optimize", p.key["joint"], c.sections.at("implant"), c.sections.at("optimize"), c.sections.at("cost")};
@@ -365,7 +378,7 @@ int run_pipeline(const RunOptions& o, Verbosity verbosity) {
     json record = {{"stage", name},
                    {"key", plan.key.at(name)},
                    {"arthro_version", kVersion},
-                   {"config", plan.config_file.string()},
+                   {"config", stage_config(plan, name)},
                    {"inputs", plan.inputs.count(name) ? plan.inputs.at(name) : json::object()},
                    {"status", "running"}};
     write_json((dir / "stage.json").string(), record);

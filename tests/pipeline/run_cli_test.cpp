@@ -65,6 +65,7 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
     EXPECT_EQ(st["key"].get<std::string>().size(), 64u) << d;
     EXPECT_TRUE(st.contains("seconds")) << d;
     EXPECT_EQ(st["arthro_version"], read_json(out / "report.json")["arthro_version"]);
+    EXPECT_TRUE(st["config"].contains("file")) << d;
   }
   EXPECT_FALSE(fs::exists(out / "05-sensitivity"));
   for (const char* f : {"01-reconstruct/humerus.stl", "01-reconstruct/humerus_accuracy.json", "03-native/analysis.json", "04-optimize/best.yaml",
@@ -93,6 +94,7 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   for (const char* stage : {"reconstruct", "joint", "native"}) EXPECT_EQ(s[stage], "cached") << stage;
   for (const char* stage : {"optimize", "export", "report"}) EXPECT_EQ(s[stage], "ran") << stage;
   EXPECT_EQ(read_json(out / "report.json")["optimization"]["evaluations"], 5);
+  EXPECT_NE(read_json(out / "04-optimize/stage.json")["config"]["optimize"].get<std::string>().find("max_evaluations: 5"), std::string::npos);
 
   // --only report reruns just the report (same bytes: it is deterministic); --from native reruns
   // native onwards; --force everything. Back at four evaluations, the implant is the same bytes.
