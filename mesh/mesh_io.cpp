@@ -13,6 +13,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/file_name.h"
+#include "common/read_file.h"
 #include "mesh/internal/hash.h"
 #include "mesh/internal/parse.h"
 #include "mesh/internal/raw_geometry.h"
@@ -257,6 +258,7 @@ std::string decode_binary_array(std::string_view body, const VtpContext& ctx) {
     if (usize > 1032 * csize + 64)
       throw InputError(ctx.file, "", "compressed DataArray block " + std::to_string(b) + " announces " + std::to_string(usize) + " bytes from " +
                                          std::to_string(csize) + " compressed: more than deflate can produce");
+    check_input_bytes(out.size() + usize, ctx.file, "the inflated DataArray");
     std::string plain(usize, '\0');
     uLongf dest = static_cast<uLongf>(usize);
     if (uncompress(reinterpret_cast<Bytef*>(plain.data()), &dest, reinterpret_cast<const Bytef*>(data.data() + at), static_cast<uLong>(csize)) != Z_OK || dest != usize)

@@ -8,6 +8,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/file_name.h"
+#include "common/read_file.h"
 #include "mesh/internal/parse.h"
 #include "mesh/internal/raw_geometry.h"
 
@@ -222,6 +223,7 @@ RawGeometry read_pcd(const std::string& bytes, const std::string& file, Progress
     if (uncompressed > 90ull * compressed + 64)
       throw InputError(file, "byte " + std::to_string(data_start + 4),
                        "uncompressed size " + std::to_string(uncompressed) + " is more than LZF can make of " + std::to_string(compressed) + " bytes");
+    check_input_bytes(uncompressed, file, "the decompressed PCD data");
     if (uncompressed != n * record)
       throw InputError(file, "byte " + std::to_string(data_start + 4),
                        "uncompressed size " + std::to_string(uncompressed) + " does not match POINTS x record size = " + std::to_string(n * record));

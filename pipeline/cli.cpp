@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/file_name.h"
+#include "common/read_file.h"
 #include "common/version.h"
 #include "export/process_profile.h"
 #include "mesh/implant/family.h"
@@ -72,6 +73,10 @@ int main_cli(int argc, char** argv) {
   app.add_flag("--version", version, "print the version and exit");
   app.add_flag("-q,--quiet", g.quiet, "print only errors on stderr");
   app.add_flag("-v,--verbose", g.verbose, "also print each step's time on stderr");
+  double max_input_mb = 4096;
+  app.add_option("--max-input-mb", max_input_mb, "refuse an input file (or a decompressed block of one) larger than this, before allocating for it")
+      ->check(CLI::Range(1.0, 1e8))
+      ->capture_default_str();
 
   ReconstructOptions rec;
   auto* reconstruct = app.add_subcommand("reconstruct", "scanned point cloud -> closed, repaired, decimated surface mesh");
@@ -308,6 +313,7 @@ int main_cli(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  set_input_limit_bytes(static_cast<std::uint64_t>(max_input_mb * 1048576.0));
   if (version) {
     std::printf("arthro %s\n", kVersion);
     return 0;

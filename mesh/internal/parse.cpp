@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "common/error.h"
+#include "common/read_file.h"
 
 namespace arthro::mesh::internal {
 
@@ -17,8 +18,7 @@ std::string read_file_bytes(const std::filesystem::path& path) {
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) throw InputError(path.string(), "", "cannot read size: " + ec.message());
   if (size == 0) throw InputError(path.string(), "", "file is empty");
-  if (size > kMaxFileBytes)
-    throw InputError(path.string(), "", "file is " + std::to_string(size) + " bytes, over the 4 GiB limit");
+  check_input_bytes(size, path.string(), "the file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open for reading");
   std::string bytes(static_cast<std::size_t>(size), '\0');

@@ -10,9 +10,8 @@ namespace arthro::mesh::internal {
 
 /// Largest file a reader accepts, and the bound on what a header may announce. A header that
 /// promises more elements than the bytes left could hold is refused before allocating.
-inline constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{4} << 30;  // 4 GiB
 
-/// Reads a whole file; InputError if missing, unreadable, empty or over kMaxFileBytes.
+/// Reads a whole file; InputError if missing, unreadable, empty or over the input limit (common/read_file.h).
 std::string read_file_bytes(const std::filesystem::path& path);
 
 /// Walks text line by line, keeping the 1-based line number for error messages.

@@ -119,6 +119,35 @@ TEST(Cli, reconstruct_gives_identical_bytes_whatever_the_heap_layout) {
   EXPECT_EQ(a, test::read_bytes(dir / "c.stl"));
 }
 
+// --max-input-mb: an input (or a decompressed block of one) over the bound is refused before
+// it is read or allocated, naming the file, with exit 2 and no output.
+TEST(Cli, inputs_over_the_configured_memory_bound_are_refused_before_allocating) {
+  TempDir dir;
+  const std::string scan = test::source_path("samples/elbow/scans/humerus_scan.xyz").string();  // about 2 MB
+  Result r = arthro("--max-input-mb 1 reconstruct " + scan + " --out " + (dir / "h.stl").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("humerus_scan.xyz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("over the input limit of 1048576 bytes"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "h.stl"));
+
+  // A 100 kB compressed PCD whose block announces 1.2 MB (within LZF's ratio, and as many
+  // points as the file has bytes: it passes the readers' own plausibility checks).
+  const int n = 100000;
+  std::string pcd = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+                    std::to_string(n) + "\nDATA binary_compressed\n";
+  const std::uint32_t compressed = 100000, uncompressed = 12u * n;
+  pcd.append(reinterpret_cast<const char*>(&compressed), 4);
+  pcd.append(reinterpret_cast<const char*>(&uncompressed), 4);
+  pcd.append(compressed, '\x1f');
+  write_text(dir / "big.pcd", pcd);
+  r = arthro("--max-input-mb 1 reconstruct " + (dir / "big.pcd").string() + " --out " + (dir / "p.stl").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("big.pcd"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("decompressed PCD data is 1200000 bytes, over the input limit"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "p.stl"));
+  EXPECT_EQ(arthro("--max-input-mb 0 --version").code, 2);
+}
+
 TEST(Cli, a_bone_mesh_in_metres_read_as_millimetres_draws_a_warning) {
   const Result r = arthro("metrics " + test::source_path("samples/elbow/bones/arm_r_ulna.vtp").string());
   EXPECT_EQ(r.code, 0);
