@@ -97,7 +97,8 @@ struct Cluster {
 };
 
 TEST(SweepSlurm, a_job_array_on_a_single_node_slurm_merges_to_the_local_result) {
-  if (geteuid() != 0) GTEST_SKIP() << "starting slurmd needs root (CI runs this test as root)";
+  // No skip: without root (slurmd runs as root) the test fails and says so.
+  ASSERT_EQ(geteuid(), 0u) << "starting the private Slurm cluster needs root (slurmd runs as root); run this test as root, as CI does";
   TempDir dir;
   write_inputs(dir);
   ASSERT_EQ(arthro("sweep " + inputs(dir) + " --out " + (dir / "local").string() + " -q").code, 0);
