@@ -10,6 +10,8 @@ add_library(arthro_pipeline
   implant_commands.cpp
   implant_config.cpp
   imaging_commands.cpp
+  internal/point_study.cpp
+  internal/study.cpp
   joint_commands.cpp
   joint_config.cpp
   optimize_commands.cpp
@@ -20,8 +22,10 @@ add_library(arthro_pipeline
   run_command.cpp
   run_config.cpp
   run_report.cpp
+  sensitivity_command.cpp
   slurm_script.cpp
   study_config.cpp
+  sweep_command.cpp
   validate_command.cpp
   web_assets.cpp
 )

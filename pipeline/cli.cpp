@@ -23,6 +23,8 @@
 #include "pipeline/export_commands.h"
 #include "pipeline/implant_commands.h"
 #include "pipeline/optimize_commands.h"
+#include "pipeline/sensitivity_command.h"
+#include "pipeline/sweep_command.h"
 #include "pipeline/study_config.h"
 #include "pipeline/imaging_commands.h"
 #include "pipeline/joint_commands.h"

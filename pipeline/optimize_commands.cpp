@@ -1,14 +1,11 @@
 #include "pipeline/optimize_commands.h"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -16,7 +13,6 @@
 #include "common/csv.h"
 #include "common/error.h"
 #include "common/number_text.h"
-#include "common/parallel.h"
 #include "common/plot.h"
 #include "common/read_file.h"
 #include "common/sha256.h"
@@ -25,9 +21,9 @@
 #include "mesh/mesh_io.h"
 #include "optimize/fit.h"
 #include "pipeline/implant_config.h"
+#include "pipeline/internal/study.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/report.h"
-#include "pipeline/parameter_table.h"
 #include "pipeline/recording_io.h"
 #include "pipeline/study_config.h"
 
@@ -35,150 +31,9 @@ namespace arthro::pipeline {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using namespace internal;
 
 namespace {
-
-constexpr double kDeg = M_PI / 180.0;
-
-// The terms every evaluation reports, in the order history and study files list them.
-const std::vector<std::string> kTerms{"cost",          "cor_rms_mm",       "rom_deficit_deg",      "laxity_excess_deg",  "penetration_excess_mm",
-                                      "seat_mm",       "extension_deg",    "flexion_deg",          "valgus_range_deg",   "laxity_30_deg",
-                                      "laxity_90_deg", "peak_contact_force_N", "max_penetration_mm"};
-
-std::string number(double x) { return number_text(x); }
-
-void say(Verbosity verbosity, const std::string& text) {
-  if (verbosity != Verbosity::quiet) std::fprintf(stderr, "%s\n", text.c_str());
-}
-
-double parse_exact(const std::string& text, const std::string& where) {
-  if (text == "nan") return std::numeric_limits<double>::quiet_NaN();
-  double v = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (r.ec != std::errc() || r.ptr != text.data() + text.size()) throw InputError(where + ": '" + text + "' is not a number");
-  return v;
-}
-
-// The family frame on the joint's proximal bone: origin at the joint centre, x lateral (from the
-// epicondyles), y proximal (towards the humeral head), z anterior; mirrored for a right arm.
-mesh::implant::Placement placement_for(const sim::JointSpec& spec, const mesh::implant::Family& family) {
-  if (family.name() != "distal_humerus")
-    throw InputError("implant family '" + family.name() + "': fitting and optimisation are available for distal_humerus (on the joint's proximal bone) only");
-  const sim::BoneSpec* bone = nullptr;
-  for (const auto& b : spec.bones)
-    if (b.name == spec.roles.proximal) bone = &b;
-  if (!bone) throw InputError("joint: no proximal bone '" + spec.roles.proximal + "'");
-  for (const char* l : {"medial_epicondyle", "lateral_epicondyle", "head_centre"})
-    if (!bone->landmarks_B.count(l))
-      throw InputError("bones." + bone->name + ".landmarks_mm: placing the implant needs '" + std::string(l) + "'");
-  if (!spec.roles.centre_P.allFinite()) throw InputError("joint.centre_mm: placing the implant needs the joint centre on the flexion axis");
-  const Eigen::Vector3d c = spec.roles.centre_P;
-  const Eigen::Vector3d lateral = bone->landmarks_B.at("lateral_epicondyle") - bone->landmarks_B.at("medial_epicondyle");
-  const Eigen::Vector3d proximal = bone->landmarks_B.at("head_centre") - c;
-  const bool right = spec.roles.side == sim::analysis::Side::right;
-  const Eigen::Vector3d anterior = right ? proximal.cross(lateral) : lateral.cross(proximal);
-  return mesh::implant::placement_from_axes(c, lateral, proximal, anterior);
-}
-
-const sim::BoneSpec& bone_named(const sim::JointSpec& spec, const std::string& name) {
-  for (const auto& b : spec.bones)
-    if (b.name == name) return b;
-  throw InputError("joint: no bone called '" + name + "'");
-}
-
-// Bone vertices within `region_m` of the start surface and inside its axial extent.
-std::vector<Eigen::Vector3d> articular_points(const TriMesh& bone, const mesh::implant::Family& family, const std::vector<double>& start,
-                                              const mesh::implant::Placement& placement, double region_m) {
-  std::vector<Eigen::Vector3d> out;
-  for (Eigen::Index v = 0; v < bone.num_vertices(); ++v) {
-    const Eigen::Vector3d p = bone.V.row(v).transpose();
-    if (family.articular_distance(start, placement.to_family(p)) <= region_m) out.push_back(p);
-  }
-  return out;
-}
-
-std::string parameters_yaml(const mesh::implant::Family& family, const std::vector<double>& values, const std::string& comment) {
-  std::string s = "# " + comment + "\nfamily: " + family.name() + "\nparameters:\n";
-  const auto params = family.parameters();
-  for (std::size_t i = 0; i < params.size(); ++i)
-    s += "  " + params[i].name + ": {value: " + number(values[i]) + ", unit: " + params[i].unit + "}\n";
-  return s;
-}
-
-json parameters_json(const mesh::implant::Family& family, const std::vector<double>& values) {
-  json j = json::object();
-  const auto params = family.parameters();
-  for (std::size_t i = 0; i < params.size(); ++i) j[params[i].name] = values[i];
-  return j;
-}
-
-json measure_json(const optimize::JointMeasure& m) {
-  auto finite_or_null = [](double v) { return std::isfinite(v) ? json(round_to(v, 6)) : json(nullptr); };
-  return {{"extension_deg", round_to(m.extension_rad / kDeg, 4)},
-          {"flexion_deg", round_to(m.flexion_rad / kDeg, 4)},
-          {"valgus_range_deg", round_to(m.valgus_range_rad / kDeg, 4)},
-          {"laxity_30_deg", finite_or_null(m.laxity_30_rad / kDeg)},
-          {"laxity_90_deg", finite_or_null(m.laxity_90_rad / kDeg)},
-          {"peak_contact_force_N", round_to(m.peak_contact_force_N, 3)},
-          {"max_penetration_mm", round_to(m.max_penetration_m * 1e3, 4)},
-          {"cor_points", m.cor_A.size()}};
-}
-
-// What `optimize` and `sensitivity` both start from.
-struct Study {
-  StudyConfig config;
-  sim::JointSpec spec;
-  const mesh::implant::Family* family = nullptr;
-  mesh::implant::Placement placement;
-  std::vector<double> start;
-  optimize::FitResult fit;
-  bool fitted = false;
-  optimize::JointMeasure native;
-  std::string hash;  ///< config, joint spec and proximal-bone mesh bytes
-};
-
-Study prepare(const StudyConfig& config, Progress& progress) {
-  Study s;
-  s.config = config;
-  s.spec = load_joint_spec(config.joint, config.joint_sets);
-  s.family = &mesh::implant::family(config.objective.family);
-  s.placement = placement_for(s.spec, *s.family);
-  const sim::BoneSpec& bone = bone_named(s.spec, s.spec.roles.proximal);
-  Sha256 h;
-  h.update(config.text);
-  h.update(read_file(config.joint, "joint spec"));
-  // A set that replaces a bone's mesh enters by the mesh's bytes (below), not its path: a run
-  // folder moved elsewhere keeps its history.
-  for (const auto& set : config.joint_sets) {
-    const std::string key = set.substr(0, set.find('='));
-    h.update("set " + (key.size() > 5 && key.compare(key.size() - 5, 5, ".mesh") == 0 ? key : set) + "\n");
-  }
-  // Every bone's mesh and the arthro version: a cached evaluation is only valid for the same
-  // joint simulated by the same code.
-  for (const auto& b : s.spec.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
-  h.update(std::string("arthro ") + kVersion + "\n");
-  s.hash = h.hex();
-  if (config.start == "defaults") {
-    s.start = mesh::implant::default_values(*s.family);
-  } else if (config.start == "fit") {
-    auto step = progress.step("fit");
-    const TriMesh mesh = mesh::read_mesh(bone.mesh_file, bone.units);
-    const std::vector<double> defaults = mesh::implant::default_values(*s.family);
-    s.fit = optimize::fit_family(*s.family, articular_points(mesh, *s.family, defaults, s.placement, config.fit_region_mm * 1e-3), s.placement,
-                                 defaults);
-    s.start = s.fit.values;
-    s.fitted = true;
-  } else {
-    const ImplantParameters p = read_implant_parameters(config.start);
-    if (p.family != s.family->name()) throw InputError(config.start, "family", "is " + p.family + ", the study's family is " + s.family->name());
-    s.start = p.values;
-  }
-  {
-    auto step = progress.step("native joint");
-    s.native = optimize::measure_joint(s.spec, 0.0, progress, config.objective.cor_window_rad);
-  }
-  return s;
-}
 
 // History file: one row per evaluation, parameters and terms in their shortest exact form.
 std::string history_header(const optimize::ImplantObjective& objective) {
@@ -191,11 +46,11 @@ std::string history_header(const optimize::ImplantObjective& objective) {
 
 std::string history_row(int index, const optimize::Evaluation& e) {
   std::string r = std::to_string(index) + "," + e.phase + "," + (e.ok ? "ok" : "failed");
-  for (double x : e.x) r += "," + number(x);
+  for (double x : e.x) r += "," + number_text(x);
   for (const std::string& t : kTerms) {
     const auto it = e.terms.find(t);
     const double v = t == "cost" ? e.cost : it == e.terms.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
-    r += "," + (std::isfinite(v) ? number(v) : std::string("nan"));
+    r += "," + (std::isfinite(v) ? number_text(v) : std::string("nan"));
   }
   std::string error = e.error;
   std::replace(error.begin(), error.end(), ',', ';');
@@ -341,23 +196,11 @@ std::string write_convergence_plot(const fs::path& out, const std::vector<optimi
   return out.filename().string();
 }
 
-// Inputs are read and checked before the output folder is made: bad input leaves nothing.
-void check_out(const std::string& out) {
-  if (out.empty()) throw InputError("--out: an output folder is required");
-  if (fs::exists(out) && !fs::is_directory(out)) throw InputError("--out " + out + ": exists and is not a folder");
-}
-
-void prepare_out(const std::string& out) {
-  check_out(out);
-  fs::create_directories(out);
-  remove_stale_temporaries(out);
-}
-
 }  // namespace
 
 int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
   check_output(o.out, o.joint);
-  if (!(o.region_mm >= 0.5 && o.region_mm <= 20)) throw InputError("--region-mm must be in [0.5, 20], got " + number(o.region_mm));
+  if (!(o.region_mm >= 0.5 && o.region_mm <= 20)) throw InputError("--region-mm must be in [0.5, 20], got " + number_text(o.region_mm));
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   const sim::JointSpec spec = load_joint_spec(o.joint);
@@ -372,7 +215,7 @@ int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
     fit = optimize::fit_family(family, articular_points(mesh, family, defaults, placement, o.region_mm * 1e-3), placement, defaults);
   }
   write_file_atomic(o.out, parameters_yaml(family, fit.values,
-                                           "fitted to " + bone.name + " of " + o.joint + " (arthro implant fit): RMS " + number(round_to(fit.rms_m * 1e3, 4)) + " mm"));
+                                           "fitted to " + bone.name + " of " + o.joint + " (arthro implant fit): RMS " + number_text(round_to(fit.rms_m * 1e3, 4)) + " mm"));
   json report = {{"command", "implant fit"},           {"arthro_version", kVersion},
                  {"family", family.name()},            {"bone", bone.name},
                  {"parameters", parameters_json(family, fit.values)},
@@ -381,7 +224,7 @@ int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
                  {"evaluations", fit.evaluations}};
   add_steps(report, progress);
   if (!o.json_path.empty()) write_json(o.json_path, report);
-  say(verbosity, "fit RMS " + number(round_to(fit.rms_m * 1e3, 3)) + " mm over " + std::to_string(fit.points_used) + " points");
+  say(verbosity, "fit RMS " + number_text(round_to(fit.rms_m * 1e3, 3)) + " mm over " + std::to_string(fit.points_used) + " points");
   return 0;
 }
 
@@ -434,7 +277,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
     outputs["implant_on_bone"] = "implant_on_bone.stl";
     outputs["implanted_bone"] = "implanted_bone.stl";
   }
-  write_file_atomic(out / "best.yaml", parameters_yaml(*study.family, best, "optimum of " + o.config + " (arthro optimize), cost " + number(run.result.cost)));
+  write_file_atomic(out / "best.yaml", parameters_yaml(*study.family, best, "optimum of " + o.config + " (arthro optimize), cost " + number_text(run.result.cost)));
   outputs["parameters"] = "best.yaml";
   outputs["history"] = "history.csv";
   outputs["convergence_plot"] = write_convergence_plot(out / "convergence.svg", run.history);
@@ -472,10 +315,8 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
                  {"implanted_final", measure_json(implanted)},
                  {"outputs", outputs}};
   if (study.fitted) report["fit"] = {{"rms_mm", round_to(study.fit.rms_m * 1e3, 4)}, {"points_used", study.fit.points_used}};
-  add_steps(report, progress);
-  write_json((out / "optimize.json").string(), report);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  say(verbosity, "optimum cost " + number(round_to(run.result.cost, 4)) + " after " + std::to_string(run.result.evaluations) + " evaluations (" +
+  finish_report(report, progress, out / "optimize.json", o.json_path);
+  say(verbosity, "optimum cost " + number_text(round_to(run.result.cost, 4)) + " after " + std::to_string(run.result.evaluations) + " evaluations (" +
                 run.result.stop_reason + ")");
   return 0;
 }
@@ -568,416 +409,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
                  {"noise_floor_cor_rms_mm", noise},
                  {"patient", measure_json(patient)},
                  {"native", measure_json(native)}};
-  add_steps(report, progress);
-  write_file_atomic(out / "recover.json", report.dump(2) + "\n");
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  return 0;
-}
-
-namespace {
-
-// The outputs a sensitivity study reports for each point.
-std::vector<std::string> sensitivity_outputs(bool laxity) {
-  std::vector<std::string> out{"cor_rms_mm", "rom_deg", "valgus_range_deg", "peak_contact_force_N"};
-  if (laxity) {
-    out.push_back("laxity_30_deg");
-    out.push_back("laxity_90_deg");
-  }
-  return out;
-}
-
-std::vector<double> output_values(const optimize::Evaluation& e, const std::vector<std::string>& names) {
-  std::vector<double> y;
-  for (const std::string& n : names) {
-    if (!e.ok) {
-      y.push_back(std::numeric_limits<double>::quiet_NaN());
-    } else if (n == "rom_deg") {
-      y.push_back(e.terms.at("flexion_deg") - e.terms.at("extension_deg"));
-    } else {
-      y.push_back(e.terms.at(n));
-    }
-  }
-  return y;
-}
-
-struct SensitivitySetup {
-  Study study;
-  std::unique_ptr<optimize::ImplantObjective> objective;
-  optimize::Design design;
-  std::vector<std::string> outputs;
-};
-
-SensitivitySetup sensitivity_setup(const StudyConfig& config, Progress& progress) {
-  SensitivitySetup s;
-  s.study = prepare(config, progress);
-  const auto& family = *s.study.family;
-  std::vector<double> nominal = s.study.start;
-  if (!config.nominal.empty()) {
-    const ImplantParameters p = read_implant_parameters(config.nominal);
-    if (p.family != family.name()) throw InputError(config.nominal, "family", "is " + p.family + ", the study's family is " + family.name());
-    nominal = p.values;
-  }
-  optimize::ObjectiveSettings os = config.objective;
-  os.free = config.factors.empty() ? config.objective.free : config.factors;
-  s.objective = std::make_unique<optimize::ImplantObjective>(s.study.spec, s.study.placement, os, optimize::Targets{s.study.native}, nominal);
-  const auto params = family.parameters();
-  std::vector<optimize::Factor> factors;
-  const auto box = s.objective->bounds();
-  for (std::size_t j = 0; j < s.objective->free().size(); ++j) {
-    const auto u = static_cast<std::size_t>(s.objective->free()[j]);
-    factors.push_back({params[u].name, box.lower[j], box.upper[j], nominal[u]});
-  }
-  s.design = optimize::make_design(factors, config.sensitivity);
-  s.outputs = sensitivity_outputs(os.measure_laxity || os.weights.laxity_per_deg > 0);
-  // The study hash covers the design and everything the points are evaluated on.
-  s.design.hash = sha256_hex(s.design.hash + s.study.hash);
-  return s;
-}
-
-std::string point_row(std::size_t index, const std::vector<double>& x, const std::vector<double>& y, const std::string& status) {
-  std::string r = std::to_string(index) + "," + status;
-  for (double v : x) r += "," + number(v);
-  for (double v : y) r += "," + (std::isfinite(v) ? number(v) : std::string("nan"));
-  return r + "\n";
-}
-
-std::string points_header(const optimize::Design& d, const std::vector<std::string>& outputs) {
-  std::string h = "# study " + d.hash + "\npoint,status";
-  for (const auto& f : d.factors) h += "," + f.name;
-  for (const auto& o : outputs) h += "," + o;
-  return h + "\n";
-}
-
-// Reads a shard file's rows into `y` (by point index); returns how many rows it held.
-int read_points(const fs::path& file, const optimize::Design& d, const std::vector<std::string>& outputs, std::vector<std::vector<double>>& y,
-                std::vector<char>& have) {
-  const std::string text = read_file(file, "sensitivity shard");
-  const auto nl = text.find('\n');
-  if (text.substr(0, nl) != "# study " + d.hash)
-    throw InputError(file.string(), "line 1", "belongs to another study (config, joint, bone or design differ)");
-  const CsvTable t = parse_csv(text.substr(nl + 1), file.string());
-  const std::size_t k = d.factors.size();
-  int rows = 0;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const auto& row = t.rows[r];
-    const std::string where = file.string() + ":line " + std::to_string(t.lines[r] + 1);
-    if (row.size() != 2 + k + outputs.size()) throw InputError(where + ": expected " + std::to_string(2 + k + outputs.size()) + " fields");
-    const double index = parse_exact(row[0], where);
-    if (!(index >= 0 && index < static_cast<double>(d.points.size())) || index != std::floor(index)) throw InputError(where + ": no point " + row[0]);
-    const auto i = static_cast<std::size_t>(index);
-    std::vector<double> v;
-    for (std::size_t j = 0; j < outputs.size(); ++j) v.push_back(parse_exact(row[2 + k + j], where));
-    y[i] = v;
-    have[i] = 1;
-    ++rows;
-  }
-  return rows;
-}
-
-json analyse_and_write(const fs::path& out, const optimize::Design& d, const std::vector<std::string>& outputs,
-                       const std::vector<std::vector<double>>& y) {
-  optimize::Evaluations ev{outputs, y};
-  const optimize::SensitivityResult r = optimize::analyse(d, ev);
-  std::string csv = "output,factor";
-  const bool local = r.method == optimize::SensitivityMethod::local, morris = r.method == optimize::SensitivityMethod::morris;
-  csv += local ? ",derivative,elasticity,range_effect\n" : morris ? ",mu,mu_star,sigma,effects\n" : ",first,first_low,first_high,total,total_low,total_high\n";
-  json effects = json::array();
-  auto num = [](double v) { return std::isfinite(v) ? number(v) : std::string("nan"); };
-  auto j = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-  for (const auto& e : r.effects) {
-    csv += e.output + "," + e.factor;
-    json je = {{"output", e.output}, {"factor", e.factor}};
-    if (local) {
-      csv += "," + num(e.derivative) + "," + num(e.elasticity) + "," + num(e.range_effect);
-      je.update({{"derivative", j(e.derivative)}, {"elasticity", j(e.elasticity)}, {"range_effect", j(e.range_effect)}});
-    } else if (morris) {
-      csv += "," + num(e.mu) + "," + num(e.mu_star) + "," + num(e.sigma) + "," + std::to_string(e.effects);
-      je.update({{"mu", j(e.mu)}, {"mu_star", j(e.mu_star)}, {"sigma", j(e.sigma)}, {"effects", e.effects}});
-    } else {
-      csv += "," + num(e.first) + "," + num(e.first_low) + "," + num(e.first_high) + "," + num(e.total) + "," + num(e.total_low) + "," + num(e.total_high);
-      je.update({{"first", j(e.first)}, {"first_ci", {j(e.first_low), j(e.first_high)}}, {"total", j(e.total)}, {"total_ci", {j(e.total_low), j(e.total_high)}}});
-    }
-    csv += "\n";
-    effects.push_back(je);
-  }
-  write_file_atomic(out / "sensitivity.csv", csv);
-  json plots = json::array();
-  // One chart per output: tornado (local), mu*-sigma (Morris), index bars with intervals (Sobol).
-  const std::size_t k = d.factors.size();
-  for (std::size_t o = 0; o < outputs.size(); ++o) {
-    const std::string file = "sensitivity_" + outputs[o] + ".svg";
-    if (morris) {
-      Plot plot;
-      plot.name = file;
-      plot.title = "Morris screening: " + outputs[o];
-      plot.x_label = "mu* (per full parameter range)";
-      plot.y_label = "sigma";
-      for (std::size_t i = 0; i < k; ++i) {
-        const auto& e = r.effects[o * k + i];
-        plot.series.push_back({e.factor, {e.mu_star}, {e.sigma}, false, -1});
-      }
-      write_file_atomic(out / file, plot_svg(plot));
-    } else {
-      BarChart chart;
-      chart.title = (local ? "Local sensitivity (tornado): " : "Sobol indices: ") + outputs[o];
-      chart.value_label = local ? outputs[o] + " change over each parameter's full range" : "index (95 % bootstrap interval)";
-      std::vector<std::size_t> order(k);
-      for (std::size_t i = 0; i < k; ++i) order[i] = i;
-      if (local)  // tornado: largest effect on top
-        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-          const double ea = std::abs(r.effects[o * k + a].range_effect), eb = std::abs(r.effects[o * k + b].range_effect);
-          return (std::isfinite(ea) ? ea : -1) > (std::isfinite(eb) ? eb : -1);
-        });
-      chart.groups = local ? std::vector<std::string>{"range effect"} : std::vector<std::string>{"first order", "total"};
-      chart.values.resize(chart.groups.size());
-      if (!local) chart.low.resize(2), chart.high.resize(2);
-      for (std::size_t i : order) {
-        const auto& e = r.effects[o * k + i];
-        chart.categories.push_back(e.factor);
-        if (local) {
-          chart.values[0].push_back(e.range_effect);
-        } else {
-          chart.values[0].push_back(e.first);
-          chart.values[1].push_back(e.total);
-          chart.low[0].push_back(e.first_low);
-          chart.high[0].push_back(e.first_high);
-          chart.low[1].push_back(e.total_low);
-          chart.high[1].push_back(e.total_high);
-        }
-      }
-      write_file_atomic(out / file, bar_chart_svg(chart));
-    }
-    plots.push_back(file);
-  }
-  json report = {{"method", optimize::method_name(r.method)}, {"points", d.points.size()}, {"failed_points", r.failed_points},
-                 {"samples_used", r.samples_used},              {"effects", effects}, {"plots", plots}};
-  if (local) report["nominal_output"] = r.nominal_output;
-  return report;
-}
-
-}  // namespace
-
-namespace {
-
-// Evaluates this shard's points of `s.design` in parallel. Each point's row is its own file in
-// OUT/points, written atomically as it finishes, and reused when present: a killed study
-// resumes from them. Writes OUT/shard_I_of_N.csv and returns the shard's report entries.
-json evaluate_shard(const SensitivitySetup& s, const fs::path& out, const std::string& shard_text, int jobs, const std::string& what, Progress& progress,
-                    Verbosity verbosity) {
-  const optimize::Shard shard = optimize::parse_shard(shard_text);
-  const std::vector<std::size_t> mine = optimize::shard_points(s.design.points.size(), shard);
-  const fs::path points_dir = out / "points";
-  fs::create_directories(points_dir);
-  remove_stale_temporaries(points_dir);
-  const std::string header = points_header(s.design, s.outputs);
-  std::vector<std::string> rows(mine.size());
-  std::vector<char> done(mine.size(), 0);
-  int reused = 0;
-  for (std::size_t m = 0; m < mine.size(); ++m) {
-    const fs::path f = points_dir / (std::to_string(mine[m]) + ".csv");
-    if (!fs::exists(f)) continue;
-    const std::string text = read_file(f, what + " point");
-    if (text.rfind(header, 0) != 0) continue;
-    rows[m] = text.substr(header.size());
-    done[m] = 1;
-    ++reused;
-  }
-  if (reused) say(verbosity, "resuming: " + std::to_string(reused) + " of " + std::to_string(mine.size()) + " points already evaluated");
-  const auto t0 = std::chrono::steady_clock::now();
-  std::mutex m_progress;
-  int failed = 0;
-  {
-    auto step = progress.step("evaluate " + std::to_string(mine.size()) + " points");
-    parallel_tasks(
-        mine.size(),
-        [&](std::size_t m) {
-          if (done[m]) return;
-          const std::size_t i = mine[m];
-          const std::vector<double>& x = s.design.points[i];
-          optimize::Evaluation e;
-          try {
-            e = (*s.objective)(x);
-          } catch (const std::exception& ex) {
-            e.ok = false;
-            e.error = ex.what();
-          }
-          rows[m] = point_row(i, x, output_values(e, s.outputs), e.ok ? "ok" : "failed");
-          write_file_atomic(points_dir / (std::to_string(i) + ".csv"), header + rows[m]);
-          if (!e.ok) {
-            std::lock_guard<std::mutex> lock(m_progress);
-            ++failed;
-            progress.warn("point " + std::to_string(i) + " failed: " + e.error);
-          }
-        },
-        static_cast<unsigned>(jobs));
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::string text = header;
-  for (const auto& r : rows) text += r;
-  const std::string shard_name = "shard_" + std::to_string(shard.index) + "_of_" + std::to_string(shard.count) + ".csv";
-  write_file_atomic(out / shard_name, text);
-  return {{"arthro_version", kVersion},   {"study_hash", s.design.hash},   {"shard", shard_text},
-          {"points_in_shard", mine.size()}, {"points_reused", reused},      {"points_failed", failed},
-          {"evaluate_time_s", round_to(seconds, 3)}, {"shard_file", shard_name}};
-}
-
-// Every point's outputs from the shard files in `dirs`; InputError when one is missing.
-std::vector<std::vector<double>> merge_shards(const SensitivitySetup& s, const std::vector<std::string>& dirs, const std::string& command, int* files_read) {
-  std::vector<std::vector<double>> y(s.design.points.size());
-  std::vector<char> have(s.design.points.size(), 0);
-  int files = 0;
-  for (const std::string& dir : dirs) {
-    if (!fs::is_directory(dir)) throw InputError(command + ": '" + dir + "' is not a folder");
-    for (const auto& entry : fs::directory_iterator(dir)) {
-      const std::string name = entry.path().filename().string();
-      if (name.rfind("shard_", 0) == 0 && entry.path().extension() == ".csv") {
-        read_points(entry.path(), s.design, s.outputs, y, have);
-        ++files;
-      }
-    }
-  }
-  const auto missing = std::count(have.begin(), have.end(), 0);
-  if (missing > 0)
-    throw InputError(command + ": " + std::to_string(missing) + " of " + std::to_string(have.size()) + " points are in none of the " +
-                     std::to_string(files) + " shard files (run the missing shards first)");
-  if (files_read) *files_read = files;
-  return y;
-}
-
-// A sweep: the study's objective at each row of a parameter table (its columns are the free
-// parameters; the others keep the study's start values).
-struct SweepSetup {
-  SensitivitySetup points;
-  std::vector<std::string> names;  ///< row names, in table order
-};
-
-SweepSetup sweep_setup(const StudyConfig& config, const std::string& table, Progress& progress) {
-  SweepSetup w;
-  SensitivitySetup& s = w.points;
-  s.study = prepare(config, progress);
-  const auto& family = *s.study.family;
-  const ParameterTable t = read_parameter_table(table, family, s.study.start);
-  optimize::ObjectiveSettings os = config.objective;
-  os.free = t.columns;
-  s.objective = std::make_unique<optimize::ImplantObjective>(s.study.spec, s.study.placement, os, optimize::Targets{s.study.native}, s.study.start);
-  const auto params = family.parameters();
-  for (const int i : s.objective->free()) {
-    const auto& p = params[static_cast<std::size_t>(i)];
-    s.design.factors.push_back({p.name, p.lower, p.upper, s.study.start[static_cast<std::size_t>(i)]});
-  }
-  for (const ParameterRow& row : t.rows) {
-    std::vector<double> x;
-    for (const int i : s.objective->free()) x.push_back(row.values[static_cast<std::size_t>(i)]);
-    s.design.points.push_back(x);
-    w.names.push_back(row.name);
-  }
-  s.outputs = kTerms;
-  s.design.hash = sha256_hex("sweep\n" + read_file(table, "parameter table") + s.study.hash);
-  return w;
-}
-
-// sweep.csv: one row per table row, in table order: name, status, the free parameters, every term.
-void write_sweep_csv(const fs::path& file, const SweepSetup& w, const std::vector<std::vector<double>>& y) {
-  const SensitivitySetup& s = w.points;
-  std::string csv = "name,status";
-  for (const auto& f : s.design.factors) csv += "," + f.name;
-  for (const auto& o : s.outputs) csv += "," + o;
-  csv += "\n";
-  for (std::size_t i = 0; i < s.design.points.size(); ++i) {
-    const bool ok = std::any_of(y[i].begin(), y[i].end(), [](double v) { return std::isfinite(v); });
-    std::vector<double> x = s.design.points[i];
-    csv += point_row(i, x, y[i], ok ? "ok" : "failed").replace(0, std::to_string(i).size(), w.names[i]);
-  }
-  write_file_atomic(file, csv);
-}
-
-std::vector<std::vector<double>> shard_outputs(const SensitivitySetup& s, const fs::path& shard_file) {
-  std::vector<std::vector<double>> y(s.design.points.size());
-  std::vector<char> have(s.design.points.size(), 0);
-  read_points(shard_file, s.design, s.outputs, y, have);
-  return y;
-}
-
-}  // namespace
-
-int run_sensitivity(const SensitivityOptions& o, Verbosity verbosity) { return run_sensitivity_study(read_study_config(o.config), o, verbosity); }
-
-int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o, Verbosity verbosity) {
-  optimize::parse_shard(o.shard);
-  if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
-  check_out(o.out);
-  ProgressDisplay display(verbosity);
-  Progress progress(display.observer());
-  const SensitivitySetup s = sensitivity_setup(config, progress);
-  prepare_out(o.out);
-  const fs::path out(o.out);
-  json report = evaluate_shard(s, out, o.shard, o.jobs, "sensitivity", progress, verbosity);
-  report["command"] = "sensitivity";
-  if (optimize::parse_shard(o.shard).count == 1) report["analysis"] = analyse_and_write(out, s.design, s.outputs, shard_outputs(s, out / report["shard_file"].get<std::string>()));
-  add_steps(report, progress);
-  write_json((out / "sensitivity.json").string(), report);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  return 0;
-}
-
-int run_sensitivity_merge(const SensitivityMergeOptions& o, Verbosity verbosity) {
-  if (o.shards.empty()) throw InputError("sensitivity merge: give the shard folders to merge");
-  check_out(o.out);
-  ProgressDisplay display(verbosity);
-  Progress progress(display.observer());
-  const SensitivitySetup s = sensitivity_setup(read_study_config(o.config), progress);
-  int files = 0;
-  const auto y = merge_shards(s, o.shards, "sensitivity merge", &files);
-  prepare_out(o.out);
-  json report = {{"command", "sensitivity merge"}, {"arthro_version", kVersion}, {"study_hash", s.design.hash}, {"shard_files", files}};
-  report["analysis"] = analyse_and_write(fs::path(o.out), s.design, s.outputs, y);
-  add_steps(report, progress);
-  write_json((fs::path(o.out) / "sensitivity.json").string(), report);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  return 0;
-}
-
-int run_sweep(const SweepOptions& o, Verbosity verbosity) {
-  optimize::parse_shard(o.shard);
-  if (o.jobs < 0) throw InputError("--jobs must be >= 0 (0: all cores), got " + std::to_string(o.jobs));
-  check_out(o.out);
-  ProgressDisplay display(verbosity);
-  Progress progress(display.observer());
-  const SweepSetup w = sweep_setup(read_study_config(o.config), o.table, progress);
-  prepare_out(o.out);
-  const fs::path out(o.out);
-  json report = evaluate_shard(w.points, out, o.shard, o.jobs, "sweep", progress, verbosity);
-  report["command"] = "sweep";
-  report["rows"] = w.names.size();
-  if (optimize::parse_shard(o.shard).count == 1) {
-    write_sweep_csv(out / "sweep.csv", w, shard_outputs(w.points, out / report["shard_file"].get<std::string>()));
-    report["sweep_file"] = "sweep.csv";
-  }
-  add_steps(report, progress);
-  write_json((out / "sweep.json").string(), report);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
-  if (report["points_failed"].get<int>() > 0) {
-    say(verbosity, std::to_string(report["points_failed"].get<int>()) + " rows failed (status in the shard file)");
-    return 1;
-  }
-  return 0;
-}
-
-int run_sweep_merge(const SweepMergeOptions& o, Verbosity verbosity) {
-  if (o.shards.empty()) throw InputError("sweep merge: give the shard folders to merge");
-  check_out(o.out);
-  ProgressDisplay display(verbosity);
-  Progress progress(display.observer());
-  const SweepSetup w = sweep_setup(read_study_config(o.config), o.table, progress);
-  int files = 0;
-  const auto y = merge_shards(w.points, o.shards, "sweep merge", &files);
-  prepare_out(o.out);
-  write_sweep_csv(fs::path(o.out) / "sweep.csv", w, y);
-  json report = {{"command", "sweep merge"}, {"arthro_version", kVersion}, {"study_hash", w.points.design.hash}, {"shard_files", files},
-                 {"rows", w.names.size()},   {"sweep_file", "sweep.csv"}};
-  add_steps(report, progress);
-  write_json((fs::path(o.out) / "sweep.json").string(), report);
-  if (!o.json_path.empty()) write_json(o.json_path, report);
+  finish_report(report, progress, out / "recover.json", o.json_path);
   return 0;
 }
 

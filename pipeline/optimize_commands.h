@@ -1,7 +1,6 @@
 #pragma once
-// `arthro implant fit`, `arthro optimize`, `arthro optimize recover`, `arthro sensitivity` and
-// `arthro sensitivity merge`: the implant fitted to the native bone, optimised so the implanted
-// joint moves like the native one, and which parameters matter.
+// `arthro implant fit`, `arthro optimize` and `arthro optimize recover`: the implant fitted to the
+// native bone, and optimised so the implanted joint moves like the native one.
 #include <string>
 #include <vector>
 
@@ -32,35 +31,5 @@ struct RecoverOptions {
   std::vector<std::string> free;
 };
 int run_optimize_recover(const RecoverOptions& options, Verbosity verbosity);
-
-struct SensitivityOptions {
-  std::string config, out, json_path, shard = "1/1";
-  int jobs = 0;
-};
-int run_sensitivity(const SensitivityOptions& options, Verbosity verbosity);
-int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& options, Verbosity verbosity);
-
-struct SensitivityMergeOptions {
-  std::string config, out, json_path;
-  std::vector<std::string> shards;  ///< folders written by `sensitivity --shard i/N`
-};
-int run_sensitivity_merge(const SensitivityMergeOptions& options, Verbosity verbosity);
-
-/// `arthro sweep STUDY TABLE`: the study's implanted joint simulated at each row of a parameter
-/// table (its columns are the parameters varied; the others keep the study's start), in
-/// parallel, resumable, in shards; sweep.csv has one row per table row (name, status, the
-/// parameters, every cost term and kinematic measure). Exit 1 when a row failed (the others
-/// are written).
-struct SweepOptions {
-  std::string config, table, out, json_path, shard = "1/1";
-  int jobs = 0;
-};
-int run_sweep(const SweepOptions& options, Verbosity verbosity);
-
-struct SweepMergeOptions {
-  std::string config, table, out, json_path;
-  std::vector<std::string> shards;  ///< folders written by `sweep --shard i/N`
-};
-int run_sweep_merge(const SweepMergeOptions& options, Verbosity verbosity);
 
 }  // namespace arthro::pipeline

@@ -20,6 +20,7 @@
 #include "pipeline/joint_config.h"
 #include "pipeline/mesh_commands.h"
 #include "pipeline/optimize_commands.h"
+#include "pipeline/sensitivity_command.h"
 #include "pipeline/report.h"
 #include "pipeline/run_config.h"
 #include "pipeline/run_report.h"
