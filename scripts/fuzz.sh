@@ -3,15 +3,22 @@
 # each for SECONDS (default 60) on the corpus in fuzz/corpus/TARGET. New inputs go to a scratch
 # corpus; --merge folds the ones that add coverage back into fuzz/corpus. A crash, leak, hang or
 # allocation over the limit stops the run with the reproducer in fuzz/findings/.
-# Usage: scripts/fuzz.sh [SECONDS] [--merge] [TARGET...]   (targets: point_cloud mesh config joint_spec table implant study)
+# --plateau=WINDOW stops a target early once its edge coverage (libFuzzer's `cov`) has not grown
+# for WINDOW seconds (SECONDS is then the cap) and says whether it got there. Every run writes the
+# coverage over time to build-fuzz/timeline_TARGET.tsv (seconds, cov, ft, corpus size, executions).
+# Usage: scripts/fuzz.sh [SECONDS] [--merge] [--plateau=WINDOW] [TARGET...]
+#        (targets: point_cloud mesh config joint_spec table implant study)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 seconds=60
 merge=0
+plateau=0
 targets=()
 for arg in "$@"; do
   case $arg in
     --merge) merge=1 ;;
+    --plateau=[0-9]*) plateau=${arg#--plateau=} ;;
+    -*) echo "fuzz.sh: unknown option '$arg'" >&2; exit 2 ;;
     [0-9]*) seconds=$arg ;;
     *) targets+=("$arg") ;;
   esac
@@ -25,6 +32,51 @@ flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,addre
        -I"$here" -I/usr/include/eigen3)
 common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp common/read_file.cpp common/number_text.cpp
                 mesh/point_cloud_io.cpp mesh/mesh_io.cpp mesh/internal/parse.cpp mesh/internal/ply_off.cpp mesh/internal/assimp_reader.cpp)
+# run_fuzzer TARGET FUZZER ARGS...: runs the fuzzer, keeps its whole output in build-fuzz/fuzz_TARGET.log,
+# the coverage over time in build-fuzz/timeline_TARGET.tsv, prints the lines that matter, and (with
+# --plateau) interrupts it once cov has been flat for the window.
+run_fuzzer() {
+  local target=$1 fuzzer=$2; shift 2
+  local log=$out/fuzz_$target.log timeline=$out/timeline_$target.tsv
+  local start now line cov=0 last_gain=0 stopped=""
+  printf -v start '%(%s)T' -1
+  printf 'seconds\tcov\tft\tcorpus\texecutions\n' > "$timeline"
+  : > "$log"
+  exec 3< <(exec "$fuzzer" "$@" 2>&1)
+  local pid=$!
+  while :; do
+    if IFS= read -r -t 5 line <&3; then
+      printf '%s\n' "$line" >> "$log"
+      printf -v now '%(%s)T' -1
+      if [[ $line =~ ^#([0-9]+)[[:space:]]+[A-Z]+[[:space:]]+cov:\ ([0-9]+)\ ft:\ ([0-9]+)\ corp:\ ([0-9]+) ]]; then
+        if ((BASH_REMATCH[2] > cov)); then
+          cov=${BASH_REMATCH[2]}
+          last_gain=$((now - start))
+          printf '%s\t%s\t%s\t%s\t%s\n' "$last_gain" "$cov" "${BASH_REMATCH[3]}" "${BASH_REMATCH[4]}" "${BASH_REMATCH[1]}" >> "$timeline"
+        fi
+      fi
+      if [[ $line =~ ^(#[0-9]+[[:space:]]*(DONE|INITED)|stat::number_of_executed_units|stat::average_exec_per_sec|==[0-9]+==ERROR|SUMMARY|artifact_prefix|Test\ unit\ written) ]]; then
+        printf '%s\n' "$line"
+      fi
+    elif (($? <= 128)); then
+      break   # end of the fuzzer's output
+    fi
+    printf -v now '%(%s)T' -1
+    if ((plateau && cov > 0 && now - start - last_gain >= plateau)) && [[ -z $stopped ]]; then
+      stopped=$((now - start))
+      kill -INT "$pid" 2>/dev/null || true
+    fi
+  done
+  exec 3<&-
+  wait "$pid" || true
+  printf -v now '%(%s)T' -1
+  local verdict="ran ${seconds}s"
+  if ((plateau)); then
+    if [[ -n $stopped ]]; then verdict="plateau: no new coverage from ${last_gain}s to ${stopped}s"
+    else verdict="no plateau: coverage still grew at ${last_gain}s of $((now - start))s"; fi
+  fi
+  echo "fuzz_$target: cov $cov, last gain at ${last_gain}s; $verdict"
+}
 objects=()
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp
                  mesh/topology.cpp common/sha256.cpp)
@@ -53,11 +105,11 @@ for target in "${targets[@]}"; do
   clang++ "${flags[@]}" -fsanitize=fuzzer "$here/fuzz/fuzz_$target.cpp" "${objects[@]:0:${#common_sources[@]}}" "${extra[@]}" "${libs[@]}" -o "$out/fuzz_$target"
   scratch=$out/corpus_$target
   mkdir -p "$scratch"
-  echo "== fuzz_$target for ${seconds}s"
+  if ((plateau)); then echo "== fuzz_$target for up to ${seconds}s, stopping after ${plateau}s without new coverage"
+  else echo "== fuzz_$target for ${seconds}s"; fi
   # 2 GB RSS and 512 MB per allocation: a header that makes a reader allocate more is a finding.
-  "$out/fuzz_$target" "$scratch" "$here/fuzz/corpus/$target" -max_total_time="$seconds" -max_len=131072 -timeout=10 \
-    -rss_limit_mb=2048 -malloc_limit_mb=512 -artifact_prefix="$here/fuzz/findings/${target}_" -print_final_stats=1 2>&1 |
-    grep -E "^(#[0-9]+ *(DONE|INITED)|stat::number_of_executed_units|stat::average_exec_per_sec|==[0-9]+==ERROR|SUMMARY|artifact_prefix|Test unit written)" || true
+  run_fuzzer "$target" "$out/fuzz_$target" "$scratch" "$here/fuzz/corpus/$target" -max_total_time="$seconds" -max_len=131072 -timeout=10 \
+    -rss_limit_mb=2048 -malloc_limit_mb=512 -artifact_prefix="$here/fuzz/findings/${target}_" -print_final_stats=1
   if ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then echo "fuzz_$target: findings in fuzz/findings" >&2; exit 1; fi
   if ((merge)); then "$out/fuzz_$target" -merge=1 "$here/fuzz/corpus/$target" "$scratch" >/dev/null 2>&1; fi
 done
