@@ -126,6 +126,7 @@ RawGeometry read_pcd(const std::string& bytes, const std::string& file, Progress
   if (counts.empty()) counts.assign(fields.size(), 1);
   if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size())
     cursor.fail("FIELDS, SIZE, TYPE and COUNT have different lengths");
+  if (points < 0 && width < 0) cursor.fail("header has neither POINTS nor WIDTH: the number of points is unknown");
   if (points < 0) points = width * height;
   if (width >= 0 && width * height != points)
     cursor.fail("WIDTH x HEIGHT = " + std::to_string(width * height) + " but POINTS = " + std::to_string(points));

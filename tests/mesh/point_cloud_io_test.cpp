@@ -261,3 +261,27 @@ TEST(PcdReader, zero_count_field_is_refused) {
 
 }  // namespace
 }  // namespace arthro::mesh
+
+namespace arthro::mesh {
+namespace {
+
+// Regression (fuzz_point_cloud, plateau run of 2026-12-13: std::length_error out of the reader):
+// a header with neither POINTS nor WIDTH took the point count as WIDTH x HEIGHT = -1 x 1 and
+// reserved 2^64 - 1 points.
+TEST(PcdReader, header_without_points_or_width_names_the_file_and_line) {
+  test::TempDir dir;
+  test::write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n1 2 3\n");
+  Progress progress;
+  try {
+    read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("a.pcd"), std::string::npos) << what;
+    EXPECT_NE(what.find("line 4"), std::string::npos) << what;
+    EXPECT_NE(what.find("neither POINTS nor WIDTH"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace arthro::mesh
