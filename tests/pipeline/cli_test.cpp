@@ -5,18 +5,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "support/run_cli.h"
-#include "support/temp_dir.h"
+#include "support/cli_test.h"
 
-namespace arthro {
+namespace arthro::test {
 namespace {
-
-using test::TempDir;
-using test::write_text;
-
-using Result = test::CliResult;
-
-using test::arthro;
 
 TEST(Cli, version_and_help) {
   const Result v = arthro("--version");
@@ -78,14 +70,14 @@ TEST(Cli, a_stage_that_cannot_succeed_exits_1_and_writes_nothing) {
 
 TEST(Cli, scan_sim_reconstruct_metrics_round_trip_with_json_report) {
   TempDir dir;
-  const std::string truth = test::source_path("samples/elbow/truth/radius_truth.stl").string();
+  const std::string truth = source_path("samples/elbow/truth/radius_truth.stl").string();
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s2.xyz").string() + " --points 8000 --seed 4 -q").code, 0);
-  EXPECT_EQ(test::read_bytes(dir / "s.xyz"), test::read_bytes(dir / "s2.xyz"));
+  EXPECT_EQ(read_bytes(dir / "s.xyz"), read_bytes(dir / "s2.xyz"));
 
   const Result rec = arthro("reconstruct " + (dir / "s.xyz").string() + " --out " + (dir / "r.stl").string() + " --target-faces 3000 --json " + (dir / "r.json").string());
   ASSERT_EQ(rec.code, 0) << rec.out;
-  const auto report = nlohmann::json::parse(test::read_bytes(dir / "r.json"));
+  const auto report = nlohmann::json::parse(read_bytes(dir / "r.json"));
   EXPECT_EQ(report["faces"], 3000);
   EXPECT_EQ(report["closed_manifold"], true);
   EXPECT_EQ(report["self_intersections"], 0);
@@ -107,23 +99,23 @@ TEST(Cli, scan_sim_reconstruct_metrics_round_trip_with_json_report) {
 // before the canonical order).
 TEST(Cli, reconstruct_gives_identical_bytes_whatever_the_heap_layout) {
   TempDir dir;
-  const std::string truth = test::source_path("samples/elbow/truth/ulna_truth.stl").string();
+  const std::string truth = source_path("samples/elbow/truth/ulna_truth.stl").string();
   ASSERT_EQ(arthro("scan-sim " + truth + " --out " + (dir / "s.xyz").string() + " --points 6000 --seed 9 -q").code, 0);
   const std::string args = " reconstruct " + (dir / "s.xyz").string() + " --target-faces 2000 -q --out ";
   ASSERT_EQ(arthro(args + (dir / "a.stl").string()).code, 0);
-  ASSERT_EQ(test::run_arthro("MALLOC_TOP_PAD_=1000000 " ARTHRO_BINARY, args + (dir / "b.stl").string()).code, 0);
-  ASSERT_EQ(test::run_arthro("MALLOC_TOP_PAD_=3000000 " ARTHRO_BINARY, args + (dir / "c.stl").string()).code, 0);
-  const std::string a = test::read_bytes(dir / "a.stl");
+  ASSERT_EQ(run_arthro("MALLOC_TOP_PAD_=1000000 " ARTHRO_BINARY, args + (dir / "b.stl").string()).code, 0);
+  ASSERT_EQ(run_arthro("MALLOC_TOP_PAD_=3000000 " ARTHRO_BINARY, args + (dir / "c.stl").string()).code, 0);
+  const std::string a = read_bytes(dir / "a.stl");
   EXPECT_EQ(a.size(), 84u + 50u * 2000u);
-  EXPECT_EQ(a, test::read_bytes(dir / "b.stl"));
-  EXPECT_EQ(a, test::read_bytes(dir / "c.stl"));
+  EXPECT_EQ(a, read_bytes(dir / "b.stl"));
+  EXPECT_EQ(a, read_bytes(dir / "c.stl"));
 }
 
 // --max-input-mb: an input (or a decompressed block of one) over the bound is refused before
 // it is read or allocated, naming the file, with exit 2 and no output.
 TEST(Cli, inputs_over_the_configured_memory_bound_are_refused_before_allocating) {
   TempDir dir;
-  const std::string scan = test::source_path("samples/elbow/scans/humerus_scan.xyz").string();  // about 2 MB
+  const std::string scan = source_path("samples/elbow/scans/humerus_scan.xyz").string();  // about 2 MB
   Result r = arthro("--max-input-mb 1 reconstruct " + scan + " --out " + (dir / "h.stl").string());
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("humerus_scan.xyz"), std::string::npos) << r.out;
@@ -149,11 +141,11 @@ TEST(Cli, inputs_over_the_configured_memory_bound_are_refused_before_allocating)
 }
 
 TEST(Cli, a_bone_mesh_in_metres_read_as_millimetres_draws_a_warning) {
-  const Result r = arthro("metrics " + test::source_path("samples/elbow/bones/arm_r_ulna.vtp").string());
+  const Result r = arthro("metrics " + source_path("samples/elbow/bones/arm_r_ulna.vtp").string());
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("warning"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--units m"), std::string::npos) << r.out;
-  EXPECT_EQ(arthro("metrics " + test::source_path("samples/elbow/bones/arm_r_ulna.vtp").string() + " --units m").out.find("warning"), std::string::npos);
+  EXPECT_EQ(arthro("metrics " + source_path("samples/elbow/bones/arm_r_ulna.vtp").string() + " --units m").out.find("warning"), std::string::npos);
 }
 
 TEST(Cli, config_defaults_prints_every_section) {
@@ -169,13 +161,13 @@ TEST(Cli, validate_writes_the_contract_report_and_svg_plots) {
   const Result r = arthro("validate --scene incline --json " + (dir / "v.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("acceleration_m_per_s2"), std::string::npos) << r.out;
-  const auto report = nlohmann::json::parse(test::read_bytes(dir / "v.json"));
+  const auto report = nlohmann::json::parse(read_bytes(dir / "v.json"));
   EXPECT_TRUE(report["all_pass"].get<bool>());
   ASSERT_EQ(report["scenes"].size(), 1u);
   EXPECT_EQ(report["scenes"][0]["name"], "incline");
   for (const auto& m : report["scenes"][0]["metrics"])
     for (const char* key : {"name", "value", "expected", "error_rel", "pass"}) EXPECT_TRUE(m.contains(key)) << key;
-  const std::string svg = test::read_bytes(dir / "v.incline.travel.svg");
+  const std::string svg = read_bytes(dir / "v.incline.travel.svg");
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("friction=0.3"), std::string::npos);
 }
@@ -184,10 +176,10 @@ TEST(Cli, validate_twice_gives_identical_metrics_and_plots) {
   TempDir dir;
   ASSERT_EQ(arthro("validate --scene wrap-sphere --set segments=10 --json " + (dir / "a.json").string()).code, 0);
   ASSERT_EQ(arthro("validate --scene wrap-sphere --set segments=10 --json " + (dir / "b.json").string()).code, 0);
-  const auto a = nlohmann::json::parse(test::read_bytes(dir / "a.json")), b = nlohmann::json::parse(test::read_bytes(dir / "b.json"));
+  const auto a = nlohmann::json::parse(read_bytes(dir / "a.json")), b = nlohmann::json::parse(read_bytes(dir / "b.json"));
   EXPECT_EQ(a["scenes"][0]["metrics"].dump(), b["scenes"][0]["metrics"].dump());
   EXPECT_EQ(a["scenes"][0]["steps"], b["scenes"][0]["steps"]);
-  EXPECT_EQ(test::read_bytes(dir / "a.wrap-sphere.length.svg"), test::read_bytes(dir / "b.wrap-sphere.length.svg"));
+  EXPECT_EQ(read_bytes(dir / "a.wrap-sphere.length.svg"), read_bytes(dir / "b.wrap-sphere.length.svg"));
 }
 
 TEST(Cli, validate_failure_exits_1_and_bad_keys_exit_2) {
@@ -218,9 +210,9 @@ TEST(Cli, goniometer_fit_reports_the_line_and_converts_a_voltage_log) {
   const Result r = arthro("goniometer-fit " + (dir / "cal.csv").string() + " --convert " + (dir / "log.csv").string() + " --out " + (dir / "angles.csv").string() +
                           " --json " + (dir / "g.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(test::read_bytes(dir / "g.json"));
+  const auto j = nlohmann::json::parse(read_bytes(dir / "g.json"));
   EXPECT_NEAR(j["slope_deg_per_V"].get<double>(), 108.0687, 1e-3);
-  const std::string angles = test::read_bytes(dir / "angles.csv");
+  const std::string angles = read_bytes(dir / "angles.csv");
   EXPECT_NE(angles.find("time_s,voltage_V,angle_deg"), std::string::npos);
   EXPECT_NE(angles.find("0.1,1.0,145.1800"), std::string::npos) << angles;  // 108.0687 * 1.0 + 37.1113
   write_text(dir / "bad.csv", "angle_deg,voltage_V\n60,abc\n90,0.4\n");
@@ -235,10 +227,10 @@ TEST(Cli, camera_calibrate_writes_a_camera_file_that_laxity_reads) {
   const Result r = arthro("camera-calibrate " + photos + "0.jpg " + photos + "1.jpg " + photos + "2.jpg " + photos +
                           "3.jpg --board charuco:5x7:40:20:DICT_6X6_250 --out " + (dir / "cam.yml").string() + " --json " + (dir / "c.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(test::read_bytes(dir / "c.json"));
+  const auto j = nlohmann::json::parse(read_bytes(dir / "c.json"));
   EXPECT_LE(j["reprojection_error_px"].get<double>(), 0.5);
   EXPECT_EQ(j["images_used"].size(), 4u);
-  EXPECT_NE(test::read_bytes(dir / "cam.yml").find("camera_matrix"), std::string::npos);
+  EXPECT_NE(read_bytes(dir / "cam.yml").find("camera_matrix"), std::string::npos);
   // The 640x480 camera does not fit other photo sizes: laxity refuses it before measuring.
   const Result wrong = arthro("camera-calibrate " + photos + "0.jpg --board charuco:5x7:40:20:DICT_6X6_250 --out " + (dir / "one.yml").string());
   EXPECT_EQ(wrong.code, 1);
@@ -247,4 +239,4 @@ TEST(Cli, camera_calibrate_writes_a_camera_file_that_laxity_reads) {
 }
 
 }  // namespace
-}  // namespace arthro
+}  // namespace arthro::test

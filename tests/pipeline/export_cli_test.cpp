@@ -5,20 +5,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "support/run_cli.h"
-#include "support/temp_dir.h"
+#include "support/cli_test.h"
 
-namespace arthro {
+namespace arthro::test {
 namespace {
 
-using test::TempDir;
-using test::write_text;
-using Result = test::CliResult;
-namespace fs = std::filesystem;
-
-using test::arthro;
-std::string data(const std::string& name) { return test::source_path("tests/data/defective_stl/" + name).string(); }
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_bytes(p)); }
+std::string data(const std::string& name) { return source_path("tests/data/defective_stl/" + name).string(); }
 
 TEST(RepairCli, repairs_two_inconsistent_bodies_and_reports_the_contract_keys) {
   TempDir dir;
@@ -46,7 +38,7 @@ TEST(RepairCli, an_unrepairable_mesh_exits_1_with_the_reason_and_no_part) {
 TEST(RepairCli, a_profile_violation_exits_1_naming_where) {
   TempDir dir;
   // The sample humerus has a 0.7 mm wall (olecranon fossa) where EBM needs 0.8 mm.
-  const std::string in = test::source_path("samples/elbow/truth/humerus_truth.stl").string();
+  const std::string in = source_path("samples/elbow/truth/humerus_truth.stl").string();
   const Result ebm = arthro("repair " + in + " --out " + (dir / "h.stl").string() + " --profile ebm_ti6al4v");
   EXPECT_EQ(ebm.code, 1) << ebm.out;
   EXPECT_NE(ebm.out.find("wall: 0.699 mm < 0.800 mm"), std::string::npos) << ebm.out;
@@ -59,7 +51,7 @@ TEST(RepairCli, same_input_same_bytes) {
   TempDir dir;
   ASSERT_EQ(arthro("repair " + data("trimesh_multibody.stl") + " --out " + (dir / "a.3mf").string()).code, 0);
   ASSERT_EQ(arthro("repair " + data("trimesh_multibody.stl") + " --out " + (dir / "b.3mf").string()).code, 0);
-  EXPECT_TRUE(test::read_bytes(dir / "a.3mf") == test::read_bytes(dir / "b.3mf"));
+  EXPECT_TRUE(read_bytes(dir / "a.3mf") == read_bytes(dir / "b.3mf"));
 }
 
 TEST(RepairCli, bad_mesh_files_exit_2_naming_file_and_place_and_write_nothing) {
@@ -98,7 +90,7 @@ TEST(ImplantCli, defaults_print_the_shape_make_reads) {
     EXPECT_TRUE(j["closed_manifold"].get<bool>());
     EXPECT_EQ(j["self_intersections"].get<int>(), 0);
     EXPECT_EQ(j["parameter_hash"].get<std::string>().size(), 64u);
-    EXPECT_NE(test::read_bytes(dir / "i.stl").find(j["parameter_hash"].get<std::string>().substr(0, 16)), std::string::npos);
+    EXPECT_NE(read_bytes(dir / "i.stl").find(j["parameter_hash"].get<std::string>().substr(0, 16)), std::string::npos);
   }
 }
 
@@ -146,7 +138,7 @@ TEST(BatchCli, makes_one_part_per_row_with_a_manifest_and_resumes) {
     EXPECT_GT(row["min_thickness_mm"].get<double>(), 2.4);
   }
   EXPECT_TRUE(fs::exists(dir / "out" / "manifest.csv"));
-  const std::string manifest = test::read_bytes(dir / "out" / "manifest.json"), part_b = test::read_bytes(dir / "out" / "b.stl");
+  const std::string manifest = read_bytes(dir / "out" / "manifest.json"), part_b = read_bytes(dir / "out" / "b.stl");
 
   // Resume: everything is reused; a deleted part is made again with the same bytes.
   const Result again = arthro(cmd);
@@ -155,8 +147,8 @@ TEST(BatchCli, makes_one_part_per_row_with_a_manifest_and_resumes) {
   fs::remove(dir / "out" / "b.stl");
   const Result redo = arthro(cmd + " --jobs 1");
   EXPECT_NE(redo.out.find("(2 resumed)"), std::string::npos) << redo.out;
-  EXPECT_TRUE(test::read_bytes(dir / "out" / "b.stl") == part_b) << "b.stl differs after being made again";
-  EXPECT_EQ(test::read_bytes(dir / "out" / "manifest.json"), manifest);
+  EXPECT_TRUE(read_bytes(dir / "out" / "b.stl") == part_b) << "b.stl differs after being made again";
+  EXPECT_EQ(read_bytes(dir / "out" / "manifest.json"), manifest);
 }
 
 TEST(BatchCli, a_failing_row_is_reported_and_does_not_stop_the_others) {
@@ -176,7 +168,7 @@ TEST(BatchCli, a_failing_row_is_reported_and_does_not_stop_the_others) {
 
 TEST(ImplantCli, overhang_check_when_asked_fails_naming_where_and_writes_nothing) {
   TempDir dir;
-  ASSERT_EQ(test::run_command(std::string(ARTHRO_BINARY) + " implant defaults --family radial_head > " + (dir / "p.yaml").string()).code, 0);
+  ASSERT_EQ(run_command(std::string(ARTHRO_BINARY) + " implant defaults --family radial_head > " + (dir / "p.yaml").string()).code, 0);
   // Head up (the dish on top): its underside rests on the plate, nothing overhangs.
   const std::string make = "implant make " + (dir / "p.yaml").string() + " --max-overhang-deg 45 --json " + (dir / "r.json").string() + " --out ";
   ASSERT_EQ(arthro(make + (dir / "up.stl").string() + " --build-direction 0 0 1").code, 0);
@@ -199,20 +191,20 @@ TEST(BatchCli, killed_mid_run_leaves_only_complete_parts_and_resumes_to_the_same
   const std::string args = " export batch " + (dir / "t.csv").string() + " --edge-mm 0.4 --jobs 1 -q --out ";
   ASSERT_EQ(arthro(args + (dir / "whole").string()).code, 0);
   // kill -9 part-way through (wherever it lands: the checks hold for any point).
-  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 0.8; kill -9 $pid; wait $pid)");
+  const auto killed = run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 0.8; kill -9 $pid; wait $pid)");
   EXPECT_NE(killed.code, 0);
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir / "cut", ec)) {
     const std::string name = entry.path().filename().string();
     if (entry.path().extension() == ".stl") {  // a part that exists is complete: the uninterrupted run's bytes
-      EXPECT_TRUE(test::read_bytes(entry.path()) == test::read_bytes(dir / "whole" / name)) << name;
+      EXPECT_TRUE(read_bytes(entry.path()) == read_bytes(dir / "whole" / name)) << name;
     }
     EXPECT_NE(name, "manifest.json");  // written only at the end
   }
   const Result resumed = arthro(args + (dir / "cut").string() + " --json -");
   ASSERT_EQ(resumed.code, 0) << resumed.out;
-  EXPECT_TRUE(test::read_bytes(dir / "cut" / "manifest.json") == test::read_bytes(dir / "whole" / "manifest.json"));
-  EXPECT_TRUE(test::read_bytes(dir / "cut" / "manifest.csv") == test::read_bytes(dir / "whole" / "manifest.csv"));
+  EXPECT_TRUE(read_bytes(dir / "cut" / "manifest.json") == read_bytes(dir / "whole" / "manifest.json"));
+  EXPECT_TRUE(read_bytes(dir / "cut" / "manifest.csv") == read_bytes(dir / "whole" / "manifest.csv"));
   for (const auto& entry : fs::directory_iterator(dir / "cut"))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
   for (const auto& entry : fs::directory_iterator(dir / "cut" / "rows"))
@@ -240,4 +232,4 @@ TEST(BatchCli, bad_tables_exit_2_naming_file_line_and_column_before_writing) {
 }
 
 }  // namespace
-}  // namespace arthro
+}  // namespace arthro::test

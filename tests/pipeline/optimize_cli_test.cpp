@@ -5,20 +5,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "support/run_cli.h"
-#include "support/temp_dir.h"
+#include "support/cli_test.h"
 
-namespace arthro {
+namespace arthro::test {
 namespace {
 
-using test::TempDir;
-using test::write_text;
-using Result = test::CliResult;
-namespace fs = std::filesystem;
-
-using test::arthro;
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_bytes(p)); }
-std::string sample_joint() { return test::source_path("samples/elbow/joint.yaml").string(); }
+std::string sample_joint() { return sample_file("joint.yaml"); }
 
 // A study on the sample joint with a tiny local-sensitivity design (one factor: 3 points).
 fs::path write_study(const TempDir& dir, const std::string& extra = "") {
@@ -41,8 +33,8 @@ TEST(ImplantFitCli, fits_the_sample_humerus_and_writes_a_parameter_file_make_rea
 
 TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its_history) {
   TempDir dir;
-  ASSERT_EQ(test::run_command(std::string(ARTHRO_BINARY) + " implant defaults --family distal_humerus > " + (dir / "truth.yaml").string()).code, 0);
-  std::string truth = test::read_bytes(dir / "truth.yaml");
+  ASSERT_EQ(run_command(std::string(ARTHRO_BINARY) + " implant defaults --family distal_humerus > " + (dir / "truth.yaml").string()).code, 0);
+  std::string truth = read_bytes(dir / "truth.yaml");
   const std::string key = "axis_offset_y_mm: {value: 0,";
   ASSERT_NE(truth.find(key), std::string::npos);
   truth.replace(truth.find(key), key.size(), "axis_offset_y_mm: {value: 0.8,");
@@ -59,27 +51,27 @@ TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its
   EXPECT_NEAR(p["error"].get<double>(), p["recovered"].get<double>() - 0.8, 1e-6);
   EXPECT_EQ(j["evaluations"].get<int>(), 3);
   EXPECT_TRUE(j["cor_rms_mm"].is_number());
-  const std::string recovered = test::read_bytes(dir / "out" / "recovered.yaml");
-  const std::string history = test::read_bytes(dir / "out" / "history.csv");
+  const std::string recovered = read_bytes(dir / "out" / "recovered.yaml");
+  const std::string history = read_bytes(dir / "out" / "history.csv");
   // A second run replays the history instead of simulating again and ends in the same place.
   const Result again = arthro(cmd);
   ASSERT_EQ(again.code, 0) << again.out;
   EXPECT_EQ(read_json(dir / "r.json")["cached_evaluations"].get<int>(), 3);
-  EXPECT_EQ(test::read_bytes(dir / "out" / "recovered.yaml"), recovered);
+  EXPECT_EQ(read_bytes(dir / "out" / "recovered.yaml"), recovered);
   // kill -9 part-way through a fresh run (wherever it lands): its history holds only whole
   // rows of the uninterrupted one, and the resumed run ends with the same history and result.
   std::string cut = cmd;
   cut.replace(cut.find((dir / "out").string()), (dir / "out").string().size(), (dir / "cut").string());
-  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + " " + cut + " -q & pid=$!; sleep 8; kill -9 $pid; wait $pid)");
+  const auto killed = run_command("(" + std::string(ARTHRO_BINARY) + " " + cut + " -q & pid=$!; sleep 8; kill -9 $pid; wait $pid)");
   EXPECT_NE(killed.code, 0);
   if (fs::exists(dir / "cut" / "history.csv")) {
-    const std::string partial = test::read_bytes(dir / "cut" / "history.csv");
+    const std::string partial = read_bytes(dir / "cut" / "history.csv");
     EXPECT_EQ(history.compare(0, partial.size(), partial), 0) << partial;
   }
   const Result resumed = arthro(cut);
   ASSERT_EQ(resumed.code, 0) << resumed.out;
-  EXPECT_EQ(test::read_bytes(dir / "cut" / "history.csv"), history);
-  EXPECT_EQ(test::read_bytes(dir / "cut" / "recovered.yaml"), recovered);
+  EXPECT_EQ(read_bytes(dir / "cut" / "history.csv"), history);
+  EXPECT_EQ(read_bytes(dir / "cut" / "recovered.yaml"), recovered);
   for (const auto& entry : fs::directory_iterator(dir / "cut"))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
@@ -95,8 +87,8 @@ TEST(SensitivityCli, shards_merged_equal_the_single_run) {
   }
   const Result m = arthro("sensitivity merge " + study.string() + " " + (dir / "s1").string() + " " + (dir / "s2").string() + " --out " + (dir / "m").string());
   ASSERT_EQ(m.code, 0) << m.out;
-  const std::string single = test::read_bytes(dir / "all" / "sensitivity.csv");
-  EXPECT_EQ(test::read_bytes(dir / "m" / "sensitivity.csv"), single);
+  const std::string single = read_bytes(dir / "all" / "sensitivity.csv");
+  EXPECT_EQ(read_bytes(dir / "m" / "sensitivity.csv"), single);
   EXPECT_NE(single.find("cor_rms_mm,axis_offset_y_mm,"), std::string::npos) << single;
   // A merge missing a shard says how many points are missing.
   const Result partial = arthro("sensitivity merge " + study.string() + " " + (dir / "s1").string() + " --out " + (dir / "p").string());
@@ -114,19 +106,19 @@ TEST(SensitivityCli, killed_mid_study_leaves_only_complete_points_and_resumes_to
   const std::string args = " sensitivity " + study.string() + " --jobs 1 -q --out ";
   ASSERT_EQ(arthro(args + (dir / "whole").string()).code, 0);
   // kill -9 part-way through (wherever it lands: the checks hold for any point).
-  const auto killed = test::run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 9; kill -9 $pid; wait $pid)");
+  const auto killed = run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; sleep 9; kill -9 $pid; wait $pid)");
   EXPECT_NE(killed.code, 0);
   EXPECT_FALSE(fs::exists(dir / "cut" / "sensitivity.csv"));  // written only at the end
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir / "cut" / "points", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.find(".tmp.") != std::string::npos) continue;  // a killed write; removed on resume
-    EXPECT_EQ(test::read_bytes(entry.path()), test::read_bytes(dir / "whole" / "points" / name)) << name;
+    EXPECT_EQ(read_bytes(entry.path()), read_bytes(dir / "whole" / "points" / name)) << name;
   }
   const Result resumed = arthro(args + (dir / "cut").string());
   ASSERT_EQ(resumed.code, 0) << resumed.out;
-  EXPECT_EQ(test::read_bytes(dir / "cut" / "sensitivity.csv"), test::read_bytes(dir / "whole" / "sensitivity.csv"));
-  EXPECT_EQ(test::read_bytes(dir / "cut" / "shard_1_of_1.csv"), test::read_bytes(dir / "whole" / "shard_1_of_1.csv"));
+  EXPECT_EQ(read_bytes(dir / "cut" / "sensitivity.csv"), read_bytes(dir / "whole" / "sensitivity.csv"));
+  EXPECT_EQ(read_bytes(dir / "cut" / "shard_1_of_1.csv"), read_bytes(dir / "whole" / "shard_1_of_1.csv"));
   for (const auto& entry : fs::directory_iterator(dir / "cut" / "points"))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
@@ -178,4 +170,4 @@ TEST(StudyConfigCli, defaults_print_every_section) {
 }
 
 }  // namespace
-}  // namespace arthro
+}  // namespace arthro::test

@@ -5,27 +5,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include "support/run_cli.h"
-#include "support/temp_dir.h"
+#include "support/cli_test.h"
 
-namespace arthro {
+namespace arthro::test {
 namespace {
 
-using test::TempDir;
-using test::write_text;
-using Result = test::CliResult;
-namespace fs = std::filesystem;
 using nlohmann::json;
-
-using test::arthro;
-json read_json(const fs::path& p) { return json::parse(test::read_bytes(p)); }
-std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
 
 // A pipeline on the sample: the humerus from its scan (ulna and radius keep the joint spec's
 // meshes), two free parameters, four evaluations; `extra` is appended (more sections).
 std::string pipeline_yaml(int evaluations = 4, const std::string& extra = "") {
-  return "joint: " + sample("joint.yaml") +
-         "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") + ", reference: " + sample("truth/humerus_truth.stl") +
+  return "joint: " + sample_file("joint.yaml") +
+         "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample_file("scans/humerus_scan.xyz") + ", reference: " + sample_file("truth/humerus_truth.stl") +
          "}\nimplant:\n  start: fit\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
          "  bounds: {axis_offset_y_mm: [-2, 2], capitellum_sagittal_radius_mm: [10, 13]}\n  edge_mm: 1.5\n"
          "optimize:\n  max_evaluations: " + std::to_string(evaluations) + "\n  initial_step: 0.15\n"
@@ -79,13 +70,13 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   EXPECT_GT(report["native"]["rom_deg"]["flexion"].get<double>(), 90.0);
   EXPECT_TRUE(report["native"]["laxity_deg"].contains("load_7N"));
   EXPECT_TRUE(report["implanted"]["laxity_deg"].contains("load_7N"));
-  const std::string report_bytes = test::read_bytes(out / "report.json"), implant = test::read_bytes(out / "06-export/implant.stl");
+  const std::string report_bytes = read_bytes(out / "report.json"), implant = read_bytes(out / "06-export/implant.stl");
 
   // The same config again: everything from the cache, the same bytes.
   const Result again = arthro(run(dir, "p.yaml"));
   ASSERT_EQ(again.code, 0) << again.out;
   for (const auto& [stage, status] : statuses(dir / "run.json")) EXPECT_TRUE(status == "cached" || status == "off") << stage << " " << status;
-  EXPECT_EQ(test::read_bytes(out / "report.json"), report_bytes);
+  EXPECT_EQ(read_bytes(out / "report.json"), report_bytes);
 
   // Only the optimiser's budget changes: reconstruction, joint and native simulation are reused.
   write_text(dir / "p.yaml", pipeline_yaml(5));
@@ -100,18 +91,18 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   // native onwards; --force everything. Back at four evaluations, the implant is the same bytes.
   write_text(dir / "p.yaml", pipeline_yaml(4));
   ASSERT_EQ(arthro(run(dir, "p.yaml")).code, 0);
-  EXPECT_EQ(test::read_bytes(out / "06-export/implant.stl"), implant);
-  const std::string before = test::read_bytes(out / "report.json");
+  EXPECT_EQ(read_bytes(out / "06-export/implant.stl"), implant);
+  const std::string before = read_bytes(out / "report.json");
   ASSERT_EQ(arthro(run(dir, "p.yaml", " --only report")).code, 0);
   s = statuses(dir / "run.json");
   EXPECT_EQ(s["report"], "ran");
   EXPECT_EQ(s.count("optimize"), 0u);
-  EXPECT_EQ(test::read_bytes(out / "report.json"), before);
+  EXPECT_EQ(read_bytes(out / "report.json"), before);
   ASSERT_EQ(arthro(run(dir, "p.yaml", " --from export")).code, 0);
   s = statuses(dir / "run.json");
   EXPECT_EQ(s["optimize"], "cached");
   EXPECT_EQ(s["export"], "ran");
-  EXPECT_EQ(test::read_bytes(out / "06-export/implant.stl"), implant);
+  EXPECT_EQ(read_bytes(out / "06-export/implant.stl"), implant);
 }
 
 TEST(RunCli, a_failed_stage_stops_the_run_keeps_earlier_stages_and_the_next_run_resumes_from_it) {
@@ -148,7 +139,7 @@ TEST(RunCli, killed_in_the_optimisation_it_leaves_complete_stages_and_resumes_to
   // kill -9 once the optimisation has logged an evaluation.
   const std::string cmd = std::string(ARTHRO_BINARY) + " run " + (dir / "p.yaml").string() + " --out " + (dir / "cut").string() + " -q";
   const fs::path history = dir / "cut" / "04-optimize" / "history.csv";
-  test::run_command("(" + cmd + " & pid=$!; for i in $(seq 600); do if [ -f " + history.string() +
+  run_command("(" + cmd + " & pid=$!; for i in $(seq 600); do if [ -f " + history.string() +
                     " ] && [ $(wc -l < " + history.string() + ") -ge 4 ]; then break; fi; sleep 0.1; done; kill -9 $pid; wait $pid)");
   ASSERT_TRUE(fs::exists(history));
   EXPECT_EQ(read_json(dir / "cut" / "04-optimize" / "stage.json")["status"], "running");
@@ -161,7 +152,7 @@ TEST(RunCli, killed_in_the_optimisation_it_leaves_complete_stages_and_resumes_to
   EXPECT_EQ(s["reconstruct"], "cached");
   EXPECT_EQ(s["optimize"], "ran");
   for (const char* f : {"04-optimize/history.csv", "04-optimize/best.yaml", "06-export/implant.stl", "06-export/implant.3mf"})
-    EXPECT_EQ(test::read_bytes(dir / "cut" / f), test::read_bytes(dir / "ref" / f)) << f;
+    EXPECT_EQ(read_bytes(dir / "cut" / f), read_bytes(dir / "ref" / f)) << f;
 }
 
 TEST(RunCli, config_errors_exit_2_name_the_key_and_write_nothing) {
@@ -206,4 +197,4 @@ TEST(RunCli, config_defaults_pipeline_prints_the_pipeline_and_study_sections) {
 }
 
 }  // namespace
-}  // namespace arthro
+}  // namespace arthro::test
