@@ -210,11 +210,6 @@ TEST(PointCloudReader, warns_when_a_bone_looks_like_metres) {
   EXPECT_NE(progress.warnings()[0].find("--units m"), std::string::npos);
 }
 
-}  // namespace
-}  // namespace arthro::mesh
-
-namespace arthro::mesh {
-namespace {
 
 // Regression (fuzz_point_cloud): an OFF header line holding only a vertical tab passed the
 // blank-line check but split into no tokens, and the reader indexed the first one.
@@ -224,31 +219,15 @@ TEST(OffReader, whitespace_only_header_line_is_an_error_not_a_crash) {
   EXPECT_THROW(read_point_cloud(dir / "a.off", LengthUnit::mm, *std::make_unique<Progress>()), InputError);
 }
 
-}  // namespace
-}  // namespace arthro::mesh
-
-namespace arthro::mesh {
-namespace {
 
 // Regression (fuzz_point_cloud): a PCD header key without its value ("HEIGHT" alone) threw
 // std::out_of_range instead of an InputError naming the line.
 TEST(PcdReader, header_key_without_value_names_the_line) {
-  test::TempDir dir;
-  test::write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
-  Progress progress;
-  try {
-    read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("line 5"), std::string::npos) << e.what();
-  }
+  TempDir dir;
+  write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
+  expect_input_error(dir / "a.pcd", {"a.pcd", "line 5"});
 }
 
-}  // namespace
-}  // namespace arthro::mesh
-
-namespace arthro::mesh {
-namespace {
 
 // Regression (fuzz_point_cloud, AddressSanitizer heap-buffer-overflow): COUNT 0 for z left z out
 // of the binary record size while the decoder still read it, past the end of the data.
@@ -259,28 +238,14 @@ TEST(PcdReader, zero_count_field_is_refused) {
   EXPECT_THROW(read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress), InputError);
 }
 
-}  // namespace
-}  // namespace arthro::mesh
-
-namespace arthro::mesh {
-namespace {
 
 // Regression (fuzz_point_cloud, plateau run of 2026-12-13: std::length_error out of the reader):
 // a header with neither POINTS nor WIDTH took the point count as WIDTH x HEIGHT = -1 x 1 and
 // reserved 2^64 - 1 points.
 TEST(PcdReader, header_without_points_or_width_names_the_file_and_line) {
-  test::TempDir dir;
-  test::write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n1 2 3\n");
-  Progress progress;
-  try {
-    read_point_cloud(dir / "a.pcd", LengthUnit::mm, progress);
-    FAIL();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("a.pcd"), std::string::npos) << what;
-    EXPECT_NE(what.find("line 4"), std::string::npos) << what;
-    EXPECT_NE(what.find("neither POINTS nor WIDTH"), std::string::npos) << what;
-  }
+  TempDir dir;
+  write_text(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n1 2 3\n");
+  expect_input_error(dir / "a.pcd", {"a.pcd", "line 4", "neither POINTS nor WIDTH"});
 }
 
 }  // namespace
