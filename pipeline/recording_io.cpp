@@ -69,8 +69,14 @@ std::string frames_csv(const sim::JointMeta& m, const sim::Run& run) {
   return out;
 }
 
+std::string contact_header() { return "time_s,body_a,body_b,x_m,y_m,z_m,nx,ny,nz,penetration_m,force_N"; }
+const std::vector<std::string>& contact_columns() {
+  static const std::vector<std::string> columns = parse_csv(contact_header(), "contacts").header;
+  return columns;
+}
+
 std::string contacts_csv(const sim::JointMeta& m, const sim::Run& run) {
-  std::string out = "time_s,body_a,body_b,x_m,y_m,z_m,nx,ny,nz,penetration_m,force_N\n";
+  std::string out = contact_header() + "\n";
   for (const sim::State& s : run.recording.frames)
     for (const auto& c : s.body_contacts) {
       put(out, s.time_s);
@@ -88,6 +94,11 @@ std::string contacts_csv(const sim::JointMeta& m, const sim::Run& run) {
 const json& at(const json& j, const char* key, const std::string& file) {
   if (!j.is_object() || !j.contains(key)) throw InputError(file, "", "missing key '" + std::string(key) + "'");
   return j.at(key);
+}
+std::string str(const json& j, const char* key, const std::string& file) {
+  const json& v = at(j, key, file);
+  if (!v.is_string()) throw InputError(file, "", "key '" + std::string(key) + "': expected a string");
+  return v.get<std::string>();
 }
 double num(const json& j, const char* key, const std::string& file) {
   const json& v = at(j, key, file);
@@ -231,7 +242,7 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     }
     run.recording.body_names = m.bodies;
     for (const auto& t : m.tissues) run.recording.tissue_names.push_back(t.name);
-    const CsvTable table = read_csv(dir / at(r, "file", file).get<std::string>());
+    const CsvTable table = read_csv(dir / str(r, "file", file));
     if (table.header != cols) throw InputError(table.file, "line 1", "columns do not match recording.json (" + std::to_string(cols.size()) + " expected)");
     for (std::size_t row = 0; row < table.rows.size(); ++row) {
       int c = 0;
@@ -244,7 +255,10 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
       sim::State s;
       s.time_s = next();
       s.kinetic_energy_J = next();
-      s.contacts = static_cast<int>(next());
+      const double contacts = next();
+      if (!(contacts >= 0 && contacts <= 1e9 && contacts == std::floor(contacts)))
+        throw InputError(table.file, "line " + std::to_string(table.lines[row]), "contacts: '" + table.rows[row][2] + "' is not a count");
+      s.contacts = static_cast<int>(contacts);
       run.servo_torque_Nm.push_back(next());
       run.servo_target_rad.push_back(next());
       for (std::size_t b = 0; b < m.bodies.size(); ++b) {
@@ -272,7 +286,9 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
       run.recording.frames.push_back(std::move(s));
     }
     // Contacts, attached to their frames by time.
-    const CsvTable contacts = read_csv(dir / at(r, "contacts_file", file).get<std::string>());
+    const CsvTable contacts = read_csv(dir / str(r, "contacts_file", file));
+    if (contacts.header != contact_columns())
+      throw InputError(contacts.file, "line 1", "columns are not " + std::to_string(contact_columns().size()) + " contact columns (" + contact_header() + ")");
     std::map<double, std::size_t> frame_at;
     for (std::size_t f = 0; f < run.recording.frames.size(); ++f) frame_at[run.recording.frames[f].time_s] = f;
     for (std::size_t row = 0; row < contacts.rows.size(); ++row) {

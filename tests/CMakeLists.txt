@@ -62,6 +62,7 @@ arthro_test(pipeline_tests
   pipeline/joint_cli_test.cpp
   pipeline/joint_config_test.cpp
   pipeline/optimize_cli_test.cpp
+  pipeline/recording_io_test.cpp
   pipeline/report_browser_test.cpp
   pipeline/run_cli_test.cpp
   pipeline/study_config_test.cpp

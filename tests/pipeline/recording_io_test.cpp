@@ -1,0 +1,84 @@
+// The recording folder reader (`arthro analyze DIR`, the report): a small real recording read
+// back, and damaged copies of it refused with an InputError naming the file and place.
+#include "pipeline/recording_io.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "common/error.h"
+#include "support/temp_dir.h"
+
+namespace arthro::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A copy of tests/data/recording in `dir`, with `file`'s text `from` replaced by `to` (once; an
+// empty `from` replaces the whole file).
+fs::path damaged_copy(const test::TempDir& dir, const std::string& file = "", const std::string& from = "", const std::string& to = "") {
+  const fs::path out = dir / "rec";
+  fs::create_directories(out);
+  for (const char* f : {"recording.json", "settle.csv", "settle_contacts.csv"}) {
+    std::string text = test::read_bytes(test::source_path(std::string("tests/data/recording/") + f));
+    if (file == f && from.empty()) {
+      text = to;
+    } else if (file == f) {
+      const auto at = text.find(from);
+      EXPECT_NE(at, std::string::npos) << from;
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    }
+    test::write_text(out / f, text);
+  }
+  return out;
+}
+
+void expect_refused(const fs::path& dir, std::initializer_list<const char*> fragments) {
+  try {
+    read_recording(dir);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    for (const char* f : fragments) EXPECT_NE(std::string(e.what()).find(f), std::string::npos) << e.what() << " lacks '" << f << "'";
+  }
+}
+
+TEST(RecordingReader, reads_the_small_recording_with_its_contacts) {
+  test::TempDir dir;
+  const LoadedRecording r = read_recording(damaged_copy(dir));
+  EXPECT_EQ(r.meta.joint_name, "right elbow (Arm26 bones)");
+  ASSERT_EQ(r.runs.size(), 1u);
+  ASSERT_EQ(r.runs[0].recording.frames.size(), 4u);
+  std::size_t contacts = 0;
+  for (const auto& s : r.runs[0].recording.frames) contacts += s.body_contacts.size();
+  EXPECT_EQ(contacts, 5u);
+}
+
+// Found by reading the reader while adding fuzz_recording: a file name that is not a string threw
+// nlohmann's type_error out of the reader, and a contacts file with fewer columns was indexed past
+// its rows.
+TEST(RecordingReader, a_run_file_that_is_not_a_string_names_the_key) {
+  test::TempDir dir;
+  expect_refused(damaged_copy(dir, "recording.json", "\"settle.csv\"", "3"), {"recording.json", "'file'", "expected a string"});
+}
+
+TEST(RecordingReader, a_contacts_file_with_other_columns_names_its_header) {
+  test::TempDir dir;
+  expect_refused(damaged_copy(dir, "settle_contacts.csv", "", "time_s,body_a\n0.010000000000000002,ulna\n"), {"settle_contacts.csv", "line 1", "contact columns"});
+}
+
+TEST(RecordingReader, a_contact_count_that_is_no_count_names_the_line) {
+  test::TempDir dir;
+  expect_refused(damaged_copy(dir, "settle.csv", "\n0.005,0.03549952472458165,0,", "\n0.005,0.03549952472458165,1e300,"),
+                 {"settle.csv", "line 3", "not a count"});
+}
+
+TEST(RecordingReader, a_missing_run_file_is_named) {
+  test::TempDir dir;
+  const fs::path rec = damaged_copy(dir);
+  fs::remove(rec / "settle.csv");
+  expect_refused(rec, {"settle.csv"});
+}
+
+}  // namespace
+}  // namespace arthro::pipeline
