@@ -7,7 +7,7 @@
 # for WINDOW seconds (SECONDS is then the cap) and says whether it got there. Every run writes the
 # coverage over time to build-fuzz/timeline_TARGET.tsv (seconds, cov, ft, corpus size, executions).
 # Usage: scripts/fuzz.sh [SECONDS] [--merge] [--plateau=WINDOW] [TARGET...]
-#        (targets: point_cloud mesh config joint_spec table implant study)
+#        (targets: point_cloud mesh config joint_spec table implant study recording)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 seconds=60
@@ -23,13 +23,19 @@ for arg in "$@"; do
     *) targets+=("$arg") ;;
   esac
 done
-((${#targets[@]})) || targets=(point_cloud mesh config joint_spec table implant study)
+((${#targets[@]})) || targets=(point_cloud mesh config joint_spec table implant study recording)
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
 out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
 mkdir -p "$out" "$here/fuzz/findings"
+# common/version.h as CMake would generate it (the project's version from CMakeLists.txt).
+version=$(sed -n 's/^project(arthro VERSION \([0-9.]*\).*/\1/p' "$here/CMakeLists.txt")
+mkdir -p "$out/generated/common"
+sed "s/@PROJECT_VERSION@/$version/" "$here/common/version.h.in" > "$out/generated/common/version.h.new"
+cmp -s "$out/generated/common/version.h.new" "$out/generated/common/version.h" || mv "$out/generated/common/version.h.new" "$out/generated/common/version.h"
+rm -f "$out/generated/common/version.h.new"
 flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-       -I"$here" -I/usr/include/eigen3)
+       -I"$here" -I"$out/generated" -I/usr/include/eigen3)
 common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp common/read_file.cpp common/number_text.cpp
                 mesh/point_cloud_io.cpp mesh/mesh_io.cpp mesh/internal/parse.cpp mesh/internal/ply_off.cpp mesh/internal/assimp_reader.cpp)
 # run_fuzzer TARGET FUZZER ARGS...: runs the fuzzer, keeps its whole output in build-fuzz/fuzz_TARGET.log,
@@ -77,13 +83,22 @@ run_fuzzer() {
   fi
   echo "fuzz_$target: cov $cov, last gain at ${last_gain}s; $verdict"
 }
+# stale OBJ: no object, no dependency file, or a source or header it was compiled from is newer.
+stale() {
+  [[ -f $1 && -f $1.d ]] || return 0
+  local dep
+  for dep in $(sed -e 's/\\$//' -e 's/^[^:]*://' "$1.d"); do
+    [[ $dep -nt $1 ]] && return 0
+  done
+  return 1
+}
 objects=()
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp
                  mesh/topology.cpp common/sha256.cpp)
 study_sources=(pipeline/study_config.cpp pipeline/run_config.cpp export/process_profile.cpp optimize/optimizer.cpp optimize/sensitivity.cpp)
-for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp "${implant_sources[@]}" "${study_sources[@]}"; do
+for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp pipeline/recording_io.cpp "${implant_sources[@]}" "${study_sources[@]}"; do
   obj=$out/$(echo "$src" | tr '/' '_').o
-  if [[ ! -f $obj || $here/$src -nt $obj ]]; then clang++ "${flags[@]}" -c "$here/$src" -o "$obj"; fi
+  if stale "$obj"; then clang++ "${flags[@]}" -MMD -MF "$obj.d" -c "$here/$src" -o "$obj"; fi
   objects+=("$obj")
 done
 for target in "${targets[@]}"; do
@@ -92,6 +107,7 @@ for target in "${targets[@]}"; do
   [[ $target == config ]] && { libs+=(-lyaml-cpp); extra=("$out/pipeline_config.cpp.o"); }
   [[ $target == joint_spec ]] && { libs+=(-lyaml-cpp); extra=("$out/pipeline_config.cpp.o" "$out/pipeline_joint_config.cpp.o"); }
   [[ $target == table ]] && extra=("$out/common_csv.cpp.o" "$out/imaging_goniometer.cpp.o" "$out/imaging_triangle.cpp.o")
+  [[ $target == recording ]] && extra=("$out/common_csv.cpp.o" "$out/pipeline_recording_io.cpp.o")
   if [[ $target == implant ]]; then
     libs+=(-lyaml-cpp)
     extra=("$out/pipeline_config.cpp.o")
