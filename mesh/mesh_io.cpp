@@ -13,6 +13,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/file_name.h"
+#include "common/number_text.h"
 #include "common/read_file.h"
 #include "mesh/internal/hash.h"
 #include "mesh/internal/parse.h"
@@ -356,6 +357,13 @@ RawGeometry read_vtp(const std::string& bytes, const std::string& file) {
   RawGeometry raw;
   const auto& p = points[0].second;
   for (std::size_t i = 0; i + 2 < p.size(); i += 3) raw.positions.push_back({p[i], p[i + 1], p[i + 2]});
+  // Connectivity entries arrive as numbers of any type: each must be a whole vertex index.
+  auto vertex_index = [&](std::size_t k) {
+    const double v = (*connectivity)[k];
+    if (!(v >= 0 && v <= static_cast<double>(std::numeric_limits<std::int32_t>::max()) && v == std::floor(v)))
+      throw InputError(file, "line " + std::to_string(line_of(qb)), "Polys connectivity entry " + std::to_string(k) + " = " + number_text(v) + " is not a vertex index");
+    return static_cast<std::int32_t>(v);
+  };
   std::size_t start = 0;
   for (std::size_t f = 0; f < offsets->size(); ++f) {
     const double end_value = (*offsets)[f];
@@ -363,9 +371,7 @@ RawGeometry read_vtp(const std::string& bytes, const std::string& file) {
       throw InputError(file, "line " + std::to_string(line_of(qb)), "Polys offset " + std::to_string(f) + " = " + std::to_string(end_value) + " is out of order or past the connectivity");
     const auto end = static_cast<std::size_t>(end_value);
     if (end - start < 3) throw InputError(file, "line " + std::to_string(line_of(qb)), "polygon " + std::to_string(f) + " has fewer than 3 vertices");
-    for (std::size_t k = start + 1; k + 1 < end; ++k)
-      raw.faces.push_back({static_cast<std::int32_t>((*connectivity)[start]), static_cast<std::int32_t>((*connectivity)[k]),
-                           static_cast<std::int32_t>((*connectivity)[k + 1])});
+    for (std::size_t k = start + 1; k + 1 < end; ++k) raw.faces.push_back({vertex_index(start), vertex_index(k), vertex_index(k + 1)});
     start = end;
   }
   internal::check_face_indices(raw, file);

@@ -172,6 +172,25 @@ TEST(VtpReader, truncated_file_is_refused) {
   EXPECT_THROW(read_mesh(dir / "a.vtp", LengthUnit::m), InputError);
 }
 
+// Regression (fuzz_mesh, plateau run of 2026-12-13; UBSan float-cast-overflow): an ASCII
+// connectivity entry of 2.2e88 was cast to a 32-bit index before any range check.
+TEST(VtpReader, a_connectivity_entry_that_is_no_index_names_the_file) {
+  TempDir dir;
+  const std::string vtp = R"(<?xml version="1.0"?>
+<VTKFile type="PolyData" byte_order="LittleEndian">
+<PolyData><Piece NumberOfPoints="3" NumberOfPolys="1">
+<Points><DataArray type="Float32" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0</DataArray></Points>
+<Polys><DataArray type="Int32" Name="connectivity" format="ascii">0 1 %</DataArray><DataArray type="Int32" Name="offsets" format="ascii">3</DataArray></Polys>
+</Piece></PolyData></VTKFile>
+)";
+  for (const char* entry : {"2.2e88", "1.5", "-1"}) {
+    std::string text = vtp;
+    text.replace(text.find('%'), 1, entry);
+    write_text(dir / "a.vtp", text);
+    expect_input_error(dir / "a.vtp", {"a.vtp", "line 5", "connectivity entry 2", "not a vertex index"});
+  }
+}
+
 TEST(AssimpReader, reads_a_collada_triangle) {
   TempDir dir;
   write_text(dir / "a.dae", R"(<?xml version="1.0" encoding="utf-8"?>
