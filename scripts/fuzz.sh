@@ -74,8 +74,15 @@ run_fuzzer() {
     fi
   done
   exec 3<&-
-  wait "$pid" || true
+  local rc=0
+  wait "$pid" || rc=$?
   printf -v now '%(%s)T' -1
+  # 0: ran its time; 72: interrupted by the plateau stop. Anything else without a reproducer
+  # (the fuzzer did not start, ran out of memory before writing one) must not pass unseen.
+  if ((rc != 0)) && ! [[ -n $stopped && $rc == 72 ]] && ! ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then
+    echo "fuzz_$target: the fuzzer exited with $rc and left no reproducer; its output is in $log" >&2
+    exit 1
+  fi
   local verdict="ran ${seconds}s"
   if ((plateau)); then
     if [[ -n $stopped ]]; then verdict="plateau: no new coverage from ${last_gain}s to ${stopped}s"
