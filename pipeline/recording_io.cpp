@@ -189,6 +189,8 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     out.json = json::parse(in);
   } catch (const json::parse_error& e) {
     throw InputError(file, "byte " + std::to_string(e.byte), "not valid JSON");
+  } catch (const json::exception& e) {  // a number beyond double range (out_of_range 406)
+    throw InputError(file, "", std::string("not valid JSON: ") + e.what());
   }
   const json& j = out.json;
   sim::JointMeta& m = out.meta;

@@ -33,7 +33,11 @@ constexpr int kViewFaces = 15000;  ///< meshes of the 3D view are decimated to a
 
 json load_json(const fs::path& file) {
   if (!fs::exists(file)) throw ProcessError("report: " + file.string() + " is missing (the stage that writes it did not finish)");
-  return json::parse(read_file(file, "stage output"));
+  try {
+    return json::parse(read_file(file, "stage output"));
+  } catch (const json::exception& e) {
+    throw InputError(file.string(), "", std::string("damaged stage output, not valid JSON (rerun the stage with --force): ") + e.what());
+  }
 }
 
 json value_or_null(const json& j, const char* key) { return j.is_object() && j.contains(key) ? j.at(key) : json(nullptr); }

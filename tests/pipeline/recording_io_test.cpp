@@ -73,6 +73,13 @@ TEST(RecordingReader, a_contact_count_that_is_no_count_names_the_line) {
                  {"settle.csv", "line 3", "not a count"});
 }
 
+// Regression (fuzz_recording, 2026-12-13): a number beyond double range made nlohmann throw
+// out_of_range (not parse_error) out of the reader.
+TEST(RecordingReader, a_number_beyond_double_range_is_invalid_json_naming_the_file) {
+  test::TempDir dir;
+  expect_refused(damaged_copy(dir, "recording.json", "\"mass_kg\": 0.83", "\"mass_kg\": 0.965E4120150937788"), {"recording.json", "not valid JSON"});
+}
+
 TEST(RecordingReader, a_missing_run_file_is_named) {
   test::TempDir dir;
   const fs::path rec = damaged_copy(dir);
