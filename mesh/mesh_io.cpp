@@ -360,7 +360,7 @@ RawGeometry read_vtp(const std::string& bytes, const std::string& file) {
   // Connectivity entries arrive as numbers of any type: each must be a whole vertex index.
   auto vertex_index = [&](std::size_t k) {
     const double v = (*connectivity)[k];
-    if (!(v >= 0 && v <= static_cast<double>(std::numeric_limits<std::int32_t>::max()) && v == std::floor(v)))
+    if (!(internal::whole_int32(v) && v >= 0))
       throw InputError(file, "line " + std::to_string(line_of(qb)), "Polys connectivity entry " + std::to_string(k) + " = " + number_text(v) + " is not a vertex index");
     return static_cast<std::int32_t>(v);
   };

@@ -1,5 +1,6 @@
 #pragma once
 // Small parsing helpers shared by the file readers of mesh/. Not a public header.
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -40,6 +41,9 @@ std::vector<std::string_view> split_whitespace(std::string_view line);
 /// Parses a finite double; throws through `cursor.fail` naming `what` and the text otherwise
 /// (NaN and inf are rejected: they are never valid coordinates).
 double parse_finite(std::string_view token, const LineCursor& cursor, const char* what);
+/// Whether a number read as a double (a float-typed PLY list, a VTP DataArray of any type) is a
+/// whole number in the 32-bit index range, so it can be cast to an index without overflow.
+inline bool whole_int32(double v) { return v >= -2147483648.0 && v <= 2147483647.0 && v == std::floor(v); }
 /// Parses a non-negative integer no larger than `max`.
 std::int64_t parse_count(std::string_view token, const LineCursor& cursor, const char* what,
                          std::int64_t max);

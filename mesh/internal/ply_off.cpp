@@ -220,7 +220,7 @@ RawGeometry read_ply(const std::string& bytes, const std::string& file) {
           for (int k = 0; k < static_cast<int>(n); ++k) {
             // A float-typed list can hold anything: only whole numbers in the index range are indices.
             const double entry = value(p.type, "list entry");
-            if (!(entry >= -2147483648.0 && entry <= 2147483647.0) || entry != std::floor(entry))
+            if (!whole_int32(entry))
               throw InputError(file, where(), "list entry " + std::to_string(entry) + " is not a vertex index");
             polygon.push_back(static_cast<std::int64_t>(entry));
           }
