@@ -45,7 +45,7 @@ std::string points_header(const optimize::Design& d, const std::vector<std::stri
 // Reads a shard file's rows into `y` (by point index); returns how many rows it held.
 int read_points(const fs::path& file, const optimize::Design& d, const std::vector<std::string>& outputs, std::vector<std::vector<double>>& y,
                 std::vector<char>& have) {
-  const std::string text = read_file(file, "sensitivity shard");
+  const std::string text = read_file(file, "shard file");
   const auto nl = text.find('\n');
   if (text.substr(0, nl) != "# study " + d.hash)
     throw InputError(file.string(), "line 1", "belongs to another study (config, joint, bone or design differ)");
