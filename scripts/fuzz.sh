@@ -5,28 +5,63 @@
 # allocation over the limit stops the run with the reproducer in fuzz/findings/.
 # --plateau=WINDOW stops a target early once its edge coverage (libFuzzer's `cov`) has not grown
 # for WINDOW seconds (SECONDS is then the cap) and says whether it got there. Every run writes the
-# coverage over time to build-fuzz/timeline_TARGET.tsv (seconds, cov, ft, corpus size, executions).
+# coverage over time to build-fuzz/timeline_TARGET.tsv (seconds, cov, ft, corpus size, executions,
+# event: one `gain` row each time cov grew, then one `stop` row: how it ended and the total).
+# --summary prints, from those timelines and without fuzzing, one Markdown row per target: cov at
+# the start and at 60/300/600 s, where it went flat, when it stopped, executions, the verdict.
 # Usage: scripts/fuzz.sh [SECONDS] [--merge] [--plateau=WINDOW] [TARGET...]
+#        scripts/fuzz.sh --summary [TARGET...]
 #        (targets: point_cloud mesh config joint_spec table implant study recording)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 seconds=60
 merge=0
 plateau=0
+summary=0
 targets=()
 for arg in "$@"; do
   case $arg in
     --merge) merge=1 ;;
     --plateau=[0-9]*) plateau=${arg#--plateau=} ;;
+    --summary) summary=1 ;;
     -*) echo "fuzz.sh: unknown option '$arg'" >&2; exit 2 ;;
     [0-9]*) seconds=$arg ;;
     *) targets+=("$arg") ;;
   esac
 done
-((${#targets[@]})) || targets=(point_cloud mesh config joint_spec table implant study recording)
+known=(point_cloud mesh config joint_spec table implant study recording)
+((${#targets[@]})) || targets=("${known[@]}")
+for target in "${targets[@]}"; do
+  [[ " ${known[*]} " == *" $target "* ]] || { echo "fuzz.sh: unknown target '$target' (expected one of: ${known[*]})" >&2; exit 2; }
+done
+out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
+
+# The plateau table of fuzz/README.md from the timelines of the last runs.
+if ((summary)); then
+  for target in "${targets[@]}"; do
+    [[ -f $out/timeline_$target.tsv ]] || { echo "fuzz.sh: no timeline for $target ($out/timeline_$target.tsv): run it first" >&2; exit 2; }
+  done
+  echo "| target | cov at start | cov at 60 / 300 / 600 s | flat from (cov) | stopped | executions | per second | verdict |"
+  echo "|---|---|---|---|---|---|---|---|"
+  for target in "${targets[@]}"; do
+    timeline=$out/timeline_$target.tsv
+    awk -F'\t' -v target="$target" '
+      NR == 1 { if ($6 != "event") { print "fuzz.sh: " FILENAME " has no event column (written by an older fuzz.sh): rerun " target > "/dev/stderr"; bad = 1; exit 2 } next }
+      $6 == "gain" { t[++n] = $1; c[n] = $2 }
+      $6 ~ /^stop/ { stop = $1; cov = $2; runs = $5; how = substr($6, 6) }
+      function at(s,   i, v) { if (stop < s) return "—"; v = c[1]; for (i = 1; i <= n && t[i] <= s; ++i) v = c[i]; return v }
+      END {
+        if (bad) exit 2
+        if (stop == "") { print "fuzz.sh: " FILENAME " has no stop row: the run did not finish" > "/dev/stderr"; exit 2 }
+        verdict = how ~ /^plateau/ ? "**plateau** (" substr(how, 9) " s flat)" : how ~ /^cap/ ? "no plateau: still growing at the cap" : how ~ /^finding/ ? "stopped on a finding" : "ran its time"
+        printf "| %s | %s | %s / %s / %s | %s s (%s) | %s s | %s | %s | %s |\n", target, c[1], at(60), at(300), at(600), t[n], c[n], stop, runs,
+               (stop > 0 ? int(runs / stop + 0.5) : "—"), verdict
+      }' "$timeline"
+  done
+  exit 0
+fi
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
-out=${FUZZ_BUILD_DIR:-$here/build-fuzz}
 mkdir -p "$out" "$here/fuzz/findings"
 # common/version.h as CMake would generate it (the project's version from CMakeLists.txt).
 version=$(sed -n 's/^project(arthro VERSION \([0-9.]*\).*/\1/p' "$here/CMakeLists.txt")
@@ -46,7 +81,8 @@ run_fuzzer() {
   local log=$out/fuzz_$target.log timeline=$out/timeline_$target.tsv
   local start now line cov=0 last_gain=0 stopped=""
   printf -v start '%(%s)T' -1
-  printf 'seconds\tcov\tft\tcorpus\texecutions\n' > "$timeline"
+  local ft=0 corpus=0 executions=0
+  printf 'seconds\tcov\tft\tcorpus\texecutions\tevent\n' > "$timeline"
   : > "$log"
   exec 3< <(exec "$fuzzer" "$@" 2>&1)
   local pid=$!
@@ -58,9 +94,11 @@ run_fuzzer() {
         if ((BASH_REMATCH[2] > cov)); then
           cov=${BASH_REMATCH[2]}
           last_gain=$((now - start))
-          printf '%s\t%s\t%s\t%s\t%s\n' "$last_gain" "$cov" "${BASH_REMATCH[3]}" "${BASH_REMATCH[4]}" "${BASH_REMATCH[1]}" >> "$timeline"
+          printf '%s\t%s\t%s\t%s\t%s\tgain\n' "$last_gain" "$cov" "${BASH_REMATCH[3]}" "${BASH_REMATCH[4]}" "${BASH_REMATCH[1]}" >> "$timeline"
         fi
+        ft=${BASH_REMATCH[3]} corpus=${BASH_REMATCH[4]} executions=${BASH_REMATCH[1]}
       fi
+      if [[ $line =~ ^stat::number_of_executed_units:\ ([0-9]+) ]]; then executions=${BASH_REMATCH[1]}; fi
       if [[ $line =~ ^(#[0-9]+[[:space:]]*(DONE|INITED)|stat::number_of_executed_units|stat::average_exec_per_sec|==[0-9]+==ERROR|SUMMARY|artifact_prefix|Test\ unit\ written) ]]; then
         printf '%s\n' "$line"
       fi
@@ -83,11 +121,13 @@ run_fuzzer() {
     echo "fuzz_$target: the fuzzer exited with $rc and left no reproducer; its output is in $log" >&2
     exit 1
   fi
-  local verdict="ran ${seconds}s"
+  local verdict="ran ${seconds}s" event=stop:time
   if ((plateau)); then
-    if [[ -n $stopped ]]; then verdict="plateau: no new coverage from ${last_gain}s to ${stopped}s"
-    else verdict="no plateau: coverage still grew at ${last_gain}s of $((now - start))s"; fi
+    if [[ -n $stopped ]]; then verdict="plateau: no new coverage from ${last_gain}s to ${stopped}s" event=stop:plateau:$plateau
+    else verdict="no plateau: coverage still grew at ${last_gain}s of $((now - start))s" event=stop:cap; fi
   fi
+  if ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then verdict="stopped on a finding" event=stop:finding; fi
+  printf '%s\t%s\t%s\t%s\t%s\t%s\n' "${stopped:-$((now - start))}" "$cov" "$ft" "$corpus" "$executions" "$event" >> "$timeline"
   echo "fuzz_$target: cov $cov, last gain at ${last_gain}s; $verdict"
 }
 # stale OBJ: no object, no dependency file, or a source or header it was compiled from is newer.
