@@ -64,6 +64,17 @@ void add_profile_options(CLI::App* command, ProfileOptions& profile, const std::
   command->add_option("--layer-mm", profile.layer_mm, "override the profile's layer thickness");
 }
 
+// --out, --shard, --jobs and --json of a study whose points run in shards (sensitivity, sweep):
+// `outputs` the files a whole run writes, `items` what is partitioned ("points", "rows").
+void add_sharded_options(CLI::App* command, std::string& out, std::string& shard, int& jobs, std::string& json_path, const std::string& outputs,
+                         const std::string& items) {
+  command->add_option("--out", out, "output folder: points/, shard_I_of_N.csv, " + outputs + "; resumable");
+  command->add_option("--shard", shard, "run slice i of N (i/N, 1-based; a job array's task; a deterministic partition of the " + items + ") and write its shard file")
+      ->capture_default_str();
+  command->add_option("--jobs", jobs, items + " simulated in parallel (0: one per core)")->capture_default_str();
+  command->add_option("--json", json_path, "also write the report as JSON to FILE (- for stdout)");
+}
+
 }  // namespace
 
 int main_cli(int argc, char** argv) {
@@ -242,10 +253,7 @@ int main_cli(int argc, char** argv) {
   SensitivityOptions sens;
   auto* sensitivity_cmd = app.add_subcommand("sensitivity", "sensitivity of the implanted joint's kinematics to the implant parameters (local, Morris, Sobol)");
   sensitivity_cmd->add_option("STUDY", sens.config, "study config (YAML; its sensitivity section)");
-  sensitivity_cmd->add_option("--out", sens.out, "output folder: points/, shard_I_of_N.csv, sensitivity.csv/json; resumable");
-  sensitivity_cmd->add_option("--shard", sens.shard, "evaluate slice i of N (i/N, 1-based; a job array's task) and write its shard file")->capture_default_str();
-  sensitivity_cmd->add_option("--jobs", sens.jobs, "points evaluated in parallel (0: one per core)")->capture_default_str();
-  sensitivity_cmd->add_option("--json", sens.json_path, "also write the report as JSON to FILE (- for stdout)");
+  add_sharded_options(sensitivity_cmd, sens.out, sens.shard, sens.jobs, sens.json_path, "sensitivity.csv/json", "points");
   SensitivityMergeOptions merge;
   auto* merge_cmd = sensitivity_cmd->add_subcommand("merge", "combine the shard folders of one study and analyse them");
   merge_cmd->add_option("STUDY", merge.config, "the study config the shards were run with")->required();
@@ -257,10 +265,7 @@ int main_cli(int argc, char** argv) {
   auto* sweep_cmd = app.add_subcommand("sweep", "the implanted joint simulated at each row of a parameter table, on all cores or one shard; merge; Slurm arrays");
   sweep_cmd->add_option("STUDY", sweep.config, "study config (joint, implant family and start, cost)");
   sweep_cmd->add_option("TABLE", sweep.table, "CSV: header = parameter names with units (and an optional name column), one row per variant");
-  sweep_cmd->add_option("--out", sweep.out, "output folder: points/, shard_I_of_N.csv, sweep.csv (whole runs), sweep.json");
-  sweep_cmd->add_option("--shard", sweep.shard, "run slice i of N (1-based; a deterministic partition of the rows)")->capture_default_str();
-  sweep_cmd->add_option("--jobs", sweep.jobs, "rows simulated in parallel (0: one per core)")->capture_default_str();
-  sweep_cmd->add_option("--json", sweep.json_path, "also write the report as JSON to FILE (- for stdout)");
+  add_sharded_options(sweep_cmd, sweep.out, sweep.shard, sweep.jobs, sweep.json_path, "sweep.csv (whole runs), sweep.json", "rows");
   SweepMergeOptions sweep_merge;
   auto* sweep_merge_cmd = sweep_cmd->add_subcommand("merge", "combine the shard folders of one sweep into sweep.csv");
   sweep_merge_cmd->add_option("STUDY", sweep_merge.config, "the study config the shards were run with")->required();
