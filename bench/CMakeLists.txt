@@ -5,3 +5,7 @@ target_compile_definitions(sim_bench PRIVATE ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}")
 
 add_executable(imaging_bench imaging_bench.cpp)
 target_link_libraries(imaging_bench PRIVATE arthro_imaging arthro_test_support benchmark::benchmark)
+
+# Two implants a tiny parameter change apart, compared stage by stage (bench/cor_noise.sh).
+add_executable(cor_noise cor_noise.cpp)
+target_link_libraries(cor_noise PRIVATE arthro_pipeline)

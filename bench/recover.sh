@@ -14,11 +14,7 @@ trap 'rm -rf "$out"' EXIT
 truth="${2:-}"
 if [[ -z "$truth" ]]; then
   truth="$out/truth.yaml"
-  "$arthro" implant defaults --family distal_humerus | sed \
-    -e 's/axis_offset_y_mm: {value: 0,/axis_offset_y_mm: {value: 1,/' \
-    -e 's/axis_offset_z_mm: {value: 0,/axis_offset_z_mm: {value: -0.8,/' \
-    -e 's/capitellum_sagittal_radius_mm: {value: 11.6,/capitellum_sagittal_radius_mm: {value: 12.2,/' \
-    -e 's/trochlear_sulcus_radius_mm: {value: 9,/trochlear_sulcus_radius_mm: {value: 9.5,/' > "$truth"
+  "$root/bench/synthetic_patient.sh" "$arthro" "$truth"
 fi
 cd "$root"
 "$arthro" optimize recover --truth "$truth" --out "$out/run" --config samples/elbow/study.yaml --max-evaluations "${3:-120}" \

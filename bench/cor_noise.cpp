@@ -1,0 +1,169 @@
+// Where the implanted joint's COR noise comes from: the joint implanted with TRUTH and with
+// TRUTH moved by DELTA in one parameter, compared stage by stage — the implanted bone, its
+// contact mesh, the simulated motion over time — and the COR RMS between the two as the
+// optimiser's objective measures it. Optional changes of the model (the implanted bone's full
+// mesh as contact mesh, spring-damper contact, solver iterations) are applied to both joints.
+// Exit 2 for bad arguments or input, 1 when a stage fails.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "common/error.h"
+#include "mesh/implant/family.h"
+#include "optimize/implant_objective.h"
+#include "pipeline/implant_config.h"
+#include "pipeline/internal/study.h"
+#include "pipeline/joint_config.h"
+#include "sim/joint.h"
+#include "sim/joint_analysis.h"
+#include "sim/protocol.h"
+
+using namespace arthro;
+
+namespace {
+
+constexpr double kDegPerRad = 57.29577951308232;
+
+// Counts, and the geometry as point sets: each vertex of a to its nearest in b (indices may
+// differ for the same surface).
+void compare_meshes(const char* what, const TriMesh& a, const TriMesh& b) {
+  std::printf("%s: %ld/%ld vertices, %ld/%ld faces", what, static_cast<long>(a.num_vertices()), static_cast<long>(b.num_vertices()),
+              static_cast<long>(a.num_faces()), static_cast<long>(b.num_faces()));
+  const bool same_order = a.num_vertices() == b.num_vertices() && a.num_faces() == b.num_faces() && (a.F.array() == b.F.array()).all();
+  std::printf(", faces %s", same_order ? "in the same order" : "numbered differently");
+  double worst = 0;
+  int far = 0;
+  for (Eigen::Index i = 0; i < a.num_vertices(); ++i) {
+    const double nearest = std::sqrt((b.V.rowwise() - a.V.row(i)).rowwise().squaredNorm().minCoeff());
+    worst = std::max(worst, nearest);
+    if (nearest > 1e-6) ++far;
+  }
+  std::printf("; vertex sets: farthest from its nearest %.3g um, %d vertices farther than 1 um\n", worst * 1e6, far);
+}
+
+// The helical-axis COR path of a recording, by increasing flexion (as the objective takes it).
+struct CorPath {
+  std::vector<double> flexion;
+  std::vector<Eigen::Vector3d> p_A;
+};
+CorPath cor_path(const sim::Joint& joint, sim::Protocol protocol, const std::vector<sim::Run>& runs, double window_rad) {
+  sim::AnalysisOptions options;
+  options.cor.window_rad = window_rad;
+  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, options);
+  CorPath out;
+  for (const auto& path : report.cor) {
+    if (path.method != "helical_axis") continue;
+    auto points = path.points;
+    std::stable_sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.flexion < b.flexion; });
+    for (const auto& q : points)
+      if (out.flexion.empty() || q.flexion > out.flexion.back()) {
+        out.flexion.push_back(q.flexion);
+        out.p_A.push_back(q.p_A);
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"two implants a tiny parameter change apart, compared stage by stage: where the COR noise comes from"};
+  std::string joint_file, truth_file, parameter, protocol_name = "flexion-passive";
+  double delta = 0, stiffness = 0, damping = 0;
+  int iterations = 0, rows = 0;
+  bool full = false;
+  app.add_option("JOINT", joint_file, "joint spec YAML")->required();
+  app.add_option("TRUTH", truth_file, "implant parameter file (`arthro implant defaults` shape)")->required();
+  app.add_option("PARAMETER", parameter, "the parameter changed")->required();
+  app.add_option("DELTA", delta, "its change, in the parameter's unit")->required();
+  app.add_option("--protocol", protocol_name, "flexion-passive or laxity")->capture_default_str();
+  app.add_flag("--full-contact-mesh", full, "the implanted bone's whole mesh as its contact mesh (no decimation)");
+  app.add_option("--contact-stiffness-N-per-m", stiffness, "spring-damper contact between bones (split impulse off); 0: rigid")->check(CLI::NonNegativeNumber);
+  app.add_option("--contact-damping-Ns-per-m", damping, "with --contact-stiffness-N-per-m")->check(CLI::NonNegativeNumber);
+  app.add_option("--iterations", iterations, "solver iterations (0: the spec's)")->check(CLI::NonNegativeNumber);
+  app.add_option("--timeline", rows, "print this many rows of the two motions over time (0: none)")->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    const sim::Protocol protocol = sim::parse_protocol(protocol_name);
+    if (protocol != sim::Protocol::flexion_passive && protocol != sim::Protocol::laxity)
+      throw InputError("--protocol: '" + protocol_name + "' has no passive sweep (expected flexion-passive or laxity)");
+    const sim::JointSpec spec = pipeline::load_joint_spec(joint_file);
+    const pipeline::ImplantParameters truth = pipeline::read_implant_parameters(truth_file);
+    const auto& family = mesh::implant::family(truth.family);
+    const int k = mesh::implant::parameter_index(family, parameter);
+    if (k < 0) throw InputError("PARAMETER: '" + parameter + "' is not a parameter of " + family.name());
+    if (!std::isfinite(delta)) throw InputError("DELTA: must be finite");
+    if (damping > 0 && !(stiffness > 0)) throw InputError("--contact-damping-Ns-per-m: needs --contact-stiffness-N-per-m (rigid contact has no damper)");
+
+    Progress quiet;
+    optimize::ObjectiveSettings settings;
+    settings.family = truth.family;
+    const optimize::JointMeasure native = optimize::measure_joint(spec, 0.0, quiet, settings.cor_window_rad);
+    const optimize::ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, optimize::Targets{native}, truth.values);
+    std::vector<double> moved = truth.values;
+    moved[static_cast<std::size_t>(k)] += delta;
+    double seat_a = 0, seat_b = 0;
+    sim::JointSpec sa = objective.implanted_spec(truth.values, nullptr, &seat_a);
+    sim::JointSpec sb = objective.implanted_spec(moved, nullptr, &seat_b);
+    std::size_t bone = 0;
+    while (bone < spec.bones.size() && spec.bones[bone].name != spec.roles.proximal) ++bone;
+    if (full) sa.bones[bone].contact_faces = sb.bones[bone].contact_faces = 0;
+    std::printf("seat %.9f / %.9f mm\n", seat_a * 1e3, seat_b * 1e3);
+
+    sim::Joint ja = sim::build_joint(sa, quiet);
+    sim::Joint jb = sim::build_joint(sb, quiet);
+    for (sim::Joint* j : {&ja, &jb}) {
+      if (iterations > 0) j->model.solver.iterations = iterations;
+      if (stiffness > 0) {
+        // Bullet combines two bodies' stiffness in series and adds their damping: each bone
+        // gets twice the stiffness and half the damping so a bone pair has the values asked.
+        j->model.solver.split_impulse = false;
+        for (auto& b : j->model.bodies) {
+          b.material.contact_stiffness_N_per_m = 2 * stiffness;
+          b.material.contact_damping_Ns_per_m = damping / 2;
+        }
+      }
+    }
+    compare_meshes("implanted bone", *sa.bones[bone].mesh, *sb.bones[bone].mesh);
+    compare_meshes("contact mesh", ja.model.bodies[bone].shape.mesh, jb.model.bodies[bone].shape.mesh);
+
+    const std::vector<sim::Run> ra = sim::run_protocol(ja, protocol, quiet);
+    const std::vector<sim::Run> rb = sim::run_protocol(jb, protocol, quiet);
+    const CorPath ca = cor_path(ja, protocol, ra, settings.cor_window_rad), cb = cor_path(jb, protocol, rb, settings.cor_window_rad);
+    const double rms = optimize::cor_path_rms(ca.flexion, ca.p_A, cb.flexion, cb.p_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
+    std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f deg trimmed)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
+                settings.cor_step_rad * kDegPerRad, settings.cor_trim_rad * kDegPerRad);
+
+    const auto d = static_cast<std::size_t>(ja.distal);
+    for (std::size_t r = 0; rows > 0 && r < ra.size(); ++r) {
+      const auto& fa = ra[r].recording.frames;
+      const auto& fb = rb[r].recording.frames;
+      std::printf("run %s (settling ends at %.2f s)\n  t [s]  flexion a, b [deg]  joint centres apart [um]  orientations apart [deg]  contacts a, b\n",
+                  ra[r].name.c_str(), ra[r].settle_end_s);
+      const std::size_t n = std::min(fa.size(), fb.size());
+      const std::size_t every = std::max<std::size_t>(1, n / static_cast<std::size_t>(rows));
+      for (std::size_t i = 0; i < n; i += every) {
+        const Eigen::Isometry3d& xa = fa[i].bodies[d].X_WB;
+        const Eigen::Isometry3d& xb = fb[i].bodies[d].X_WB;
+        const double apart = (xa * ja.p_D_centre - xb * jb.p_D_centre).norm();
+        const double turn = Eigen::AngleAxisd(xa.linear() * xb.linear().transpose()).angle();
+        std::printf("  %5.2f  %8.2f %8.2f  %10.1f  %10.3f  %4d %4d\n", fa[i].time_s, sim::flexion_of(ja, fa[i].bodies).angle * kDegPerRad,
+                    sim::flexion_of(jb, fb[i].bodies).angle * kDegPerRad, apart * 1e6, turn * kDegPerRad, fa[i].contacts, fb[i].contacts);
+      }
+    }
+  } catch (const InputError& e) {
+    std::cerr << "cor_noise: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "cor_noise: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
