@@ -114,6 +114,7 @@ int main(int argc, char** argv) {
     sim::JointSpec sb = objective.implanted_spec(moved, nullptr, &seat_b);
     std::size_t bone = 0;
     while (bone < spec.bones.size() && spec.bones[bone].name != spec.roles.proximal) ++bone;
+    if (bone == spec.bones.size()) throw InputError(joint_file + ": no bone called '" + spec.roles.proximal + "' (joint.proximal)");
     if (full) sa.bones[bone].contact_faces = sb.bones[bone].contact_faces = 0;
     std::printf("seat %.9f / %.9f mm\n", seat_a * 1e3, seat_b * 1e3);
 
