@@ -137,16 +137,23 @@ int main(int argc, char** argv) {
 
     const std::vector<sim::Run> ra = sim::run_protocol(ja, protocol, quiet);
     const std::vector<sim::Run> rb = sim::run_protocol(jb, protocol, quiet);
-    const CorPath ca = cor_path(ja, protocol, ra, settings.cor_window_rad), cb = cor_path(jb, protocol, rb, settings.cor_window_rad);
-    const double rms = optimize::cor_path_rms(ca.flexion, ca.p_A, cb.flexion, cb.p_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
-    std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f deg trimmed)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
-                settings.cor_step_rad * kDegPerRad, settings.cor_trim_rad * kDegPerRad);
+    // A motion too short for the COR comparison still gets its timeline; the exit code says so.
+    int status = 0;
+    try {
+      const CorPath ca = cor_path(ja, protocol, ra, settings.cor_window_rad), cb = cor_path(jb, protocol, rb, settings.cor_window_rad);
+      const double rms = optimize::cor_path_rms(ca.flexion, ca.p_A, cb.flexion, cb.p_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
+      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f deg trimmed)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
+                  settings.cor_step_rad * kDegPerRad, settings.cor_trim_rad * kDegPerRad);
+    } catch (const ProcessError& e) {
+      std::printf("COR RMS not measured: %s\n", e.what());
+      status = 1;
+    }
 
     const auto d = static_cast<std::size_t>(ja.distal);
     for (std::size_t r = 0; rows > 0 && r < ra.size(); ++r) {
       const auto& fa = ra[r].recording.frames;
       const auto& fb = rb[r].recording.frames;
-      std::printf("run %s (settling ends at %.2f s)\n  t [s]  flexion a, b [deg]  joint centres apart [um]  orientations apart [deg]  contacts a, b\n",
+      std::printf("run %s (settling ends at %.2f s)\n  t [s]  flexion a, b [deg]  joint centres apart [um]  orientations apart [deg] (about forearm X, Y, Z)  contacts a, b\n",
                   ra[r].name.c_str(), ra[r].settle_end_s);
       const std::size_t n = std::min(fa.size(), fb.size());
       const std::size_t every = std::max<std::size_t>(1, n / static_cast<std::size_t>(rows));
@@ -155,10 +162,15 @@ int main(int argc, char** argv) {
         const Eigen::Isometry3d& xb = fb[i].bodies[d].X_WB;
         const double apart = (xa * ja.p_D_centre - xb * jb.p_D_centre).norm();
         const double turn = Eigen::AngleAxisd(xa.linear() * xb.linear().transpose()).angle();
-        std::printf("  %5.2f  %8.2f %8.2f  %10.1f  %10.3f  %4d %4d\n", fa[i].time_s, sim::flexion_of(ja, fa[i].bodies).angle * kDegPerRad,
-                    sim::flexion_of(jb, fb[i].bodies).angle * kDegPerRad, apart * 1e6, turn * kDegPerRad, fa[i].contacts, fb[i].contacts);
+        // The turn from b to a as a rotation vector in b's forearm frame (Y along the forearm).
+        const Eigen::AngleAxisd rel((xb.linear() * ja.X_DF.linear()).transpose() * xa.linear() * ja.X_DF.linear());
+        const Eigen::Vector3d rv_F = rel.axis() * rel.angle() * kDegPerRad;
+        std::printf("  %5.2f  %8.2f %8.2f  %10.1f  %8.3f (%7.3f %7.3f %7.3f)  %4d %4d\n", fa[i].time_s, sim::flexion_of(ja, fa[i].bodies).angle * kDegPerRad,
+                    sim::flexion_of(jb, fb[i].bodies).angle * kDegPerRad, apart * 1e6, turn * kDegPerRad, rv_F.x(), rv_F.y(), rv_F.z(), fa[i].contacts,
+                    fb[i].contacts);
       }
     }
+    return status;
   } catch (const InputError& e) {
     std::cerr << "cor_noise: " << e.what() << "\n";
     return 2;
