@@ -25,7 +25,8 @@ arthro_test(common_tests
   common/plot_test.cpp
   common/random_test.cpp
   common/sha256_test.cpp
-  common/units_test.cpp)
+  common/units_test.cpp
+  tools/fuzz_script_test.cpp)
 
 arthro_test(mesh_io_tests
   mesh/mesh_io_test.cpp
