@@ -13,6 +13,7 @@
 
 #include "common/error.h"
 #include "mesh/implant/family.h"
+#include "mesh/normals.h"
 #include "optimize/implant_objective.h"
 #include "pipeline/implant_config.h"
 #include "pipeline/internal/study.h"
@@ -67,6 +68,43 @@ CorPath cor_path(const sim::Joint& joint, sim::Protocol protocol, const std::vec
   return out;
 }
 
+// The distal bone's articular shell replaced by spheres on `surface_P` (the proximal bone's
+// articular surface, its body frame) offset along its normals so they touch its cartilage with
+// `gap_m` to spare at the initial pose: a notch congruent with that surface. Only the part of
+// the surface within `reach_m` of the old articular spheres is used; the shaft spheres stay.
+void make_congruent(sim::Joint& joint, const sim::JointSpec& spec, const TriMesh& surface_P, double reach_m, double gap_m) {
+  sim::Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
+  sim::Body& dist = joint.model.bodies[static_cast<std::size_t>(joint.distal)];
+  const sim::BoneSpec& ds = spec.bones[static_cast<std::size_t>(joint.distal)];
+  const double cartilage_P = spec.bones[static_cast<std::size_t>(joint.proximal)].cartilage_m;
+  const Eigen::Isometry3d X_DP = dist.X_WB.inverse() * prox.X_WB;
+  std::vector<Eigen::Vector3d> old_articular, kept;
+  for (Eigen::Index k = 0; k < dist.shape.centres_B.rows(); ++k) {
+    const Eigen::Vector3d c = dist.shape.centres_B.row(k).transpose();
+    (ds.articular.contains(c) ? old_articular : kept).push_back(c);
+  }
+  const Eigen::MatrixX3d normals = mesh::vertex_normals(surface_P);
+  std::vector<Eigen::Vector3d> centres;
+  for (Eigen::Index v = 0; v < surface_P.num_vertices(); ++v) {
+    const Eigen::Vector3d p_D = X_DP * Eigen::Vector3d(surface_P.V.row(v).transpose());
+    bool near = false;
+    for (const auto& c : old_articular) near = near || (c - p_D).norm() < reach_m;
+    if (!near) continue;
+    const Eigen::Vector3d n_D = X_DP.linear() * Eigen::Vector3d(normals.row(v).transpose());
+    centres.push_back(p_D + n_D * (cartilage_P + dist.shape.radius_m + gap_m));
+  }
+  TriMesh region;
+  region.V.resize(static_cast<Eigen::Index>(centres.size()), 3);
+  for (std::size_t k = 0; k < centres.size(); ++k) region.V.row(static_cast<Eigen::Index>(k)) = centres[k].transpose();
+  region.F.resize(0, 3);
+  const Eigen::MatrixX3d notch = sim::sphere_shell(region, dist.shape.radius_m, ds.shell_spacing_m).centres_B;
+  dist.shape.centres_B.resize(notch.rows() + static_cast<Eigen::Index>(kept.size()), 3);
+  dist.shape.centres_B.topRows(notch.rows()) = notch;
+  for (std::size_t k = 0; k < kept.size(); ++k) dist.shape.centres_B.row(notch.rows() + static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  std::printf("congruent notch: %ld spheres from %zu surface points (was %zu articular spheres)\n", static_cast<long>(notch.rows()), centres.size(),
+              old_articular.size());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +118,8 @@ int main(int argc, char** argv) {
   app.add_option("PARAMETER", parameter, "the parameter changed")->required();
   app.add_option("DELTA", delta, "its change, in the parameter's unit")->required();
   app.add_option("--protocol", protocol_name, "flexion-passive or laxity")->capture_default_str();
+  bool congruent = false;
+  app.add_flag("--congruent-notch", congruent, "the distal bone's articular spheres replaced by a notch shaped to TRUTH's implanted surface (both joints)");
   app.add_flag("--full-contact-mesh", full, "the implanted bone's whole mesh as its contact mesh (no decimation)");
   app.add_option("--contact-stiffness-N-per-m", stiffness, "spring-damper contact between bones (split impulse off); 0: rigid")->check(CLI::NonNegativeNumber);
   app.add_option("--contact-damping-Ns-per-m", damping, "with --contact-stiffness-N-per-m")->check(CLI::NonNegativeNumber);
@@ -131,6 +171,10 @@ int main(int argc, char** argv) {
           b.material.contact_damping_Ns_per_m = damping / 2;
         }
       }
+    }
+    if (congruent) {
+      make_congruent(ja, sa, *sa.bones[bone].mesh, 4e-3, 0.1e-3);
+      make_congruent(jb, sa, *sa.bones[bone].mesh, 4e-3, 0.1e-3);
     }
     compare_meshes("implanted bone", *sa.bones[bone].mesh, *sb.bones[bone].mesh);
     compare_meshes("contact mesh", ja.model.bodies[bone].shape.mesh, jb.model.bodies[bone].shape.mesh);
