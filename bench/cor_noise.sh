@@ -3,7 +3,7 @@
 # free parameters, the truth moved by +1e-9, -1e-9 and +1e-6 of its unit, and the COR RMS between
 # that joint and the truth's (bench/cor_noise). Variants: the sample as it is (rigid cartilage,
 # decimated contact mesh), the implanted bone's full mesh for contact, spring-damper cartilage,
-# 300 solver iterations. Prints one row per variant: smallest, median and largest COR RMS.
+# 300 solver iterations, a notch congruent with the truth's trochlea. Prints one row per variant: smallest, median and largest COR RMS.
 # Usage: bench/cor_noise.sh [BUILD_DIR] [TRUTH.yaml] [JOBS]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -17,7 +17,7 @@ if [[ -z "$truth" ]]; then
   truth="$work/truth.yaml"
   "$root/bench/synthetic_patient.sh" "$build/pipeline/arthro" "$truth"
 fi
-variants=("sample|" "full contact mesh|--full-contact-mesh" "full mesh, spring-damper cartilage 3e4 N/m, 2000 Ns/m|--full-contact-mesh --contact-stiffness-N-per-m 3e4 --contact-damping-Ns-per-m 2000" "300 solver iterations|--iterations 300")
+variants=("sample|" "full contact mesh|--full-contact-mesh" "full mesh, spring-damper cartilage 3e4 N/m, 2000 Ns/m|--full-contact-mesh --contact-stiffness-N-per-m 3e4 --contact-damping-Ns-per-m 2000" "300 solver iterations|--iterations 300" "congruent notch, full mesh|--congruent-notch --full-contact-mesh")
 cd "$root"
 for v in "${!variants[@]}"; do
   options="${variants[$v]#*|}"
