@@ -43,6 +43,13 @@ JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, 
   const sim::Joint joint = sim::build_joint(spec, progress);
   const sim::Protocol protocol = laxity ? sim::Protocol::laxity : sim::Protocol::flexion_passive;
   const std::vector<sim::Run> runs = sim::run_protocol(joint, protocol, progress);
+  JointMeasure m = measure_runs(joint, protocol, runs, cor_window_rad);
+  if (recording) *recording = {sim::joint_meta(joint, protocol), runs};
+  return m;
+}
+
+JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const std::vector<sim::Run>& runs, double cor_window_rad) {
+  const bool laxity = protocol == sim::Protocol::laxity;
   sim::AnalysisOptions options;
   options.cor.window_rad = cor_window_rad;
   const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, options);
@@ -80,7 +87,6 @@ JointMeasure measure_joint(const sim::JointSpec& spec_in, double laxity_load_N, 
       m.valgus_rad.push_back(it->second.valgus[f]);
     }
   for (const auto& c : report.moment_arms) m.moment_arms.push_back({c.muscle, c.flexion, c.excursion_m});
-  if (recording) *recording = {sim::joint_meta(joint, protocol), runs};
   return m;
 }
 

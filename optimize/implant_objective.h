@@ -54,6 +54,9 @@ struct JointRecording {
 };
 JointMeasure measure_joint(const sim::JointSpec& spec, double laxity_load_N, Progress& progress, double cor_window_rad = 0.1745,
                            JointRecording* recording = nullptr);
+/// The measure of runs already simulated on `joint` (measure_joint without building or
+/// simulating: for a joint whose model was changed after building).
+JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const std::vector<sim::Run>& runs, double cor_window_rad);
 
 /// RMS distance [m] between two COR paths at matched flexion angles (both interpolated every
 /// `step_rad` over the flexion range they share less `trim_rad` at each end, where the motion
