@@ -2,7 +2,8 @@
 // TRUTH moved by DELTA in one parameter, compared stage by stage — the implanted bone, its
 // contact mesh, the simulated motion over time — and the COR RMS between the two as the
 // optimiser's objective measures it. Optional changes of the model (the implanted bone's full
-// mesh as contact mesh, spring-damper contact, solver iterations) are applied to both joints.
+// mesh as contact mesh, a notch congruent with the truth, spring-damper contact, solver
+// iterations) are applied to both joints.
 // Exit 2 for bad arguments or input, 1 when a stage fails.
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -19,7 +20,6 @@
 #include "pipeline/internal/study.h"
 #include "pipeline/joint_config.h"
 #include "sim/joint.h"
-#include "sim/joint_analysis.h"
 #include "sim/protocol.h"
 
 using namespace arthro;
@@ -45,35 +45,12 @@ void compare_meshes(const char* what, const TriMesh& a, const TriMesh& b) {
   std::printf("; vertex sets: farthest from its nearest %.3g um, %d vertices farther than 1 um\n", worst * 1e6, far);
 }
 
-// The helical-axis COR path of a recording, by increasing flexion (as the objective takes it).
-struct CorPath {
-  std::vector<double> flexion;
-  std::vector<Eigen::Vector3d> p_A;
-};
-CorPath cor_path(const sim::Joint& joint, sim::Protocol protocol, const std::vector<sim::Run>& runs, double window_rad) {
-  sim::AnalysisOptions options;
-  options.cor.window_rad = window_rad;
-  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, options);
-  CorPath out;
-  for (const auto& path : report.cor) {
-    if (path.method != "helical_axis") continue;
-    auto points = path.points;
-    std::stable_sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.flexion < b.flexion; });
-    for (const auto& q : points)
-      if (out.flexion.empty() || q.flexion > out.flexion.back()) {
-        out.flexion.push_back(q.flexion);
-        out.p_A.push_back(q.p_A);
-      }
-  }
-  return out;
-}
-
 // The distal bone's articular shell replaced by spheres on `surface_P` (the proximal bone's
 // articular surface, its body frame) offset along its normals so they touch its cartilage with
 // `gap_m` to spare at the initial pose: a notch congruent with that surface. Only the part of
 // the surface within `reach_m` of the old articular spheres is used; the shaft spheres stay.
 void make_congruent(sim::Joint& joint, const sim::JointSpec& spec, const TriMesh& surface_P, double reach_m, double gap_m) {
-  sim::Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
+  const sim::Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
   sim::Body& dist = joint.model.bodies[static_cast<std::size_t>(joint.distal)];
   const sim::BoneSpec& ds = spec.bones[static_cast<std::size_t>(joint.distal)];
   const double cartilage_P = spec.bones[static_cast<std::size_t>(joint.proximal)].cartilage_m;
@@ -124,6 +101,10 @@ int main(int argc, char** argv) {
   app.add_option("--contact-stiffness-N-per-m", stiffness, "spring-damper contact between bones (split impulse off); 0: rigid")->check(CLI::NonNegativeNumber);
   app.add_option("--contact-damping-Ns-per-m", damping, "with --contact-stiffness-N-per-m")->check(CLI::NonNegativeNumber);
   app.add_option("--iterations", iterations, "solver iterations (0: the spec's)")->check(CLI::NonNegativeNumber);
+  double trim_deg = -1, overlap_deg = -1, window_deg = -1;
+  app.add_option("--cor-trim-deg", trim_deg, "flexion left out at each end of the shared range (default: the objective's)")->check(CLI::Range(0.0, 90.0));
+  app.add_option("--min-overlap-deg", overlap_deg, "least shared flexion after trimming (default: the objective's)")->check(CLI::Range(0.0, 180.0));
+  app.add_option("--cor-window-deg", window_deg, "rotation each helical axis spans (default: the objective's)")->check(CLI::Range(1.0, 90.0));
   app.add_option("--timeline", rows, "print this many rows of the two motions over time (0: none)")->check(CLI::NonNegativeNumber);
   try {
     app.parse(argc, argv);
@@ -145,6 +126,10 @@ int main(int argc, char** argv) {
     Progress quiet;
     optimize::ObjectiveSettings settings;
     settings.family = truth.family;
+    constexpr double kRadPerDeg = 1 / kDegPerRad;
+    if (trim_deg >= 0) settings.cor_trim_rad = trim_deg * kRadPerDeg;
+    if (overlap_deg >= 0) settings.min_overlap_rad = overlap_deg * kRadPerDeg;
+    if (window_deg > 0) settings.cor_window_rad = window_deg * kRadPerDeg;
     const optimize::JointMeasure native = optimize::measure_joint(spec, 0.0, quiet, settings.cor_window_rad);
     const optimize::ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, optimize::Targets{native}, truth.values);
     std::vector<double> moved = truth.values;
@@ -184,10 +169,14 @@ int main(int argc, char** argv) {
     // A motion too short for the COR comparison still gets its timeline; the exit code says so.
     int status = 0;
     try {
-      const CorPath ca = cor_path(ja, protocol, ra, settings.cor_window_rad), cb = cor_path(jb, protocol, rb, settings.cor_window_rad);
-      const double rms = optimize::cor_path_rms(ca.flexion, ca.p_A, cb.flexion, cb.p_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
-      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f deg trimmed)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
-                  settings.cor_step_rad * kDegPerRad, settings.cor_trim_rad * kDegPerRad);
+      const optimize::JointMeasure ma = optimize::measure_runs(ja, protocol, ra, settings.cor_window_rad);
+      const optimize::JointMeasure mb = optimize::measure_runs(jb, protocol, rb, settings.cor_window_rad);
+      const std::vector<double>&fa = ma.cor_flexion_rad, &fb = mb.cor_flexion_rad;
+      const double rms = optimize::cor_path_rms(fa, ma.cor_A, fb, mb.cor_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
+      const double lo = std::max(fa.front(), fb.front()) + settings.cor_trim_rad;
+      const double hi = std::min(fa.back(), fb.back()) - settings.cor_trim_rad;
+      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
+                  settings.cor_step_rad * kDegPerRad, lo * kDegPerRad, hi * kDegPerRad);
     } catch (const ProcessError& e) {
       std::printf("COR RMS not measured: %s\n", e.what());
       status = 1;
