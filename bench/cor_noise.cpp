@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/units.h"
 #include "mesh/implant/family.h"
 #include "mesh/normals.h"
 #include "optimize/implant_objective.h"
@@ -25,8 +26,6 @@
 using namespace arthro;
 
 namespace {
-
-constexpr double kDegPerRad = 57.29577951308232;
 
 // Counts, and the geometry as point sets: each vertex of a to its nearest in b (indices may
 // differ for the same surface).
@@ -64,9 +63,7 @@ void make_congruent(sim::Joint& joint, const sim::JointSpec& spec, const TriMesh
   std::vector<Eigen::Vector3d> centres;
   for (Eigen::Index v = 0; v < surface_P.num_vertices(); ++v) {
     const Eigen::Vector3d p_D = X_DP * Eigen::Vector3d(surface_P.V.row(v).transpose());
-    bool near = false;
-    for (const auto& c : old_articular) near = near || (c - p_D).norm() < reach_m;
-    if (!near) continue;
+    if (std::none_of(old_articular.begin(), old_articular.end(), [&](const Eigen::Vector3d& c) { return (c - p_D).norm() < reach_m; })) continue;
     const Eigen::Vector3d n_D = X_DP.linear() * Eigen::Vector3d(normals.row(v).transpose());
     centres.push_back(p_D + n_D * (cartilage_P + dist.shape.radius_m + gap_m));
   }
@@ -126,10 +123,9 @@ int main(int argc, char** argv) {
     Progress quiet;
     optimize::ObjectiveSettings settings;
     settings.family = truth.family;
-    constexpr double kRadPerDeg = 1 / kDegPerRad;
-    if (trim_deg >= 0) settings.cor_trim_rad = trim_deg * kRadPerDeg;
-    if (overlap_deg >= 0) settings.min_overlap_rad = overlap_deg * kRadPerDeg;
-    if (window_deg > 0) settings.cor_window_rad = window_deg * kRadPerDeg;
+    if (trim_deg >= 0) settings.cor_trim_rad = trim_deg * kDegToRad;
+    if (overlap_deg >= 0) settings.min_overlap_rad = overlap_deg * kDegToRad;
+    if (window_deg > 0) settings.cor_window_rad = window_deg * kDegToRad;
     const optimize::JointMeasure native = optimize::measure_joint(spec, 0.0, quiet, settings.cor_window_rad);
     const optimize::ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, optimize::Targets{native}, truth.values);
     std::vector<double> moved = truth.values;
@@ -137,9 +133,7 @@ int main(int argc, char** argv) {
     double seat_a = 0, seat_b = 0;
     sim::JointSpec sa = objective.implanted_spec(truth.values, nullptr, &seat_a);
     sim::JointSpec sb = objective.implanted_spec(moved, nullptr, &seat_b);
-    std::size_t bone = 0;
-    while (bone < spec.bones.size() && spec.bones[bone].name != spec.roles.proximal) ++bone;
-    if (bone == spec.bones.size()) throw InputError(joint_file + ": no bone called '" + spec.roles.proximal + "' (joint.proximal)");
+    const auto bone = static_cast<std::size_t>(objective.bone_index());  // the implanted bone
     if (full) sa.bones[bone].contact_faces = sb.bones[bone].contact_faces = 0;
     std::printf("seat %.9f / %.9f mm\n", seat_a * 1e3, seat_b * 1e3);
 
@@ -175,8 +169,8 @@ int main(int argc, char** argv) {
       const double rms = optimize::cor_path_rms(fa, ma.cor_A, fb, mb.cor_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
       const double lo = std::max(fa.front(), fb.front()) + settings.cor_trim_rad;
       const double hi = std::min(fa.back(), fb.back()) - settings.cor_trim_rad;
-      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad * kDegPerRad,
-                  settings.cor_step_rad * kDegPerRad, lo * kDegPerRad, hi * kDegPerRad);
+      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad / kDegToRad,
+                  settings.cor_step_rad / kDegToRad, lo / kDegToRad, hi / kDegToRad);
     } catch (const ProcessError& e) {
       std::printf("COR RMS not measured: %s\n", e.what());
       status = 1;
@@ -194,12 +188,11 @@ int main(int argc, char** argv) {
         const Eigen::Isometry3d& xa = fa[i].bodies[d].X_WB;
         const Eigen::Isometry3d& xb = fb[i].bodies[d].X_WB;
         const double apart = (xa * ja.p_D_centre - xb * jb.p_D_centre).norm();
-        const double turn = Eigen::AngleAxisd(xa.linear() * xb.linear().transpose()).angle();
         // The turn from b to a as a rotation vector in b's forearm frame (Y along the forearm).
         const Eigen::AngleAxisd rel((xb.linear() * ja.X_DF.linear()).transpose() * xa.linear() * ja.X_DF.linear());
-        const Eigen::Vector3d rv_F = rel.axis() * rel.angle() * kDegPerRad;
-        std::printf("  %5.2f  %8.2f %8.2f  %10.1f  %8.3f (%7.3f %7.3f %7.3f)  %4d %4d\n", fa[i].time_s, sim::flexion_of(ja, fa[i].bodies).angle * kDegPerRad,
-                    sim::flexion_of(jb, fb[i].bodies).angle * kDegPerRad, apart * 1e6, turn * kDegPerRad, rv_F.x(), rv_F.y(), rv_F.z(), fa[i].contacts,
+        const Eigen::Vector3d rv_F = rel.axis() * rel.angle() / kDegToRad;
+        std::printf("  %5.2f  %8.2f %8.2f  %10.1f  %8.3f (%7.3f %7.3f %7.3f)  %4d %4d\n", fa[i].time_s, sim::flexion_of(ja, fa[i].bodies).angle / kDegToRad,
+                    sim::flexion_of(jb, fb[i].bodies).angle / kDegToRad, apart * 1e6, rv_F.norm(), rv_F.x(), rv_F.y(), rv_F.z(), fa[i].contacts,
                     fb[i].contacts);
       }
     }
@@ -211,5 +204,4 @@ int main(int argc, char** argv) {
     std::cerr << "cor_noise: " << e.what() << "\n";
     return 1;
   }
-  return 0;
 }
