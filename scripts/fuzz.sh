@@ -48,7 +48,7 @@ if ((summary)); then
     awk -F'\t' -v target="$target" '
       NR == 1 { if ($6 != "event") { print "fuzz.sh: " FILENAME " has no event column (written by an older fuzz.sh): rerun " target > "/dev/stderr"; bad = 1; exit 2 } next }
       $6 == "gain" { t[++n] = $1; c[n] = $2 }
-      $6 ~ /^stop/ { stop = $1; cov = $2; runs = $5; how = substr($6, 6) }
+      $6 ~ /^stop/ { stop = $1; runs = $5; how = substr($6, 6) }
       function at(s,   i, v) { if (stop < s) return "—"; v = c[1]; for (i = 1; i <= n && t[i] <= s; ++i) v = c[i]; return v }
       END {
         if (bad) exit 2
@@ -73,6 +73,8 @@ flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,addre
        -I"$here" -I"$out/generated" -I/usr/include/eigen3)
 common_sources=(common/error.cpp common/file_name.cpp common/units.cpp common/progress.cpp common/atomic_file.cpp common/parallel.cpp common/read_file.cpp common/number_text.cpp
                 mesh/point_cloud_io.cpp mesh/mesh_io.cpp mesh/internal/parse.cpp mesh/internal/ply_off.cpp mesh/internal/assimp_reader.cpp)
+# has_findings TARGET: whether the target left a reproducer in fuzz/findings.
+has_findings() { ls "$here/fuzz/findings/${1}_"* >/dev/null 2>&1; }
 # run_fuzzer TARGET FUZZER ARGS...: runs the fuzzer, keeps its whole output in build-fuzz/fuzz_TARGET.log,
 # the coverage over time in build-fuzz/timeline_TARGET.tsv, prints the lines that matter, and (with
 # --plateau) interrupts it once cov has been flat for the window.
@@ -117,7 +119,7 @@ run_fuzzer() {
   printf -v now '%(%s)T' -1
   # 0: ran its time; 72: interrupted by the plateau stop. Anything else without a reproducer
   # (the fuzzer did not start, ran out of memory before writing one) must not pass unseen.
-  if ((rc != 0)) && ! [[ -n $stopped && $rc == 72 ]] && ! ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then
+  if ((rc != 0)) && ! [[ -n $stopped && $rc == 72 ]] && ! has_findings "$target"; then
     echo "fuzz_$target: the fuzzer exited with $rc and left no reproducer; its output is in $log" >&2
     exit 1
   fi
@@ -126,7 +128,7 @@ run_fuzzer() {
     if [[ -n $stopped ]]; then verdict="plateau: no new coverage from ${last_gain}s to ${stopped}s" event=stop:plateau:$plateau
     else verdict="no plateau: coverage still grew at ${last_gain}s of $((now - start))s" event=stop:cap; fi
   fi
-  if ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then verdict="stopped on a finding" event=stop:finding; fi
+  if has_findings "$target"; then verdict="stopped on a finding" event=stop:finding; fi
   printf '%s\t%s\t%s\t%s\t%s\t%s\n' "${stopped:-$((now - start))}" "$cov" "$ft" "$corpus" "$executions" "$event" >> "$timeline"
   echo "fuzz_$target: cov $cov, last gain at ${last_gain}s; $verdict"
 }
@@ -173,6 +175,6 @@ for target in "${targets[@]}"; do
   # 2 GB RSS and 512 MB per allocation: a header that makes a reader allocate more is a finding.
   run_fuzzer "$target" "$out/fuzz_$target" "$scratch" "$here/fuzz/corpus/$target" -max_total_time="$seconds" -max_len=131072 -timeout=10 \
     -rss_limit_mb=2048 -malloc_limit_mb=512 -artifact_prefix="$here/fuzz/findings/${target}_" -print_final_stats=1
-  if ls "$here/fuzz/findings/${target}_"* >/dev/null 2>&1; then echo "fuzz_$target: findings in fuzz/findings" >&2; exit 1; fi
+  if has_findings "$target"; then echo "fuzz_$target: findings in fuzz/findings" >&2; exit 1; fi
   if ((merge)); then "$out/fuzz_$target" -merge=1 "$here/fuzz/corpus/$target" "$scratch" >/dev/null 2>&1; fi
 done
