@@ -8,6 +8,9 @@
 namespace arthro::test {
 namespace {
 
+// The first line of every timeline fuzz.sh writes.
+constexpr const char* kHeader = "seconds\tcov\tft\tcorpus\texecutions\tevent\n";
+
 CliResult summary(const TempDir& dir, const std::string& targets) {
   return run_command("FUZZ_BUILD_DIR='" + dir.path().string() + "' bash '" + source_path("scripts/fuzz.sh").string() + "' --summary " + targets);
 }
@@ -16,7 +19,7 @@ TEST(FuzzSummary, a_plateau_run_becomes_one_table_row) {
   TempDir dir;
   // Coverage grew at 1, 40 and 250 s, was flat for 300 s and the run was stopped at 550 s.
   write_text(dir / "timeline_recording.tsv",
-             "seconds\tcov\tft\tcorpus\texecutions\tevent\n"
+             std::string(kHeader) +
              "1\t2706\t9000\t1491\t1600\tgain\n"
              "40\t2707\t9010\t1492\t50000\tgain\n"
              "250\t2710\t9050\t1500\t300000\tgain\n"
@@ -29,8 +32,8 @@ TEST(FuzzSummary, a_plateau_run_becomes_one_table_row) {
 
 TEST(FuzzSummary, a_run_that_hit_its_cap_or_a_finding_says_so) {
   TempDir dir;
-  write_text(dir / "timeline_mesh.tsv", "seconds\tcov\tft\tcorpus\texecutions\tevent\n1\t10\t20\t3\t100\tgain\n1200\t11\t21\t4\t5000\tstop:cap\n");
-  write_text(dir / "timeline_table.tsv", "seconds\tcov\tft\tcorpus\texecutions\tevent\n1\t5\t9\t2\t10\tgain\n34\t5\t9\t2\t900\tstop:finding\n");
+  write_text(dir / "timeline_mesh.tsv", std::string(kHeader) + "1\t10\t20\t3\t100\tgain\n1200\t11\t21\t4\t5000\tstop:cap\n");
+  write_text(dir / "timeline_table.tsv", std::string(kHeader) + "1\t5\t9\t2\t10\tgain\n34\t5\t9\t2\t900\tstop:finding\n");
   const CliResult r = summary(dir, "mesh table");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("| mesh | 10 | 10 / 10 / 10 | 1 s (10) | 1200 s | 5000 | 4 | no plateau: still growing at the cap |"), std::string::npos) << r.out;
@@ -48,7 +51,7 @@ TEST(FuzzSummary, timelines_it_cannot_read_are_refused_naming_the_file) {
   EXPECT_EQ(old.code, 2);
   EXPECT_NE(old.out.find("timeline_study.tsv has no event column"), std::string::npos) << old.out;
 
-  write_text(dir / "timeline_implant.tsv", "seconds\tcov\tft\tcorpus\texecutions\tevent\n1\t5\t9\t2\t10\tgain\n");
+  write_text(dir / "timeline_implant.tsv", std::string(kHeader) + "1\t5\t9\t2\t10\tgain\n");
   const CliResult unfinished = summary(dir, "implant");
   EXPECT_EQ(unfinished.code, 2);
   EXPECT_NE(unfinished.out.find("has no stop row"), std::string::npos) << unfinished.out;
