@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
       const double rms = optimize::cor_path_rms(fa, ma.cor_A, fb, mb.cor_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
       const double lo = std::max(fa.front(), fb.front()) + settings.cor_trim_rad;
       const double hi = std::min(fa.back(), fb.back()) - settings.cor_trim_rad;
-      std::printf("COR RMS %.3f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad / kDegToRad,
+      std::printf("COR RMS %.7f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad / kDegToRad,
                   settings.cor_step_rad / kDegToRad, lo / kDegToRad, hi / kDegToRad);
     } catch (const ProcessError& e) {
       std::printf("COR RMS not measured: %s\n", e.what());

@@ -13,6 +13,7 @@ add_library(arthro_mesh
   mesh_io.cpp
   normals.cpp
   metrics.cpp
+  signed_distance.cpp
   point_cloud_io.cpp
   reconstruct.cpp
   remesh.cpp

@@ -145,6 +145,8 @@ int main_cli(int argc, char** argv) {
       ->check(CLI::IsMember({"settle", "flexion-active", "flexion-passive", "laxity"}))
       ->capture_default_str();
   simulate->add_option("--out", simo.out_dir, "recording folder (created; its parent must exist)")->required();
+  simulate->add_option("--model", simo.model, "equilibrium (poses where the forces balance) or dynamic (Bullet, the thesis' method); default: the spec's model key, else dynamic")
+      ->check(CLI::IsMember({"equilibrium", "dynamic"}));
   simulate->add_option("--set", simo.sets, "override a spec key: dotted.key=value, list items by name (bones.humerus.contact_faces=1000); repeatable");
   simulate->add_option("--json", simo.json_path, "write a summary report as JSON to FILE (- for stdout)");
 

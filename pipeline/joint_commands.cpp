@@ -70,7 +70,8 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
     throw InputError(o.out_dir, "", "--out: the parent folder does not exist");
   if (!o.json_path.empty() && o.json_path != "-") check_output(o.json_path, o.spec);
 
-  const sim::JointSpec spec = load_joint_spec(o.spec, o.sets);
+  sim::JointSpec spec = load_joint_spec(o.spec, o.sets);
+  if (!o.model.empty()) spec.model = sim::parse_joint_model(o.model, "--model");
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
   const sim::Joint joint = sim::build_joint(spec, progress);
@@ -86,6 +87,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
     build[b.name] = {{"contact_faces", joint.contact_faces[i]}, {"shell_spheres", joint.shell_spheres[i]}, {"mass_kg", b.fixed ? 0.0 : round_to(b.mass_kg, 6)}};
   }
   json extra = {{"spec", o.spec},
+                {"model", sim::joint_model_name(spec.model)},
                 {"build", build},
                 {"initial_gap_mm", mm(joint.initial_gap_m)},
                 {"simulated_s", round_to(simulated, 6)},
@@ -97,6 +99,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   json report = {{"command", "simulate"},
                  {"arthro_version", kVersion},
                  {"protocol", o.protocol},
+                 {"model", sim::joint_model_name(spec.model)},
                  {"out", o.out_dir},
                  {"runs", json::array()},
                  {"simulated_s", round_to(simulated, 6)},
@@ -143,6 +146,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
                  {"recording", o.dir},
                  {"joint", rec.meta.joint_name},
                  {"protocol", rec.meta.protocol},
+                 {"model", rec.json.contains("model") && rec.json["model"].is_string() ? rec.json["model"].get<std::string>() : std::string("dynamic")},
                  {"options", {{"cor_window_deg", o.cor_window_deg}, {"smoothing_s", o.smoothing_s}}}};
   report["max_penetration_mm"] = mm(r.max_penetration_m);
   report["max_penetration_at"] = r.max_penetration_where;

@@ -14,6 +14,7 @@ struct SimulateOptions {
   std::string out_dir;
   std::vector<std::string> sets;  ///< dotted.key=value overrides of the spec
   std::string json_path;          ///< summary report (FILE or -)
+  std::string model;              ///< "equilibrium" or "dynamic": overrides the spec's model key (empty: the spec's)
 };
 
 /// Builds the joint, runs the protocol and writes the recording folder. Returns 0.

@@ -47,6 +47,8 @@ sim::BoneSpec bone(Reader r, const std::filesystem::path& base) {
            Eigen::AngleAxisd(rotation.y(), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(rotation.z(), Eigen::Vector3d::UnitZ());
   b.contact_faces = r.integer("contact_faces", b.contact_faces, 0, 10000000);
   b.cartilage_m = r.number("cartilage_mm", b.cartilage_m / kMm, 0.0, 20.0) * kMm;
+  b.cartilage_modulus_Pa = r.number("cartilage_modulus_MPa", b.cartilage_modulus_Pa * 1e-6, 1e-3, 1e5) * 1e6;
+  b.cartilage_poisson_ratio = r.number("cartilage_poisson_ratio", b.cartilage_poisson_ratio, 0.0, 0.499);
   b.shell_spacing_m = r.number("shell_spacing_mm", 0.0, 0.0, 100.0) * kMm;
   b.shell_sphere_radius_m = r.number("shell_sphere_radius_mm", 0.0, 0.0, 50.0) * kMm;
   b.material.friction = r.number("friction", 0.0, 0.0, 10.0);
@@ -92,6 +94,7 @@ sim::TissueSpec tissue(Reader r, sim::TissueKind kind) {
   if (slack) t.slack_length_m = r.required_number("slack_length_mm", 1e-3, 1e4) * kMm;
   else t.reference_strain = r.required_number("reference_strain", -0.5, 1.0);
   t.damping_Ns_per_m = r.number("damping_Ns_per_mm", 0.0, 0.0, 1e3) / kMm;
+  t.toe_strain = r.number("toe_strain", 0.0, 0.0, 0.5);
   t.segments = r.integer("segments", 1, 1, 200);
   t.node_radius_m = r.number("node_radius_mm", t.node_radius_m / kMm, 0.01, 20.0) * kMm;
   t.node_mass_kg = r.number("node_mass_g", t.node_mass_kg * 1e3, 1e-3, 1e4) * 1e-3;
@@ -151,6 +154,27 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     else if (side == "left") spec.roles.side = sim::analysis::Side::left;
     else r.fail(r.raw("side"), "side", "expected right or left, got '" + side + "'");
     spec.muscle_tone = r.number("muscle_tone", 0.0, 0.0, 1.0);
+    if (r.has("model")) {
+      const std::string model = r.text("model", "dynamic");
+      if (model != "dynamic" && model != "equilibrium") r.fail(r.raw("model"), "model", "expected equilibrium or dynamic, got '" + model + "'");
+      spec.model = model == "equilibrium" ? sim::JointModel::equilibrium : sim::JointModel::dynamic;
+    }
+    {
+      Reader e = r.child("equilibrium");
+      sim::EquilibriumSettings& es = spec.equilibrium;
+      constexpr double d = M_PI / 180.0;
+      es.flexion_step_rad = e.number("flexion_step_deg", es.flexion_step_rad / d, 0.01, 30.0) * d;
+      es.force_tolerance_N = e.number("force_tolerance_N", es.force_tolerance_N, 1e-12, 1.0);
+      es.moment_tolerance_Nm = e.number("moment_tolerance_Nm", es.moment_tolerance_Nm, 1e-12, 1.0);
+      es.max_iterations = e.integer("max_iterations", es.max_iterations, 1, 10000);
+      es.field_spacing_m = e.number("field_spacing_mm", es.field_spacing_m / kMm, 0.05, 5.0) * kMm;
+      if (e.has("contact_law")) {
+        const std::string law = e.text("contact_law", "linear");
+        if (law != "linear" && law != "nonlinear") e.fail(e.raw("contact_law"), "contact_law", "expected linear or nonlinear, got '" + law + "'");
+        es.contact_law = law == "nonlinear" ? sim::ContactLawKind::nonlinear : sim::ContactLawKind::linear;
+      }
+      e.done();
+    }
     if (r.has("gravity_m_per_s2")) spec.gravity_W = r.vec3("gravity_m_per_s2", 1.0);
     {
       Reader s = r.child("solver");

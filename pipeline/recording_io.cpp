@@ -163,14 +163,27 @@ void write_recording(const std::filesystem::path& dir, const sim::JointMeta& m, 
                        {"insertion", {{"body", name_of(t.insertion.body)}, {"p_B_m", vec(t.insertion.p_B)}}}});
   j["tissues"] = tissues;
   json list = json::array();
-  for (const auto& run : runs)
-    list.push_back({{"name", run.name},
-                    {"load_N", run.load_N},
-                    {"settle_end_s", run.settle_end_s},
-                    {"time_step_s", run.recording.time_step_s},
-                    {"frames", run.recording.frames.size()},
-                    {"file", run.name + ".csv"},
-                    {"contacts_file", run.name + "_contacts.csv"}});
+  for (const auto& run : runs) {
+    json entry = {{"name", run.name},
+                  {"load_N", run.load_N},
+                  {"settle_end_s", run.settle_end_s},
+                  {"time_step_s", run.recording.time_step_s},
+                  {"frames", run.recording.frames.size()},
+                  {"file", run.name + ".csv"},
+                  {"contacts_file", run.name + "_contacts.csv"}};
+    // The equilibrium model's solves, per frame: how each pose was found and how unique it is.
+    if (!run.solves.empty()) {
+      json it = json::array(), f = json::array(), mo = json::array(), ev = json::array();
+      for (const auto& sv : run.solves) {
+        it.push_back(sv.iterations);
+        f.push_back(sv.residual_N);
+        mo.push_back(sv.residual_Nm);
+        ev.push_back(sv.min_eigenvalue);
+      }
+      entry["equilibrium"] = {{"iterations", it}, {"residual_N", f}, {"residual_Nm", mo}, {"min_hessian_eigenvalue", ev}};
+    }
+    list.push_back(entry);
+  }
   j["runs"] = list;
   for (const auto& run : runs) {
     write_file_atomic(dir / (run.name + ".csv"), frames_csv(m, run));
@@ -239,6 +252,13 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
       run.load_N = num(r, "load_N", file);
       run.settle_end_s = num(r, "settle_end_s", file);
       run.recording.time_step_s = num(r, "time_step_s", file);
+      if (r.contains("equilibrium")) {
+        const json& e = r.at("equilibrium");
+        const json &it = at(e, "iterations", file), &f = at(e, "residual_N", file), &mo = at(e, "residual_Nm", file), &ev = at(e, "min_hessian_eigenvalue", file);
+        if (!it.is_array() || it.size() != f.size() || it.size() != mo.size() || it.size() != ev.size())
+          throw InputError(file, "", "runs." + run.name + ".equilibrium: the per-frame arrays differ in length");
+        for (std::size_t k = 0; k < it.size(); ++k) run.solves.push_back({it[k].get<int>(), f[k].get<double>(), mo[k].get<double>(), ev[k].get<double>()});
+      }
     } catch (const json::exception& e) {
       throw InputError(file, "", std::string("runs: unexpected structure: ") + e.what());
     }

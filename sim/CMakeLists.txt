@@ -4,8 +4,12 @@ find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
 
 add_library(arthro_sim
   analysis.cpp
+  contact_law.cpp
+  distance_field.cpp
+  equilibrium.cpp
   joint.cpp
   joint_analysis.cpp
+  ligament_law.cpp
   mass_properties.cpp
   model.cpp
   protocol.cpp

@@ -8,8 +8,17 @@
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
 #include "mesh/normals.h"
+#include "mesh/topology.h"
 
 namespace arthro::sim {
+
+JointModel parse_joint_model(const std::string& name, const std::string& key) {
+  if (name == "dynamic") return JointModel::dynamic;
+  if (name == "equilibrium") return JointModel::equilibrium;
+  throw InputError(key + ": unknown joint model '" + name + "' (expected equilibrium or dynamic)");
+}
+
+std::string joint_model_name(JointModel model) { return model == JointModel::dynamic ? "dynamic" : "equilibrium"; }
 
 bool ContactRegion::contains(const Eigen::Vector3d& p) const {
   if (spheres.empty()) return true;
@@ -71,7 +80,11 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       const BoneSpec& bs = spec.bones[i];
       for (std::size_t j = 0; j < i; ++j)
         if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
-      const TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
+      // The equilibrium model reads the bones in canonical order, so its poses do not depend on
+      // how a file numbers its vertices and faces (the dynamic model keeps the file's order: its
+      // contact order, and so its motion, follows it).
+      TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
+      if (spec.model == JointModel::equilibrium) full = mesh::canonical_order(full);
       TriMesh contact = full;
       if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces) {
         mesh::DecimateConfig dc;
@@ -140,6 +153,8 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       body.angular_damping = bs.angular_damping;
       joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
       joint.contact_faces.push_back(static_cast<int>(contact.num_faces()));
+      joint.surface_B.push_back(std::make_shared<const TriMesh>(full));
+      joint.contact_B.push_back(std::make_shared<const TriMesh>(contact));
       contact_meshes.push_back(std::move(contact));
       model.bodies.push_back(std::move(body));
       step.update(static_cast<double>(i + 1) / spec.bones.size());
@@ -164,6 +179,8 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     b.X_WB.translation() = 0.5 * (bulk.from_m + bulk.to_m);
     joint.shell_spheres.push_back(0);
     joint.contact_faces.push_back(0);
+    joint.surface_B.emplace_back();
+    joint.contact_B.emplace_back();
     contact_meshes.emplace_back();
     model.bodies.push_back(std::move(b));
   }
@@ -228,6 +245,8 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     t.stiffness_N_per_m = ts.stiffness_N_per_m;
     t.damping_Ns_per_m = ts.damping_Ns_per_m;
     t.max_isometric_force_N = ts.max_isometric_force_N;
+    if (!(ts.toe_strain >= 0) || !(ts.toe_strain < 1)) throw InputError(where + ".toe_strain: must be in [0, 1), got " + std::to_string(ts.toe_strain));
+    t.toe_strain = ts.toe_strain;
     if (t.kind == TissueKind::muscle && spec.muscle_tone > 0) t.activation.points = {{0.0, spec.muscle_tone}};
     if (ts.slack_length_m > 0) t.slack_length_m = ts.slack_length_m;
     else if (ts.reference_strain > -1.0) t.slack_length_m = length / (1.0 + ts.reference_strain);

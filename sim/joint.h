@@ -14,6 +14,7 @@
 #include "common/progress.h"
 #include "common/units.h"
 #include "sim/analysis.h"
+#include "sim/contact_law.h"
 #include "sim/model.h"
 #include "sim/state.h"
 
@@ -38,6 +39,10 @@ struct BoneSpec {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  ///< initial pose
   int contact_faces = 3000;              ///< the mesh is decimated to about this many faces for contact (0: as read)
   double cartilage_m = 0.0015;           ///< articular cartilage: sphere radius (moving) or surface margin (fixed)
+  /// The cartilage's elastic-foundation properties (equilibrium model): Young's modulus and
+  /// Poisson ratio; its thickness is cartilage_m.
+  double cartilage_modulus_Pa = 10e6;
+  double cartilage_poisson_ratio = 0.45;
   double shell_spacing_m = 0.0;          ///< moving bones: least distance between shell spheres (0: every vertex)
   /// Moving bones: radius of the shell spheres (0: the cartilage thickness). A larger sphere is
   /// sunk into the bone along the vertex normal so its outside stays at the cartilage surface;
@@ -73,6 +78,9 @@ struct TissueSpec {
   double node_mass_kg = 0.002;
   double node_damping = 0.0;
   double max_isometric_force_N = 0.0;         ///< muscles
+  /// Blankevoort 1991 toe region: the strain up to which tension grows quadratically (0: a
+  /// linear spring; published knee models use 0.06).
+  double toe_strain = 0.0;
 };
 
 /// Soft-tissue bulk that bones meet before they meet each other (the flexor masses of arm and
@@ -145,8 +153,29 @@ struct OutputSettings {
   double rate_hz = 200.0;                  ///< recorded frames per simulated second
 };
 
+/// Which joint model puts the joint through its protocols.
+enum class JointModel {
+  dynamic,      ///< free bodies integrated in time by Bullet (the thesis' method)
+  equilibrium,  ///< each frame a pose where the forces balance, found by Newton (sim/equilibrium.h)
+};
+/// "dynamic", "equilibrium"; InputError naming `key` and the choices otherwise.
+JointModel parse_joint_model(const std::string& name, const std::string& key);
+std::string joint_model_name(JointModel model);
+
+/// The equilibrium model's settings (sim/equilibrium.h).
+struct EquilibriumSettings {
+  double flexion_step_rad = 0.0174533;   ///< passive sweeps: one solved pose every 1 deg
+  double force_tolerance_N = 1e-6;       ///< converged when every free bone's residual force is below this
+  double moment_tolerance_Nm = 1e-7;     ///< ... and its residual moment below this
+  int max_iterations = 80;               ///< Newton iterations per pose before the run fails
+  double field_spacing_m = 0.5e-3;       ///< grid of the bones' signed-distance fields
+  ContactLawKind contact_law = ContactLawKind::linear;
+};
+
 struct JointSpec {
   std::string name;
+  JointModel model = JointModel::dynamic;
+  EquilibriumSettings equilibrium;
   /// Activation of every muscle throughout every protocol (muscle tone): the co-contraction
   /// that keeps a living joint's surfaces pressed together. The active protocol adds to it.
   double muscle_tone = 0.0;
@@ -176,6 +205,10 @@ struct Joint {
   Eigen::Vector3d p_P_centre = Eigen::Vector3d::Zero();  ///< joint centre in the proximal bone (roles.centre_P or the frame origin)
   Eigen::Vector3d p_D_centre = Eigen::Vector3d::Zero();  ///< ... carried by the distal bone from the initial pose
   std::vector<int> contact_faces;              ///< per bone, after decimation
+  /// Per bone (bulk: null): its closed surface as read, in canonical vertex and face order, and
+  /// the contact mesh decimated from it [m], body frame. The equilibrium model's distance
+  /// fields come from the surface, its contact samples from the contact mesh.
+  std::vector<std::shared_ptr<const TriMesh>> surface_B, contact_B;
   std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
   /// compressed (allowed; bone surfaces that cross are a ProcessError).

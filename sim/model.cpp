@@ -153,6 +153,7 @@ void check_model(const Model& m) {
     c.in_range("nodes", t.nodes, 0, 10000);
     c.non_negative("stiffness_N_per_m", t.stiffness_N_per_m);
     c.non_negative("slack_length_m", t.slack_length_m);
+    c.non_negative("toe_strain", t.toe_strain);
     c.non_negative("damping_Ns_per_m", t.damping_Ns_per_m);
     c.non_negative("max_isometric_force_N", t.max_isometric_force_N);
     c.non_negative("node_friction", t.node_friction);

@@ -101,6 +101,8 @@ struct Tissue {
   double slack_length_m = 0.0;          ///< whole tissue; no tension when shorter
   double damping_Ns_per_m = 0.0;        ///< of the whole tissue
   double max_isometric_force_N = 0.0;   ///< muscles
+  /// Blankevoort 1991 toe strain of the force-strain curve (0: linear, as the equation above).
+  double toe_strain = 0.0;
   TimeProfile activation;               ///< muscles: a(t) in [0, 1]; empty: 0
   /// The run stops with a ProcessError when length / slack length exceeds this (0: no limit).
   double overstretch_limit = 3.0;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "sim/equilibrium.h"
 #include "sim/world.h"
 
 namespace arthro::sim {
@@ -170,6 +171,7 @@ std::string protocol_name(Protocol p) {
 }
 
 std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& progress) {
+  if (joint.spec.model == JointModel::equilibrium) return run_protocol_equilibrium(joint, protocol, progress);
   const JointSpec& spec = joint.spec;
   if (!(spec.output.rate_hz > 0) || spec.output.rate_hz * spec.solver.time_step_s > 1.0 + 1e-9)
     throw InputError("output.rate_hz: must be in (0, 1/time_step_s], got " + std::to_string(spec.output.rate_hz));

@@ -16,6 +16,16 @@ enum class Protocol { settle, flexion_active, flexion_passive, laxity };
 Protocol parse_protocol(const std::string& name);
 std::string protocol_name(Protocol p);
 
+/// How the equilibrium model found one recorded pose.
+struct RunSolve {
+  int iterations = 0;          ///< Newton iterations
+  double residual_N = 0.0;     ///< largest residual force on a free bone
+  double residual_Nm = 0.0;    ///< largest residual moment
+  /// Smallest eigenvalue of the energy's Hessian in the free parameters (rotations in rad,
+  /// translations in mm) [J]: near zero or negative where the equilibrium is not unique.
+  double min_eigenvalue = 0.0;
+};
+
 /// One simulated run of a protocol.
 struct Run {
   std::string name;             ///< "settle", "flexion", "unloaded", "valgus_7N", "varus_7N", ...
@@ -24,9 +34,11 @@ struct Run {
   Recording recording;
   std::vector<double> servo_torque_Nm;   ///< per recorded frame (0 without servo)
   std::vector<double> servo_target_rad;  ///< per recorded frame (NaN without servo)
+  std::vector<RunSolve> solves;          ///< equilibrium model: per recorded frame; dynamic: empty
 };
 
-/// Runs the protocol on the joint's model: every run starts from the spec's initial pose and
+/// Runs the protocol on the joint's model (joint.spec.model: the dynamic model here, the
+/// equilibrium model in sim/equilibrium.h): every run starts from the spec's initial pose and
 /// settles for spec.settle.duration_s first. Frames are recorded at spec.output.rate_hz.
 /// ProcessError (from the engine's guard) names the body or tissue and the time.
 std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& progress);

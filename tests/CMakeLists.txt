@@ -79,6 +79,7 @@ arthro_test(optimize_tests
 
 arthro_test(sim_tests
   sim/analysis_test.cpp
+  sim/equilibrium_test.cpp
   sim/joint_test.cpp
   sim/mass_properties_test.cpp
   sim/validation_test.cpp

@@ -22,6 +22,7 @@
 
 #include "common/error.h"
 #include "sim/convex_decomposition.h"
+#include "sim/ligament_law.h"
 #include "sim/world.h"
 
 namespace arthro::sim {
@@ -360,7 +361,9 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
     if (len > 0) {
       u = d / (len * s_);
       const double rate = (b.v - a.v).dot(u) / s_;
-      tension += std::max(0.0, k * (len - rest) + c * rate);
+      // Blankevoort's curve per segment (the whole tissue's stiffness per unit strain is k rest).
+      const double elastic = tissue.toe_strain > 0 ? blankevoort_tension(len, rest, k * rest, tissue.toe_strain) : k * (len - rest);
+      tension += std::max(0.0, elastic + c * rate);
     }
     ts.tension_N += tension / segments;
     const btVector3 f = u * (tension * s_);  // pulls a towards b and b towards a

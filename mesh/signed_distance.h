@@ -1,0 +1,39 @@
+#pragma once
+// Signed distance to a closed triangle mesh, answered from a persistent search tree: built once,
+// then queried as often as a solver needs (the equilibrium joint model samples it for every
+// distance field it builds). CGAL stays in the .cpp file.
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "common/tri_mesh.h"
+
+namespace arthro::mesh {
+
+/// Distance [m] from a point to the surface of a closed, outward-oriented mesh: negative
+/// inside. The sign is that of (p - c) . n, with c the closest surface point and n the
+/// angle-weighted pseudo-normal of the feature c lies on (face, edge or vertex; Baerentzen &
+/// Aanaes 2005), which is exact for a closed 2-manifold and needs no ray casting. The value
+/// does not depend on how the mesh's vertices and faces are numbered. Queries are const and
+/// safe to make from several threads.
+class SignedDistance {
+ public:
+  /// InputError when the mesh has no faces or a face's vertex index is out of range.
+  explicit SignedDistance(const TriMesh& mesh);
+  ~SignedDistance();
+  SignedDistance(const SignedDistance&) = delete;
+  SignedDistance& operator=(const SignedDistance&) = delete;
+
+  double operator()(const Eigen::Vector3d& p) const;
+  /// One value per row of `points` (#P by 3 [m]), computed on all cores.
+  std::vector<double> values(const Eigen::MatrixX3d& points) const;
+  /// The mesh's axis-aligned bounds [m].
+  Eigen::Vector3d lower() const;
+  Eigen::Vector3d upper() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace arthro::mesh

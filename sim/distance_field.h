@@ -1,0 +1,63 @@
+#pragma once
+// A bone's signed distance as a smooth field: a cubic B-spline over a regular grid in the
+// bone's body frame whose nodes are the mesh's signed distances. The equilibrium model's contact
+// energy is evaluated on it: twice continuously differentiable in the query point, so the
+// energy is smooth in the bones' poses, and independent of the mesh's numbering.
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "mesh/signed_distance.h"
+
+namespace arthro::sim {
+
+/// Nodes are computed lazily, a brick of 8 x 8 x 8 at a time, the first time a query needs
+/// them, and kept: only the bricks near where bones actually meet are ever computed. A brick
+/// whose centre is farther than `band_m` (plus its half diagonal) outside the surface is not
+/// computed; its nodes hold that centre distance, which keeps the field above
+/// band_m - 4 spacing there. Queries closer to the surface than that are exact B-spline values.
+///
+/// Accuracy: the B-spline approximates a smooth distance to O(spacing^2 x curvature): 8 um
+/// for a 10 mm radius at 0.5 mm spacing. Not thread-safe (the brick cache is filled by
+/// queries): one field per thread.
+class DistanceField {
+ public:
+  /// `surface` is the bone's closed surface in its body frame; InputError for a spacing or band
+  /// that is not positive.
+  DistanceField(std::shared_ptr<const mesh::SignedDistance> surface, double spacing_m, double band_m);
+
+  struct Sample {
+    double value = 0.0;                                         ///< [m], negative inside
+    Eigen::Vector3d gradient = Eigen::Vector3d::Zero();         ///< d value / d p
+    Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();          ///< second derivatives [1/m]
+  };
+  /// The field at p_B [m]. Outside the grid (beyond the mesh's bounds plus the band) and in
+  /// bricks too far from the surface: {far value >= band_m, zero derivatives}.
+  Sample at(const Eigen::Vector3d& p_B) const;
+  /// Whether the field at p_B is certainly above `level` (a query in a far brick or outside
+  /// the grid); cheaper than at().
+  bool far_above(const Eigen::Vector3d& p_B, double level) const;
+
+  double spacing_m() const { return spacing_; }
+  double band_m() const { return band_; }
+  int bricks_computed() const { return computed_; }
+
+ private:
+  static constexpr int kBrick = 8;
+  struct Brick {
+    bool far = false;
+    double far_value = 0.0;
+    std::vector<double> nodes;  // kBrick^3, x fastest
+  };
+  const Brick& brick(int bi, int bj, int bk) const;
+  double node(int i, int j, int k) const;
+
+  std::shared_ptr<const mesh::SignedDistance> surface_;
+  double spacing_ = 0.0, band_ = 0.0;
+  Eigen::Vector3d lo_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3i nodes_ = Eigen::Vector3i::Zero(), bricks_ = Eigen::Vector3i::Zero();
+  mutable std::vector<std::unique_ptr<Brick>> cache_;
+  mutable int computed_ = 0;
+};
+
+}  // namespace arthro::sim

@@ -1,0 +1,906 @@
+#include "sim/equilibrium.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <sstream>
+
+#include "common/error.h"
+#include "sim/contact_law.h"
+#include "sim/distance_field.h"
+#include "sim/ligament_law.h"
+
+namespace arthro::sim {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMm = 1e-3;          // translation parameters are millimetres
+constexpr double kStep1 = 1e-5;       // finite-difference steps of the pose map (rad, mm)
+constexpr double kStep2 = 1e-4;
+
+using Mat34 = Eigen::Matrix<double, 3, 4>;
+
+Mat34 mat(const Eigen::Isometry3d& X) { return X.matrix().topRows<3>(); }
+Eigen::Vector3d apply(const Mat34& M, const Eigen::Vector3d& p) { return M.leftCols<3>() * p + M.col(3); }
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  if (a < 1e-300) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+// A contact sample: a point of a moving bone's surface [m, body frame] and the area it stands for.
+struct Sample {
+  Eigen::Vector3d p;
+  double area_m2;
+};
+
+// Area-weighted vertices of `mesh` inside `inside`; with spacing > 0 thinned so kept samples are
+// at least that far apart, each dropped vertex's area going to the first kept one near it.
+std::vector<Sample> samples_of(const TriMesh& mesh, const std::function<bool(const Eigen::Vector3d&)>& inside, double spacing) {
+  std::vector<double> area(static_cast<std::size_t>(mesh.num_vertices()), 0.0);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    const double third = (b - a).cross(c - a).norm() / 6.0;
+    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(mesh.F(f, k))] += third;
+  }
+  std::vector<Sample> out;
+  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
+    const Eigen::Vector3d p = mesh.V.row(v).transpose();
+    if (!inside(p) || !(area[static_cast<std::size_t>(v)] > 0)) continue;
+    bool merged = false;
+    if (spacing > 0)
+      for (Sample& s : out)
+        if ((s.p - p).squaredNorm() < spacing * spacing) {
+          s.area_m2 += area[static_cast<std::size_t>(v)];
+          merged = true;
+          break;
+        }
+    if (!merged) out.push_back({p, area[static_cast<std::size_t>(v)]});
+  }
+  return out;
+}
+
+// A point on a body (body < 0: the world) of a tissue's path.
+struct PathPoint {
+  int body;
+  Eigen::Vector3d p;
+};
+
+}  // namespace
+
+struct JointEnergy::Impl {
+  const Joint& joint;
+  int n_bodies = 0;
+  std::vector<int> moving;                       // body indices of the free bones, distal first
+  std::vector<int> param_of;                     // per body: its first parameter, -1 when fixed
+  Eigen::Isometry3d X_WA = Eigen::Isometry3d::Identity();  // proximal anatomical frame (fixed)
+  std::vector<Eigen::Isometry3d> X_DR_ref;       // per body: reference pose relative to the distal bone
+  std::vector<Eigen::Vector3d> pivot_B;          // per body: centre of rotation parameters (COM)
+  analysis::Side side = analysis::Side::right;
+
+  struct Pair {
+    int a, b;                                    // samples of a against the surface of b (b < 0: bulk index -b - 1)
+    ContactLaw law;
+    int frame;                                   // index of the relative pose X_BA among frames
+  };
+  std::vector<std::vector<Sample>> samples;      // per body
+  std::vector<std::unique_ptr<DistanceField>> fields;  // per body (null: no field needed)
+  std::vector<Pair> pairs;
+  struct Bulk {
+    Eigen::Vector3d from, to;
+    double radius;
+  };
+  std::vector<Bulk> bulks;
+  // Frames whose derivatives are taken: every body's X_WB, then each pair's X_BA.
+  std::vector<std::pair<int, int>> relative;     // (b, a) per relative frame
+  struct TissuePath {
+    std::vector<PathPoint> points;
+    double slack, k_strain, toe, max_force;
+    bool muscle;
+  };
+  std::vector<TissuePath> tissues;
+
+  explicit Impl(const Joint& j) : joint(j) {}
+
+  int size() const { return 6 * static_cast<int>(moving.size()); }
+
+  std::vector<Eigen::Isometry3d> poses(const Eigen::VectorXd& q) const {
+    std::vector<Eigen::Isometry3d> X(static_cast<std::size_t>(n_bodies));
+    for (int i = 0; i < n_bodies; ++i) X[static_cast<std::size_t>(i)] = joint.model.bodies[static_cast<std::size_t>(i)].X_WB;
+    const int d = joint.distal;
+    {
+      const analysis::JointAngles angles{q[0], q[1], q[2]};
+      const Eigen::Matrix3d R_AF = analysis::rotation_from_angles(angles, side);
+      Eigen::Isometry3d X_AD = Eigen::Isometry3d::Identity();
+      X_AD.linear() = R_AF * joint.X_DF.linear().transpose();
+      X_AD.translation() = kMm * q.segment<3>(3) - X_AD.linear() * joint.p_D_centre;
+      X[static_cast<std::size_t>(d)] = X_WA * X_AD;
+    }
+    for (std::size_t m = 1; m < moving.size(); ++m) {
+      const int b = moving[m];
+      const int o = param_of[static_cast<std::size_t>(b)];
+      const Eigen::Isometry3d& ref = X_DR_ref[static_cast<std::size_t>(b)];
+      const Eigen::Vector3d& c = pivot_B[static_cast<std::size_t>(b)];
+      Eigen::Isometry3d X_DR = Eigen::Isometry3d::Identity();
+      X_DR.linear() = exp_so3(q.segment<3>(o)) * ref.linear();
+      X_DR.translation() = ref * c + kMm * q.segment<3>(o + 3) - X_DR.linear() * c;
+      X[static_cast<std::size_t>(b)] = X[static_cast<std::size_t>(d)] * X_DR;
+    }
+    return X;
+  }
+
+  // All derivative frames at q: world poses of every body, then the pairs' relative poses.
+  std::vector<Mat34> frames(const Eigen::VectorXd& q) const {
+    const std::vector<Eigen::Isometry3d> X = poses(q);
+    std::vector<Mat34> out;
+    out.reserve(X.size() + relative.size());
+    for (const auto& x : X) out.push_back(mat(x));
+    for (const auto& [b, a] : relative) {
+      const Eigen::Isometry3d W = b >= 0 ? X[static_cast<std::size_t>(b)] : Eigen::Isometry3d::Identity();
+      out.push_back(mat(W.inverse() * X[static_cast<std::size_t>(a)]));
+    }
+    return out;
+  }
+
+  struct Derivatives {
+    std::vector<Mat34> F;                             // frames at q
+    std::vector<std::vector<Mat34>> D1;               // [frame][param]
+    std::vector<std::vector<std::vector<Mat34>>> D2;  // [frame][param][param]
+    std::vector<std::vector<bool>> depends;           // [frame][param]
+  };
+
+  Derivatives derivatives(const Eigen::VectorXd& q) const {
+    const int n = size();
+    Derivatives d;
+    d.F = frames(q);
+    const std::size_t nf = d.F.size();
+    d.D1.assign(nf, std::vector<Mat34>(static_cast<std::size_t>(n), Mat34::Zero()));
+    d.D2.assign(nf, std::vector<std::vector<Mat34>>(static_cast<std::size_t>(n), std::vector<Mat34>(static_cast<std::size_t>(n), Mat34::Zero())));
+    d.depends.assign(nf, std::vector<bool>(static_cast<std::size_t>(n), false));
+    auto shifted = [&](int i, double si, int j, double sj) {
+      Eigen::VectorXd x = q;
+      x[i] += si;
+      if (j >= 0) x[j] += sj;
+      return frames(x);
+    };
+    for (int i = 0; i < n; ++i) {
+      const auto plus = shifted(i, kStep1, -1, 0), minus = shifted(i, -kStep1, -1, 0);
+      for (std::size_t f = 0; f < nf; ++f) {
+        d.D1[f][static_cast<std::size_t>(i)] = (plus[f] - minus[f]) / (2 * kStep1);
+        d.depends[f][static_cast<std::size_t>(i)] = (plus[f] - minus[f]).cwiseAbs().maxCoeff() > 0;
+      }
+    }
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) {
+        const auto pp = shifted(i, kStep2, j, kStep2), pm = shifted(i, kStep2, j, -kStep2);
+        const auto mp = shifted(i, -kStep2, j, kStep2), mm = shifted(i, -kStep2, j, -kStep2);
+        for (std::size_t f = 0; f < nf; ++f) {
+          if (!d.depends[f][static_cast<std::size_t>(i)] || !d.depends[f][static_cast<std::size_t>(j)]) continue;
+          const Mat34 v = (pp[f] - pm[f] - mp[f] + mm[f]) / (4 * kStep2 * kStep2);
+          d.D2[f][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = v;
+          d.D2[f][static_cast<std::size_t>(j)][static_cast<std::size_t>(i)] = v;
+        }
+      }
+    return d;
+  }
+
+  double activation_of(std::size_t t, const EnergyInputs& in) const {
+    if (!tissues[t].muscle) return 0.0;
+    if (!in.activation.empty()) return std::clamp(in.activation[t], 0.0, 1.0);
+    return std::clamp(joint.spec.muscle_tone + in.activation_offset, 0.0, 1.0);
+  }
+
+  double pronation(const std::vector<Eigen::Isometry3d>& X) const {
+    if (joint.radius < 0) return 0.0;
+    const Eigen::Isometry3d X_WF = X[static_cast<std::size_t>(joint.distal)] * joint.X_DF;
+    return analysis::pronation_angle(X_WF, X[static_cast<std::size_t>(joint.radius)] * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid,
+                                     side);
+  }
+
+  // The surface b at y (b's frame): a bone's field, or a bulk cylinder (world frame).
+  DistanceField::Sample surface(const Pair& pr, const Eigen::Vector3d& y) const {
+    if (pr.b >= 0) return fields[static_cast<std::size_t>(pr.b)]->at(y);
+    const Bulk& bulk = bulks[static_cast<std::size_t>(-pr.b - 1)];
+    const Eigen::Vector3d axis = bulk.to - bulk.from;
+    const double len2 = axis.squaredNorm();
+    const double s = std::clamp((y - bulk.from).dot(axis) / len2, 0.0, 1.0);
+    const Eigen::Vector3d r = y - (bulk.from + s * axis);
+    const double dist = r.norm();
+    DistanceField::Sample out;
+    out.value = dist - bulk.radius;
+    if (!(dist > 1e-12)) return out;
+    const Eigen::Vector3d n = r / dist;
+    out.gradient = n;
+    Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
+    if (s > 0 && s < 1) {
+      const Eigen::Vector3d a = axis / std::sqrt(len2);
+      P -= a * a.transpose();
+    }
+    out.hessian = P / dist;
+    return out;
+  }
+};
+
+JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(joint)) {
+  Impl& m = *impl_;
+  const Model& model = joint.model;
+  const JointSpec& spec = joint.spec;
+  m.n_bodies = static_cast<int>(model.bodies.size());
+  m.side = spec.roles.side;
+  if (model.bodies[static_cast<std::size_t>(joint.distal)].fixed) throw InputError("joint.distal: the equilibrium model needs a moving distal bone");
+  m.X_WA = model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA;
+  m.moving.push_back(joint.distal);
+  for (int i = 0; i < m.n_bodies; ++i)
+    if (!model.bodies[static_cast<std::size_t>(i)].fixed && i != joint.distal) m.moving.push_back(i);
+  m.param_of.assign(static_cast<std::size_t>(m.n_bodies), -1);
+  for (std::size_t k = 0; k < m.moving.size(); ++k) m.param_of[static_cast<std::size_t>(m.moving[k])] = 6 * static_cast<int>(k);
+  m.X_DR_ref.resize(static_cast<std::size_t>(m.n_bodies));
+  m.pivot_B.resize(static_cast<std::size_t>(m.n_bodies), Eigen::Vector3d::Zero());
+  const Eigen::Isometry3d X_WD = model.bodies[static_cast<std::size_t>(joint.distal)].X_WB;
+  for (int b : m.moving) {
+    m.X_DR_ref[static_cast<std::size_t>(b)] = X_WD.inverse() * model.bodies[static_cast<std::size_t>(b)].X_WB;
+    m.pivot_B[static_cast<std::size_t>(b)] = model.bodies[static_cast<std::size_t>(b)].p_B_com;
+  }
+
+  // Contact: each moving bone's articular and shaft samples against every other bone (a moving
+  // partner only when it comes earlier, so each pair of moving bones is counted once) and the bulk.
+  const std::size_t nb = spec.bones.size();
+  m.samples.resize(static_cast<std::size_t>(m.n_bodies));
+  m.fields.resize(static_cast<std::size_t>(m.n_bodies));
+  auto layer = [&](std::size_t i) {
+    const BoneSpec& b = spec.bones[i];
+    return CartilageLayer{b.cartilage_m, b.cartilage_modulus_Pa, b.cartilage_poisson_ratio};
+  };
+  std::vector<double> band(nb, 0.0);
+  for (const BulkSpec& bulk : spec.bulk) m.bulks.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
+  for (int a : m.moving) {
+    const auto ua = static_cast<std::size_t>(a);
+    const BoneSpec& bs = spec.bones[ua];
+    if (!joint.contact_B[ua]) throw InputError("bones." + bs.name + ": a moving bone needs a surface mesh");
+    const TriMesh& cm = *joint.contact_B[ua];
+    auto articular = [&](const Eigen::Vector3d& p) { return bs.articular.contains(p); };
+    std::vector<Sample> s = samples_of(cm, articular, 0.0);
+    if (!bs.shaft.spheres.empty()) {
+      const std::vector<Sample> shaft =
+          samples_of(cm, [&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
+      s.insert(s.end(), shaft.begin(), shaft.end());
+    }
+    if (s.empty()) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
+    m.samples[ua] = std::move(s);
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (static_cast<int>(b) == a) continue;
+      if (!model.bodies[b].fixed && static_cast<int>(b) > a) continue;
+      Impl::Pair pr{a, static_cast<int>(b), contact_law(layer(ua), layer(b), spec.equilibrium.contact_law), 0};
+      band[b] = std::max(band[b], pr.law.h_m);
+      m.pairs.push_back(pr);
+    }
+    for (std::size_t k = 0; k < m.bulks.size(); ++k) m.pairs.push_back({a, -static_cast<int>(k) - 1, contact_law(layer(ua), layer(ua), spec.equilibrium.contact_law), 0});
+  }
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (!(band[b] > 0)) continue;
+    if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
+    const double spacing = spec.equilibrium.field_spacing_m;
+    m.fields[b] = std::make_unique<DistanceField>(std::make_shared<const mesh::SignedDistance>(*joint.surface_B[b]), spacing, band[b] + 6.0 * spacing + 1e-3);
+  }
+  for (Impl::Pair& pr : m.pairs) {
+    pr.frame = m.n_bodies + static_cast<int>(m.relative.size());
+    m.relative.push_back({pr.b >= 0 ? pr.b : -1, pr.a});
+  }
+
+  // Tissues along their paths: origin, via points (fixed on their bones), insertion.
+  for (std::size_t t = 0; t < model.tissues.size(); ++t) {
+    const Tissue& tissue = model.tissues[t];
+    Impl::TissuePath path;
+    path.points.push_back({tissue.origin.body, tissue.origin.p_B});
+    for (const PointSpec& v : spec.tissues[t].via) {
+      int body = -1;
+      for (std::size_t b = 0; b < nb; ++b)
+        if (spec.bones[b].name == v.bone) body = static_cast<int>(b);
+      path.points.push_back({body, v.p_B});
+    }
+    path.points.push_back({tissue.insertion.body, tissue.insertion.p_B});
+    path.slack = tissue.slack_length_m;
+    path.k_strain = tissue.stiffness_N_per_m * tissue.slack_length_m;
+    path.toe = tissue.toe_strain;
+    path.max_force = tissue.max_isometric_force_N;
+    path.muscle = tissue.kind == TissueKind::muscle;
+    m.tissues.push_back(std::move(path));
+  }
+}
+
+JointEnergy::~JointEnergy() = default;
+
+int JointEnergy::size() const { return impl_->size(); }
+
+std::vector<Eigen::Isometry3d> JointEnergy::poses(const Eigen::VectorXd& q) const { return impl_->poses(q); }
+
+Eigen::VectorXd JointEnergy::initial() const {
+  const Impl& m = *impl_;
+  const Joint& j = m.joint;
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(size());
+  const Eigen::Isometry3d X_AD = m.X_WA.inverse() * j.model.bodies[static_cast<std::size_t>(j.distal)].X_WB;
+  const analysis::JointAngles a = analysis::joint_angles(X_AD.linear() * j.X_DF.linear(), m.side);
+  q[0] = a.flexion;
+  q[1] = a.valgus;
+  q[2] = a.internal;
+  q.segment<3>(3) = (X_AD * j.p_D_centre) / kMm;
+  return q;
+}
+
+Eigen::VectorXd JointEnergy::recentre(const Eigen::VectorXd& q) {
+  Impl& m = *impl_;
+  const std::vector<Eigen::Isometry3d> X = m.poses(q);
+  Eigen::VectorXd out = q;
+  const Eigen::Isometry3d& X_WD = X[static_cast<std::size_t>(m.joint.distal)];
+  for (std::size_t k = 1; k < m.moving.size(); ++k) {
+    const int b = m.moving[k];
+    m.X_DR_ref[static_cast<std::size_t>(b)] = X_WD.inverse() * X[static_cast<std::size_t>(b)];
+    out.segment<6>(m.param_of[static_cast<std::size_t>(b)]).setZero();
+  }
+  return out;
+}
+
+std::vector<int> JointEnergy::samples() const {
+  std::vector<int> out;
+  for (const auto& s : impl_->samples) out.push_back(static_cast<int>(s.size()));
+  return out;
+}
+
+JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const EnergyInputs& in, bool with_derivatives) const {
+  const Impl& m = *impl_;
+  const int n = size();
+  Evaluation ev;
+  ev.gradient = Eigen::VectorXd::Zero(n);
+  ev.hessian = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd& g = ev.gradient;
+  Eigen::MatrixXd& H = ev.hessian;
+  Impl::Derivatives d;
+  std::vector<Mat34> F;
+  if (with_derivatives) {
+    d = m.derivatives(q);
+    F = d.F;
+  } else {
+    F = m.frames(q);
+  }
+  auto params_of = [&](int frame) {
+    std::vector<int> p;
+    if (!with_derivatives || frame < 0) return p;
+    for (int i = 0; i < n; ++i)
+      if (d.depends[static_cast<std::size_t>(frame)][static_cast<std::size_t>(i)]) p.push_back(i);
+    return p;
+  };
+  // A point p fixed in frame f: its first derivatives (3 x #params) and the frame's second
+  // derivatives contracted with a force-like vector w: sum_ij w . D2_ij [p; 1].
+  auto jacobian = [&](int frame, const std::vector<int>& ps, const Eigen::Vector3d& p) {
+    Eigen::Matrix3Xd J(3, ps.size());
+    for (std::size_t k = 0; k < ps.size(); ++k) J.col(static_cast<Eigen::Index>(k)) = apply(d.D1[static_cast<std::size_t>(frame)][static_cast<std::size_t>(ps[k])], p);
+    return J;
+  };
+  // Adds sum_ij <M, D2_ij> for a frame, where M = sum of w [p; 1]^T over the frame's points.
+  auto second_order = [&](int frame, const std::vector<int>& ps, const Mat34& M) {
+    for (std::size_t a = 0; a < ps.size(); ++a)
+      for (std::size_t b = 0; b < ps.size(); ++b)
+        H(ps[a], ps[b]) += (M.array() * d.D2[static_cast<std::size_t>(frame)][static_cast<std::size_t>(ps[a])][static_cast<std::size_t>(ps[b])].array()).sum();
+  };
+
+  double energy = 0.0;
+  // Gravity and loads: E = -f . x for a constant force f at a point of a body.
+  auto constant_force = [&](int body, const Eigen::Vector3d& p, const Eigen::Vector3d& f) {
+    const Mat34& X = F[static_cast<std::size_t>(body)];
+    energy -= f.dot(apply(X, p));
+    if (!with_derivatives) return;
+    const std::vector<int> ps = params_of(body);
+    const Eigen::Matrix3Xd J = jacobian(body, ps, p);
+    for (std::size_t k = 0; k < ps.size(); ++k) g[ps[k]] -= f.dot(J.col(static_cast<Eigen::Index>(k)));
+    Mat34 M;
+    M.leftCols<3>() = -f * p.transpose();
+    M.col(3) = -f;
+    second_order(body, ps, M);
+  };
+  for (int b : m.moving) {
+    const Body& body = m.joint.model.bodies[static_cast<std::size_t>(b)];
+    constant_force(b, body.p_B_com, body.mass_kg * m.joint.model.gravity_W);
+  }
+  for (const Load& load : in.loads) {
+    if (m.param_of[static_cast<std::size_t>(load.body)] < 0) continue;
+    constant_force(load.body, load.p_B, load.force_N);
+  }
+
+  // Tissues: U(L) = Blankevoort energy + activation x max force x L.
+  for (std::size_t t = 0; t < m.tissues.size(); ++t) {
+    const Impl::TissuePath& path = m.tissues[t];
+    const double active = m.activation_of(t, in) * path.max_force;
+    std::vector<Eigen::Vector3d> x;
+    for (const PathPoint& pp : path.points) x.push_back(pp.body < 0 ? pp.p : apply(F[static_cast<std::size_t>(pp.body)], pp.p));
+    double L = 0;
+    for (std::size_t s = 1; s < x.size(); ++s) L += (x[s] - x[s - 1]).norm();
+    energy += blankevoort_energy(L, path.slack, path.k_strain, path.toe) + active * L;
+    if (!with_derivatives) continue;
+    const double dU = blankevoort_tension(L, path.slack, path.k_strain, path.toe) + active;
+    const double ddU = blankevoort_stiffness(L, path.slack, path.k_strain, path.toe);
+    // dL/dq and the segments' own second derivatives.
+    Eigen::VectorXd dL = Eigen::VectorXd::Zero(n);
+    std::vector<Eigen::MatrixXd> Jp(x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      Jp[k] = Eigen::MatrixXd::Zero(3, n);
+      const PathPoint& pp = path.points[k];
+      if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+      const std::vector<int> ps = params_of(pp.body);
+      const Eigen::Matrix3Xd J = jacobian(pp.body, ps, pp.p);
+      for (std::size_t c = 0; c < ps.size(); ++c) Jp[k].col(ps[c]) = J.col(static_cast<Eigen::Index>(c));
+    }
+    for (std::size_t s = 1; s < x.size(); ++s) {
+      const Eigen::Vector3d r = x[s] - x[s - 1];
+      const double l = r.norm();
+      if (!(l > 0)) continue;
+      const Eigen::Vector3d u = r / l;
+      const Eigen::MatrixXd Jr = Jp[s] - Jp[s - 1];
+      dL += Jr.transpose() * u;
+      if (dU != 0.0) {
+        H += dU / l * (Jr.transpose() * (Eigen::Matrix3d::Identity() - u * u.transpose()) * Jr);
+        // u . (d2 x_s - d2 x_{s-1})
+        for (int end = 0; end < 2; ++end) {
+          const PathPoint& pp = path.points[end ? s : s - 1];
+          if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+          const Eigen::Vector3d w = (end ? 1.0 : -1.0) * dU * u;
+          Mat34 M;
+          M.leftCols<3>() = w * pp.p.transpose();
+          M.col(3) = w;
+          second_order(pp.body, params_of(pp.body), M);
+        }
+      }
+    }
+    g += dU * dL;
+    H += ddU * dL * dL.transpose();
+  }
+
+  // Contact: elastic foundation on each sample of a against the surface of b.
+  for (const Impl::Pair& pr : m.pairs) {
+    const Mat34& T = F[static_cast<std::size_t>(pr.frame)];
+    const std::vector<int> ps = params_of(pr.frame);
+    Mat34 M = Mat34::Zero();
+    for (const Sample& s : m.samples[static_cast<std::size_t>(pr.a)]) {
+      const Eigen::Vector3d y = apply(T, s.p);
+      if (pr.b >= 0 && m.fields[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m)) continue;
+      const DistanceField::Sample f = m.surface(pr, y);
+      const double overlap = pr.law.h_m - f.value;
+      if (!(overlap > 0)) continue;
+      energy += s.area_m2 * pr.law.energy_J_per_m2(overlap);
+      if (!with_derivatives) continue;
+      const double p = s.area_m2 * pr.law.pressure_Pa(overlap);
+      const double k = s.area_m2 * pr.law.stiffness_Pa_per_m(overlap);
+      const Eigen::Matrix3Xd J = jacobian(pr.frame, ps, s.p);
+      const Eigen::RowVectorXd gs = f.gradient.transpose() * J;
+      // dE/dq = -p grad(s) . dy/dq;  d2E = k (grad . J)^2 - p (J^T hess J + grad . d2y).
+      for (std::size_t a = 0; a < ps.size(); ++a) g[ps[a]] -= p * gs[static_cast<Eigen::Index>(a)];
+      const Eigen::MatrixXd HJ = f.hessian * J;
+      const Eigen::MatrixXd block = k * gs.transpose() * gs - p * J.transpose() * HJ;
+      for (std::size_t a = 0; a < ps.size(); ++a)
+        for (std::size_t b = 0; b < ps.size(); ++b) H(ps[a], ps[b]) += block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
+      const Eigen::Vector3d w = -p * f.gradient;
+      M.leftCols<3>() += w * s.p.transpose();
+      M.col(3) += w;
+    }
+    if (with_derivatives) second_order(pr.frame, ps, M);
+  }
+
+  // The examiner's hold on pronation, and a saturated servo's torque on the flexion angle.
+  if (in.pronation_stiffness_Nm_per_rad > 0 && m.joint.radius >= 0) {
+    const double k = in.pronation_stiffness_Nm_per_rad;
+    const double phi = m.pronation(m.poses(q));
+    energy += 0.5 * k * phi * phi;
+    if (with_derivatives) {
+      auto at = [&](int i, double si, int j, double sj) {
+        Eigen::VectorXd x = q;
+        x[i] += si;
+        if (j >= 0) x[j] += sj;
+        return m.pronation(m.poses(x));
+      };
+      Eigen::VectorXd dphi(n);
+      for (int i = 0; i < n; ++i) dphi[i] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
+      g += k * phi * dphi;
+      H += k * dphi * dphi.transpose();
+      for (int i = 0; i < n; ++i)
+        for (int j = i; j < n; ++j) {
+          if (dphi[i] == 0.0 || dphi[j] == 0.0) continue;
+          const double v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
+          H(i, j) += k * phi * v;
+          if (j != i) H(j, i) += k * phi * v;
+        }
+    }
+  }
+  energy -= in.flexion_torque_Nm * q[0];
+  g[0] -= in.flexion_torque_Nm;
+  ev.energy_J = energy;
+  if (with_derivatives) H = 0.5 * (H + H.transpose());
+  return ev;
+}
+
+State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, double time_s) const {
+  const Impl& m = *impl_;
+  State s;
+  s.time_s = time_s;
+  const std::vector<Eigen::Isometry3d> X = m.poses(q);
+  for (const auto& x : X) s.bodies.push_back({x, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  const std::vector<Mat34> F = m.frames(q);
+  for (std::size_t t = 0; t < m.tissues.size(); ++t) {
+    const Impl::TissuePath& path = m.tissues[t];
+    TissueState ts;
+    std::vector<Eigen::Vector3d> x;
+    for (const PathPoint& pp : path.points) x.push_back(pp.body < 0 ? pp.p : Eigen::Vector3d(X[static_cast<std::size_t>(pp.body)] * pp.p));
+    for (std::size_t k = 1; k < x.size(); ++k) ts.length_m += (x[k] - x[k - 1]).norm();
+    ts.activation = m.activation_of(t, in);
+    ts.tension_N = blankevoort_tension(ts.length_m, path.slack, path.k_strain, path.toe) + ts.activation * path.max_force;
+    const Eigen::Vector3d u0 = (x[1] - x[0]).normalized(), u1 = (x[x.size() - 2] - x.back()).normalized();
+    ts.f_W_origin = ts.tension_N * u0;
+    ts.f_W_insertion = ts.tension_N * u1;
+    ts.u_W_insertion = u1;
+    for (std::size_t k = 1; k + 1 < x.size(); ++k) ts.p_W_nodes.push_back(x[k]);
+    s.tissues.push_back(std::move(ts));
+  }
+  for (const Impl::Pair& pr : m.pairs) {
+    if (pr.b < 0) continue;
+    const Mat34& T = F[static_cast<std::size_t>(pr.frame)];
+    const Eigen::Isometry3d X_WB = X[static_cast<std::size_t>(pr.b)];
+    Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+    double total = 0, deepest = 0;
+    int touching = 0;
+    for (const Sample& smp : m.samples[static_cast<std::size_t>(pr.a)]) {
+      const Eigen::Vector3d y = apply(T, smp.p);
+      if (m.fields[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m)) continue;
+      const DistanceField::Sample f = m.surface(pr, y);
+      const double overlap = pr.law.h_m - f.value;
+      if (!(overlap > 0)) continue;
+      const double p = smp.area_m2 * pr.law.pressure_Pa(overlap);
+      const Eigen::Vector3d f_W = p * (X_WB.linear() * f.gradient);
+      force += f_W;
+      centre += p * (X_WB * y);
+      total += p;
+      deepest = std::max(deepest, overlap);
+      ++touching;
+    }
+    s.contacts += touching;
+    if (touching == 0) continue;
+    ContactPoint c;
+    c.body_a = pr.a;
+    c.body_b = pr.b;
+    c.p_W = centre / total;
+    c.n_W = force.norm() > 0 ? Eigen::Vector3d(force.normalized()) : Eigen::Vector3d::UnitZ();
+    c.penetration_m = deepest;
+    c.force_N = force.norm();
+    s.body_contacts.push_back(c);
+  }
+  return s;
+}
+
+SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& q0, const std::vector<bool>& free, const EnergyInputs& in,
+                              const EquilibriumSettings& settings, const std::string& where) {
+  const int n = energy.size();
+  std::vector<int> idx;
+  for (int i = 0; i < n; ++i)
+    if (free[static_cast<std::size_t>(i)]) idx.push_back(i);
+  const int m = static_cast<int>(idx.size());
+  SolveResult out{q0, {}};
+  Eigen::VectorXd& q = out.q;
+  // Residuals: translation parameters are millimetres, so dE/dq is in mN; rotations give N m.
+  auto residuals = [&](const Eigen::VectorXd& g, double& force, double& moment) {
+    force = moment = 0;
+    for (int k = 0; k < m; ++k) {
+      const int i = idx[static_cast<std::size_t>(k)];
+      if (i % 6 < 3) moment = std::max(moment, std::abs(g[i]));
+      else force = std::max(force, std::abs(g[i]) / kMm);
+    }
+  };
+  for (int it = 0;; ++it) {
+    JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
+    Eigen::VectorXd g(m);
+    Eigen::MatrixXd H(m, m);
+    for (int a = 0; a < m; ++a) {
+      g[a] = ev.gradient[idx[static_cast<std::size_t>(a)]];
+      for (int b = 0; b < m; ++b) H(a, b) = ev.hessian(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
+    }
+    double force = 0, moment = 0;
+    residuals(ev.gradient, force, moment);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
+    out.report = {it, force, moment, m > 0 ? eig.eigenvalues()[0] : 0.0};
+    if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
+      throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
+    }
+    if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) return out;
+    if (it >= settings.max_iterations) {
+      std::ostringstream msg;
+      msg << "equilibrium " << where << " not found in " << it << " Newton iterations: residual force " << force << " N, moment " << moment
+          << " N m (tolerances " << settings.force_tolerance_N << " N, " << settings.moment_tolerance_Nm
+          << " N m); the pose may have no stable equilibrium under these loads (add tissue, or a pronation hold)";
+      throw ProcessError(msg.str());
+    }
+    // Newton step on the Hessian made positive definite (shifted past its smallest eigenvalue).
+    const Eigen::VectorXd lambda = eig.eigenvalues();
+    const double top = std::max(1e-12, lambda.cwiseAbs().maxCoeff());
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(m);
+    const Eigen::MatrixXd V = eig.eigenvectors();
+    const Eigen::VectorXd gv = V.transpose() * g;
+    for (int k = 0; k < m; ++k) step -= V.col(k) * gv[k] / std::max(std::abs(lambda[k]), 1e-9 * top);
+    // At most 0.1 rad or 1 mm per iteration.
+    double scale = 1.0;
+    for (int k = 0; k < m; ++k) scale = std::min(scale, (idx[static_cast<std::size_t>(k)] % 6 < 3 ? 0.1 : 1.0) / std::max(1e-300, std::abs(step[k])));
+    step *= scale;
+    const double slope = g.dot(step);
+    // The full step when it lowers the energy or, where the energy's change is below its
+    // rounding (near the solution), the residual; else backtracking on the energy.
+    auto moved = [&](double t) {
+      Eigen::VectorXd x = q;
+      for (int k = 0; k < m; ++k) x[idx[static_cast<std::size_t>(k)]] += t * step[k];
+      return x;
+    };
+    auto worst = [&](double f, double mo) { return std::max(f / settings.force_tolerance_N, mo / settings.moment_tolerance_Nm); };
+    Eigen::VectorXd trial = moved(1.0);
+    const double e1 = energy.evaluate(trial, in, false).energy_J;
+    bool accepted = e1 <= ev.energy_J + 1e-4 * slope;
+    if (!accepted && std::abs(e1 - ev.energy_J) <= 1e-11 * (std::abs(ev.energy_J) + 1.0)) {
+      double f2 = 0, m2 = 0;
+      residuals(energy.evaluate(trial, in, true).gradient, f2, m2);
+      accepted = worst(f2, m2) < worst(force, moment);
+    }
+    for (double t = 0.5; !accepted && t > 1e-12; t *= 0.5) {
+      trial = moved(t);
+      accepted = energy.evaluate(trial, in, false).energy_J <= ev.energy_J + 1e-4 * t * slope;
+    }
+    if (!accepted) {
+      std::ostringstream msg;
+      msg << "equilibrium " << where << ": no descent step at residual force " << force << " N, moment " << moment << " N m";
+      throw ProcessError(msg.str());
+    }
+    q = trial;
+  }
+}
+
+namespace {
+
+// The recorded runs of the equilibrium model: a pose per frame, continued from the last.
+class Sweeper {
+ public:
+  Sweeper(const Joint& joint, JointEnergy& energy, Run& run) : joint_(joint), energy_(energy), run_(run) {
+    for (const auto& b : joint.model.bodies) run_.recording.body_names.push_back(b.name);
+    for (const auto& t : joint.model.tissues) run_.recording.tissue_names.push_back(t.name);
+    q_ = energy_.initial();
+    free_.assign(static_cast<std::size_t>(energy_.size()), true);
+  }
+
+  // Records the current (unsolved) pose: the spec's initial pose at t = 0.
+  void keep_initial(const EnergyInputs& in) { keep(in, 0.0, 0.0, kNaN, RunSolve{}); }
+
+  // Solves with the flexion held at `target` (or free when target is NaN) and records at `time`.
+  // A servo that would need more than max_torque gives way: the flexion is then free under the
+  // servo's largest torque, as the dynamic model's servo saturates.
+  void pose(EnergyInputs in, double target, double time, double max_torque, bool record = true) {
+    std::ostringstream where;
+    where << "in run '" << run_.name << "' at t = " << time << " s";
+    double torque = 0.0;
+    if (std::isnan(target)) {
+      free_[0] = true;
+      solve(in, where.str());
+    } else {
+      q_[0] = target;
+      free_[0] = false;
+      solve(in, where.str());
+      torque = energy_.evaluate(q_, in, true).gradient[0];
+      if (std::abs(torque) > max_torque) {
+        torque = std::copysign(max_torque, torque);
+        in.flexion_torque_Nm = torque;
+        free_[0] = true;
+        solve(in, where.str() + " (servo saturated)");
+      }
+    }
+    check_reduced(time);
+    if (record) keep(in, time, torque, target, last_);
+  }
+  double flexion() const { return q_[0]; }
+
+  // Central differences over the recorded poses: the velocities the analysis' velocity method reads.
+  void finish() {
+    auto& f = run_.recording.frames;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::size_t lo = i == 0 ? 0 : i - 1, hi = std::min(i + 1, f.size() - 1);
+      const double span = f[hi].time_s - f[lo].time_s;
+      if (!(span > 0)) continue;
+      for (std::size_t b = 0; b < f[i].bodies.size(); ++b) {
+        const Eigen::Vector3d com = joint_.model.bodies[b].p_B_com;
+        f[i].bodies[b].v_W_com = (f[hi].bodies[b].X_WB * com - f[lo].bodies[b].X_WB * com) / span;
+        const Eigen::AngleAxisd turn(f[hi].bodies[b].X_WB.linear() * f[lo].bodies[b].X_WB.linear().transpose());
+        f[i].bodies[b].w_W = turn.axis() * (turn.angle() / span);
+      }
+    }
+    if (f.size() > 1) run_.recording.time_step_s = (f.back().time_s - f.front().time_s) / static_cast<double>(f.size() - 1);
+  }
+
+ private:
+  void solve(const EnergyInputs& in, const std::string& where) {
+    SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
+    q_ = energy_.recentre(r.q);
+    last_ = r.report;
+  }
+  void keep(const EnergyInputs& in, double time, double torque, double target, const RunSolve& solve) {
+    run_.recording.frames.push_back(energy_.state(q_, in, time));
+    run_.servo_torque_Nm.push_back(torque);
+    run_.servo_target_rad.push_back(target);
+    run_.solves.push_back(solve);
+  }
+  void check_reduced(double time) const {
+    const std::vector<Eigen::Isometry3d> X = energy_.poses(q_);
+    const Eigen::Vector3d o = X[static_cast<std::size_t>(joint_.proximal)] * joint_.p_P_centre;
+    const Eigen::Vector3d c = X[static_cast<std::size_t>(joint_.distal)] * joint_.p_D_centre;
+    const double d = (c - o).norm();
+    if (d > joint_.spec.roles.max_displacement_m) {
+      std::ostringstream msg;
+      msg << "the joint dislocated at t = " << time << " s (run '" << run_.name << "', equilibrium model): bone '" << joint_.spec.roles.distal << "' moved "
+          << d * 1e3 << " mm from '" << joint_.spec.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.roles.max_displacement_m * 1e3
+          << ")";
+      throw ProcessError(msg.str());
+    }
+  }
+
+  const Joint& joint_;
+  JointEnergy& energy_;
+  Run& run_;
+  Eigen::VectorXd q_;
+  std::vector<bool> free_;
+  RunSolve last_;
+};
+
+// The laxity load of a run, as the dynamic model applies it (sim/protocol.cpp).
+Load laxity_load(const Joint& joint, double load_N) {
+  const Eigen::Vector3d z_W = (joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
+  const double lateral = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
+  const BoneSpec& distal = joint.spec.bones[static_cast<std::size_t>(joint.distal)];
+  const auto it = distal.landmarks_B.find(joint.spec.laxity.landmark);
+  if (it == distal.landmarks_B.end())
+    throw InputError("protocols.laxity.landmark: bone '" + distal.name + "' has no landmark '" + joint.spec.laxity.landmark + "'");
+  Load load;
+  load.body = joint.distal;
+  load.p_B = it->second;
+  load.force_N = load_N * lateral * z_W;
+  return load;
+}
+
+// Settle at the initial flexion, then the passive sweep: up to max at the protocol's speed, hold,
+// down to min, hold; one pose every flexion step.
+void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, double done, double share) {
+  const JointSpec& spec = joint.spec;
+  const PassiveSettings& p = spec.passive;
+  Sweeper s(joint, energy, run);
+  EnergyInputs in;
+  in.pronation_stiffness_Nm_per_rad = p.pronation.stiffness_Nm_per_rad;
+  const double tmax = p.servo.max_torque_Nm;
+  s.keep_initial(in);
+  const double start = s.flexion();
+  const double settle = spec.settle.duration_s;
+  s.pose(in, start, settle, tmax);
+  run.settle_end_s = settle;
+  double t = settle;
+  if (run.load_N != 0.0) {
+    // The load comes on over the ramp, solved in quarters (continuation in the load).
+    const Load full = laxity_load(joint, run.load_N);
+    for (int k = 1; k <= 4; ++k) {
+      Load part = full;
+      part.force_N *= k / 4.0;
+      in.loads = {part};
+      s.pose(in, start, t + spec.laxity.ramp_s * k / 4.0, tmax, k == 4);
+    }
+    t += spec.laxity.ramp_s;
+  }
+  const double dstep = spec.equilibrium.flexion_step_rad;
+  if (!(dstep > 0)) throw InputError("equilibrium.flexion_step_deg: must be positive");
+  const int up = std::max(1, static_cast<int>(std::ceil((p.max_flexion_rad - start) / dstep)));
+  const int down = std::max(1, static_cast<int>(std::ceil((p.max_flexion_rad - p.min_flexion_rad) / dstep)));
+  const int total = up + down;
+  for (int k = 1; k <= up; ++k) {
+    const double target = start + (p.max_flexion_rad - start) * k / up;
+    t += std::abs(p.max_flexion_rad - start) / up / p.speed_rad_per_s;
+    s.pose(in, target, t, tmax);
+    step.update(done + share * k / total);
+  }
+  if (p.hold_s > 0) s.pose(in, p.max_flexion_rad, t += p.hold_s, tmax);
+  for (int k = 1; k <= down; ++k) {
+    const double target = p.max_flexion_rad - (p.max_flexion_rad - p.min_flexion_rad) * k / down;
+    t += (p.max_flexion_rad - p.min_flexion_rad) / down / p.speed_rad_per_s;
+    s.pose(in, target, t, tmax);
+    step.update(done + share * (up + k) / total);
+  }
+  if (p.hold_s > 0) s.pose(in, p.min_flexion_rad, t += p.hold_s, tmax);
+  s.finish();
+}
+
+}  // namespace
+
+std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol, Progress& progress) {
+  const JointSpec& spec = joint.spec;
+  const PassiveSettings& p = spec.passive;
+  if (protocol == Protocol::flexion_passive || protocol == Protocol::laxity) {
+    if (!(p.speed_rad_per_s > 0)) throw InputError("protocols.flexion_passive.speed_deg_per_s: must be positive");
+    if (!(p.max_flexion_rad > p.min_flexion_rad)) throw InputError("protocols.flexion_passive: max_flexion_deg must exceed min_flexion_deg");
+  }
+  if (!(spec.settle.duration_s >= 0)) throw InputError("protocols.settle.duration_s: must be >= 0");
+  auto step = progress.step("equilibrium " + protocol_name(protocol));
+  JointEnergy energy(joint);
+  std::vector<Run> runs;
+  switch (protocol) {
+    case Protocol::settle: {
+      Run& run = runs.emplace_back();
+      run.name = "settle";
+      Sweeper s(joint, energy, run);
+      EnergyInputs in;
+      s.keep_initial(in);
+      s.pose(in, kNaN, spec.settle.duration_s, 0.0);
+      run.settle_end_s = spec.settle.duration_s;
+      s.finish();
+      break;
+    }
+    case Protocol::flexion_passive: {
+      Run& run = runs.emplace_back();
+      run.name = "flexion";
+      sweep(joint, energy, run, step, 0.0, 1.0);
+      break;
+    }
+    case Protocol::laxity: {
+      std::vector<double> loads{0.0};
+      for (const double f : spec.laxity.loads_N) {
+        if (!(f > 0) || !std::isfinite(f)) throw InputError("protocols.laxity.loads_N: loads must be positive, got " + std::to_string(f));
+        loads.push_back(f);
+        loads.push_back(-f);
+      }
+      for (std::size_t i = 0; i < loads.size(); ++i) {
+        Run& run = runs.emplace_back();
+        std::ostringstream name;
+        if (loads[i] == 0) name << "unloaded";
+        else name << (loads[i] > 0 ? "valgus_" : "varus_") << std::abs(loads[i]) << "N";
+        run.name = name.str();
+        run.load_N = loads[i];
+        JointEnergy fresh(joint);  // each run starts from the spec's pose, as in the dynamic model
+        sweep(joint, fresh, run, step, static_cast<double>(i) / loads.size(), 1.0 / loads.size());
+      }
+      break;
+    }
+    case Protocol::flexion_active: {
+      // Flexion free; each muscle's activation = tone + its groups' schedules, a pose every
+      // 1/50 s (or the output rate, if slower).
+      Run& run = runs.emplace_back();
+      run.name = "active";
+      Sweeper s(joint, energy, run);
+      EnergyInputs in;
+      in.activation.assign(joint.model.tissues.size(), 0.0);
+      auto set_activation = [&](double t) {
+        for (std::size_t k = 0; k < joint.model.tissues.size(); ++k) {
+          const Tissue& tissue = joint.model.tissues[k];
+          if (tissue.kind != TissueKind::muscle) continue;
+          double a = spec.muscle_tone;
+          for (const auto& g : spec.active.groups)
+            if (std::find(g.muscles.begin(), g.muscles.end(), tissue.name) != g.muscles.end()) a += g.activation.at(t, 0.0);
+          in.activation[k] = std::min(1.0, a);
+        }
+      };
+      set_activation(0.0);
+      s.keep_initial(in);
+      s.pose(in, kNaN, spec.settle.duration_s, 0.0);
+      run.settle_end_s = spec.settle.duration_s;
+      const double rate = std::min(spec.output.rate_hz, 50.0);
+      const int frames = std::max(1, static_cast<int>(std::lround(spec.active.duration_s * rate)));
+      for (int k = 1; k <= frames; ++k) {
+        const double t = spec.active.duration_s * k / frames;
+        set_activation(t);
+        s.pose(in, kNaN, spec.settle.duration_s + t, 0.0);
+        step.update(static_cast<double>(k) / frames);
+      }
+      s.finish();
+      break;
+    }
+  }
+  return runs;
+}
+
+}  // namespace arthro::sim

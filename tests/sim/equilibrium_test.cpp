@@ -1,0 +1,324 @@
+// The equilibrium joint model: its contact and ligament laws against their formulas, the
+// distance field against the sphere it samples, the energy's derivatives against finite
+// differences, an ideal hinge whose axis must stay put, and the poses' independence from mesh
+// numbering and from the run (same inputs, same bytes).
+#include "sim/equilibrium.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "common/error.h"
+#include "mesh/mesh_io.h"
+#include "mesh/signed_distance.h"
+#include "common/read_file.h"
+#include "pipeline/joint_config.h"
+#include "sim/contact_law.h"
+#include "sim/distance_field.h"
+#include "sim/joint_analysis.h"
+#include "sim/ligament_law.h"
+#include "support/shapes.h"
+#include "support/temp_dir.h"
+
+namespace arthro::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+TEST(ContactLaw, aggregate_modulus_is_the_confined_compression_modulus) {
+  // E = 10 MPa, nu = 0.45: K = 0.55 * 10 / (1.45 * 0.1) MPa.
+  EXPECT_NEAR(aggregate_modulus(10e6, 0.45), 0.55 * 10e6 / (1.45 * 0.1), 1e-3);
+}
+
+TEST(ContactLaw, equal_layers_give_the_single_layer_formula) {
+  const CartilageLayer layer{0.001, 10e6, 0.45};
+  const ContactLaw law = contact_law(layer, layer, ContactLawKind::linear);
+  EXPECT_DOUBLE_EQ(law.h_m, 0.002);
+  EXPECT_NEAR(law.K_Pa, aggregate_modulus(10e6, 0.45), 1e-6 * law.K_Pa);
+  EXPECT_NEAR(law.pressure_Pa(0.0002), law.K_Pa * 0.1, 1e-9 * law.K_Pa);
+  const ContactLaw nl = contact_law(layer, layer, ContactLawKind::nonlinear);
+  EXPECT_NEAR(nl.pressure_Pa(0.0002), -nl.K_Pa * std::log(1 - 0.1), 1e-9 * nl.K_Pa);
+}
+
+TEST(ContactLaw, pressure_is_the_derivative_of_the_energy_and_continuous) {
+  for (const ContactLawKind kind : {ContactLawKind::linear, ContactLawKind::nonlinear}) {
+    const ContactLaw law = contact_law({0.0008, 8e6, 0.4}, {0.0012, 12e6, 0.45}, kind);
+    for (const double x : {-0.1, 0.0, 0.05, 0.3, 0.89, 0.9, 0.91, 1.2}) {
+      const double d = x * law.h_m, e = 1e-9;
+      SCOPED_TRACE(contact_law_name(kind) + " d/h = " + std::to_string(x));
+      const double fd = (law.energy_J_per_m2(d + e) - law.energy_J_per_m2(d - e)) / (2 * e);
+      EXPECT_NEAR(fd, law.pressure_Pa(d), 1e-6 * law.K_Pa);
+      if (x <= 0.0) continue;  // the pressure has a kink where contact starts (the energy is C1 there)
+      const double fdk = (law.pressure_Pa(d + e) - law.pressure_Pa(d - e)) / (2 * e);
+      EXPECT_NEAR(fdk, law.stiffness_Pa_per_m(d), 1e-4 * law.K_Pa / law.h_m);
+    }
+    EXPECT_EQ(law.pressure_Pa(-1e-6), 0.0);
+  }
+}
+
+TEST(ContactLaw, an_incompressible_or_empty_layer_is_refused) {
+  EXPECT_THROW(contact_law({0.001, 10e6, 0.5}, {0.001, 10e6, 0.45}, ContactLawKind::linear), InputError);
+  EXPECT_THROW(contact_law({0.0, 10e6, 0.45}, {0.001, 10e6, 0.45}, ContactLawKind::linear), InputError);
+  EXPECT_THROW(parse_contact_law("hertz", "equilibrium.contact_law"), InputError);
+}
+
+TEST(LigamentLaw, blankevoort_curve_toe_then_linear) {
+  const double L0 = 0.03, k = 500, et = 0.06;
+  EXPECT_EQ(blankevoort_tension(0.9 * L0, L0, k, et), 0.0);
+  // Toe: k eps^2 / (2 eps_t); linear beyond: k (eps - eps_t / 2); continuous at eps_t.
+  EXPECT_NEAR(blankevoort_tension(1.03 * L0, L0, k, et), k * 0.03 * 0.03 / (2 * et), 1e-9);
+  EXPECT_NEAR(blankevoort_tension(1.10 * L0, L0, k, et), k * (0.10 - 0.03), 1e-9);
+  EXPECT_NEAR(blankevoort_tension(1.06 * L0 - 1e-12, L0, k, et), blankevoort_tension(1.06 * L0 + 1e-12, L0, k, et), 1e-6);
+  // eps_t -> 0 is the linear spring k (L - L0) / L0.
+  EXPECT_NEAR(blankevoort_tension(1.05 * L0, L0, k, 0.0), k * 0.05, 1e-9);
+}
+
+TEST(LigamentLaw, tension_is_the_derivative_of_the_energy) {
+  const double L0 = 0.03, k = 500, et = 0.06;
+  for (const double s : {0.99, 1.01, 1.03, 1.059, 1.061, 1.2}) {
+    const double L = s * L0, e = 1e-9;
+    EXPECT_NEAR((blankevoort_energy(L + e, L0, k, et) - blankevoort_energy(L - e, L0, k, et)) / (2 * e), blankevoort_tension(L, L0, k, et), 1e-5);
+    EXPECT_NEAR((blankevoort_tension(L + e, L0, k, et) - blankevoort_tension(L - e, L0, k, et)) / (2 * e), blankevoort_stiffness(L, L0, k, et), 1e-2);
+  }
+}
+
+TEST(SignedDistance, sign_and_value_on_a_box) {
+  const mesh::SignedDistance sd(test::box({0, 0, 0}, {0.01, 0.02, 0.03}));
+  EXPECT_NEAR(sd({0.005, 0.01, 0.015}), -0.005, 1e-12);
+  EXPECT_NEAR(sd({0.015, 0.01, 0.015}), 0.005, 1e-12);
+  // Beyond a corner and an edge: the pseudo-normal of the vertex and edge give the sign.
+  EXPECT_NEAR(sd({-0.001, -0.001, -0.001}), std::sqrt(3.0) * 0.001, 1e-12);
+  EXPECT_NEAR(sd({-0.001, -0.001, 0.015}), std::sqrt(2.0) * 0.001, 1e-12);
+  EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
+}
+
+TEST(DistanceField, matches_a_sphere_and_its_derivatives_are_exact) {
+  const double R = 0.01;
+  auto sd = std::make_shared<const mesh::SignedDistance>(test::sphere(R, 5));
+  const DistanceField field(sd, 0.0005, 0.004);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 50; ++k) {
+    Eigen::Vector3d dir(u(rng), u(rng), u(rng));
+    dir.normalize();
+    const Eigen::Vector3d p = (R + 0.002 * u(rng)) * dir;
+    const DistanceField::Sample s = field.at(p);
+    // The faceted sphere (level 5) lies within 0.02 mm of the true one; the B-spline adds
+    // about spacing^2 x curvature / 3.
+    EXPECT_NEAR(s.value, p.norm() - R, 5e-5);
+    EXPECT_NEAR(s.gradient.dot(dir), 1.0, 0.02);
+    const double e = 1e-7;
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Vector3d da = e * Eigen::Vector3d::Unit(a);
+      EXPECT_NEAR((field.at(p + da).value - field.at(p - da).value) / (2 * e), s.gradient[a], 1e-6);
+      EXPECT_NEAR(((field.at(p + da).gradient - field.at(p - da).gradient) / (2 * e) - s.hessian.col(a)).norm(), 0.0, 1e-3 * (1 + s.hessian.norm()));
+    }
+  }
+  // Far from the surface nothing is computed.
+  EXPECT_GT(field.at({0.0, 0.0, 0.05}).value, 0.004);
+  EXPECT_LT(field.bricks_computed(), 200);
+}
+
+// A spool of radius 10 mm lying in a groove of radius 10.5 mm (cartilage 0.25 mm on each),
+// pressed in by gravity: the ideal hinge of tests/sim/joint_test.cpp, equilibrium model.
+JointSpec hinge_spec(const test::TempDir& dir, const TriMesh& groove_mesh, const TriMesh& spool_mesh) {
+  mesh::write_mesh(dir / "groove.stl", groove_mesh);
+  mesh::write_mesh(dir / "spool.stl", spool_mesh);
+  JointSpec spec;
+  spec.name = "ideal hinge";
+  spec.model = JointModel::equilibrium;
+  BoneSpec groove;
+  groove.name = "groove";
+  groove.mesh_file = dir / "groove.stl";
+  groove.fixed = true;
+  groove.contact_faces = 0;
+  groove.cartilage_m = 0.00025;
+  groove.landmarks_B = {{"medial_epicondyle", {0, 0, -0.02}}, {"lateral_epicondyle", {0, 0, 0.02}}, {"head_centre", {0, 0.3, 0}}};
+  BoneSpec spool;
+  spool.name = "spool";
+  spool.mesh_file = dir / "spool.stl";
+  spool.contact_faces = 0;
+  spool.cartilage_m = 0.00025;
+  spool.mass_kg = 2.0;
+  spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
+  spec.bones = {groove, spool};
+  spec.roles.proximal = "groove";
+  spec.roles.distal = "spool";
+  spec.gravity_W = {0, -9.81, 0};
+  spec.settle.duration_s = 0.2;
+  spec.passive.max_flexion_rad = 90 * kDeg;
+  spec.passive.min_flexion_rad = 0.0;
+  spec.passive.hold_s = 0.1;
+  spec.equilibrium.flexion_step_rad = 2 * kDeg;
+  return spec;
+}
+
+JointSpec hinge_spec(const test::TempDir& dir) { return hinge_spec(dir, test::trough(0.0105, 0.025, 96, 11), test::cylinder(0.010, 0.020, 128, 9)); }
+
+TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
+  test::TempDir dir;
+  Progress progress;
+  const Joint joint = build_joint(hinge_spec(dir), progress);
+  const JointEnergy energy(joint);
+  ASSERT_EQ(energy.size(), 6);
+  Eigen::VectorXd q = energy.initial();
+  q[0] = 0.3;            // flexed
+  q[1] = 0.01;           // a little valgus
+  q[4] -= 0.05;          // pressed 0.05 mm into the groove
+  EnergyInputs in;
+  in.loads = {Load{1, {0.5, 0, 2.0}, {0, 0, 0}, {0, -0.2, 0}, LoadFrame::world, {}}};
+  const JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
+  ASSERT_GT(ev.gradient.norm(), 0);
+  for (int i = 0; i < energy.size(); ++i) {
+    const double e = 1e-6;
+    Eigen::VectorXd a = q, b = q;
+    a[i] += e;
+    b[i] -= e;
+    const double fd = (energy.evaluate(a, in, false).energy_J - energy.evaluate(b, in, false).energy_J) / (2 * e);
+    EXPECT_NEAR(fd, ev.gradient[i], 1e-6 * (1 + ev.gradient.cwiseAbs().maxCoeff())) << "parameter " << i;
+    const Eigen::VectorXd dg = (energy.evaluate(a, in, true).gradient - energy.evaluate(b, in, true).gradient) / (2 * e);
+    EXPECT_LT((dg - ev.hessian.col(i)).norm(), 1e-3 * (1 + ev.hessian.norm())) << "parameter " << i;
+  }
+}
+
+TEST(EquilibriumHinge, axis_stays_fixed_and_valgus_varus_stays_zero) {
+  test::TempDir dir;
+  Progress progress;
+  // Finely faceted (256 around) on a 0.25 mm field: what is left of the axis' motion is the
+  // facets' and the grid's own wobble (0.016 mm with 96 facets on the 0.5 mm default grid).
+  JointSpec spec = hinge_spec(dir, test::trough(0.0105, 0.025, 256, 11), test::cylinder(0.010, 0.020, 256, 9));
+  spec.equilibrium.field_spacing_m = 0.25e-3;
+  const Joint joint = build_joint(spec, progress);
+  const std::vector<sim::Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
+  ASSERT_EQ(runs.size(), 1u);
+  ASSERT_EQ(runs[0].solves.size(), runs[0].recording.frames.size());
+  for (std::size_t i = 1; i < runs[0].solves.size(); ++i) {
+    EXPECT_LE(runs[0].solves[i].residual_N, joint.spec.equilibrium.force_tolerance_N);
+    EXPECT_LE(runs[0].solves[i].residual_Nm, joint.spec.equilibrium.moment_tolerance_Nm);
+  }
+  const JointReport r = analyze_joint(joint_meta(joint, Protocol::flexion_passive), runs, AnalysisOptions{});
+  EXPECT_GT(r.rom.flexion_rad, 89 * kDeg);
+  EXPECT_LT(r.valgus_range_rad, 0.01 * kDeg);
+  const analysis::CorPath& helical = r.cor[3];
+  ASSERT_GT(helical.points.size(), 10u);
+  EXPECT_LT(r.cor_range[3].range_sagittal_m, 1e-5);  // 0.01 mm
+  for (const auto& p : helical.points) EXPECT_LT(p.p_A.head<2>().norm(), 1e-4);
+  std::printf("equilibrium hinge: helical-axis COR range %.5f mm, valgus-varus range %.5f deg\n", r.cor_range[3].range_sagittal_m * 1e3,
+              r.valgus_range_rad / kDeg);
+}
+
+// The same surfaces with vertices and faces numbered in another order.
+TriMesh renumbered(const TriMesh& m, unsigned seed) {
+  std::vector<int> perm(static_cast<std::size_t>(m.num_vertices()));
+  std::iota(perm.begin(), perm.end(), 0);
+  std::mt19937 rng(seed);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  TriMesh out;
+  out.V.resize(m.num_vertices(), 3);
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) out.V.row(perm[static_cast<std::size_t>(v)]) = m.V.row(v);
+  std::vector<Eigen::Index> faces(static_cast<std::size_t>(m.num_faces()));
+  std::iota(faces.begin(), faces.end(), 0);
+  std::shuffle(faces.begin(), faces.end(), rng);
+  out.F.resize(m.num_faces(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Index src = faces[static_cast<std::size_t>(f)];
+    const int r = static_cast<int>(f % 3);  // rotate the corners, orientation kept
+    for (int k = 0; k < 3; ++k) out.F(f, k) = perm[static_cast<std::size_t>(m.F(src, (k + r) % 3))];
+  }
+  return out;
+}
+
+TEST(EquilibriumHinge, renumbered_meshes_give_the_same_poses) {
+  test::TempDir a, b;
+  const TriMesh groove = test::trough(0.0105, 0.025, 96, 11), spool = test::cylinder(0.010, 0.020, 128, 9);
+  JointSpec sa = hinge_spec(a, groove, spool), sb = hinge_spec(b, renumbered(groove, 1), renumbered(spool, 2));
+  for (JointSpec* s : {&sa, &sb}) s->passive.max_flexion_rad = 30 * kDeg;
+  Progress progress;
+  const std::vector<sim::Run> ra = run_protocol(build_joint(sa, progress), Protocol::flexion_passive, progress);
+  const std::vector<sim::Run> rb = run_protocol(build_joint(sb, progress), Protocol::flexion_passive, progress);
+  ASSERT_EQ(ra[0].recording.frames.size(), rb[0].recording.frames.size());
+  double worst_m = 0, worst_rad = 0;
+  for (std::size_t f = 0; f < ra[0].recording.frames.size(); ++f) {
+    const Eigen::Isometry3d& x = ra[0].recording.frames[f].bodies[1].X_WB;
+    const Eigen::Isometry3d& y = rb[0].recording.frames[f].bodies[1].X_WB;
+    worst_m = std::max(worst_m, (x.translation() - y.translation()).norm());
+    worst_rad = std::max(worst_rad, Eigen::AngleAxisd(x.linear().transpose() * y.linear()).angle());
+  }
+  EXPECT_LT(worst_m, 1e-6);
+  EXPECT_LT(worst_rad, 1e-6);
+}
+
+TEST(EquilibriumHinge, same_spec_gives_identical_recordings) {
+  test::TempDir dir;
+  JointSpec spec = hinge_spec(dir);
+  spec.passive.max_flexion_rad = 20 * kDeg;
+  Progress progress;
+  const std::vector<sim::Run> a = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
+  const std::vector<sim::Run> b = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
+  ASSERT_EQ(a.size(), 1u);
+  for (std::size_t r = 0; r < a.size(); ++r) {
+    ASSERT_EQ(a[r].recording.frames.size(), b[r].recording.frames.size());
+    for (std::size_t f = 0; f < a[r].recording.frames.size(); ++f) {
+      EXPECT_EQ(a[r].recording.frames[f].bodies[1].X_WB.matrix(), b[r].recording.frames[f].bodies[1].X_WB.matrix());
+      EXPECT_EQ(a[r].servo_torque_Nm[f], b[r].servo_torque_Nm[f]);
+    }
+  }
+}
+
+TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
+  // Gravity holds the spool in its groove and two collateral bands along its axis keep it from
+  // sliding out: a 1 N side load 250 mm out tilts it, in opposite directions for valgus and varus.
+  test::TempDir dir;
+  JointSpec spec = hinge_spec(dir);
+  for (const double side : {-1.0, 1.0}) {
+    TissueSpec band;
+    band.name = side < 0 ? "medial" : "lateral";
+    band.origin = {"groove", {0, 0, side * 0.03}};
+    band.insertion = {"spool", {0, 0, side * 0.02}};
+    band.stiffness_N_per_m = 50e3;
+    band.reference_strain = 0.05;
+    band.toe_strain = 0.06;
+    spec.tissues.push_back(band);
+  }
+  spec.passive.max_flexion_rad = 20 * kDeg;
+  spec.laxity.loads_N = {1.0};
+  spec.laxity.landmark = "ulnar_styloid";
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  const std::vector<sim::Run> runs = run_protocol(joint, Protocol::laxity, progress);
+  const JointReport r = analyze_joint(joint_meta(joint, Protocol::laxity), runs, AnalysisOptions{});
+  ASSERT_EQ(r.laxity.size(), 1u);
+  const LaxityCurve& c = r.laxity[0];
+  ASSERT_FALSE(c.valgus_rad.empty());
+  EXPECT_GT(c.valgus_rad[c.valgus_rad.size() / 2], 0.0);
+  EXPECT_LT(c.varus_rad[c.varus_rad.size() / 2], 0.0);
+}
+
+TEST(EquilibriumHinge, a_fixed_distal_bone_is_refused) {
+  test::TempDir dir;
+  JointSpec spec = hinge_spec(dir);
+  Progress progress;
+  Joint joint = build_joint(spec, progress);
+  joint.model.bodies[1].fixed = true;
+  EXPECT_THROW(JointEnergy{joint}, InputError);
+  EXPECT_THROW(parse_joint_model("kinematic", "--model"), InputError);
+}
+
+TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  const std::string text = read_file(file, "joint spec") + "\nmodel: equilibrium\nequilibrium:\n  contact_law: nonlinear\n  field_spacing_mm: 0.4\n";
+  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
+  EXPECT_EQ(spec.model, JointModel::equilibrium);
+  EXPECT_EQ(spec.equilibrium.contact_law, ContactLawKind::nonlinear);
+  EXPECT_NEAR(spec.equilibrium.field_spacing_m, 0.4e-3, 1e-12);
+  EXPECT_EQ(pipeline::load_joint_spec(file).model, JointModel::dynamic);
+  for (const char* bad : {"\nmodel: kinematic\n", "\nequilibrium:\n  contact_law: hertz\n", "\nequilibrium:\n  field_spacing_mm: 0\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
+}  // namespace
+}  // namespace arthro::sim
