@@ -69,23 +69,17 @@ const DistanceField::Brick& DistanceField::brick(int bi, int bj, int bk) const {
   return *slot;
 }
 
-double DistanceField::node(int i, int j, int k) const {
-  const Brick& b = brick(i / kBrick, j / kBrick, k / kBrick);
-  if (b.far) return b.far_value;
-  return b.nodes[static_cast<std::size_t>(((k % kBrick) * kBrick + (j % kBrick)) * kBrick + (i % kBrick))];
-}
-
 bool DistanceField::far_above(const Eigen::Vector3d& p, double level) const {
   const Eigen::Vector3d u = (p - lo_) / spacing_;
   for (int a = 0; a < 3; ++a)
     if (!(u[a] >= 1.0 && u[a] < nodes_[a] - 3.0)) return true;
   const Brick& b = brick(static_cast<int>(u[0]) / kBrick, static_cast<int>(u[1]) / kBrick, static_cast<int>(u[2]) / kBrick);
   // Every node of the stencil is within 2 sqrt(3) spacing of p, and the distance is
-  // 1-Lipschitz: nodes in this brick's neighbours are above far_value - 4 spacing.
-  return b.far && b.far_value - 4.0 * spacing_ > level;
+  // 1-Lipschitz: nodes in this brick's neighbours are above far_value - 3.5 spacing.
+  return b.far && b.far_value - 3.5 * spacing_ > level;
 }
 
-DistanceField::Sample DistanceField::at(const Eigen::Vector3d& p) const {
+DistanceField::Sample DistanceField::at(const Eigen::Vector3d& p, double level) const {
   Sample s;
   const Eigen::Vector3d u = (p - lo_) / spacing_;
   int i0[3];
@@ -103,26 +97,72 @@ DistanceField::Sample DistanceField::at(const Eigen::Vector3d& p) const {
     s.value = home.far_value;
     return s;
   }
+  // The 4 x 4 x 4 stencil's node values, then the separable contraction: along x first.
+  // The stencil spans at most two bricks along each axis: look the (up to) eight up once.
+  int first[3], sel[3][4], loc[3][4];
+  for (int a = 0; a < 3; ++a) {
+    first[a] = (i0[a] - 1) / kBrick;
+    for (int k = 0; k < 4; ++k) {
+      const int i = i0[a] - 1 + k;
+      sel[a][k] = i / kBrick - first[a];
+      loc[a][k] = i % kBrick;
+    }
+  }
+  const Brick* near[2][2][2];
+  for (int c = 0; c < 2; ++c)
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a) {
+        const bool used = (a == 0 || sel[0][3] == 1) && (b == 0 || sel[1][3] == 1) && (c == 0 || sel[2][3] == 1);
+        near[c][b][a] = used ? &brick(first[0] + a, first[1] + b, first[2] + c) : nullptr;
+      }
+  double f[4][4][4];
+  for (int c = 0; c < 4; ++c)
+    for (int b = 0; b < 4; ++b)
+      for (int a = 0; a < 4; ++a) {
+        const Brick& br = *near[sel[2][c]][sel[1][b]][sel[0][a]];
+        f[c][b][a] = br.far ? br.far_value : br.nodes[static_cast<std::size_t>((loc[2][c] * kBrick + loc[1][b]) * kBrick + loc[0][a])];
+      }
+  // The value alone first: most queries are of samples that do not touch.
+  {
+    double v = 0;
+    for (int c = 0; c < 4; ++c)
+      for (int b = 0; b < 4; ++b) {
+        double vx = 0;
+        for (int a = 0; a < 4; ++a) vx += w[0][a] * f[c][b][a];
+        v += vx * w[1][b] * w[2][c];
+      }
+    if (v >= level) {
+      s.value = v;
+      return s;
+    }
+  }
+  double fx[4][4], dfx[4][4], ddfx[4][4];  // [c][b]
+  for (int c = 0; c < 4; ++c)
+    for (int b = 0; b < 4; ++b) {
+      double v0 = 0, v1 = 0, v2 = 0;
+      for (int a = 0; a < 4; ++a) {
+        v0 += w[0][a] * f[c][b][a];
+        v1 += dw[0][a] * f[c][b][a];
+        v2 += ddw[0][a] * f[c][b][a];
+      }
+      fx[c][b] = v0, dfx[c][b] = v1, ddfx[c][b] = v2;
+    }
   double v = 0;
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
   Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
   for (int c = 0; c < 4; ++c)
     for (int b = 0; b < 4; ++b) {
       const double wbc = w[1][b] * w[2][c], dby = dw[1][b] * w[2][c], dcz = w[1][b] * dw[2][c];
-      const double ddyy = ddw[1][b] * w[2][c], ddzz = w[1][b] * ddw[2][c], ddyz = dw[1][b] * dw[2][c];
-      for (int a = 0; a < 4; ++a) {
-        const double f = node(i0[0] - 1 + a, i0[1] - 1 + b, i0[2] - 1 + c);
-        v += w[0][a] * wbc * f;
-        g.x() += dw[0][a] * wbc * f;
-        g.y() += w[0][a] * dby * f;
-        g.z() += w[0][a] * dcz * f;
-        h(0, 0) += ddw[0][a] * wbc * f;
-        h(1, 1) += w[0][a] * ddyy * f;
-        h(2, 2) += w[0][a] * ddzz * f;
-        h(0, 1) += dw[0][a] * dby * f;
-        h(0, 2) += dw[0][a] * dcz * f;
-        h(1, 2) += w[0][a] * ddyz * f;
-      }
+      v += fx[c][b] * wbc;
+      g.x() += dfx[c][b] * wbc;
+      g.y() += fx[c][b] * dby;
+      g.z() += fx[c][b] * dcz;
+      h(0, 0) += ddfx[c][b] * wbc;
+      h(1, 1) += fx[c][b] * ddw[1][b] * w[2][c];
+      h(2, 2) += fx[c][b] * w[1][b] * ddw[2][c];
+      h(0, 1) += dfx[c][b] * dby;
+      h(0, 2) += dfx[c][b] * dcz;
+      h(1, 2) += fx[c][b] * dw[1][b] * dw[2][c];
     }
   h(1, 0) = h(0, 1);
   h(2, 0) = h(0, 2);

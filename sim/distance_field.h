@@ -4,6 +4,7 @@
 // energy is evaluated on it: twice continuously differentiable in the query point, so the
 // energy is smooth in the bones' poses, and independent of the mesh's numbering.
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -11,11 +12,11 @@
 
 namespace arthro::sim {
 
-/// Nodes are computed lazily, a brick of 8 x 8 x 8 at a time, the first time a query needs
+/// Nodes are computed lazily, a brick of 4 x 4 x 4 at a time, the first time a query needs
 /// them, and kept: only the bricks near where bones actually meet are ever computed. A brick
 /// whose centre is farther than `band_m` (plus its half diagonal) outside the surface is not
 /// computed; its nodes hold that centre distance, which keeps the field above
-/// band_m - 4 spacing there. Queries closer to the surface than that are exact B-spline values.
+/// band_m - 3.5 spacing there (the B-spline's stencil reaches 2 sqrt(3) spacing). Queries closer to the surface than that are exact B-spline values.
 ///
 /// Accuracy: the B-spline approximates a smooth distance to O(spacing^2 x curvature): 8 um
 /// for a 10 mm radius at 0.5 mm spacing. Not thread-safe (the brick cache is filled by
@@ -33,7 +34,9 @@ class DistanceField {
   };
   /// The field at p_B [m]. Outside the grid (beyond the mesh's bounds plus the band) and in
   /// bricks too far from the surface: {far value >= band_m, zero derivatives}.
-  Sample at(const Eigen::Vector3d& p_B) const;
+  /// With `level`: where the value is at least `level` only the value is computed (a contact
+  /// sample that does not touch needs no derivatives).
+  Sample at(const Eigen::Vector3d& p_B, double level = std::numeric_limits<double>::infinity()) const;
   /// Whether the field at p_B is certainly above `level` (a query in a far brick or outside
   /// the grid); cheaper than at().
   bool far_above(const Eigen::Vector3d& p_B, double level) const;
@@ -43,14 +46,13 @@ class DistanceField {
   int bricks_computed() const { return computed_; }
 
  private:
-  static constexpr int kBrick = 8;
+  static constexpr int kBrick = 4;
   struct Brick {
     bool far = false;
     double far_value = 0.0;
     std::vector<double> nodes;  // kBrick^3, x fastest
   };
   const Brick& brick(int bi, int bj, int bk) const;
-  double node(int i, int j, int k) const;
 
   std::shared_ptr<const mesh::SignedDistance> surface_;
   double spacing_ = 0.0, band_ = 0.0;

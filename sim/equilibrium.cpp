@@ -23,6 +23,12 @@ constexpr double kStep1 = 1e-5;       // finite-difference steps of the pose map
 constexpr double kStep2 = 1e-4;
 
 using Mat34 = Eigen::Matrix<double, 3, 4>;
+// At most kMaxFree free bones: small fixed-capacity matrices in the inner loops (no allocation).
+constexpr int kMaxFree = 4;
+constexpr int kMaxParams = 6 * kMaxFree;
+using Jac = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxParams>;
+using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxParams>;
+using Block = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxParams, kMaxParams>;
 
 Mat34 mat(const Eigen::Isometry3d& X) { return X.matrix().topRows<3>(); }
 Eigen::Vector3d apply(const Mat34& M, const Eigen::Vector3d& p) { return M.leftCols<3>() * p + M.col(3); }
@@ -204,7 +210,7 @@ struct JointEnergy::Impl {
 
   // The surface b at y (b's frame): a bone's field, or a bulk cylinder (world frame).
   DistanceField::Sample surface(const Pair& pr, const Eigen::Vector3d& y) const {
-    if (pr.b >= 0) return fields[static_cast<std::size_t>(pr.b)]->at(y);
+    if (pr.b >= 0) return fields[static_cast<std::size_t>(pr.b)]->at(y, pr.law.h_m);
     const Bulk& bulk = bulks[static_cast<std::size_t>(-pr.b - 1)];
     const Eigen::Vector3d axis = bulk.to - bulk.from;
     const double len2 = axis.squaredNorm();
@@ -237,6 +243,8 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   m.moving.push_back(joint.distal);
   for (int i = 0; i < m.n_bodies; ++i)
     if (!model.bodies[static_cast<std::size_t>(i)].fixed && i != joint.distal) m.moving.push_back(i);
+  if (m.moving.size() > static_cast<std::size_t>(kMaxFree))
+    throw InputError("bones: the equilibrium model takes at most " + std::to_string(kMaxFree) + " moving bones, the spec has " + std::to_string(m.moving.size()));
   m.param_of.assign(static_cast<std::size_t>(m.n_bodies), -1);
   for (std::size_t k = 0; k < m.moving.size(); ++k) m.param_of[static_cast<std::size_t>(m.moving[k])] = 6 * static_cast<int>(k);
   m.X_DR_ref.resize(static_cast<std::size_t>(m.n_bodies));
@@ -285,7 +293,14 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     if (!(band[b] > 0)) continue;
     if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
     const double spacing = spec.equilibrium.field_spacing_m;
-    m.fields[b] = std::make_unique<DistanceField>(std::make_shared<const mesh::SignedDistance>(*joint.surface_B[b]), spacing, band[b] + 6.0 * spacing + 1e-3);
+    // The builder's signed distance to the contact mesh, when that is the whole surface.
+    std::shared_ptr<const mesh::SignedDistance> sd;
+    const TriMesh& surface = *joint.surface_B[b];
+    if (b < joint.contact_distance_B.size() && joint.contact_distance_B[b] && joint.contact_B[b] && joint.contact_B[b]->V == surface.V && joint.contact_B[b]->F == surface.F)
+      sd = joint.contact_distance_B[b];
+    else
+      sd = std::make_shared<const mesh::SignedDistance>(surface);
+    m.fields[b] = std::make_unique<DistanceField>(sd, spacing, band[b] + 4.0 * spacing + 1e-4);
   }
   for (Impl::Pair& pr : m.pairs) {
     pr.frame = m.n_bodies + static_cast<int>(m.relative.size());
@@ -377,7 +392,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
   // A point p fixed in frame f: its first derivatives (3 x #params) and the frame's second
   // derivatives contracted with a force-like vector w: sum_ij w . D2_ij [p; 1].
   auto jacobian = [&](int frame, const std::vector<int>& ps, const Eigen::Vector3d& p) {
-    Eigen::Matrix3Xd J(3, ps.size());
+    Jac J(3, static_cast<Eigen::Index>(ps.size()));
     for (std::size_t k = 0; k < ps.size(); ++k) J.col(static_cast<Eigen::Index>(k)) = apply(d.D1[static_cast<std::size_t>(frame)][static_cast<std::size_t>(ps[k])], p);
     return J;
   };
@@ -395,7 +410,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     energy -= f.dot(apply(X, p));
     if (!with_derivatives) return;
     const std::vector<int> ps = params_of(body);
-    const Eigen::Matrix3Xd J = jacobian(body, ps, p);
+    const Jac J = jacobian(body, ps, p);
     for (std::size_t k = 0; k < ps.size(); ++k) g[ps[k]] -= f.dot(J.col(static_cast<Eigen::Index>(k)));
     Mat34 M;
     M.leftCols<3>() = -f * p.transpose();
@@ -431,7 +446,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       const PathPoint& pp = path.points[k];
       if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
       const std::vector<int> ps = params_of(pp.body);
-      const Eigen::Matrix3Xd J = jacobian(pp.body, ps, pp.p);
+      const Jac J = jacobian(pp.body, ps, pp.p);
       for (std::size_t c = 0; c < ps.size(); ++c) Jp[k].col(ps[c]) = J.col(static_cast<Eigen::Index>(c));
     }
     for (std::size_t s = 1; s < x.size(); ++s) {
@@ -474,12 +489,12 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       if (!with_derivatives) continue;
       const double p = s.area_m2 * pr.law.pressure_Pa(overlap);
       const double k = s.area_m2 * pr.law.stiffness_Pa_per_m(overlap);
-      const Eigen::Matrix3Xd J = jacobian(pr.frame, ps, s.p);
-      const Eigen::RowVectorXd gs = f.gradient.transpose() * J;
+      const Jac J = jacobian(pr.frame, ps, s.p);
+      const Row gs = f.gradient.transpose() * J;
       // dE/dq = -p grad(s) . dy/dq;  d2E = k (grad . J)^2 - p (J^T hess J + grad . d2y).
       for (std::size_t a = 0; a < ps.size(); ++a) g[ps[a]] -= p * gs[static_cast<Eigen::Index>(a)];
-      const Eigen::MatrixXd HJ = f.hessian * J;
-      const Eigen::MatrixXd block = k * gs.transpose() * gs - p * J.transpose() * HJ;
+      const Jac HJ = f.hessian * J;
+      const Block block = k * gs.transpose() * gs - p * J.transpose() * HJ;
       for (std::size_t a = 0; a < ps.size(); ++a)
         for (std::size_t b = 0; b < ps.size(); ++b) H(ps[a], ps[b]) += block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
       const Eigen::Vector3d w = -p * f.gradient;
@@ -611,6 +626,7 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
       throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
     }
+    out.gradient = ev.gradient;
     if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) return out;
     if (it >= settings.max_iterations) {
       std::ostringstream msg;
@@ -677,26 +693,43 @@ class Sweeper {
 
   // Solves with the flexion held at `target` (or free when target is NaN) and records at `time`.
   // A servo that would need more than max_torque gives way: the flexion is then free under the
-  // servo's largest torque, as the dynamic model's servo saturates.
+  // servo's largest torque, as the dynamic model's servo saturates, and stays so while the
+  // target is beyond the flexion reached (the servo cannot pull it there).
   void pose(EnergyInputs in, double target, double time, double max_torque, bool record = true) {
     std::ostringstream where;
     where << "in run '" << run_.name << "' at t = " << time << " s";
     double torque = 0.0;
+    auto saturated = [&](double sign) {
+      torque = sign * max_torque;
+      in.flexion_torque_Nm = torque;
+      free_[0] = true;
+      solve(in, where.str() + " (servo saturated)");
+      in.flexion_torque_Nm = 0.0;
+      saturated_ = sign;
+    };
     if (std::isnan(target)) {
       free_[0] = true;
       solve(in, where.str());
+      saturated_ = 0.0;
     } else {
-      q_[0] = target;
-      free_[0] = false;
-      solve(in, where.str());
-      torque = energy_.evaluate(q_, in, true).gradient[0];
-      if (std::abs(torque) > max_torque) {
-        torque = std::copysign(max_torque, torque);
-        in.flexion_torque_Nm = torque;
-        free_[0] = true;
-        solve(in, where.str() + " (servo saturated)");
+      if (saturated_ != 0.0 && saturated_ * (target - q_[0]) > 0) saturated(saturated_);
+      if (saturated_ == 0.0 || saturated_ * (q_[0] - target) >= 0) {
+        predict(target);
+        q_[0] = target;
+        free_[0] = false;
+        solve(in, where.str());
+        torque = last_gradient_[0];
+        saturated_ = 0.0;
+        if (!std::isnan(last_target_) && target != last_target_) {
+          held_ = previous_;
+          have_held_ = true;
+        }
+        previous_ = q_;
+        last_target_ = target;
+        if (std::abs(torque) > max_torque) saturated(torque > 0 ? 1.0 : -1.0);
       }
     }
+    if (saturated_ != 0.0) in.flexion_torque_Nm = torque;
     check_reduced(time);
     if (record) keep(in, time, torque, target, last_);
   }
@@ -720,10 +753,20 @@ class Sweeper {
   }
 
  private:
+  // Continuation's predictor: the distal bone's other parameters extrapolated along the
+  // secant of the last two held poses (the other bones follow it, being relative to it).
+  void predict(double target) {
+    const double step = q_[0] - held_[0];
+    if (have_held_ && std::abs(step) > 1e-9) {
+      const double ratio = (target - q_[0]) / step;
+      if (ratio > 0 && ratio <= 2) q_.segment<5>(1) += ratio * (q_.segment<5>(1) - held_.segment<5>(1));
+    }
+  }
   void solve(const EnergyInputs& in, const std::string& where) {
     SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
     q_ = energy_.recentre(r.q);
     last_ = r.report;
+    last_gradient_ = r.gradient;
   }
   void keep(const EnergyInputs& in, double time, double torque, double target, const RunSolve& solve) {
     run_.recording.frames.push_back(energy_.state(q_, in, time));
@@ -751,6 +794,11 @@ class Sweeper {
   Eigen::VectorXd q_;
   std::vector<bool> free_;
   RunSolve last_;
+  Eigen::VectorXd last_gradient_;
+  double saturated_ = 0.0;  // sign of the saturated servo's torque, 0 when it holds the target
+  Eigen::VectorXd previous_, held_;  // the last two poses solved with the flexion held
+  bool have_held_ = false;
+  double last_target_ = kNaN;
 };
 
 // The laxity load of a run, as the dynamic model applies it (sim/protocol.cpp).

@@ -80,6 +80,7 @@ class JointEnergy {
 struct SolveResult {
   Eigen::VectorXd q;
   RunSolve report;
+  Eigen::VectorXd gradient;  ///< dE/dq at q (every parameter; the fixed ones' entries are their reactions)
 };
 SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& q, const std::vector<bool>& free, const EnergyInputs& inputs,
                               const EquilibriumSettings& settings, const std::string& where);

@@ -8,6 +8,7 @@
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
 #include "mesh/normals.h"
+#include "mesh/signed_distance.h"
 #include "mesh/topology.h"
 
 namespace arthro::sim {
@@ -44,25 +45,6 @@ const Eigen::Vector3d& landmark(const BoneSpec& bone, const std::string& name, c
   return it->second;
 }
 
-// Generalised winding number of point p with respect to a closed mesh: 1 inside, 0 outside.
-double winding_number(const TriMesh& m, const Eigen::Vector3d& p) {
-  double total = 0;
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    const Eigen::Vector3d a = m.V.row(m.F(f, 0)).transpose() - p, b = m.V.row(m.F(f, 1)).transpose() - p, c = m.V.row(m.F(f, 2)).transpose() - p;
-    const double la = a.norm(), lb = b.norm(), lc = c.norm();
-    const double num = a.dot(b.cross(c));
-    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-    total += 2.0 * std::atan2(num, den);
-  }
-  return total / (4.0 * M_PI);
-}
-
-TriMesh transformed(const TriMesh& m, const Eigen::Isometry3d& X) {
-  TriMesh out = m;
-  for (Eigen::Index v = 0; v < out.num_vertices(); ++v) out.V.row(v) = (X * Eigen::Vector3d(m.V.row(v).transpose())).transpose();
-  return out;
-}
-
 }  // namespace
 
 Joint build_joint(const JointSpec& spec, Progress& progress) {
@@ -86,7 +68,10 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
       if (spec.model == JointModel::equilibrium) full = mesh::canonical_order(full);
       TriMesh contact = full;
-      if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces) {
+      // The equilibrium model's fixed bones keep their whole mesh: it is what their distance
+      // fields sample, and no decimation runs again for each implant an optimiser tries.
+      const bool keep_whole = spec.model == JointModel::equilibrium && bs.fixed;
+      if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces && !keep_whole) {
         mesh::DecimateConfig dc;
         dc.target_faces = bs.contact_faces;
         if (!bs.articular.spheres.empty())
@@ -261,6 +246,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     }
   check_model(model);
 
+  joint.contact_distance_B.resize(spec.bones.size() + spec.bulk.size());
   // Cartilage-to-cartilage gap at the initial pose: every shell sphere against every other
   // bone's contact mesh. A sphere centre inside another bone is an interpenetration.
   double gap = std::numeric_limits<double>::infinity();
@@ -283,13 +269,16 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     }
     for (std::size_t j = 0; j < spec.bones.size(); ++j) {
       if (j == i) continue;
-      const TriMesh other = transformed(contact_meshes[j], model.bodies[j].X_WB);
+      if (!joint.contact_distance_B[j]) joint.contact_distance_B[j] = std::make_shared<const mesh::SignedDistance>(contact_meshes[j]);
+      const Eigen::Isometry3d X_JW = model.bodies[j].X_WB.inverse();
+      Eigen::MatrixX3d centres_J(centres_W.rows(), 3);
+      for (Eigen::Index k = 0; k < centres_W.rows(); ++k) centres_J.row(k) = (X_JW * Eigen::Vector3d(centres_W.row(k).transpose())).transpose();
       const double other_cartilage = spec.bones[j].cartilage_m;
-      const std::vector<double> d = mesh::point_to_mesh_distances(centres_W, other);
+      // Signed: a centre however deep inside the other bone counts as inside.
+      const std::vector<double> d = joint.contact_distance_B[j]->values(centres_J);
       for (Eigen::Index k = 0; k < centres_W.rows(); ++k) {
         const auto ku = static_cast<std::size_t>(k);
-        double g = d[ku] - b.shape.radius_m - other_cartilage;
-        if (d[ku] < 0.01 && winding_number(other, centres_W.row(k).transpose()) > 0.5) g = -d[ku] - b.shape.radius_m - other_cartilage;
+        const double g = d[ku] - b.shape.radius_m - other_cartilage;
         gap = std::min(gap, g);
         // Cartilage layers may start compressed; the bone surfaces themselves must not cross.
         const double bone_gap = g + bs_cartilage[i] + other_cartilage;

@@ -13,6 +13,7 @@
 
 #include "common/progress.h"
 #include "common/units.h"
+#include "mesh/signed_distance.h"
 #include "sim/analysis.h"
 #include "sim/contact_law.h"
 #include "sim/model.h"
@@ -209,6 +210,9 @@ struct Joint {
   /// the contact mesh decimated from it [m], body frame. The equilibrium model's distance
   /// fields come from the surface, its contact samples from the contact mesh.
   std::vector<std::shared_ptr<const TriMesh>> surface_B, contact_B;
+  /// Per bone: signed distance to its contact mesh (body frame), where the interpenetration
+  /// check needed it (null elsewhere); the equilibrium model reuses it.
+  std::vector<std::shared_ptr<const mesh::SignedDistance>> contact_distance_B;
   std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
   /// compressed (allowed; bone surfaces that cross are a ProcessError).
