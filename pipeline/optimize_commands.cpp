@@ -271,7 +271,8 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
     // implanted joint's laxity for the comparison.
     implanted = optimize::measure_joint(spec, config.objective.laxity_load_N, quiet, config.objective.cor_window_rad, &recording);
     fs::create_directories(out / "implanted_recording");
-    write_recording(out / "implanted_recording", recording.meta, recording.runs, {{"command", "optimize"}, {"arthro_version", kVersion}});
+    write_recording(out / "implanted_recording", recording.meta, recording.runs,
+                    {{"command", "optimize"}, {"arthro_version", kVersion}, {"model", sim::joint_model_name(spec.model)}});
     outputs["implant"] = "implant.stl";
     outputs["implanted_recording"] = "implanted_recording";
     outputs["implant_on_bone"] = "implant_on_bone.stl";
@@ -296,6 +297,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
   const json median_time = times.empty() ? json(nullptr) : json(round_to(times[times.size() / 2], 3));
   json report = {{"command", "optimize"},
                  {"arthro_version", kVersion},
+                 {"model", sim::joint_model_name(study.spec.model)},
                  {"study_hash", study.hash},
                  {"family", study.family->name()},
                  {"algorithm", config.optimizer.algorithm},
@@ -333,7 +335,8 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   check_out(o.out);
   ProgressDisplay display(verbosity);
   Progress progress(display.observer());
-  const sim::JointSpec spec = load_joint_spec(config.joint);
+  sim::JointSpec spec = load_joint_spec(config.joint);
+  spec.model = config.model;
   const auto& family = mesh::implant::family(truth.family);
   const mesh::implant::Placement placement = placement_for(spec, family);
   prepare_out(o.out);
@@ -395,6 +398,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   write_file_atomic(out / "recovered.yaml", parameters_yaml(family, recovered, "recovered by arthro optimize recover from the defaults"));
   json report = {{"command", "optimize recover"},
                  {"arthro_version", kVersion},
+                 {"model", sim::joint_model_name(spec.model)},
                  {"family", family.name()},
                  {"joint", config.joint.string()},
                  {"algorithm", config.optimizer.algorithm},

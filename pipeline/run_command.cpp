@@ -78,7 +78,7 @@ bool enabled(const Plan& p, const std::string& name) { return name != "sensitivi
 // The config sections a stage reads (its key covers them), as written in the config.
 json stage_config(const Plan& p, const std::string& name) {
   static const std::map<std::string, std::vector<std::string>> sections = {
-      {"reconstruct", {"scans"}},        {"joint", {"joint", "scans"}},         {"native", {"joint"}},
+      {"reconstruct", {"scans"}},        {"joint", {"joint", "model", "scans"}},         {"native", {"joint", "model"}},
       {"optimize", {"implant", "optimize", "cost"}}, {"sensitivity", {"implant", "cost", "sensitivity"}},
       {"export", {"export"}},            {"report", {"report"}}};
   json out = {{"file", p.config_file.string()}};
@@ -122,7 +122,7 @@ Plan make_plan(const RunOptions& o) {
 
   // The joint: its spec and the meshes of the bones not rebuilt from scans.
   json jin = json::object();
-  std::vector<std::string> jparts{"joint", p.key["reconstruct"], c.sections.at("joint")};
+  std::vector<std::string> jparts{"joint", p.key["reconstruct"], c.sections.at("joint"), c.sections.at("model")};
   jin[c.study.joint.string()] = joint_hash;
   jparts.push_back(jin[c.study.joint.string()]);
   for (const auto& b : p.spec.bones) {
@@ -201,6 +201,7 @@ void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, c
   s.out_dir = (dir / name).string();
   s.sets = p.sets;
   s.sets.insert(s.sets.end(), extra_sets.begin(), extra_sets.end());
+  s.model = sim::joint_model_name(p.config.study.model);
   s.json_path = (dir / (name + ".json")).string();
   run_simulate(s, v);
 }
@@ -230,7 +231,7 @@ StudyConfig study_of(const Plan& p) {
   StudyConfig study = p.config.study;
   study.joint_sets = p.sets;
   // The study's hash covers the sections it reads, not the pipeline's others (export, report).
-  study.text = p.config.sections.at("joint") + p.config.sections.at("implant") + p.config.sections.at("optimize") + p.config.sections.at("cost") +
+  study.text = p.config.sections.at("joint") + p.config.sections.at("model") + p.config.sections.at("implant") + p.config.sections.at("optimize") + p.config.sections.at("cost") +
                p.config.sections.at("sensitivity");
   return study;
 }

@@ -16,7 +16,7 @@ namespace {
 using internal::Reader;
 
 const std::vector<std::string> kPipelineSections = {"scans", "stages", "export", "report"};
-const std::vector<std::string> kAllSections = {"joint", "scans", "stages", "implant", "optimize", "cost", "sensitivity", "export", "report"};
+const std::vector<std::string> kAllSections = {"joint", "model", "scans", "stages", "implant", "optimize", "cost", "sensitivity", "export", "report"};
 
 void read_scans(Reader top, PipelineConfig& c, const std::filesystem::path& base) {
   Reader scans = top.child("scans");

@@ -152,6 +152,7 @@ int run_sensitivity_study(const StudyConfig& config, const SensitivityOptions& o
   const fs::path out(o.out);
   json report = evaluate_shard(s, out, o.shard, o.jobs, "sensitivity", progress, verbosity);
   report["command"] = "sensitivity";
+  report["model"] = sim::joint_model_name(s.study.spec.model);
   if (optimize::parse_shard(o.shard).count == 1) report["analysis"] = analyse_and_write(out, s.design, s.outputs, shard_outputs(s, out / report["shard_file"].get<std::string>()));
   finish_report(report, progress, out / "sensitivity.json", o.json_path);
   return 0;

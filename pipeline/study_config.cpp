@@ -44,6 +44,11 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
   Reader top(root, name, "");
   for (const auto& section : other_sections) top.has(section.c_str());
   c.joint = base / top.required_text("joint");
+  if (top.has("model")) {
+    const std::string model = top.text("model", "equilibrium");
+    if (model != "equilibrium" && model != "dynamic") top.fail(top.raw("model"), "model", "expected equilibrium or dynamic, got '" + model + "'");
+    c.model = model == "dynamic" ? sim::JointModel::dynamic : sim::JointModel::equilibrium;
+  }
 
   Reader implant = top.child("implant");
   auto& o = c.objective;
@@ -164,6 +169,7 @@ std::string study_defaults_yaml() {
   auto n = [](double x) { return number_text(x); };
   std::string y = "# arthro optimize / sensitivity study: every key with its default\n";
   y += "joint: joint.yaml                  # the native joint spec (required; relative to this file)\n";
+  y += "model: " + sim::joint_model_name(c.model) + "                # joint model of every simulation: equilibrium (poses smooth in the implant) or dynamic (Bullet, the thesis' method)\n";
   y += "implant:\n";
   y += "  family: " + o.family + "           # implant family (arthro implant defaults --family NAME)\n";
   y += "  start: " + c.start + "                       # fit (to the native bone), defaults, or a parameter file\n";

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/joint.h"
 #include "optimize/implant_objective.h"
 #include "optimize/optimizer.h"
 #include "optimize/sensitivity.h"
@@ -16,6 +17,9 @@ struct StudyConfig {
   std::string file;                    ///< where it was read from (messages, hash)
   std::string text;                    ///< its bytes (the study hash)
   std::filesystem::path joint;         ///< native joint spec, relative paths from the config's folder
+  /// The joint model every simulation of the study uses (the spec's own `model` key is
+  /// overridden): equilibrium, whose poses are smooth in the implant, unless asked otherwise.
+  sim::JointModel model = sim::JointModel::equilibrium;
   std::string start = "fit";           ///< fit | defaults | a parameter file
   double fit_region_mm = 4.0;          ///< bone vertices this close to the start surface are fitted
   double final_edge_mm = 0.5;          ///< the written implant's mesh resolution

@@ -77,6 +77,7 @@ int run_sweep(const SweepOptions& o, Verbosity verbosity) {
   const fs::path out(o.out);
   json report = evaluate_shard(w.points, out, o.shard, o.jobs, "sweep", progress, verbosity);
   report["command"] = "sweep";
+  report["model"] = sim::joint_model_name(w.points.study.spec.model);
   report["rows"] = w.names.size();
   if (optimize::parse_shard(o.shard).count == 1) {
     write_sweep_csv(out / "sweep.csv", w, shard_outputs(w.points, out / report["shard_file"].get<std::string>()));

@@ -264,6 +264,15 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     const BoneSpec& b = spec.bones[i];
     return CartilageLayer{b.cartilage_m, b.cartilage_modulus_Pa, b.cartilage_poisson_ratio};
   };
+  // The pair's contact law; a layer the law cannot take is named by its bone's keys.
+  auto law_of = [&](std::size_t i, std::size_t j) {
+    try {
+      return contact_law(layer(i), layer(j), spec.equilibrium.contact_law);
+    } catch (const InputError& e) {
+      throw InputError("bones." + spec.bones[i].name + " / bones." + spec.bones[j].name +
+                       " (cartilage_mm, cartilage_modulus_MPa, cartilage_poisson_ratio): " + e.what() + "; the equilibrium model needs a cartilage layer on every bone that touches");
+    }
+  };
   std::vector<double> band(nb, 0.0);
   for (const BulkSpec& bulk : spec.bulk) m.bulks.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
   for (int a : m.moving) {
@@ -283,11 +292,11 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     for (std::size_t b = 0; b < nb; ++b) {
       if (static_cast<int>(b) == a) continue;
       if (!model.bodies[b].fixed && static_cast<int>(b) > a) continue;
-      Impl::Pair pr{a, static_cast<int>(b), contact_law(layer(ua), layer(b), spec.equilibrium.contact_law), 0};
+      Impl::Pair pr{a, static_cast<int>(b), law_of(ua, b), 0};
       band[b] = std::max(band[b], pr.law.h_m);
       m.pairs.push_back(pr);
     }
-    for (std::size_t k = 0; k < m.bulks.size(); ++k) m.pairs.push_back({a, -static_cast<int>(k) - 1, contact_law(layer(ua), layer(ua), spec.equilibrium.contact_law), 0});
+    for (std::size_t k = 0; k < m.bulks.size(); ++k) m.pairs.push_back({a, -static_cast<int>(k) - 1, law_of(ua, ua), 0});
   }
   for (std::size_t b = 0; b < nb; ++b) {
     if (!(band[b] > 0)) continue;

@@ -102,6 +102,7 @@ Study prepare(const StudyConfig& config, Progress& progress) {
   Study s;
   s.config = config;
   s.spec = load_joint_spec(config.joint, config.joint_sets);
+  s.spec.model = config.model;
   s.family = &mesh::implant::family(config.objective.family);
   s.placement = placement_for(s.spec, *s.family);
   const sim::BoneSpec& bone = bone_named(s.spec, s.spec.roles.proximal);

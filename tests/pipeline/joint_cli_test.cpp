@@ -81,6 +81,33 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   EXPECT_GE(r["plots"].size(), 5u);
 }
 
+TEST(JointCli, equilibrium_model_is_one_flag_away_and_says_so_in_its_reports) {
+  test::TempDir dir;
+  write_hinge(dir);
+  // The hinge's groove has no cartilage: the elastic foundation cannot take a layer of 0 mm.
+  const auto none = arthro("simulate " + (dir / "hinge.yaml").string() + " --model equilibrium --out " + (dir / "none").string());
+  EXPECT_EQ(none.code, 2) << none.out;
+  EXPECT_NE(none.out.find("bones.spool / bones.groove"), std::string::npos) << none.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "none"));
+  const auto sim = arthro("simulate " + (dir / "hinge.yaml").string() + " --model equilibrium --protocol flexion-passive --set bones.groove.cartilage_mm=0.25" +
+                          " --set bones.spool.cartilage_mm=0.25 --out " + (dir / "rec").string() + " --json " + (dir / "sim.json").string() + " -q");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  std::ifstream sj(dir / "sim.json");
+  EXPECT_EQ(nlohmann::json::parse(sj)["model"], "equilibrium");
+  std::ifstream rj(dir / "rec" / "recording.json");
+  const nlohmann::json rec = nlohmann::json::parse(rj);
+  EXPECT_EQ(rec["model"], "equilibrium");
+  EXPECT_TRUE(rec["runs"][0].contains("equilibrium"));
+  const auto ana = arthro("analyze " + (dir / "rec").string() + " --no-plots --json " + (dir / "report.json").string());
+  ASSERT_EQ(ana.code, 0) << ana.out;
+  std::ifstream in(dir / "report.json");
+  const nlohmann::json r = nlohmann::json::parse(in);
+  EXPECT_EQ(r["model"], "equilibrium");
+  EXPECT_LT(r["cor_path_range_mm"].get<double>(), 0.05);
+  const auto bad = arthro("simulate " + (dir / "hinge.yaml").string() + " --model kinematic --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.code, 2);
+}
+
 TEST(JointCli, bad_spec_and_bad_recording_exit_2_naming_the_place) {
   test::TempDir dir;
   write_hinge(dir, "stray_key: 1\n");

@@ -28,6 +28,14 @@ TEST(StudyConfig, reads_bounds_free_parameters_and_the_optimiser) {
   EXPECT_EQ(c.optimizer.polish, "none");
 }
 
+TEST(StudyConfig, model_defaults_to_equilibrium_and_is_checked) {
+  EXPECT_EQ(parse_study_config("joint: j.yaml\n", "s.yaml", "/").model, sim::JointModel::equilibrium);
+  EXPECT_EQ(parse_study_config("joint: j.yaml\nmodel: dynamic\n", "s.yaml", "/").model, sim::JointModel::dynamic);
+  const std::string bad = message_of([] { parse_study_config("joint: j.yaml\nmodel: kinematic\n", "s.yaml", "/"); });
+  EXPECT_NE(bad.find("s.yaml:line 2"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("kinematic"), std::string::npos) << bad;
+}
+
 // Regression (fuzz_study, first CI run): a key that is itself a mapping ("? key: value") made
 // yaml-cpp throw out of the reader's unknown-key check, and the CLI would have aborted.
 TEST(StudyConfig, a_key_that_is_a_mapping_is_an_input_error_naming_the_line) {
