@@ -135,6 +135,14 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   if (bone_ < 0) throw InputError("implant objective: no bone called '" + bone + "' in the joint");
   const sim::BoneSpec& bs = native.bones[static_cast<std::size_t>(bone_)];
   bone_mesh_ = bs.mesh ? bs.mesh : std::make_shared<const TriMesh>(mesh::read_mesh(bs.mesh_file, bs.units));
+  // The other bones are the same in every evaluation: read and decimated once, here.
+  for (std::size_t b = 0; b < native_.bones.size(); ++b) {
+    if (static_cast<int>(b) == bone_) continue;
+    sim::BoneSpec& other = native_.bones[b];
+    const sim::BoneSurfaces surfaces = sim::bone_surfaces(other, native_.model);
+    other.mesh = surfaces.surface;
+    other.contact_mesh = surfaces.contact;
+  }
   // The moving bones' vertices within 40 mm of the joint centre, for seating.
   const Eigen::Isometry3d X_WP = bs.X_WB;
   std::vector<Eigen::Vector3d> near;

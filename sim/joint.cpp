@@ -47,6 +47,33 @@ const Eigen::Vector3d& landmark(const BoneSpec& bone, const std::string& name, c
 
 }  // namespace
 
+BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
+  BoneSurfaces out;
+  // The equilibrium model reads the bones in canonical order, so its poses do not depend on
+  // how a file numbers its vertices and faces (the dynamic model keeps the file's order: its
+  // contact order, and so its motion, follows it).
+  TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
+  if (model == JointModel::equilibrium) full = mesh::canonical_order(full);
+  out.surface = std::make_shared<const TriMesh>(std::move(full));
+  if (bs.contact_mesh) {
+    out.contact = bs.contact_mesh;
+    return out;
+  }
+  out.contact = out.surface;
+  // The equilibrium model's fixed bones keep their whole mesh: it is what their distance
+  // fields sample, and no decimation runs again for each implant an optimiser tries.
+  const bool keep_whole = model == JointModel::equilibrium && bs.fixed;
+  if (bs.contact_faces > 0 && out.surface->num_faces() > bs.contact_faces && !keep_whole) {
+    mesh::DecimateConfig dc;
+    dc.target_faces = bs.contact_faces;
+    if (!bs.articular.spheres.empty())
+      for (const auto& [c, r] : bs.articular.spheres) dc.roi.spheres.push_back({c, r});
+    Progress quiet;
+    out.contact = std::make_shared<const TriMesh>(mesh::decimate(*out.surface, dc, quiet).mesh);
+  }
+  return out;
+}
+
 Joint build_joint(const JointSpec& spec, Progress& progress) {
   Joint joint;
   joint.spec = spec;
@@ -62,23 +89,9 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       const BoneSpec& bs = spec.bones[i];
       for (std::size_t j = 0; j < i; ++j)
         if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
-      // The equilibrium model reads the bones in canonical order, so its poses do not depend on
-      // how a file numbers its vertices and faces (the dynamic model keeps the file's order: its
-      // contact order, and so its motion, follows it).
-      TriMesh full = bs.mesh ? *bs.mesh : mesh::read_mesh(bs.mesh_file, bs.units);
-      if (spec.model == JointModel::equilibrium) full = mesh::canonical_order(full);
-      TriMesh contact = full;
-      // The equilibrium model's fixed bones keep their whole mesh: it is what their distance
-      // fields sample, and no decimation runs again for each implant an optimiser tries.
-      const bool keep_whole = spec.model == JointModel::equilibrium && bs.fixed;
-      if (bs.contact_faces > 0 && full.num_faces() > bs.contact_faces && !keep_whole) {
-        mesh::DecimateConfig dc;
-        dc.target_faces = bs.contact_faces;
-        if (!bs.articular.spheres.empty())
-          for (const auto& [c, r] : bs.articular.spheres) dc.roi.spheres.push_back({c, r});
-        Progress quiet;
-        contact = mesh::decimate(full, dc, quiet).mesh;
-      }
+      const BoneSurfaces surfaces = bone_surfaces(bs, spec.model);
+      const TriMesh& full = *surfaces.surface;
+      const TriMesh& contact = *surfaces.contact;
       Shape shape;
       if (bs.fixed) {
         shape.kind = ShapeKind::mesh;
@@ -138,9 +151,9 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       body.angular_damping = bs.angular_damping;
       joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
       joint.contact_faces.push_back(static_cast<int>(contact.num_faces()));
-      joint.surface_B.push_back(std::make_shared<const TriMesh>(full));
-      joint.contact_B.push_back(std::make_shared<const TriMesh>(contact));
-      contact_meshes.push_back(std::move(contact));
+      joint.surface_B.push_back(surfaces.surface);
+      joint.contact_B.push_back(surfaces.contact);
+      contact_meshes.push_back(contact);
       model.bodies.push_back(std::move(body));
       step.update(static_cast<double>(i + 1) / spec.bones.size());
     }

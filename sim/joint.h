@@ -33,6 +33,10 @@ struct BoneSpec {
   /// When set, this mesh [m] (body frame) instead of `mesh_file`: a bone made in memory, such
   /// as an implanted bone the optimiser builds for each evaluation.
   std::shared_ptr<const TriMesh> mesh;
+  /// When set, this contact mesh [m] (body frame) instead of decimating the bone's mesh: a
+  /// caller that builds the same bone many times (the optimiser) decimates it once
+  /// (bone_surfaces below) and hands the result in.
+  std::shared_ptr<const TriMesh> contact_mesh;
   LengthUnit units = LengthUnit::mm;
   bool fixed = false;
   double density_kg_per_m3 = 1900.0;     ///< cortical/cancellous average
@@ -218,6 +222,15 @@ struct Joint {
   /// compressed (allowed; bone surfaces that cross are a ProcessError).
   double initial_gap_m = 0.0;
 };
+
+/// A bone's surfaces as a model uses them: the whole surface (canonical order for the
+/// equilibrium model) and the contact mesh (decimated to contact_faces with the articular
+/// region kept denser, or the whole surface for the equilibrium model's fixed bones, or the
+/// spec's contact_mesh when given). InputError for a mesh that cannot be read.
+struct BoneSurfaces {
+  std::shared_ptr<const TriMesh> surface, contact;
+};
+BoneSurfaces bone_surfaces(const BoneSpec& bone, JointModel model);
 
 /// Reads the meshes and builds the model. Throws InputError naming the bone, tissue or landmark
 /// (missing mesh, unknown bone, missing landmark, bad value) and ProcessError when the bone
