@@ -92,6 +92,8 @@ int main(int argc, char** argv) {
   app.add_option("PARAMETER", parameter, "the parameter changed")->required();
   app.add_option("DELTA", delta, "its change, in the parameter's unit")->required();
   app.add_option("--protocol", protocol_name, "flexion-passive or laxity")->capture_default_str();
+  std::string model;
+  app.add_option("--model", model, "equilibrium or dynamic (default: the spec's model key)")->check(CLI::IsMember({"equilibrium", "dynamic"}));
   bool congruent = false;
   app.add_flag("--congruent-notch", congruent, "the distal bone's articular spheres replaced by a notch shaped to TRUTH's implanted surface (both joints)");
   app.add_flag("--full-contact-mesh", full, "the implanted bone's whole mesh as its contact mesh (no decimation)");
@@ -112,7 +114,10 @@ int main(int argc, char** argv) {
     const sim::Protocol protocol = sim::parse_protocol(protocol_name);
     if (protocol != sim::Protocol::flexion_passive && protocol != sim::Protocol::laxity)
       throw InputError("--protocol: '" + protocol_name + "' has no passive sweep (expected flexion-passive or laxity)");
-    const sim::JointSpec spec = pipeline::load_joint_spec(joint_file);
+    sim::JointSpec spec = pipeline::load_joint_spec(joint_file);
+    if (!model.empty()) spec.model = sim::parse_joint_model(model, "--model");
+    if (spec.model == sim::JointModel::equilibrium && (congruent || stiffness > 0 || iterations > 0))
+      throw InputError("--congruent-notch, --contact-stiffness-N-per-m and --iterations change the dynamic model's contact: not with the equilibrium model");
     const pipeline::ImplantParameters truth = pipeline::read_implant_parameters(truth_file);
     const auto& family = mesh::implant::family(truth.family);
     const int k = mesh::implant::parameter_index(family, parameter);

@@ -196,7 +196,7 @@ json write_run_report(const RunReportInputs& in) {
   const json native = load_json(native_dir / "analysis.json"), implanted = load_json(dir / "implanted_analysis.json");
   const json optimized = load_json(opt_dir / "optimize.json");
 
-  json report = {{"command", "run"}, {"arthro_version", kVersion}, {"joint", native.at("joint")}};
+  json report = {{"command", "run"}, {"arthro_version", kVersion}, {"joint", native.at("joint")}, {"model", sim::joint_model_name(in.config.study.model)}};
   report["config"] = {{"file", in.config_file.string()}, {"sha256", sha256_file(in.config_file)}};
   json inputs = json::array(), stages = json::array();
   for (const auto& [name, s] : in.stages.items()) {

@@ -513,7 +513,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     if (with_derivatives) second_order(pr.frame, ps, M);
   }
 
-  // The examiner's hold on pronation, and a saturated servo's torque on the flexion angle.
+  // The examiner's hold on pronation, and the flexion servo.
   if (in.pronation_stiffness_Nm_per_rad > 0 && m.joint.radius >= 0) {
     const double k = in.pronation_stiffness_Nm_per_rad;
     const double phi = m.pronation(m.poses(q));
@@ -538,8 +538,18 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
         }
     }
   }
-  energy -= in.flexion_torque_Nm * q[0];
-  g[0] -= in.flexion_torque_Nm;
+  if (!std::isnan(in.servo_target_rad) && in.servo_stiffness_Nm_per_rad > 0) {
+    // 1/2 k e^2 up to the torque limit, then linear (the clamped spring's potential).
+    const double k = in.servo_stiffness_Nm_per_rad, cap = in.servo_max_torque_Nm / k, e = q[0] - in.servo_target_rad;
+    if (std::abs(e) <= cap) {
+      energy += 0.5 * k * e * e;
+      g[0] += k * e;
+      H(0, 0) += with_derivatives ? k : 0.0;
+    } else {
+      energy += in.servo_max_torque_Nm * (std::abs(e) - 0.5 * cap);
+      g[0] += std::copysign(in.servo_max_torque_Nm, e);
+    }
+  }
   ev.energy_J = energy;
   if (with_derivatives) H = 0.5 * (H + H.transpose());
   return ev;
@@ -700,45 +710,29 @@ class Sweeper {
   // Records the current (unsolved) pose: the spec's initial pose at t = 0.
   void keep_initial(const EnergyInputs& in) { keep(in, 0.0, 0.0, kNaN, RunSolve{}); }
 
-  // Solves with the flexion held at `target` (or free when target is NaN) and records at `time`.
-  // A servo that would need more than max_torque gives way: the flexion is then free under the
-  // servo's largest torque, as the dynamic model's servo saturates, and stays so while the
-  // target is beyond the flexion reached (the servo cannot pull it there).
-  void pose(EnergyInputs in, double target, double time, double max_torque, bool record = true) {
+  // Solves with the servo pulling towards `target` (none when target is NaN) and records at
+  // `time`. The servo is the dynamic model's at rest: a torsion spring of the protocol's
+  // stiffness on the flexion angle, its torque clamped at max_torque; the torque it exerts is
+  // what the recording's servo_torque_Nm holds.
+  void pose(EnergyInputs in, double target, double time, bool record = true) {
     std::ostringstream where;
     where << "in run '" << run_.name << "' at t = " << time << " s";
+    const ServoSettings& servo = joint_.spec.passive.servo;
+    in.servo_target_rad = target;
+    in.servo_stiffness_Nm_per_rad = servo.stiffness_Nm_per_rad;
+    in.servo_max_torque_Nm = servo.max_torque_Nm;
+    if (!std::isnan(target)) predict(target);
+    solve(in, where.str());
     double torque = 0.0;
-    auto saturated = [&](double sign) {
-      torque = sign * max_torque;
-      in.flexion_torque_Nm = torque;
-      free_[0] = true;
-      solve(in, where.str() + " (servo saturated)");
-      in.flexion_torque_Nm = 0.0;
-      saturated_ = sign;
-    };
-    if (std::isnan(target)) {
-      free_[0] = true;
-      solve(in, where.str());
-      saturated_ = 0.0;
-    } else {
-      if (saturated_ != 0.0 && saturated_ * (target - q_[0]) > 0) saturated(saturated_);
-      if (saturated_ == 0.0 || saturated_ * (q_[0] - target) >= 0) {
-        predict(target);
-        q_[0] = target;
-        free_[0] = false;
-        solve(in, where.str());
-        torque = last_gradient_[0];
-        saturated_ = 0.0;
-        if (!std::isnan(last_target_) && target != last_target_) {
-          held_ = previous_;
-          have_held_ = true;
-        }
-        previous_ = q_;
-        last_target_ = target;
-        if (std::abs(torque) > max_torque) saturated(torque > 0 ? 1.0 : -1.0);
+    if (!std::isnan(target)) {
+      torque = std::clamp(servo.stiffness_Nm_per_rad * (target - q_[0]), -servo.max_torque_Nm, servo.max_torque_Nm);
+      if (target != last_target_) {
+        held_ = previous_;
+        held_target_ = last_target_;
       }
+      previous_ = q_;
+      last_target_ = target;
     }
-    if (saturated_ != 0.0) in.flexion_torque_Nm = torque;
     check_reduced(time);
     if (record) keep(in, time, torque, target, last_);
   }
@@ -762,20 +756,17 @@ class Sweeper {
   }
 
  private:
-  // Continuation's predictor: the distal bone's other parameters extrapolated along the
-  // secant of the last two held poses (the other bones follow it, being relative to it).
+  // Continuation's predictor: the distal bone's parameters extrapolated along the secant of
+  // the poses at the last two targets (the other bones follow it, being relative to it).
   void predict(double target) {
-    const double step = q_[0] - held_[0];
-    if (have_held_ && std::abs(step) > 1e-9) {
-      const double ratio = (target - q_[0]) / step;
-      if (ratio > 0 && ratio <= 2) q_.segment<5>(1) += ratio * (q_.segment<5>(1) - held_.segment<5>(1));
-    }
+    if (std::isnan(held_target_) || std::isnan(last_target_) || last_target_ == held_target_) return;
+    const double ratio = (target - last_target_) / (last_target_ - held_target_);
+    if (ratio > 0 && ratio <= 2) q_.segment<6>(0) = previous_.segment<6>(0) + ratio * (previous_.segment<6>(0) - held_.segment<6>(0));
   }
   void solve(const EnergyInputs& in, const std::string& where) {
     SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
     q_ = energy_.recentre(r.q);
     last_ = r.report;
-    last_gradient_ = r.gradient;
   }
   void keep(const EnergyInputs& in, double time, double torque, double target, const RunSolve& solve) {
     run_.recording.frames.push_back(energy_.state(q_, in, time));
@@ -803,11 +794,8 @@ class Sweeper {
   Eigen::VectorXd q_;
   std::vector<bool> free_;
   RunSolve last_;
-  Eigen::VectorXd last_gradient_;
-  double saturated_ = 0.0;  // sign of the saturated servo's torque, 0 when it holds the target
-  Eigen::VectorXd previous_, held_;  // the last two poses solved with the flexion held
-  bool have_held_ = false;
-  double last_target_ = kNaN;
+  Eigen::VectorXd previous_, held_;  // the poses at the last two servo targets
+  double last_target_ = kNaN, held_target_ = kNaN;
 };
 
 // The laxity load of a run, as the dynamic model applies it (sim/protocol.cpp).
@@ -833,11 +821,12 @@ void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, 
   Sweeper s(joint, energy, run);
   EnergyInputs in;
   in.pronation_stiffness_Nm_per_rad = p.pronation.stiffness_Nm_per_rad;
-  const double tmax = p.servo.max_torque_Nm;
+  if (!(p.servo.stiffness_Nm_per_rad > 0) || !(p.servo.max_torque_Nm > 0))
+    throw InputError("protocols.flexion_passive: the equilibrium model's sweep needs servo_stiffness_Nm_per_deg and max_torque_Nm > 0 (the servo is what turns the joint)");
   s.keep_initial(in);
   const double start = s.flexion();
   const double settle = spec.settle.duration_s;
-  s.pose(in, start, settle, tmax);
+  s.pose(in, start, settle);
   run.settle_end_s = settle;
   double t = settle;
   if (run.load_N != 0.0) {
@@ -847,7 +836,7 @@ void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, 
       Load part = full;
       part.force_N *= k / 4.0;
       in.loads = {part};
-      s.pose(in, start, t + spec.laxity.ramp_s * k / 4.0, tmax, k == 4);
+      s.pose(in, start, t + spec.laxity.ramp_s * k / 4.0, k == 4);
     }
     t += spec.laxity.ramp_s;
   }
@@ -859,17 +848,17 @@ void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, 
   for (int k = 1; k <= up; ++k) {
     const double target = start + (p.max_flexion_rad - start) * k / up;
     t += std::abs(p.max_flexion_rad - start) / up / p.speed_rad_per_s;
-    s.pose(in, target, t, tmax);
+    s.pose(in, target, t);
     step.update(done + share * k / total);
   }
-  if (p.hold_s > 0) s.pose(in, p.max_flexion_rad, t += p.hold_s, tmax);
+  if (p.hold_s > 0) s.pose(in, p.max_flexion_rad, t += p.hold_s);
   for (int k = 1; k <= down; ++k) {
     const double target = p.max_flexion_rad - (p.max_flexion_rad - p.min_flexion_rad) * k / down;
     t += (p.max_flexion_rad - p.min_flexion_rad) / down / p.speed_rad_per_s;
-    s.pose(in, target, t, tmax);
+    s.pose(in, target, t);
     step.update(done + share * (up + k) / total);
   }
-  if (p.hold_s > 0) s.pose(in, p.min_flexion_rad, t += p.hold_s, tmax);
+  if (p.hold_s > 0) s.pose(in, p.min_flexion_rad, t += p.hold_s);
   s.finish();
 }
 
@@ -893,7 +882,7 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
       Sweeper s(joint, energy, run);
       EnergyInputs in;
       s.keep_initial(in);
-      s.pose(in, kNaN, spec.settle.duration_s, 0.0);
+      s.pose(in, kNaN, spec.settle.duration_s);
       run.settle_end_s = spec.settle.duration_s;
       s.finish();
       break;
@@ -943,14 +932,14 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
       };
       set_activation(0.0);
       s.keep_initial(in);
-      s.pose(in, kNaN, spec.settle.duration_s, 0.0);
+      s.pose(in, kNaN, spec.settle.duration_s);
       run.settle_end_s = spec.settle.duration_s;
       const double rate = std::min(spec.output.rate_hz, 50.0);
       const int frames = std::max(1, static_cast<int>(std::lround(spec.active.duration_s * rate)));
       for (int k = 1; k <= frames; ++k) {
         const double t = spec.active.duration_s * k / frames;
         set_activation(t);
-        s.pose(in, kNaN, spec.settle.duration_s + t, 0.0);
+        s.pose(in, kNaN, spec.settle.duration_s + t);
         step.update(static_cast<double>(k) / frames);
       }
       s.finish();

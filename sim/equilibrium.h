@@ -5,7 +5,7 @@
 // smooth signed-distance fields of the bones (sim/contact_law.h, sim/distance_field.h),
 // ligaments and muscles along their paths with Blankevoort's curve (sim/ligament_law.h) and
 // their activation, gravity, external loads, the examiner's pronation hold and the flexion
-// servo. The same joint spec and the same recording as the dynamic model (sim/protocol.h); the
+// servo (the dynamic model's servo at rest: a clamped torsion spring). The same joint spec and the same recording as the dynamic model (sim/protocol.h); the
 // pose is a smooth function of the bones' geometry, which is what an optimiser needs.
 //
 // Pose parameters q (6 per free bone): the distal bone by its Grood-Suntay angles relative to
@@ -13,6 +13,7 @@
 // centre in that frame [mm]; every other free bone by a rotation vector [rad] about its centre
 // of mass and a translation of it [mm], relative to the distal bone.
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,7 +29,11 @@ struct EnergyInputs {
   double activation_offset = 0.0;          ///< added to every muscle's tone (clamped to [0, 1])
   std::vector<double> activation;          ///< per tissue, replaces tone + offset when not empty
   std::vector<Load> loads;                 ///< constant forces (world frame) at points of bodies
-  double flexion_torque_Nm = 0.0;          ///< external torque on the flexion angle (a saturated servo)
+  /// The flexion servo, as the dynamic model's at rest: a torsion spring on the flexion angle
+  /// towards the target, its torque clamped at max (NaN target: no servo).
+  double servo_target_rad = std::numeric_limits<double>::quiet_NaN();
+  double servo_stiffness_Nm_per_rad = 0.0;
+  double servo_max_torque_Nm = 0.0;
   double pronation_stiffness_Nm_per_rad = 0.0;  ///< the examiner's hold: 1/2 k (pronation)^2
 };
 
