@@ -52,15 +52,34 @@ JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const
   const bool laxity = protocol == sim::Protocol::laxity;
   sim::AnalysisOptions options;
   options.cor.window_rad = cor_window_rad;
-  const sim::JointReport report = sim::analyze_joint(sim::joint_meta(joint, protocol), runs, options);
+  const sim::JointMeta meta = sim::joint_meta(joint, protocol);
+  const sim::JointReport report = sim::analyze_joint(meta, runs, options);
 
+  // The COR path: finite helical axes at every whole degree of the flexing branch, between poses
+  // interpolated at exact angles, so that it is a continuous function of the motion (the
+  // analysis' own helical axes pair recorded frames a window apart, and which frames pair up
+  // jumps when the flexion shifts a little).
   JointMeasure m;
-  const auto helical = std::find_if(report.cor.begin(), report.cor.end(), [](const auto& p) { return p.method == "helical_axis"; });
-  if (helical == report.cor.end() || helical->points.size() < 2) throw ProcessError("the joint's COR path has fewer than two points");
-  std::vector<sim::analysis::CorPoint> points = helical->points;
-  std::stable_sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.flexion < b.flexion; });
-  for (const auto& p : points) {
-    if (!m.cor_flexion_rad.empty() && p.flexion <= m.cor_flexion_rad.back()) continue;
+  const auto ref = std::find_if(runs.begin(), runs.end(), [&](const sim::Run& r) { return r.name == report.reference_run; });
+  if (ref == runs.end()) throw ProcessError("the joint's runs have no unloaded sweep to measure");
+  const sim::Run smooth = sim::smoothed(meta, *ref, options.smoothing_s);
+  const sim::RunAngles angles = sim::run_angles(meta, smooth);
+  std::vector<double> flexion;
+  std::vector<Eigen::Isometry3d> X_AD;
+  for (const std::size_t i : angles.flexing) {
+    const auto& bodies = smooth.recording.frames[i].bodies;
+    const Eigen::Isometry3d X_WA = bodies[static_cast<std::size_t>(meta.proximal)].X_WB * meta.X_PA;
+    X_AD.push_back(X_WA.inverse() * bodies[static_cast<std::size_t>(meta.distal)].X_WB);
+    flexion.push_back(angles.flexion[i]);
+  }
+  std::vector<double> grid;
+  if (!flexion.empty()) {
+    const auto [lo, hi] = std::minmax_element(flexion.begin(), flexion.end());
+    for (double g = std::ceil((*lo + 0.5 * cor_window_rad) / kDeg) * kDeg; g <= *hi - 0.5 * cor_window_rad; g += kDeg) grid.push_back(g);
+  }
+  const sim::analysis::CorPath helical = sim::analysis::cor_helical_axis_at(flexion, X_AD, grid, cor_window_rad);
+  if (helical.points.size() < 2) throw ProcessError("the joint's COR path has fewer than two points");
+  for (const auto& p : helical.points) {
     m.cor_flexion_rad.push_back(p.flexion);
     m.cor_A.push_back(p.p_A);
   }

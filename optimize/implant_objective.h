@@ -21,7 +21,9 @@ namespace arthro::optimize {
 
 /// The kinematics a joint is judged by, from one simulation of its protocols.
 struct JointMeasure {
-  std::vector<double> cor_flexion_rad;        ///< helical-axis COR path on the flexing branch, by flexion
+  /// Helical-axis COR path on the flexing branch at every whole degree, by flexion: axes between
+  /// the poses interpolated window/2 either side (sim::analysis::cor_helical_axis_at).
+  std::vector<double> cor_flexion_rad;
   std::vector<Eigen::Vector3d> cor_A;         ///< ... in the proximal anatomical frame [m]
   double extension_rad = 0.0, flexion_rad = 0.0;  ///< ROM
   double valgus_range_rad = 0.0;

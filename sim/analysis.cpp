@@ -229,6 +229,50 @@ CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<E
   return path;
 }
 
+namespace {
+
+// The pose at flexion f, interpolated between the first two consecutive frames that bracket it.
+bool pose_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, double f, Eigen::Isometry3d& out) {
+  for (std::size_t k = 0; k + 1 < std::min(flexion.size(), X.size()); ++k) {
+    const double a = flexion[k], b = flexion[k + 1];
+    if (!((a <= f && f <= b) || (b <= f && f <= a)) || a == b) continue;
+    const double s = (f - a) / (b - a);
+    const Eigen::Quaterniond qa(X[k].linear()), qb(X[k + 1].linear());
+    out = Eigen::Isometry3d::Identity();
+    out.linear() = qa.slerp(s, qb).toRotationMatrix();
+    out.translation() = (1 - s) * X[k].translation() + s * X[k + 1].translation();
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+CorPath cor_helical_axis_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, const std::vector<double>& at, double window_rad) {
+  CorPath path{"helical_axis", {}, 0, 0};
+  for (const double g : at) {
+    Eigen::Isometry3d Xi, Xj;
+    if (!pose_at(flexion, X, g - 0.5 * window_rad, Xi) || !pose_at(flexion, X, g + 0.5 * window_rad, Xj)) {
+      ++path.skipped;
+      continue;
+    }
+    const Eigen::Matrix3d R = Xj.linear() * Xi.linear().transpose();
+    const Eigen::Vector3d t = Xj.translation() - R * Xi.translation();
+    const Eigen::AngleAxisd aa(R);
+    if (!(aa.angle() > 0)) {
+      ++path.skipped;
+      continue;
+    }
+    const Eigen::Vector3d axis = aa.axis();
+    const Eigen::Vector3d t_perp = t - axis * axis.dot(t);
+    CorPoint cp;
+    cp.flexion = g;
+    cp.p_A = 0.5 * (t_perp + axis.cross(t_perp) / std::tan(0.5 * aa.angle()));
+    path.points.push_back(cp);
+  }
+  return path;
+}
+
 PathRange path_range(const CorPath& path) {
   PathRange r;
   for (std::size_t i = 0; i < path.points.size(); ++i)

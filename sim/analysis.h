@@ -103,6 +103,15 @@ CorPath cor_window_fit(const std::vector<double>& flexion, const std::vector<Eig
 /// of X_AD(j) X_AD(i)^-1 nearest A's origin, at the mean flexion of the pair.
 CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X_AD, const CorOptions& options);
 
+/// Finite helical axes at given flexion angles: for each g of `at`, the screw axis between the
+/// poses interpolated at g - window/2 and g + window/2 (translation linear, rotation slerped
+/// between the two frames whose flexion brackets the angle; the first bracket along the frames).
+/// Unlike cor_helical_axis, which pairs recorded frames a window apart, the path is a continuous
+/// function of the poses: no pair of frames is swapped for another when the flexion changes a
+/// little. Angles whose window leaves the frames' flexion range are skipped (counted).
+CorPath cor_helical_axis_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X_AD, const std::vector<double>& at,
+                            double window_rad);
+
 /// Size of a COR path: the largest distance between two of its points [m], in 3-D and in the
 /// plane perpendicular to A's Z (the flexion axis; what the thesis plotted).
 struct PathRange {

@@ -707,8 +707,6 @@ class Sweeper {
     free_.assign(static_cast<std::size_t>(energy_.size()), true);
   }
 
-  // Records the current (unsolved) pose: the spec's initial pose at t = 0.
-  void keep_initial(const EnergyInputs& in) { keep(in, 0.0, 0.0, kNaN, RunSolve{}); }
 
   // Solves with the servo pulling towards `target` (none when target is NaN) and records at
   // `time`. The servo is the dynamic model's at rest: a torsion spring of the protocol's
@@ -823,10 +821,12 @@ void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, 
   in.pronation_stiffness_Nm_per_rad = p.pronation.stiffness_Nm_per_rad;
   if (!(p.servo.stiffness_Nm_per_rad > 0) || !(p.servo.max_torque_Nm > 0))
     throw InputError("protocols.flexion_passive: the equilibrium model's sweep needs servo_stiffness_Nm_per_deg and max_torque_Nm > 0 (the servo is what turns the joint)");
-  s.keep_initial(in);
+  // The settled pose is the first frame (at t = 0) and the last of settling: the spec's initial
+  // pose itself, unsolved, is no state of the joint (its cartilage may start compressed).
   const double start = s.flexion();
   const double settle = spec.settle.duration_s;
-  s.pose(in, start, settle);
+  s.pose(in, start, 0.0);
+  if (settle > 0) s.pose(in, start, settle);
   run.settle_end_s = settle;
   double t = settle;
   if (run.load_N != 0.0) {
@@ -881,8 +881,8 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
       run.name = "settle";
       Sweeper s(joint, energy, run);
       EnergyInputs in;
-      s.keep_initial(in);
-      s.pose(in, kNaN, spec.settle.duration_s);
+      s.pose(in, kNaN, 0.0);
+      if (spec.settle.duration_s > 0) s.pose(in, kNaN, spec.settle.duration_s);
       run.settle_end_s = spec.settle.duration_s;
       s.finish();
       break;
@@ -931,8 +931,8 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
         }
       };
       set_activation(0.0);
-      s.keep_initial(in);
-      s.pose(in, kNaN, spec.settle.duration_s);
+      s.pose(in, kNaN, 0.0);
+      if (spec.settle.duration_s > 0) s.pose(in, kNaN, spec.settle.duration_s);
       run.settle_end_s = spec.settle.duration_s;
       const double rate = std::min(spec.output.rate_hz, 50.0);
       const int frames = std::max(1, static_cast<int>(std::lround(spec.active.duration_s * rate)));

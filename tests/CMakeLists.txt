@@ -74,6 +74,7 @@ target_compile_definitions(pipeline_tests PRIVATE ARTHRO_WEB_MODULES="${CMAKE_BI
 
 arthro_test(optimize_tests
   optimize/fit_test.cpp
+  optimize/implant_objective_test.cpp
   optimize/optimizer_test.cpp
   optimize/sensitivity_test.cpp)
 
