@@ -16,7 +16,9 @@ namespace arthro::sim {
 /// them, and kept: only the bricks near where bones actually meet are ever computed. A brick
 /// whose centre is farther than `band_m` (plus its half diagonal) outside the surface is not
 /// computed; its nodes hold that centre distance, which keeps the field above
-/// band_m - 3.5 spacing there (the B-spline's stencil reaches 2 sqrt(3) spacing). Queries closer to the surface than that are exact B-spline values.
+/// band_m - 3.5 spacing there (the B-spline's stencil reaches 2 sqrt(3) spacing). A query
+/// whose stencil reaches a far brick reads values no lower than band_m - 5.2 spacing (the
+/// stencil's diameter): a band that much above the contact thickness keeps contact exact. Queries closer to the surface than that are exact B-spline values.
 ///
 /// Accuracy: the B-spline approximates a smooth distance to O(spacing^2 x curvature): 8 um
 /// for a 10 mm radius at 0.5 mm spacing. Not thread-safe (the brick cache is filled by

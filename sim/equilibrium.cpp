@@ -86,6 +86,7 @@ struct JointEnergy::Impl {
   std::vector<int> param_of;                     // per body: its first parameter, -1 when fixed
   Eigen::Isometry3d X_WA = Eigen::Isometry3d::Identity();  // proximal anatomical frame (fixed)
   std::vector<Eigen::Isometry3d> X_DR_ref;       // per body: reference pose relative to the distal bone
+  std::vector<Eigen::Isometry3d> X_DR_initial;   // ... at the spec's initial pose
   std::vector<Eigen::Vector3d> pivot_B;          // per body: centre of rotation parameters (COM)
   analysis::Side side = analysis::Side::right;
 
@@ -254,6 +255,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     m.X_DR_ref[static_cast<std::size_t>(b)] = X_WD.inverse() * model.bodies[static_cast<std::size_t>(b)].X_WB;
     m.pivot_B[static_cast<std::size_t>(b)] = model.bodies[static_cast<std::size_t>(b)].p_B_com;
   }
+  m.X_DR_initial = m.X_DR_ref;
 
   // Contact: each moving bone's articular and shaft samples against every other bone (a moving
   // partner only when it comes earlier, so each pair of moving bones is counted once) and the bulk.
@@ -309,7 +311,9 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
       sd = joint.contact_distance_B[b];
     else
       sd = std::make_shared<const mesh::SignedDistance>(surface);
-    m.fields[b] = std::make_unique<DistanceField>(sd, spacing, band[b] + 4.0 * spacing + 1e-4);
+    // The band leaves every stencil that reaches a far brick above the contact thickness: its
+    // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
+    m.fields[b] = std::make_unique<DistanceField>(sd, spacing, band[b] + 6.0 * spacing + 1e-4);
   }
   for (Impl::Pair& pr : m.pairs) {
     pr.frame = m.n_bodies + static_cast<int>(m.relative.size());
@@ -343,8 +347,9 @@ int JointEnergy::size() const { return impl_->size(); }
 
 std::vector<Eigen::Isometry3d> JointEnergy::poses(const Eigen::VectorXd& q) const { return impl_->poses(q); }
 
-Eigen::VectorXd JointEnergy::initial() const {
-  const Impl& m = *impl_;
+Eigen::VectorXd JointEnergy::initial() {
+  Impl& m = *impl_;
+  m.X_DR_ref = m.X_DR_initial;
   const Joint& j = m.joint;
   Eigen::VectorXd q = Eigen::VectorXd::Zero(size());
   const Eigen::Isometry3d X_AD = m.X_WA.inverse() * j.model.bodies[static_cast<std::size_t>(j.distal)].X_WB;
@@ -796,21 +801,6 @@ class Sweeper {
   double last_target_ = kNaN, held_target_ = kNaN;
 };
 
-// The laxity load of a run, as the dynamic model applies it (sim/protocol.cpp).
-Load laxity_load(const Joint& joint, double load_N) {
-  const Eigen::Vector3d z_W = (joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
-  const double lateral = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
-  const BoneSpec& distal = joint.spec.bones[static_cast<std::size_t>(joint.distal)];
-  const auto it = distal.landmarks_B.find(joint.spec.laxity.landmark);
-  if (it == distal.landmarks_B.end())
-    throw InputError("protocols.laxity.landmark: bone '" + distal.name + "' has no landmark '" + joint.spec.laxity.landmark + "'");
-  Load load;
-  load.body = joint.distal;
-  load.p_B = it->second;
-  load.force_N = load_N * lateral * z_W;
-  return load;
-}
-
 // Settle at the initial flexion, then the passive sweep: up to max at the protocol's speed, hold,
 // down to min, hold; one pose every flexion step.
 void sweep(const Joint& joint, JointEnergy& energy, Run& run, ScopedStep& step, double done, double share) {
@@ -894,21 +884,12 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
       break;
     }
     case Protocol::laxity: {
-      std::vector<double> loads{0.0};
-      for (const double f : spec.laxity.loads_N) {
-        if (!(f > 0) || !std::isfinite(f)) throw InputError("protocols.laxity.loads_N: loads must be positive, got " + std::to_string(f));
-        loads.push_back(f);
-        loads.push_back(-f);
-      }
-      for (std::size_t i = 0; i < loads.size(); ++i) {
+      const std::vector<LaxityRun> list = laxity_runs(spec);
+      for (std::size_t i = 0; i < list.size(); ++i) {
         Run& run = runs.emplace_back();
-        std::ostringstream name;
-        if (loads[i] == 0) name << "unloaded";
-        else name << (loads[i] > 0 ? "valgus_" : "varus_") << std::abs(loads[i]) << "N";
-        run.name = name.str();
-        run.load_N = loads[i];
-        JointEnergy fresh(joint);  // each run starts from the spec's pose, as in the dynamic model
-        sweep(joint, fresh, run, step, static_cast<double>(i) / loads.size(), 1.0 / loads.size());
+        run.name = list[i].name;
+        run.load_N = list[i].load_N;
+        sweep(joint, energy, run, step, static_cast<double>(i) / list.size(), 1.0 / list.size());
       }
       break;
     }

@@ -50,7 +50,9 @@ class JointEnergy {
   JointEnergy& operator=(const JointEnergy&) = delete;
 
   int size() const;                      ///< number of pose parameters (6 per free bone)
-  Eigen::VectorXd initial() const;       ///< the spec's initial pose
+  /// The spec's initial pose; the bones parameterised relative to the distal bone get their
+  /// initial reference back (a run starts from the spec's pose, as in the dynamic model).
+  Eigen::VectorXd initial();
   /// Every body's pose for parameters q.
   std::vector<Eigen::Isometry3d> poses(const Eigen::VectorXd& q) const;
   /// Moves the reference of the bones parameterised relative to the distal bone to their pose

@@ -95,18 +95,7 @@ class Runner {
   static Model model_for(const Joint& joint, double load_N) {
     Model m = joint.model;
     if (load_N != 0.0) {
-      // Perpendicular to the flexion plane: along the proximal frame's Z (to the right). A
-      // valgus force moves the distal forearm laterally.
-      const Eigen::Vector3d z_W = (m.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
-      const double lateral = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
-      const BoneSpec& distal = joint.spec.bones[static_cast<std::size_t>(joint.distal)];
-      const auto it = distal.landmarks_B.find(joint.spec.laxity.landmark);
-      if (it == distal.landmarks_B.end())
-        throw InputError("protocols.laxity.landmark: bone '" + distal.name + "' has no landmark '" + joint.spec.laxity.landmark + "'");
-      Load load;
-      load.body = joint.distal;
-      load.p_B = it->second;
-      load.force_N = load_N * lateral * z_W;
+      Load load = laxity_load(joint, load_N);
       const double t0 = joint.spec.settle.duration_s;
       load.profile.points = {{0.0, 0.0}, {t0, 0.0}, {t0 + std::max(1e-9, joint.spec.laxity.ramp_s), 1.0}};
       m.loads.push_back(load);
@@ -155,6 +144,35 @@ void run_sweep(const Joint& joint, Run& run, ScopedStep& step, double done, doub
 
 }  // namespace
 
+std::vector<LaxityRun> laxity_runs(const JointSpec& spec) {
+  std::vector<LaxityRun> runs{{"unloaded", 0.0}};
+  for (const double f : spec.laxity.loads_N) {
+    if (!(f > 0) || !std::isfinite(f)) throw InputError("protocols.laxity.loads_N: loads must be positive, got " + std::to_string(f));
+    for (const double sign : {1.0, -1.0}) {
+      std::ostringstream name;
+      name << (sign > 0 ? "valgus_" : "varus_") << f << "N";
+      runs.push_back({name.str(), sign * f});
+    }
+  }
+  return runs;
+}
+
+Load laxity_load(const Joint& joint, double load_N) {
+  // Perpendicular to the flexion plane: along the proximal frame's Z (to the right). A valgus
+  // force moves the distal forearm laterally.
+  const Eigen::Vector3d z_W = (joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
+  const double lateral = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
+  const BoneSpec& distal = joint.spec.bones[static_cast<std::size_t>(joint.distal)];
+  const auto it = distal.landmarks_B.find(joint.spec.laxity.landmark);
+  if (it == distal.landmarks_B.end())
+    throw InputError("protocols.laxity.landmark: bone '" + distal.name + "' has no landmark '" + joint.spec.laxity.landmark + "'");
+  Load load;
+  load.body = joint.distal;
+  load.p_B = it->second;
+  load.force_N = load_N * lateral * z_W;
+  return load;
+}
+
 Protocol parse_protocol(const std::string& name) {
   std::string list;
   for (const auto& n : kNames) {
@@ -199,20 +217,12 @@ std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& p
       break;
     }
     case Protocol::laxity: {
-      std::vector<double> loads{0.0};
-      for (const double f : spec.laxity.loads_N) {
-        if (!(f > 0) || !std::isfinite(f)) throw InputError("protocols.laxity.loads_N: loads must be positive, got " + std::to_string(f));
-        loads.push_back(f);
-        loads.push_back(-f);
-      }
-      for (std::size_t i = 0; i < loads.size(); ++i) {
+      const std::vector<LaxityRun> list = laxity_runs(spec);
+      for (std::size_t i = 0; i < list.size(); ++i) {
         Run& run = runs.emplace_back();
-        std::ostringstream name;
-        if (loads[i] == 0) name << "unloaded";
-        else name << (loads[i] > 0 ? "valgus_" : "varus_") << std::abs(loads[i]) << "N";
-        run.name = name.str();
-        run.load_N = loads[i];
-        run_sweep(joint, run, step, static_cast<double>(i) / loads.size(), 1.0 / loads.size());
+        run.name = list[i].name;
+        run.load_N = list[i].load_N;
+        run_sweep(joint, run, step, static_cast<double>(i) / list.size(), 1.0 / list.size());
       }
       break;
     }

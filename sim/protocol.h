@@ -37,6 +37,20 @@ struct Run {
   std::vector<RunSolve> solves;          ///< equilibrium model: per recorded frame; dynamic: empty
 };
 
+/// The laxity protocol's runs: the unloaded sweep, then for each load its valgus and its varus
+/// sweep. Names "unloaded", "valgus_7N", "varus_7N", ...; load_N > 0 valgus, < 0 varus.
+/// InputError for a load that is not positive.
+struct LaxityRun {
+  std::string name;
+  double load_N = 0.0;
+};
+std::vector<LaxityRun> laxity_runs(const JointSpec& spec);
+
+/// The laxity force of `load_N` (constant; the caller ramps it): along the proximal frame's Z at
+/// the initial pose (lateral for valgus), at the distal bone's laxity landmark. InputError when
+/// the bone has no such landmark.
+Load laxity_load(const Joint& joint, double load_N);
+
 /// Runs the protocol on the joint's model (joint.spec.model: the dynamic model here, the
 /// equilibrium model in sim/equilibrium.h): every run starts from the spec's initial pose and
 /// settles for spec.settle.duration_s first. Frames are recorded at spec.output.rate_hz.

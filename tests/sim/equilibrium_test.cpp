@@ -161,7 +161,7 @@ TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   test::TempDir dir;
   Progress progress;
   const Joint joint = build_joint(hinge_spec(dir), progress);
-  const JointEnergy energy(joint);
+  JointEnergy energy(joint);
   ASSERT_EQ(energy.size(), 6);
   Eigen::VectorXd q = energy.initial();
   q[0] = 0.3;            // flexed
