@@ -108,7 +108,10 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
 TEST(RunCli, a_failed_stage_stops_the_run_keeps_earlier_stages_and_the_next_run_resumes_from_it) {
   TempDir dir;
   // A wall the implant cannot have: the export stage fails (exit 1) after the optimisation.
-  write_text(dir / "p.yaml", pipeline_yaml(3, "export:\n  profile: ebm_ti6al4v\n  min_wall_mm: 20\n"));
+  // The dynamic model: this run is CI's sanitizer pass over every stage, where Bullet (not
+  // instrumented) is many times faster than the equilibrium model's own code; the equilibrium
+  // model runs every stage in runs_every_stage_then_reuses_them (Release pass).
+  write_text(dir / "p.yaml", pipeline_yaml(3, "export:\n  profile: ebm_ti6al4v\n  min_wall_mm: 20\nmodel: dynamic\n"));
   const Result failed = arthro(run(dir, "p.yaml"));
   EXPECT_EQ(failed.code, 1) << failed.out;
   EXPECT_NE(failed.out.find("stage 06-export failed"), std::string::npos) << failed.out;
