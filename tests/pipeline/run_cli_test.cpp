@@ -124,7 +124,7 @@ TEST(RunCli, a_failed_stage_stops_the_run_keeps_earlier_stages_and_the_next_run_
   EXPECT_FALSE(fs::exists(out / "06-export/implant.stl"));
   EXPECT_FALSE(fs::exists(out / "report.html"));
 
-  write_text(dir / "p.yaml", pipeline_yaml(3, "export:\n  profile: ebm_ti6al4v\n"));
+  write_text(dir / "p.yaml", pipeline_yaml(3, "export:\n  profile: ebm_ti6al4v\nmodel: dynamic\n"));
   const Result fixed = arthro(run(dir, "p.yaml"));
   ASSERT_EQ(fixed.code, 0) << fixed.out;
   auto s = statuses(dir / "run.json");
