@@ -169,7 +169,7 @@ std::string study_defaults_yaml() {
   auto n = [](double x) { return number_text(x); };
   std::string y = "# arthro optimize / sensitivity study: every key with its default\n";
   y += "joint: joint.yaml                  # the native joint spec (required; relative to this file)\n";
-  y += "model: " + sim::joint_model_name(c.model) + "                # joint model of every simulation: equilibrium (poses smooth in the implant) or dynamic (Bullet, the thesis' method)\n";
+  y += std::string("model: ") + (c.model == sim::JointModel::dynamic ? "dynamic" : "equilibrium") + "                # joint model of every simulation: equilibrium (poses smooth in the implant) or dynamic (Bullet, the thesis' method)\n";
   y += "implant:\n";
   y += "  family: " + o.family + "           # implant family (arthro implant defaults --family NAME)\n";
   y += "  start: " + c.start + "                       # fit (to the native bone), defaults, or a parameter file\n";
