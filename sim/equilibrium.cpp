@@ -199,7 +199,7 @@ struct JointEnergy::Impl {
   double activation_of(std::size_t t, const EnergyInputs& in) const {
     if (!tissues[t].muscle) return 0.0;
     if (!in.activation.empty()) return std::clamp(in.activation[t], 0.0, 1.0);
-    return std::clamp(joint.spec.muscle_tone + in.activation_offset, 0.0, 1.0);
+    return std::clamp(joint.spec.muscle_tone, 0.0, 1.0);
   }
 
   double pronation(const std::vector<Eigen::Isometry3d>& X) const {
@@ -374,11 +374,6 @@ Eigen::VectorXd JointEnergy::recentre(const Eigen::VectorXd& q) {
   return out;
 }
 
-std::vector<int> JointEnergy::samples() const {
-  std::vector<int> out;
-  for (const auto& s : impl_->samples) out.push_back(static_cast<int>(s.size()));
-  return out;
-}
 
 JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const EnergyInputs& in, bool with_derivatives) const {
   const Impl& m = *impl_;
@@ -650,7 +645,6 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
       throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
     }
-    out.gradient = ev.gradient;
     if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) return out;
     if (it >= settings.max_iterations) {
       std::ostringstream msg;

@@ -26,8 +26,7 @@ namespace arthro::sim {
 
 /// What acts on the bones besides contact, tissue and gravity in one solve.
 struct EnergyInputs {
-  double activation_offset = 0.0;          ///< added to every muscle's tone (clamped to [0, 1])
-  std::vector<double> activation;          ///< per tissue, replaces tone + offset when not empty
+  std::vector<double> activation;          ///< per tissue, replaces the spec's muscle tone when not empty
   std::vector<Load> loads;                 ///< constant forces (world frame) at points of bodies
   /// The flexion servo, as the dynamic model's at rest: a torsion spring on the flexion angle
   /// towards the target, its torque clamped at max (NaN target: no servo).
@@ -72,9 +71,6 @@ class JointEnergy {
   /// overlap).
   State state(const Eigen::VectorXd& q, const EnergyInputs& inputs, double time_s) const;
 
-  /// Number of contact samples per moving bone (for reports).
-  std::vector<int> samples() const;
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -87,7 +83,6 @@ class JointEnergy {
 struct SolveResult {
   Eigen::VectorXd q;
   RunSolve report;
-  Eigen::VectorXd gradient;  ///< dE/dq at q (every parameter; the fixed ones' entries are their reactions)
 };
 SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& q, const std::vector<bool>& free, const EnergyInputs& inputs,
                               const EquilibriumSettings& settings, const std::string& where);
