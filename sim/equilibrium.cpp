@@ -899,10 +899,7 @@ std::vector<Run> run_protocol_equilibrium(const Joint& joint, Protocol protocol,
         for (std::size_t k = 0; k < joint.model.tissues.size(); ++k) {
           const Tissue& tissue = joint.model.tissues[k];
           if (tissue.kind != TissueKind::muscle) continue;
-          double a = spec.muscle_tone;
-          for (const auto& g : spec.active.groups)
-            if (std::find(g.muscles.begin(), g.muscles.end(), tissue.name) != g.muscles.end()) a += g.activation.at(t, 0.0);
-          in.activation[k] = std::min(1.0, a);
+          in.activation[k] = muscle_activation(spec, tissue.name, t);
         }
       };
       set_activation(0.0);

@@ -144,6 +144,13 @@ void run_sweep(const Joint& joint, Run& run, ScopedStep& step, double done, doub
 
 }  // namespace
 
+double muscle_activation(const JointSpec& spec, const std::string& muscle, double t_s) {
+  double a = spec.muscle_tone;
+  for (const auto& g : spec.active.groups)
+    if (std::find(g.muscles.begin(), g.muscles.end(), muscle) != g.muscles.end()) a += g.activation.at(t_s, 0.0);
+  return std::min(1.0, a);
+}
+
 std::vector<LaxityRun> laxity_runs(const JointSpec& spec) {
   std::vector<LaxityRun> runs{{"unloaded", 0.0}};
   for (const double f : spec.laxity.loads_N) {
@@ -246,10 +253,7 @@ std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& p
         times.erase(std::unique(times.begin(), times.end()), times.end());
         t.activation.points.clear();
         for (const double time : times) {
-          double a = spec.muscle_tone;
-          if (time >= t0)
-            for (const TimeProfile* p : mine) a += p->at(time - t0, 0.0);
-          t.activation.points.push_back({time, std::min(1.0, a)});
+          t.activation.points.push_back({time, time >= t0 ? muscle_activation(spec, t.name, time - t0) : std::min(1.0, spec.muscle_tone)});
         }
       }
       check_model(active.model);

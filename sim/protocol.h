@@ -51,6 +51,10 @@ std::vector<LaxityRun> laxity_runs(const JointSpec& spec);
 /// the bone has no such landmark.
 Load laxity_load(const Joint& joint, double load_N);
 
+/// The active protocol's activation of `muscle` at `t_s` after settling: the muscle tone plus
+/// the schedules of every group it belongs to, at most 1 (both models use it).
+double muscle_activation(const JointSpec& spec, const std::string& muscle, double t_s);
+
 /// Runs the protocol on the joint's model (joint.spec.model: the dynamic model here, the
 /// equilibrium model in sim/equilibrium.h): every run starts from the spec's initial pose and
 /// settles for spec.settle.duration_s first. Frames are recorded at spec.output.rate_hz.
