@@ -12,6 +12,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(ARTHRO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ARTHRO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ARTHRO_BUILD_BENCH "Build the benchmarks in bench/ (with the tests)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -23,7 +24,9 @@ find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(ARTHRO_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # -O1 -g1 (after the build type's flags, so they win): half the compile time of -O2 -g on the
+  # CGAL units (repair.cpp: 337 s instead of 673 s), and line tables are all a report needs.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -41,8 +44,10 @@ add_subdirectory(pipeline)
 if(ARTHRO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-  # Benchmarks (Google Benchmark) share the tests' shapes; built, never run by ctest.
-  add_subdirectory(bench)
+  # Benchmarks (Google Benchmark) share the tests' support; built, never run by ctest.
+  if(ARTHRO_BUILD_BENCH)
+    add_subdirectory(bench)
+  endif()
 endif()
 
 # Developer tools (sample generation); not installed.
