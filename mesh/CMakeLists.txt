@@ -20,6 +20,7 @@ add_library(arthro_mesh
   repair.cpp
   scan_sim.cpp
   scan_to_surface.cpp
+  shapes.cpp
   smooth.cpp
   subdivide.cpp
   thickness.cpp

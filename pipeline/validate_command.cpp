@@ -110,7 +110,7 @@ int run_validate(const ValidateOptions& o, Verbosity verbosity) {
   int failed = 0;
   std::vector<std::pair<std::string, std::string>> plot_files;
   for (const auto& r : results) {
-    json scene = {{"name", r.name}, {"pass", r.pass()}, {"steps", r.steps}, {"simulated_s", round_to(r.sim_seconds, 6)}};
+    json scene = {{"name", r.name}, {"model", r.model}, {"pass", r.pass()}, {"steps", r.steps}, {"simulated_s", round_to(r.sim_seconds, 6)}};
     json params = json::object();
     for (const auto& [k, v] : r.parameters) params[k] = v.size() == 1 ? json(v.front()) : json(v);
     scene["parameters"] = params;

@@ -6,6 +6,7 @@ add_library(arthro_sim
   analysis.cpp
   contact_law.cpp
   distance_field.cpp
+  equilibrium_scenes.cpp
   equilibrium.cpp
   joint.cpp
   joint_analysis.cpp

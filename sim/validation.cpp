@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "common/units.h"
+#include "sim/equilibrium_scenes.h"
 #include "sim/world.h"
 
 namespace arthro::sim {
@@ -68,8 +69,12 @@ std::vector<SceneParameter> parameters_of(const std::string& scene) {
          {"rise_mm", {40}, "end points' separation along the obstacle axis z", -1e4, 1e4},
          {"settle_s", {3}, "simulated settling time", 0.1, 100},
          {"tolerance_rel", {0.01}, "pass when |length - analytic| / analytic is at most this (for 10 or more segments)", 1e-6, 1}};
+  } else if (is_equilibrium_scene(scene)) {
+    return equilibrium_scene_parameters(scene);
   } else {
-    throw InputError("unknown validation scene '" + scene + "' (scenes: mass-spring, restitution, incline, wrap-cylinder, wrap-sphere, all)");
+    std::string names;
+    for (const auto& n : scene_names()) names += n + ", ";
+    throw InputError("unknown validation scene '" + scene + "' (scenes: " + names + "all)");
   }
   for (auto& s : solver_parameters(1e-3)) p.push_back(s);
   return p;
@@ -110,20 +115,6 @@ SolverSettings solver_from(const Params& p) {
   s.split_impulse = one(p, "split_impulse") >= 0.5;
   s.length_scale = one(p, "length_scale");
   return s;
-}
-
-Metric compare(std::string name, std::string case_label, double value, double expected, double tolerance, double scale = 0.0, std::string note = "") {
-  Metric m;
-  m.name = std::move(name);
-  m.case_label = std::move(case_label);
-  m.value = value;
-  m.expected = expected;
-  const double s = scale > 0.0 ? scale : std::abs(expected);
-  m.error_rel = s > 0.0 ? std::abs(value - expected) / s : std::abs(value - expected);
-  m.tolerance = tolerance;
-  m.pass = m.error_rel <= tolerance;
-  m.note = std::move(note);
-  return m;
 }
 
 // Runs a model, calling `frame` with each state (every step).
@@ -241,16 +232,16 @@ SceneResult mass_spring(const Params& p, Progress& progress) {
       if (crossings.size() >= 3) {
         const double period = 2.0 * (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
         const double Td = 2.0 * kPi / (osc.omega0() * std::sqrt(1.0 - zeta * zeta));
-        r.metrics.push_back(compare("period_s", label, period, Td, 1e-3));
+        r.metrics.push_back(compare_metric("period_s", label, period, Td, 1e-3));
       }
     } else {
-      r.metrics.push_back(compare("overshoot_mm", label, overshoot * 1e3, 0.0, 1e-3, x0 * 1e3, "relative to the amplitude; critical and overdamped motion never crosses equilibrium"));
+      r.metrics.push_back(compare_metric("overshoot_mm", label, overshoot * 1e3, 0.0, 1e-3, x0 * 1e3, "relative to the amplitude; critical and overdamped motion never crosses equilibrium"));
     }
-    r.metrics.push_back(compare("trajectory_error_5_periods_mm", label, err5 * 1e3, 0.0, 0.01, x0 * 1e3, "largest |x - x_analytic| over 5 periods, relative to the amplitude"));
+    r.metrics.push_back(compare_metric("trajectory_error_5_periods_mm", label, err5 * 1e3, 0.0, 0.01, x0 * 1e3, "largest |x - x_analytic| over 5 periods, relative to the amplitude"));
     if (c == 0.0) {
       double drift = 0;
       for (std::size_t i = 0; i < ts.size() && ts[i] <= 10 * T0 + 1e-12; ++i) drift = std::max(drift, std::abs(es[i] - es[0]) / es[0]);
-      r.metrics.push_back(compare("energy_drift_10_periods", label, drift, 0.0, 5e-3, 1.0, "largest |E - E0| / E0 over 10 periods"));
+      r.metrics.push_back(compare_metric("energy_drift_10_periods", label, drift, 0.0, 5e-3, 1.0, "largest |E - E0| / E0 over 10 periods"));
     }
     const int colour = static_cast<int>(pos.series.size() / 2);
     Series sim{"C=" + fmt(c) + " simulated", {}, {}, false, colour}, ana{"C=" + fmt(c) + " analytic", {}, {}, true, colour};
@@ -319,13 +310,13 @@ SceneResult restitution(const Params& p, Progress& progress) {
       if (std::abs(ratio - eps) > worst_err) worst_err = std::abs(ratio - eps), worst = ratio;
     }
     if (counted == 0) worst = 0.0;  // no rebound at all: separation speed 0
-    Metric ratio = compare("speed_ratio_worst", label, worst, eps, 0.02, 1.0, "separation / approach speed of the bounce farthest from e (absolute error)");
+    Metric ratio = compare_metric("speed_ratio_worst", label, worst, eps, 0.02, 1.0, "separation / approach speed of the bounce farthest from e (absolute error)");
     ratio.note += "; bounces counted: " + std::to_string(std::max(counted, 1));
     r.metrics.push_back(ratio);
     if (eps == 1.0) {
       double drift = 0;
       for (std::size_t b = 1; b < heights.size(); ++b) drift = std::max(drift, std::abs(heights[b] - h0));
-      r.metrics.push_back(compare("apex_height_change_mm", label, drift * 1e3, 0.0, 0.01, h0 * 1e3,
+      r.metrics.push_back(compare_metric("apex_height_change_mm", label, drift * 1e3, 0.0, 0.01, h0 * 1e3,
                                   "largest |apex - drop height| over " + std::to_string(heights.size() - 1) + " bounces, relative to the drop height"));
     }
     thin(series);
@@ -391,10 +382,10 @@ SceneResult incline(const Params& p, Progress& progress) {
       Eigen::VectorXd b(static_cast<Eigen::Index>(rows.size()));
       for (std::size_t i = 0; i < rows.size(); ++i) A.row(static_cast<Eigen::Index>(i)) << rows[i][0], rows[i][1], rows[i][2], b(static_cast<Eigen::Index>(i)) = rhs[i];
       const Eigen::Vector3d fit = A.colPivHouseholderQr().solve(b);
-      r.metrics.push_back(compare("acceleration_m_per_s2", label, fit(2), expected, mu == 0.0 ? 5e-3 : 1e-2));
+      r.metrics.push_back(compare_metric("acceleration_m_per_s2", label, fit(2), expected, mu == 0.0 ? 5e-3 : 1e-2));
     } else {
       const double slid = std::abs(ss.back());
-      r.metrics.push_back(compare("slide_distance_mm", label, slid * 1e3, 0.0, 1e-3, 1e3 * 0.5 * kG * std::sin(theta) * duration * duration,
+      r.metrics.push_back(compare_metric("slide_distance_mm", label, slid * 1e3, 0.0, 1e-3, 1e3 * 0.5 * kG * std::sin(theta) * duration * duration,
                                   "tan(incline) < friction: the block must stick; relative to the frictionless slide"));
     }
     Series series{label, {}, {}};
@@ -512,7 +503,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     });
     r.sim_seconds += duration;
     const double length = last.tissues[0].length_m;
-    Metric m = compare("path_length_mm", label, length * 1e3, L * 1e3, tol, 0.0,
+    Metric m = compare_metric("path_length_mm", label, length * 1e3, L * 1e3, tol, 0.0,
                        cylinder ? "analytic: helix on the cylinder of radius + node radius, unrolled" : "analytic: great circle on the sphere of radius + node radius");
     // Below 10 segments the chain is too coarse to be held to the tolerance: reported only.
     if (n < 10) m.informational = true, m.pass = true, m.note += "; informational below 10 segments";
@@ -521,7 +512,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     int on = 0;
     for (const auto& q : last.tissues[0].p_W_nodes)
       if (g.in_wrap(q)) off_surface = std::max(off_surface, std::abs(g.distance_to_centre(q) - g.rho)), ++on;
-    Metric surf = compare("wrapped_nodes_off_surface_mm", label, off_surface * 1e3, 0.0, 0.1, rn * 1e3,
+    Metric surf = compare_metric("wrapped_nodes_off_surface_mm", label, off_surface * 1e3, 0.0, 0.1, rn * 1e3,
                           "largest |distance to surface| of the " + std::to_string(on) + " nodes in the wrap arc, relative to the node radius");
     r.metrics.push_back(surf);
     conv_series.x.push_back(n), conv_series.y.push_back(std::max(1e-9, std::abs(length / L - 1)));
@@ -541,12 +532,30 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
 
 }  // namespace
 
+Metric compare_metric(std::string name, std::string case_label, double value, double expected, double tolerance, double scale, std::string note) {
+  Metric m;
+  m.name = std::move(name);
+  m.case_label = std::move(case_label);
+  m.value = value;
+  m.expected = expected;
+  const double s = scale > 0.0 ? scale : std::abs(expected);
+  m.error_rel = s > 0.0 ? std::abs(value - expected) / s : std::abs(value - expected);
+  m.tolerance = tolerance;
+  m.pass = m.error_rel <= tolerance;
+  m.note = std::move(note);
+  return m;
+}
+
 bool SceneResult::pass() const {
   return std::all_of(metrics.begin(), metrics.end(), [](const Metric& m) { return m.pass; });
 }
 
 const std::vector<std::string>& scene_names() {
-  static const std::vector<std::string> names{"mass-spring", "restitution", "incline", "wrap-cylinder", "wrap-sphere"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n{"mass-spring", "restitution", "incline", "wrap-cylinder", "wrap-sphere"};
+    for (const auto& e : equilibrium_scene_names()) n.push_back(e);
+    return n;
+  }();
   return names;
 }
 
@@ -555,11 +564,13 @@ std::vector<SceneParameter> scene_parameters(const std::string& scene) { return 
 SceneResult run_scene(const std::string& scene, const Params& overrides, Progress& progress) {
   const Params p = resolve(scene, overrides);
   SceneResult r;
-  if (scene == "mass-spring") r = mass_spring(p, progress);
+  if (is_equilibrium_scene(scene)) r = run_equilibrium_scene(scene, p, progress);
+  else if (scene == "mass-spring") r = mass_spring(p, progress);
   else if (scene == "restitution") r = restitution(p, progress);
   else if (scene == "incline") r = incline(p, progress);
   else if (scene == "wrap-cylinder") r = wrap(p, true, progress);
-  else r = wrap(p, false, progress);
+  else if (scene == "wrap-sphere") r = wrap(p, false, progress);
+  else throw InputError("unknown validation scene '" + scene + "'");
   r.name = scene;
   r.parameters = p;
   return r;

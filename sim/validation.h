@@ -1,8 +1,10 @@
 #pragma once
-// Engine validation scenes with analytic solutions (thesis section 3.5): mass-spring,
-// restitution, incline, wrap-cylinder, wrap-sphere. Each runs the real engine (sim::World) on
-// a small model and compares what it recorded with the exact solution for the parameters
-// actually used, so an override is checked against its own analytic value.
+// Validation scenes with analytic solutions. The engine's (thesis section 3.5): mass-spring,
+// restitution, incline, wrap-cylinder, wrap-sphere, each run by the real engine (sim::World) on
+// a small model; the equilibrium model's (sim/equilibrium_scenes.h): sphere-layer,
+// ligament-curve, torsion-pendulum, cylinder-groove, ball-socket. Each compares what the model gave with
+// the exact solution for the parameters actually used, so an override is checked against its
+// own analytic value.
 #include <map>
 #include <string>
 #include <vector>
@@ -31,8 +33,9 @@ struct SceneResult {
   std::map<std::string, std::vector<double>> parameters;  ///< what was used
   std::vector<Metric> metrics;
   std::vector<Plot> plots;
-  double sim_seconds = 0.0;   ///< simulated time, all cases
-  long steps = 0;             ///< engine steps, all cases
+  std::string model = "dynamic";  ///< the engine's scenes (Bullet) or the equilibrium model's
+  double sim_seconds = 0.0;   ///< simulated time, all cases (dynamic)
+  long steps = 0;             ///< engine steps (dynamic) or Newton iterations (equilibrium), all cases
   bool pass() const;
 };
 
@@ -45,7 +48,13 @@ struct SceneParameter {
   bool list = false;  ///< accepts a comma-separated list of cases
 };
 
-/// "mass-spring", "restitution", "incline", "wrap-cylinder", "wrap-sphere".
+/// The metric comparing `value` with `expected`: error_rel = |value - expected| / scale, scale
+/// being |expected| when `scale` is 0; pass when error_rel <= tolerance.
+Metric compare_metric(std::string name, std::string case_label, double value, double expected, double tolerance, double scale = 0.0, std::string note = "");
+
+/// The engine's scenes "mass-spring", "restitution", "incline", "wrap-cylinder", "wrap-sphere",
+/// then the equilibrium model's "sphere-layer", "ligament-curve", "torsion-pendulum",
+/// "cylinder-groove", "ball-socket" (sim/equilibrium_scenes.h).
 const std::vector<std::string>& scene_names();
 /// The scene's keys. InputError for an unknown scene.
 std::vector<SceneParameter> scene_parameters(const std::string& scene);

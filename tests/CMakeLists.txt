@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
-add_library(arthro_test_support STATIC support/run_cli.cpp support/shapes.cpp support/synthetic_photo.cpp support/temp_dir.cpp)
+add_library(arthro_test_support STATIC support/run_cli.cpp support/synthetic_photo.cpp support/temp_dir.cpp)
 target_link_libraries(arthro_test_support PUBLIC arthro_mesh GTest::gtest PRIVATE ${OpenCV_LIBS})
 target_include_directories(arthro_test_support SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_include_directories(arthro_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -119,5 +119,66 @@ TEST(Validation, unknown_scene_key_and_non_physical_values_are_input_errors) {
   EXPECT_THROW(run_scene("wrap-sphere", {{"offset_mm", {40}}}, p), InputError);  // nothing to wrap
 }
 
+// The equilibrium model's scenes (sim/equilibrium_scenes.h).
+
+TEST(Validation, a_sphere_in_an_elastic_layer_carries_the_elastic_foundation_force) {
+  const SceneResult r = run("sphere-layer");
+  EXPECT_EQ(r.model, "equilibrium");
+  EXPECT_TRUE(r.pass());
+  ASSERT_EQ(r.metrics.size(), 12u);  // three loads, two laws: force and indentation
+  for (const Metric& m : r.metrics) EXPECT_LE(m.error_rel, 0.01) << m.name << " " << m.case_label;
+  // The two laws differ where the layer is crushed: the nonlinear one indents less.
+  EXPECT_LT(find(r, "indentation_mm", "nonlinear load_N=100").value, find(r, "indentation_mm", "linear load_N=100").value);
+  // The formula is checked, not copied: a coarser sphere misses it by more.
+  const SceneResult coarse = run("sphere-layer", {{"sphere_levels", {2}}, {"law", {0}}, {"loads_N", {10}}});
+  EXPECT_GT(find(coarse, "force_at_indentation_N", "linear load_N=10").error_rel, find(r, "force_at_indentation_N", "linear load_N=10").error_rel);
+}
+
+TEST(Validation, a_ligament_stretches_along_blankevoorts_curve_toe_and_linear) {
+  const SceneResult r = run("ligament-curve");
+  EXPECT_TRUE(r.pass());
+  // In the toe (below k eps_t / 2 = 9 N) the strain goes as the root of the load.
+  const Metric& toe = find(r, "strain", "load_N=2");
+  EXPECT_NEAR(toe.expected, std::sqrt(2 * 0.06 * 2 / 300.0), 1e-12);
+  EXPECT_LE(toe.error_rel, 1e-6);
+  EXPECT_NEAR(find(r, "strain", "load_N=50").expected, 50 / 300.0 + 0.03, 1e-12);
+  // A linear spring (toe 0) is the same scene's limit.
+  const SceneResult linear = run("ligament-curve", {{"toe_strain", {0}}, {"loads_N", {3}}});
+  EXPECT_TRUE(linear.pass());
+  EXPECT_NEAR(linear.metrics[0].value, 0.01, 1e-7);
+}
+
+TEST(Validation, a_torsion_pendulum_comes_to_the_analytic_balance) {
+  const SceneResult r = run("torsion-pendulum");
+  EXPECT_TRUE(r.pass());
+  for (const Metric& m : r.metrics) EXPECT_LE(std::abs(m.value - m.expected), 1e-6) << m.case_label;
+  // Gravity pulls the bob back from the spring's rest angle.
+  const Metric& m = find(r, "angle_rad", "target_deg=90");
+  EXPECT_LT(m.expected, 90 * kDegToRad - 0.1);
+}
+
+TEST(Validation, a_cylinder_in_its_groove_turns_about_a_fixed_axis) {
+  const SceneResult r = run("cylinder-groove", {{"max_flexion_deg", {60}}});
+  EXPECT_TRUE(r.pass());
+  EXPECT_LE(find(r, "axis_off_centre_mm", "segments=256").value, 0.01);
+  EXPECT_LE(find(r, "valgus_varus_range_deg", "segments=256").value, 0.01);
+}
+
+TEST(Validation, a_ball_in_its_socket_turns_about_the_socket_centre) {
+  const SceneResult r = run("ball-socket", {{"max_flexion_deg", {40}}, {"sphere_levels", {5}}});
+  EXPECT_TRUE(r.pass());
+  EXPECT_LE(find(r, "axis_off_centre_mm", "load_N=50").value, 0.01);
+  // The field's bias is what is left of the error: at twice the spacing the axis is farther off.
+  const SceneResult coarse = run("ball-socket", {{"max_flexion_deg", {40}}, {"sphere_levels", {5}}, {"field_spacing_mm", {0.5}}});
+  EXPECT_GT(find(coarse, "axis_off_centre_mm", "load_N=50").value, 2 * find(r, "axis_off_centre_mm", "load_N=50").value);
+}
+
+TEST(Validation, the_equilibrium_scenes_take_their_own_keys_only) {
+  Progress p;
+  EXPECT_THROW(run_scene("sphere-layer", {{"time_step_s", {1e-3}}}, p), InputError);  // an engine key
+  EXPECT_THROW(run_scene("sphere-layer", {{"poisson_ratio", {0.5}}}, p), InputError);
+  EXPECT_THROW(run_scene("torsion-pendulum", {{"mass_kg", {0}}}, p), InputError);
+}
+
 }  // namespace
 }  // namespace arthro::sim

@@ -1,23 +1,14 @@
 #pragma once
-// Analytic test shapes as closed, outward-oriented triangle meshes (metres).
-#include "common/tri_mesh.h"
+// The analytic shapes (mesh/shapes.h) under the tests' names.
+#include "mesh/shapes.h"
 
 namespace arthro::test {
 
-/// Icosphere: an icosahedron subdivided `levels` times and projected on the sphere.
-TriMesh sphere(double radius_m, int levels);
-/// Sphere scaled by (a, b, c) along x, y, z.
-TriMesh ellipsoid(double a_m, double b_m, double c_m, int levels);
-/// Torus around z: tube radius r, centre-line radius R, n x m quads split in two.
-TriMesh torus(double R_m, double r_m, int n, int m);
-/// Axis-aligned box from two corners, 12 triangles.
-TriMesh box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
-
-/// Closed cylinder around z from -half_length to +half_length: `segments` around, `rings`
-/// vertex rings along the side, a centre vertex on each cap.
-TriMesh cylinder(double radius_m, double half_length_m, int segments, int rings);
-/// Open half-pipe around z (the half with y <= 0), faces towards the axis: a groove a cylinder
-/// of a slightly smaller radius lies in.
-TriMesh trough(double radius_m, double half_length_m, int segments, int rings);
+using mesh::box;
+using mesh::cylinder;
+using mesh::ellipsoid;
+using mesh::sphere;
+using mesh::torus;
+using mesh::trough;
 
 }  // namespace arthro::test

@@ -1,10 +1,10 @@
-#include "support/shapes.h"
+#include "mesh/shapes.h"
 
 #include <cmath>
 #include <map>
 #include <vector>
 
-namespace arthro::test {
+namespace arthro::mesh {
 
 TriMesh sphere(double radius, int levels) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
@@ -124,4 +124,28 @@ TriMesh trough(double radius, double half_length, int segments, int rings) {
   return m;
 }
 
-}  // namespace arthro::test
+TriMesh bowl(double radius, int levels) {
+  const TriMesh s = sphere(radius, levels);
+  std::vector<int> index(static_cast<std::size_t>(s.num_vertices()), -1);
+  std::vector<Eigen::Vector3i> f;
+  std::vector<Eigen::Vector3d> v;
+  for (Eigen::Index i = 0; i < s.num_faces(); ++i) {
+    const double y = s.V(s.F(i, 0), 1) + s.V(s.F(i, 1), 1) + s.V(s.F(i, 2), 1);
+    if (y > 0) continue;
+    Eigen::Vector3i tri;
+    for (int k = 0; k < 3; ++k) {
+      int& at = index[static_cast<std::size_t>(s.F(i, k))];
+      if (at < 0) at = static_cast<int>(v.size()), v.push_back(s.V.row(s.F(i, k)).transpose());
+      tri[k] = at;
+    }
+    f.push_back({tri[0], tri[2], tri[1]});  // turned inwards
+  }
+  TriMesh m;
+  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = f[i].transpose();
+  return m;
+}
+
+}  // namespace arthro::mesh
