@@ -19,11 +19,13 @@ struct AlgorithmName {
   const char* name;
   nlopt_algorithm id;
   bool global;
+  bool gradient = false;  ///< needs dcost/dx: central differences of the objective
 };
 
 constexpr AlgorithmName kAlgorithms[] = {
     {"bobyqa", NLOPT_LN_BOBYQA, false},        {"cobyla", NLOPT_LN_COBYLA, false}, {"neldermead", NLOPT_LN_NELDERMEAD, false},
-    {"sbplx", NLOPT_LN_SBPLX, false},          {"direct_l", NLOPT_GN_DIRECT_L, true}, {"crs2", NLOPT_GN_CRS2_LM, true},
+    {"sbplx", NLOPT_LN_SBPLX, false},          {"slsqp", NLOPT_LD_SLSQP, false, true}, {"mma", NLOPT_LD_MMA, false, true},
+    {"lbfgs", NLOPT_LD_LBFGS, false, true},    {"direct_l", NLOPT_GN_DIRECT_L, true}, {"crs2", NLOPT_GN_CRS2_LM, true},
     {"isres", NLOPT_GN_ISRES, true},
 };
 
@@ -62,6 +64,9 @@ struct Run {
   std::string phase;
   OptimizerResult result;
   std::chrono::steady_clock::time_point start;
+  nlopt_opt opt = nullptr;       ///< the phase's optimiser (to stop it at the budget)
+  int budget_end = 0;            ///< result.evaluations at which the phase's budget is spent
+  bool out_of_budget = false;
 
   std::vector<double> physical(const double* u) const {
     std::vector<double> x(lower.size());
@@ -105,12 +110,37 @@ struct Run {
     if (*on_evaluation) (*on_evaluation)(e);
     return e.cost;
   }
+
+  // Central differences of the cost in u (one-sided against a bound), two evaluations per
+  // parameter; the phase stops (NLopt forced stop) when they would overrun its budget.
+  void gradient(const double* u, unsigned n, double* grad) {
+    const std::string value_phase = phase;
+    phase += " gradient";
+    std::vector<double> at(u, u + n);
+    for (unsigned i = 0; i < n; ++i) {
+      if (result.evaluations + 2 > budget_end) {
+        std::fill(grad + i, grad + n, 0.0);
+        out_of_budget = true;
+        nlopt_force_stop(opt);
+        break;
+      }
+      const double h = settings->gradient_step, lo = std::max(0.0, u[i] - h), hi = std::min(1.0, u[i] + h);
+      at[i] = hi;
+      const double f_hi = evaluate(at.data());
+      at[i] = lo;
+      const double f_lo = evaluate(at.data());
+      at[i] = u[i];
+      grad[i] = (f_hi - f_lo) / (hi - lo);
+    }
+    phase = value_phase;
+  }
 };
 
 double callback(unsigned n, const double* u, double* grad, void* data) {
-  (void)n;
-  (void)grad;  // derivative-free methods only
-  return static_cast<Run*>(data)->evaluate(u);
+  Run& run = *static_cast<Run*>(data);
+  const double f = run.evaluate(u);
+  if (grad) run.gradient(u, n, grad);
+  return f;
 }
 
 nlopt_result run_phase(Run& run, const AlgorithmName& algorithm, std::vector<double>& u, int max_evaluations, double max_time_s) {
@@ -128,9 +158,13 @@ nlopt_result run_phase(Run& run, const AlgorithmName& algorithm, std::vector<dou
   if (!algorithm.global) nlopt_set_initial_step(opt, step.data());
   if (algorithm.id == NLOPT_GN_ISRES || algorithm.id == NLOPT_GN_CRS2_LM) nlopt_set_population(opt, 0);
   run.phase = algorithm.name;
+  run.opt = opt;
+  run.budget_end = run.result.evaluations + max_evaluations;
   double f = 0;
   const nlopt_result r = nlopt_optimize(opt, u.data(), &f);
   nlopt_destroy(opt);
+  run.opt = nullptr;
+  if (r == NLOPT_FORCED_STOP && run.out_of_budget) return NLOPT_MAXEVAL_REACHED;
   return r;
 }
 
@@ -184,12 +218,13 @@ OptimizerResult minimize(const Objective& objective, const std::vector<double>& 
   check_algorithm(settings.polish, true);
   if (settings.max_evaluations < 1) throw InputError("optimiser: max_evaluations " + std::to_string(settings.max_evaluations) + " must be at least 1");
   if (!(settings.initial_step > 0 && settings.initial_step <= 1)) throw InputError("optimiser: initial_step must be in (0, 1]");
+  if (!(settings.gradient_step > 0 && settings.gradient_step <= 0.5)) throw InputError("optimiser: gradient_step must be in (0, 0.5]");
   if (!(settings.global_fraction > 0 && settings.global_fraction <= 1)) throw InputError("optimiser: global_fraction must be in (0, 1]");
   if (!(settings.x_tolerance >= 0) || !(settings.f_tolerance >= 0) || !(settings.max_time_s >= 0))
     throw InputError("optimiser: tolerances and max_time_s must be >= 0");
   if (is_global(settings.polish)) throw InputError("optimiser: polish '" + settings.polish + "' must be a local method");
 
-  Run run{&objective, &settings, &cache, &on_evaluation, lower, upper, "", {}, std::chrono::steady_clock::now()};
+  Run run{&objective, &settings, &cache, &on_evaluation, lower, upper, "", {}, std::chrono::steady_clock::now(), nullptr, 0, false};
   nlopt_srand(settings.seed);
   std::vector<double> u(k);
   for (std::size_t i = 0; i < k; ++i) u[i] = std::clamp((x0[i] - lower[i]) / (upper[i] - lower[i]), 0.0, 1.0);

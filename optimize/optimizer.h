@@ -1,5 +1,5 @@
 #pragma once
-// Bounded derivative-free minimisation with NLopt (only optimizer.cpp includes nlopt.h), every
+// Bounded minimisation with NLopt (only optimizer.cpp includes nlopt.h), every
 // evaluation logged and cached by its parameter values so a restarted run replays the cached
 // ones and continues where it stopped. A failed evaluation gets a finite penalty and is logged;
 // it never ends the run.
@@ -11,8 +11,9 @@
 
 namespace arthro::optimize {
 
-/// Local: bobyqa, cobyla, neldermead, sbplx. Global (followed by a local polish from the best
-/// point): direct_l, crs2, isres.
+/// Local, derivative-free: bobyqa, cobyla, neldermead, sbplx. Local, gradient-based with
+/// central-difference gradients (2 evaluations per parameter and gradient): slsqp, mma, lbfgs.
+/// Global (followed by a local polish from the best point): direct_l, crs2, isres.
 struct OptimizerSettings {
   std::string algorithm = "bobyqa";
   std::string polish = "bobyqa";       ///< local method after a global one ("none": no polish)
@@ -21,6 +22,7 @@ struct OptimizerSettings {
   double x_tolerance = 1e-4;           ///< stop when a step changes every parameter by less than this fraction of its range
   double f_tolerance = 0.0;            ///< stop when the cost changes by less than this (0: off)
   double initial_step = 0.1;           ///< first step, fraction of each parameter's range
+  double gradient_step = 1e-3;         ///< gradient-based methods: difference step, fraction of each parameter's range
   double global_fraction = 0.6;        ///< share of max_evaluations a global method may use
   std::uint64_t seed = 1;              ///< crs2 and isres draw random points
   double failure_penalty = 1e3;        ///< cost of an evaluation that failed

@@ -101,6 +101,7 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
   s.x_tolerance = opt.number("x_tolerance", s.x_tolerance, 0, 1);
   s.f_tolerance = opt.number("f_tolerance", s.f_tolerance, 0, 1e6);
   s.initial_step = opt.number("initial_step", s.initial_step, 1e-4, 1);
+  s.gradient_step = opt.number("gradient_step", s.gradient_step, 1e-9, 0.5);
   s.global_fraction = opt.number("global_fraction", s.global_fraction, 0.01, 1);
   s.seed = static_cast<std::uint64_t>(opt.integer("seed", static_cast<int>(s.seed), 0, 2147483647));
   s.failure_penalty = opt.number("failure_penalty", s.failure_penalty, 0, 1e9);
@@ -181,13 +182,14 @@ std::string study_defaults_yaml() {
   y += "  seat_clearance_mm: " + n(o.seat_clearance_m * 1e3) + "           # forearm pushed off the implant to this clearance\n";
   y += "  max_seat_mm: " + n(o.max_seat_m * 1e3) + "                   # more than this: the evaluation fails\n";
   y += "optimize:\n";
-  y += "  algorithm: " + s.algorithm + "              # bobyqa cobyla neldermead sbplx (local); direct_l crs2 isres (global)\n";
+  y += "  algorithm: " + s.algorithm + "              # bobyqa cobyla neldermead sbplx (local); slsqp mma lbfgs (local, gradients by differences); direct_l crs2 isres (global)\n";
   y += "  polish: " + s.polish + "                 # local method after a global one (none: no polish)\n";
   y += "  max_evaluations: " + std::to_string(s.max_evaluations) + "\n";
   y += "  max_time_s: " + n(s.max_time_s) + "                    # 0: no limit\n";
   y += "  x_tolerance: " + n(s.x_tolerance) + "               # fraction of each parameter's range\n";
   y += "  f_tolerance: " + n(s.f_tolerance) + "                   # cost change (0: off)\n";
   y += "  initial_step: " + n(s.initial_step) + "                # fraction of each parameter's range\n";
+  y += "  gradient_step: " + n(s.gradient_step) + "             # slsqp mma lbfgs: central-difference step, fraction of each parameter's range\n";
   y += "  global_fraction: " + n(s.global_fraction) + "             # share of the evaluations a global method may use\n";
   y += "  seed: " + std::to_string(s.seed) + "\n";
   y += "  failure_penalty: " + n(s.failure_penalty) + "            # cost of an evaluation that failed\n";

@@ -31,7 +31,7 @@ TEST_P(Algorithms, find_the_minimum_of_a_bounded_quadratic) {
   EXPECT_LE(r.evaluations, 3000);
 }
 
-INSTANTIATE_TEST_SUITE_P(Optimizer, Algorithms, ::testing::Values("bobyqa", "cobyla", "neldermead", "sbplx", "direct_l", "crs2", "isres"));
+INSTANTIATE_TEST_SUITE_P(Optimizer, Algorithms, ::testing::Values("bobyqa", "cobyla", "neldermead", "sbplx", "slsqp", "mma", "lbfgs", "direct_l", "crs2", "isres"));
 
 TEST(Optimizer, minimum_on_a_bound_is_found_there) {
   OptimizerSettings s;
@@ -99,6 +99,39 @@ TEST(Optimizer, stops_at_the_evaluation_budget) {
   const OptimizerResult r = minimize(quadratic, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache);
   EXPECT_EQ(r.evaluations, 7);
   EXPECT_EQ(r.stop_reason, "max_evaluations reached");
+}
+
+TEST(Optimizer, gradient_methods_use_central_differences_within_the_budget) {
+  // On a smooth cost a gradient method needs far fewer evaluations than the tolerance would
+  // suggest, logs its difference evaluations as such, and never overruns the budget.
+  for (const char* algorithm : {"slsqp", "lbfgs"}) {
+    OptimizerSettings s;
+    s.algorithm = algorithm;
+    s.max_evaluations = 60;
+    s.x_tolerance = 1e-9;
+    EvaluationCache cache;
+    int value = 0, gradient = 0;
+    const OptimizerResult r = minimize(quadratic, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache, [&](const Evaluation& e) {
+      (e.phase == std::string(algorithm) + " gradient" ? gradient : value) += 1;
+    });
+    EXPECT_NEAR(r.x[0], 0.3, 1e-4) << algorithm << ": " << r.stop_reason;
+    EXPECT_NEAR(r.x[1], -1.2, 1e-4) << algorithm;
+    // Two per parameter for each gradient asked for (line searches ask for values alone).
+    EXPECT_GT(gradient, 0) << algorithm;
+    EXPECT_EQ(gradient % 4, 0) << algorithm;
+    EXPECT_LE(gradient, 4 * value) << algorithm;
+    EXPECT_LE(r.evaluations, 60) << algorithm;
+  }
+  OptimizerSettings s;
+  s.algorithm = "slsqp";
+  s.max_evaluations = 8;  // one value and its gradient (5), then a value whose gradient does not fit
+  s.x_tolerance = 0;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(quadratic, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache);
+  EXPECT_LE(r.evaluations, 8);
+  EXPECT_EQ(r.stop_reason, "max_evaluations reached");
+  s.gradient_step = 0;
+  EXPECT_THROW(minimize(quadratic, {0, 0}, {-2, -2}, {2, 2}, s, cache), InputError);
 }
 
 TEST(Optimizer, bad_settings_are_refused) {
