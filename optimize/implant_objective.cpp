@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "common/error.h"
@@ -220,8 +221,12 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   // Seat the forearm: where the implant overlaps the moving bones, push them out together,
   // each step along the overlap-weighted mean direction away from the flexion axis (the
   // articular surface's normal) by the deepest overlap, until the clearance holds.
+  // The equilibrium model only starts from this pose (its settling finds the joint's rest
+  // wherever it starts; its cartilage may start compressed): there a clearance that cannot be
+  // reached is no failure as long as the bone surfaces do not cross, and the best seat is kept.
   const Eigen::Vector3d axis = placement_.A_BI.col(0).normalized(), on_axis = placement_.p_BI;
-  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero(), best_shift = shift;
+  double best_deepest = std::numeric_limits<double>::infinity();
   for (int iteration = 0;; ++iteration) {
     const Eigen::MatrixX3d moved = moving_points_P_.rowwise() + shift.transpose();
     const std::vector<double> d = mesh::signed_distances(moved, inst.bone);
@@ -236,9 +241,15 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
       deepest = std::max(deepest, overlap);
     }
     if (deepest == 0.0) break;
-    if (iteration == 40 || !(push.norm() > 1e-12) || shift.norm() > settings_.max_seat_m)
+    if (deepest < best_deepest && shift.norm() <= settings_.max_seat_m) best_deepest = deepest, best_shift = shift;
+    if (iteration == 40 || !(push.norm() > 1e-12) || shift.norm() > settings_.max_seat_m) {
+      if (native_.model == sim::JointModel::equilibrium && best_deepest < settings_.seat_clearance_m) {
+        shift = best_shift;
+        break;
+      }
       throw ProcessError("the implant overlaps the forearm bones by " + std::to_string(deepest * 1e3) + " mm and they cannot be seated within " +
                          std::to_string(settings_.max_seat_m * 1e3) + " mm (max_seat_mm)");
+    }
     shift += std::max(deepest, 2e-5) * push.normalized();
   }
   const double seat = shift.norm();
