@@ -153,7 +153,14 @@ BulletWorld::BulletWorld(const Model& model) : model_(model), s_(model.solver.le
   // No speculative contacts: Bullet keeps contact points up to a small positive distance and
   // then subtracts distance / time step from the bounce velocity (a ball 0.1 mm above the
   // ground at 4.4 m/s loses 2.4 % of its rebound). Points exist only once shapes touch.
-  gContactBreakingThreshold = kContactBreakingFactor;
+  // The threshold is a Bullet global every world reads, and sweeps and sensitivity studies build
+  // worlds on several threads: it is written once, before the first world exists (a function
+  // static's initialisation runs once, the other threads waiting for it).
+  static const bool threshold_set = [] {
+    gContactBreakingThreshold = kContactBreakingFactor;
+    return true;
+  }();
+  (void)threshold_set;
 
   for (const Body& b : model_.bodies) add_body(b);
   for (const Tissue& t : model_.tissues) add_tissue(t);
