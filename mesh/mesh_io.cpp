@@ -399,6 +399,81 @@ TriMesh to_mesh(const RawGeometry& raw, const std::string& file, LengthUnit unit
   return mesh;
 }
 
+// A 3MF package's length unit in metres: the `unit` attribute of the model part's <model>
+// element (3MF core specification: micron, millimeter (the default), centimeter, inch, foot,
+// meter). The package is a zip; the model part is 3D/3dmodel.model (or the first other
+// 3D/*.model), stored or deflated. InputError naming the file for a package that is not one.
+double three_mf_metres_per_unit(const std::string& zip, const std::string& file) {
+  auto u16 = [&](std::size_t at) {
+    if (at + 2 > zip.size()) throw InputError(file, "", "3MF package is truncated (a zip record runs past the end)");
+    return static_cast<std::uint32_t>(static_cast<unsigned char>(zip[at])) | static_cast<std::uint32_t>(static_cast<unsigned char>(zip[at + 1])) << 8;
+  };
+  auto u32 = [&](std::size_t at) { return u16(at) | u16(at + 2) << 16; };
+  // End of central directory: the last signature within the final 64 KiB + 22 bytes.
+  std::size_t end = std::string::npos;
+  for (std::size_t i = zip.size() >= 22 ? zip.size() - 22 : 0; zip.size() >= 22; --i) {
+    if (u32(i) == 0x06054b50) {
+      end = i;
+      break;
+    }
+    if (i == 0 || zip.size() - i > 65557) break;
+  }
+  if (end == std::string::npos) throw InputError(file, "", "not a 3MF package: no zip central directory");
+  const std::uint32_t entries = u16(end + 10);
+  std::size_t at = u32(end + 16);
+  std::size_t local = std::string::npos, compressed = 0;
+  int method = -1;
+  for (std::uint32_t e = 0; e < entries; ++e) {
+    if (u32(at) != 0x02014b50) throw InputError(file, "", "3MF package: broken zip central directory");
+    const std::size_t name_length = u16(at + 28);
+    if (at + 46 + name_length > zip.size()) throw InputError(file, "", "3MF package is truncated (a zip record runs past the end)");
+    const std::string name = zip.substr(at + 46, name_length);
+    const bool main = name == "3D/3dmodel.model";
+    if (main || (local == std::string::npos && name.rfind("3D/", 0) == 0 && name.size() > 6 && name.substr(name.size() - 6) == ".model")) {
+      method = static_cast<int>(u16(at + 10));
+      compressed = u32(at + 20);
+      local = u32(at + 42);
+      if (main) break;
+    }
+    at += 46 + name_length + u16(at + 30) + u16(at + 32);
+  }
+  if (local == std::string::npos) throw InputError(file, "", "3MF package has no 3D/*.model part");
+  if (u32(local) != 0x04034b50) throw InputError(file, "", "3MF package: broken zip entry for the model part");
+  const std::size_t data = local + 30 + u16(local + 26) + u16(local + 28);
+  if (data + compressed > zip.size()) throw InputError(file, "", "3MF package is truncated (the model part runs past the end)");
+  // The <model> element opens the part: its first 64 KiB hold it.
+  std::string head;
+  if (method == 0) {
+    head = zip.substr(data, std::min<std::size_t>(compressed, 65536));
+  } else if (method == 8) {
+    z_stream zs{};
+    if (inflateInit2(&zs, -15) != Z_OK) throw ProcessError("zlib inflateInit2 failed");
+    head.resize(65536);
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(zip.data() + data));
+    zs.avail_in = static_cast<uInt>(compressed);
+    zs.next_out = reinterpret_cast<Bytef*>(head.data());
+    zs.avail_out = static_cast<uInt>(head.size());
+    const int rc = inflate(&zs, Z_SYNC_FLUSH);
+    head.resize(zs.total_out);
+    inflateEnd(&zs);
+    if (rc != Z_OK && rc != Z_STREAM_END) throw InputError(file, "", "3MF package: the model part does not inflate (zlib error " + std::to_string(rc) + ")");
+  } else {
+    throw InputError(file, "", "3MF package: the model part uses zip method " + std::to_string(method) + " (expected stored or deflated)");
+  }
+  const std::size_t tag = head.find("<model");
+  if (tag == std::string::npos) throw InputError(file, "", "3MF package: the model part has no <model> element");
+  const std::string element = head.substr(tag, head.find('>', tag) - tag);
+  static const std::regex unit_attribute(R"re(\sunit\s*=\s*["']([^"']*)["'])re");
+  std::smatch match;
+  if (!std::regex_search(element, match, unit_attribute)) return 1e-3;  // the specification's default
+  static const std::map<std::string, double> units{{"micron", 1e-6}, {"millimeter", 1e-3}, {"centimeter", 1e-2},
+                                                   {"inch", 0.0254},  {"foot", 0.3048},    {"meter", 1.0}};
+  const auto it = units.find(match[1].str());
+  if (it == units.end())
+    throw InputError(file, "", "3MF model unit '" + match[1].str() + "' is not one of micron, millimeter, centimeter, inch, foot, meter");
+  return it->second;
+}
+
 }  // namespace
 
 TriMesh read_mesh_bytes(const std::string& bytes, const std::string& file, LengthUnit unit, bool allow_no_faces) {
@@ -418,7 +493,15 @@ TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow
   const std::string file = path.string();
   const std::string ext = lower_extension(path);
   if (parsed_here(ext)) return read_mesh_bytes(internal::read_file_bytes(path), file, unit, allow_no_faces);
-  if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds" || ext == "3mf") {
+  if (ext == "3mf") {
+    // A 3MF package says its unit itself; `unit` does not apply.
+    const double metres = three_mf_metres_per_unit(internal::read_file_bytes(path), file);
+    RawGeometry raw = internal::read_with_assimp(path);
+    for (auto& p : raw.positions)
+      for (double& c : p) c *= metres;
+    return to_mesh(raw, file, LengthUnit::m, allow_no_faces);
+  }
+  if (ext == "dae" || ext == "fbx" || ext == "x" || ext == "gltf" || ext == "glb" || ext == "3ds") {
     internal::read_file_bytes(path);  // same checks for existence, emptiness, size
     return to_mesh(internal::read_with_assimp(path), file, unit, allow_no_faces);
   }

@@ -11,7 +11,8 @@ namespace arthro::mesh {
 /// Reads a triangle mesh, chosen by extension: .stl (ASCII or binary, identical corner
 /// positions merged), .ply, .obj, .off, .vtp (VTK PolyData, ASCII or base64 binary, raw or
 /// zlib-compressed), and through assimp .dae, .fbx, .x, .gltf, .glb, .3ds, .3mf. Polygons are fan
-/// triangulated. Coordinates are in `unit` and converted to metres. Throws InputError naming
+/// triangulated. Coordinates are in `unit` and converted to metres (a .3mf package is in its own
+/// unit, the model's `unit` attribute, millimetres when absent). Throws InputError naming
 /// the file and line/byte on malformed input, and for a file with no faces unless
 /// `allow_no_faces` (then a PLY/OFF/OBJ point set comes back as vertices only).
 TriMesh read_mesh(const std::filesystem::path& path, LengthUnit unit, bool allow_no_faces = false);

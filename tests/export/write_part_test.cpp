@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/sha256.h"
 #include "common/version.h"
@@ -67,9 +68,29 @@ TEST(WritePart, three_mf_records_its_unit_and_is_a_zip_package) {
   EXPECT_NE(bytes.find(std::string("PK\x05\x06", 4)), std::string::npos);  // end of central directory
   TempDir dir;
   write_part(dir / "in.3mf", part(), o);
-  // Read back as inches it is the same size.
-  const TriMesh back = mesh::read_mesh(dir / "in.3mf", LengthUnit::in);
-  EXPECT_NEAR(back.V.col(0).maxCoeff(), part().V.col(0).maxCoeff(), 1e-9);
+  // The reader takes the package's own unit, whatever the caller assumes: the same size back.
+  for (const LengthUnit assumed : {LengthUnit::mm, LengthUnit::in, LengthUnit::m}) {
+    const TriMesh back = mesh::read_mesh(dir / "in.3mf", assumed);
+    EXPECT_NEAR(back.V.col(0).maxCoeff(), part().V.col(0).maxCoeff(), 1e-9);
+    EXPECT_NEAR(back.V.col(2).minCoeff(), part().V.col(2).minCoeff(), 1e-9);
+  }
+  // And the numbers in the file are inches: 25.4 mm is 1 in the package.
+  o.unit = LengthUnit::mm;
+  write_part(dir / "mm.3mf", part(), o);
+  EXPECT_NEAR(mesh::read_mesh(dir / "mm.3mf", LengthUnit::in).V.col(0).maxCoeff(), part().V.col(0).maxCoeff(), 1e-9);
+  const std::string in_bytes = test::read_bytes(dir / "in.3mf"), mm_bytes = test::read_bytes(dir / "mm.3mf");
+  EXPECT_NE(in_bytes, mm_bytes);
+}
+
+TEST(WritePart, a_3mf_that_is_not_a_zip_package_is_an_input_error_naming_the_file) {
+  TempDir dir;
+  write_file_atomic((dir / "broken.3mf").string(), "PK\x03\x04 not really a package");
+  try {
+    mesh::read_mesh(dir / "broken.3mf", LengthUnit::mm);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.3mf"), std::string::npos) << e.what();
+  }
 }
 
 TEST(WritePart, unknown_extension_is_an_input_error_and_writes_nothing) {
