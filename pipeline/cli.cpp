@@ -247,8 +247,8 @@ int main_cli(int argc, char** argv) {
   recover_cmd->add_option("--truth", recover.truth, "parameter file of the synthetic patient's implant (`implant defaults` shape)")->required();
   recover_cmd->add_option("--out", recover.out, "output folder: recover.json, recovered.yaml, history.csv; resumable")->required();
   recover_cmd->add_option("--json", recover.json_path, "also write the report as JSON to FILE (- for stdout)");
-  recover_cmd->add_option("--joint", recover.joint, "the joint whose bones the patient is built on")->capture_default_str();
-  recover_cmd->add_option("--config", recover.config, "study config for the optimiser, cost and free parameters (its joint key is replaced by --joint)");
+  recover_cmd->add_option("--joint", recover.joint, "the joint whose bones the patient is built on (default: the config's joint; needed without --config)");
+  recover_cmd->add_option("--config", recover.config, "study config for the optimiser, cost and free parameters (its joint key is replaced by --joint when given)");
   recover_cmd->add_option("--max-evaluations", recover.max_evaluations, "override the optimiser's evaluation budget (0: the config's)")->capture_default_str();
   recover_cmd->add_option("--free", recover.free, "parameters to recover (default: the config's free list, else all)");
 

@@ -325,8 +325,9 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
 
 int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   StudyConfig config;
+  if (o.joint.empty() && o.config.empty()) throw InputError("--joint: the joint the patient is built on is needed (or --config, whose joint is used)");
   if (!o.config.empty()) config = read_study_config(o.config);
-  config.joint = o.joint;
+  if (!o.joint.empty()) config.joint = o.joint;
   config.objective.measure_laxity = false;
   if (o.max_evaluations > 0) config.optimizer.max_evaluations = o.max_evaluations;
   if (!o.free.empty()) config.objective.free = o.free;

@@ -25,7 +25,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& options, Verbo
 
 struct RecoverOptions {
   std::string truth, out, json_path;
-  std::string joint = "samples/elbow/joint.yaml";
+  std::string joint;           ///< empty: the config's joint (needed without a config)
   std::string config;          ///< optional study config (optimiser, cost, free parameters)
   int max_evaluations = 0;     ///< > 0: overrides the config's
   std::vector<std::string> free;

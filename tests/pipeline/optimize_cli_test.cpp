@@ -21,6 +21,23 @@ fs::path write_study(const TempDir& dir, const std::string& extra = "") {
   return p;
 }
 
+TEST(OptimizeCli, recover_takes_the_configs_joint_relative_to_the_config_and_needs_one) {
+  TempDir dir;
+  ASSERT_EQ(run_command(std::string(ARTHRO_BINARY) + " implant defaults --family distal_humerus > " + (dir / "truth.yaml").string()).code, 0);
+  const std::string truth = " --truth " + (dir / "truth.yaml").string() + " --out " + (dir / "out").string();
+  // Neither --joint nor --config: nothing says which joint.
+  const Result none = arthro("optimize recover" + truth);
+  EXPECT_EQ(none.code, 2) << none.out;
+  EXPECT_NE(none.out.find("--joint"), std::string::npos) << none.out;
+  // A config whose joint key names a file beside it, not in the working directory.
+  fs::create_directories(dir / "study");
+  write_text(dir / "study" / "study.yaml", "joint: missing_joint.yaml\nimplant:\n  start: defaults\n");
+  const Result missing = arthro("optimize recover" + truth + " --config " + (dir / "study" / "study.yaml").string());
+  EXPECT_EQ(missing.code, 2) << missing.out;
+  EXPECT_NE(missing.out.find((dir / "study" / "missing_joint.yaml").string()), std::string::npos) << missing.out;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 TEST(ImplantFitCli, fits_the_sample_humerus_and_writes_a_parameter_file_make_reads) {
   TempDir dir;
   const Result r = arthro("implant fit " + sample_joint() + " --out " + (dir / "fit.yaml").string() + " --json " + (dir / "fit.json").string());
