@@ -34,6 +34,7 @@ PrintRepairReport repair_for_print(const TriMesh& input, const PrintRepairConfig
   rc.fill_holes = config.fill_holes;
   rc.remove_self_intersections = config.remove_self_intersections;
   rc.unite_overlapping_components = config.unite_overlapping_components;
+  rc.remove_debris = config.remove_debris;
   mesh::RepairResult repaired = mesh::repair_mesh(input, rc, progress);
   // The repair counted the self-intersections on the final geometry (orienting changes none).
   const std::int64_t self_intersections = repaired.self_intersections_left;

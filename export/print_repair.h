@@ -22,6 +22,9 @@ struct PrintRepairConfig {
   bool remove_self_intersections = true;
   /// Overlapping closed components (intersecting shells) are joined by a boolean union.
   bool unite_overlapping_components = true;
+  /// Components enclosing no volume after hole filling (stray facets) are removed (counted),
+  /// except the largest.
+  bool remove_debris = true;
   /// A repair changing the volume by more than this fraction, or moving a bounding-box face by
   /// more than this fraction of the box diagonal, is flagged `shape_changed`.
   double shape_tolerance_rel = 0.01;

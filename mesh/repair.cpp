@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <optional>
 #include <cstring>
@@ -302,13 +303,58 @@ std::int64_t unite_overlapping_components(SurfaceMesh& mesh, Progress& progress)
   return unions;
 }
 
+// Removes the components that enclose no volume (isolated facets and strips, which hole
+// filling turns into two-sided sheets) other than the largest component; returns how many
+// components and faces went.
+std::pair<std::int64_t, std::int64_t> remove_debris(SurfaceMesh& mesh) {
+  if (mesh.number_of_faces() == 0) return {0, 0};
+  auto fcc = mesh.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:debris", 0).first;
+  const std::size_t components = PMP::connected_components(mesh, fcc);
+  if (components < 2) {
+    mesh.remove_property_map(fcc);
+    return {0, 0};
+  }
+  std::vector<double> volume(components, 0.0);
+  std::vector<std::int64_t> faces(components, 0);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (auto v : mesh.vertices()) {
+    const auto& p = mesh.point(v);
+    const Eigen::Vector3d x(p.x(), p.y(), p.z());
+    lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  }
+  for (auto f : mesh.faces()) {
+    Eigen::Vector3d c[3];
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(mesh.halfedge(f), mesh)) {
+      const auto& p = mesh.point(v);
+      c[k++] = Eigen::Vector3d(p.x(), p.y(), p.z()) - lo;  // relative to a corner: less cancellation
+    }
+    volume[fcc[f]] += c[0].dot(c[1].cross(c[2])) / 6.0;
+    ++faces[fcc[f]];
+  }
+  // "No volume": below a billionth of the bounding box's diagonal cubed (a two-sided sheet's
+  // sides cancel to rounding).
+  const double tiny = 1e-9 * std::pow((hi - lo).norm(), 3);
+  std::size_t largest = 0;
+  for (std::size_t c = 1; c < components; ++c)
+    if (std::abs(volume[c]) > std::abs(volume[largest]) || (std::abs(volume[c]) == std::abs(volume[largest]) && faces[c] > faces[largest])) largest = c;
+  std::vector<std::size_t> debris;
+  std::int64_t removed_faces = 0;
+  for (std::size_t c = 0; c < components; ++c)
+    if (c != largest && std::abs(volume[c]) <= tiny) debris.push_back(c), removed_faces += faces[c];
+  if (!debris.empty()) PMP::remove_connected_components(mesh, debris, fcc);
+  mesh.remove_property_map(fcc);
+  mesh.collect_garbage();
+  return {static_cast<std::int64_t>(debris.size()), removed_faces};
+}
+
 }  // namespace
 
 RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progress& progress) {
   internal::seed_cgal_random();
   RepairResult result;
   for (const char* key : {"vertices_merged", "degenerate_faces_removed", "duplicate_faces_removed", "borders_stitched", "components_removed",
-                          "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "components_united", "self_intersections_removed", "faces_reoriented"})
+                          "non_manifold_vertices_split", "holes_filled", "hole_faces_added", "debris_components_removed", "debris_faces_removed", "components_united", "self_intersections_removed", "faces_reoriented"})
     result.fixes[key] = 0;
 
   // One timed step per stage of the repair (timings_s of the reports).
@@ -384,6 +430,13 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
       ++result.fixes["holes_filled"];
       result.fixes["hole_faces_added"] += static_cast<std::int64_t>(faces.size());
     }
+  }
+
+  step.emplace(progress, "repair.debris");
+  if (config.remove_debris) {
+    const auto [components, faces] = remove_debris(mesh);
+    result.fixes["debris_components_removed"] = components;
+    result.fixes["debris_faces_removed"] = faces;
   }
 
   step.emplace(progress, "repair.self_intersections");

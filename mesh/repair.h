@@ -30,6 +30,9 @@ struct RepairConfig {
   /// Closed components that overlap one another (intersecting shells, as CAD exports leave) are
   /// joined by a boolean union (CGAL corefinement) before local self-intersection removal.
   bool unite_overlapping_components = false;
+  /// After hole filling, remove the components that enclose no volume (isolated facets and
+  /// strips, which filling turns into two-sided sheets), except the largest component.
+  bool remove_debris = true;
 
   template <class Visitor>
   void visit(Visitor& v) {
@@ -43,6 +46,7 @@ struct RepairConfig {
     v("fair_holes", fair_holes, "fair filled holes so they continue the surrounding curvature");
     v("remove_self_intersections", remove_self_intersections, "remove self-intersecting faces and refill the gaps");
     v("unite_overlapping_components", unite_overlapping_components, "join closed components that overlap by a boolean union");
+    v("remove_debris", remove_debris, "remove components enclosing no volume after hole filling (stray facets), except the largest");
   }
 };
 
@@ -50,7 +54,8 @@ struct RepairResult {
   TriMesh mesh;
   /// What was fixed and how often, in the order the steps run: vertices_merged,
   /// degenerate_faces_removed, duplicate_faces_removed, borders_stitched, components_removed,
-  /// non_manifold_vertices_split, holes_filled, hole_faces_added, components_united (overlapping
+  /// non_manifold_vertices_split, holes_filled, hole_faces_added, debris_components_removed and
+  /// debris_faces_removed (components enclosing no volume), components_united (overlapping
   /// closed components joined by union), self_intersections_removed,
   /// faces_reoriented (output faces that are input faces with the opposite orientation: every
   /// closed component bounds its volume from outside).

@@ -207,6 +207,7 @@ int main_cli(int argc, char** argv) {
   repair->add_option("--shape-tolerance", rep.shape_tolerance, "flag a repair changing volume or bounding box by more than this fraction")->capture_default_str();
   repair->add_flag("--no-fill-holes", rep.no_fill_holes, "leave holes open (the part then fails verification if it has any)");
   repair->add_flag("--no-union", rep.no_union, "do not join overlapping closed components by boolean union");
+  repair->add_flag("--keep-debris", rep.keep_debris, "keep components that enclose no volume after hole filling (stray facets; removed and counted by default)");
   repair->add_flag("--keep-self-intersections", rep.keep_self_intersections, "do not remove self-intersections (the part then fails verification if it has any)");
   add_profile_options(repair, rep.profile, "check against a process profile");
 

@@ -122,6 +122,7 @@ int run_repair(const RepairOptions& o, Verbosity verbosity) {
   config.fill_holes = !o.no_fill_holes;
   config.remove_self_intersections = !o.keep_self_intersections;
   config.unite_overlapping_components = !o.no_union;
+  config.remove_debris = !o.keep_debris;
   config.shape_tolerance_rel = o.shape_tolerance;
   const exporter::PrintRepairReport r = exporter::repair_for_print(input, config, profile ? &*profile : nullptr, progress);
   if (r.shape_changed)

@@ -35,6 +35,7 @@ struct RepairOptions {
   bool no_fill_holes = false;
   bool keep_self_intersections = false;
   bool no_union = false;
+  bool keep_debris = false;
   ProfileOptions profile;
 };
 int run_repair(const RepairOptions& options, Verbosity verbosity);

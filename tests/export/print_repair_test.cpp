@@ -117,6 +117,30 @@ TEST(PrintRepair, overlapping_shells_are_united_into_one_solid) {
   EXPECT_FALSE(repair(m, keep).printable());
 }
 
+TEST(PrintRepair, a_stray_facet_beside_a_block_is_removed_and_counted) {
+  // admesh's remove-unconnected case: a closed block and one unconnected facet. Filling the
+  // facet's border makes a two-sided sheet enclosing nothing: debris, removed and counted.
+  const TriMesh block = test::box({0, 0, 0}, {0.02, 0.01, 0.01});
+  TriMesh m;
+  m.V.resize(block.num_vertices() + 3, 3);
+  m.V << block.V, Eigen::RowVector3d(0.03, 0, 0), Eigen::RowVector3d(0.04, 0, 0), Eigen::RowVector3d(0.03, 0.01, 0);
+  m.F.resize(block.num_faces() + 1, 3);
+  const int n = static_cast<int>(block.num_vertices());
+  m.F << block.F, Eigen::RowVector3i(n, n + 1, n + 2);
+  const auto r = repair(m);
+  EXPECT_TRUE(r.printable()) << r.check.problems();
+  EXPECT_EQ(r.fixes.at("debris_components_removed"), 1);
+  EXPECT_EQ(r.fixes.at("debris_faces_removed"), 2);  // the facet and the face that filled its border
+  EXPECT_EQ(r.mesh.num_faces(), block.num_faces());
+  EXPECT_NEAR(r.check.volume_m3, 0.02 * 0.01 * 0.01, 1e-15);
+  // Kept, the sheet is what the verification refuses.
+  PrintRepairConfig keep;
+  keep.remove_debris = false;
+  const auto kept = repair(m, keep);
+  EXPECT_FALSE(kept.printable());
+  EXPECT_NE(kept.check.problems().find("enclosing no volume"), std::string::npos) << kept.check.problems();
+}
+
 TEST(PrintRepair, a_polygon_soup_is_rejected_with_the_reason) {
   const TriMesh soup = mesh::read_mesh(test::source_path("tests/data/defective_stl/trimesh_soup.stl"), LengthUnit::mm);
   const auto r = repair(soup);

@@ -142,7 +142,7 @@ TEST(Repair, reports_every_fix_key_even_when_nothing_was_wrong) {
   Progress progress;
   const RepairResult r = repair_mesh(test::sphere(0.01, 2), {}, progress);
   for (const auto& [key, count] : r.fixes) EXPECT_EQ(count, 0) << key;
-  EXPECT_EQ(r.fixes.size(), 11u);
+  EXPECT_EQ(r.fixes.size(), 13u);
 }
 
 TEST(Repair, the_arm26_humerus_becomes_a_closed_solid) {
