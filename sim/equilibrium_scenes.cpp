@@ -118,6 +118,14 @@ SceneResult sphere_layer(const Params& p, Progress& progress) {
   Plot plot{"force_indentation", "force against indentation", "indentation [mm]", "force [N]", false, false, {}};
   for (double law : p.at("law")) {
     const bool nonlinear = law >= 0.5;
+    // The formula holds while the bone surfaces stay apart (d < h) and, for the nonlinear law,
+    // short of where the model continues it along its tangent (ContactLaw::kNonlinearCap).
+    const double deepest = nonlinear ? ContactLaw::kNonlinearCap * h : h;
+    for (double F : p.at("loads_N"))
+      if (F > sphere_force(R, K, h, deepest, nonlinear))
+        throw InputError("--set loads_N=" + std::to_string(F) + ": presses the " + std::string(nonlinear ? "nonlinear" : "linear") + " layers deeper than " +
+                         std::to_string(deepest / kMm) + " mm, where the formula no longer describes the model (at most " +
+                         std::to_string(sphere_force(R, K, h, deepest, nonlinear)) + " N for these layers)");
     Series measured{nonlinear ? "nonlinear: model" : "linear: model", {}, {}, false, nonlinear ? 2 : 0};
     Series exact{nonlinear ? "nonlinear: formula" : "linear: formula", {}, {}, true, nonlinear ? 3 : 1};
     for (double F : p.at("loads_N")) {
@@ -223,6 +231,9 @@ SceneResult torsion_pendulum(const Params& p, Progress& progress) {
   auto pivot = shared(mesh::box({-2 * s, 4 * s, -2 * s}, {2 * s, 8 * s, 2 * s}));
   auto bob = shared(mesh::box({-s, -s, -s}, {s, s, s}));
   Plot plot{"balance", "spring against gravity", "servo target [deg]", "angle [deg]", false, false, {}};
+  if (!(k > m * kGravity * L))
+    throw InputError("--set stiffness_Nm_per_rad=" + std::to_string(k) + ": must exceed m g L = " + std::to_string(m * kGravity * L) +
+                     " N m, or the pendulum has more than one balance");
   Series measured{"model", {}, {}, false, 0}, exact{"k (theta - target) + m g L sin theta = 0", {}, {}, true, 1};
   for (double target_deg : p.at("target_deg")) {
     const std::string label = case_of("target_deg", target_deg);

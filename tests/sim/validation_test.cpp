@@ -178,6 +178,8 @@ TEST(Validation, the_equilibrium_scenes_take_their_own_keys_only) {
   EXPECT_THROW(run_scene("sphere-layer", {{"time_step_s", {1e-3}}}, p), InputError);  // an engine key
   EXPECT_THROW(run_scene("sphere-layer", {{"poisson_ratio", {0.5}}}, p), InputError);
   EXPECT_THROW(run_scene("torsion-pendulum", {{"mass_kg", {0}}}, p), InputError);
+  EXPECT_THROW(run_scene("torsion-pendulum", {{"stiffness_Nm_per_rad", {1}}}, p), InputError);  // below m g L: several balances
+  EXPECT_THROW(run_scene("sphere-layer", {{"loads_N", {1e5}}}, p), InputError);                 // through the layers
 }
 
 }  // namespace
