@@ -49,7 +49,10 @@ if(NOT EXISTS ${plotly_js} OR NOT web_lock_hash STREQUAL "${ARTHRO_WEB_LOCK_HASH
   file(COPY ${web_src}/package.json ${web_src}/package-lock.json DESTINATION ${web_dir})
   execute_process(COMMAND ${NPM_PROGRAM} ci --no-audit --no-fund --loglevel=error WORKING_DIRECTORY ${web_dir} RESULT_VARIABLE npm_rc)
   if(NOT npm_rc EQUAL 0 OR NOT EXISTS ${plotly_js})
-    message(FATAL_ERROR "npm ci in ${web_dir} failed (exit ${npm_rc}): the npm registry must be reachable to build arthro")
+    message(FATAL_ERROR "npm ci in ${web_dir} failed (exit ${npm_rc}). The report's plotly.js (and the browser test's "
+                        "playwright-core) come from the npm registry when the build folder is configured the first time: check that "
+                        "it is reachable (`npm ping`; a proxy is set with `npm config set proxy URL`). Once ${web_dir}/node_modules "
+                        "exists, reconfiguring needs no network until pipeline/web/package-lock.json changes.")
   endif()
   set(ARTHRO_WEB_LOCK_HASH ${web_lock_hash} CACHE INTERNAL "package-lock.json the web folder was installed from")
 endif()

@@ -20,6 +20,18 @@ packages=(
 # Node.js 20), else Debian's.
 if ! command -v npm > /dev/null; then packages+=(nodejs npm); fi
 
+# playwright-core (the report's browser test) needs Node.js 20 or newer; Debian 12's nodejs is 18.
+check_node() {
+  local version major
+  version=$(node --version 2>/dev/null || echo none)
+  major=${version#v}
+  major=${major%%.*}
+  if [[ ! $major =~ ^[0-9]+$ ]] || ((major < 20)); then
+    echo "install-deps: warning: Node.js $version found; the report's browser test (playwright-core) needs Node.js 20 or newer." >&2
+    echo "install-deps: put a Node.js >= 20 (with its npm) first on PATH and rerun; the build itself works with this one, the ReportBrowser test will fail." >&2
+  fi
+}
+
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
@@ -29,6 +41,7 @@ done
 
 if ((${#missing[@]} == 0)); then
   echo "install-deps: all ${#packages[@]} packages present"
+  check_node
   exit 0
 fi
 
@@ -38,3 +51,4 @@ if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+check_node
