@@ -84,7 +84,7 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
 
 TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the_clearance_cannot_be_reached) {
   // An implant at the corner of the axis box (found by SLSQP in the recovery): the ulna's notch
-  // embraces it, so no push of the forearm reaches the 0.2 mm clearance. The dynamic model cannot
+  // embraces it (most likely), and no push of the forearm reaches the 0.2 mm clearance. The dynamic model cannot
   // start there; the equilibrium model, whose cartilage may start compressed, starts from the best
   // seat, with the bone surfaces apart.
   sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
