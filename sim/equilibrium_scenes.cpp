@@ -22,7 +22,6 @@ namespace {
 using Params = std::map<std::string, std::vector<double>>;
 
 constexpr double kMm = 1e-3;
-constexpr double kDegree = kPi / 180.0;
 constexpr double kGravity = 9.81;
 
 double one(const Params& p, const std::string& key) { return p.at(key).front(); }
@@ -245,12 +244,12 @@ SceneResult torsion_pendulum(const Params& p, Progress& progress) {
     const Joint joint = build_joint(spec, progress);
     JointEnergy energy(joint);
     EnergyInputs in;
-    in.servo_target_rad = target_deg * kDegree;
+    in.servo_target_rad = target_deg * kDegToRad;
     in.servo_stiffness_Nm_per_rad = k;
     in.servo_max_torque_Nm = 1e6;
     const Eigen::VectorXd q = solve(energy, {0}, in, spec.equilibrium, "torsion-pendulum " + label, r, energy.initial());
     // The balance by Newton on the scalar equation (convex when k > m g L).
-    const double target = target_deg * kDegree, mgL = m * kGravity * L;
+    const double target = target_deg * kDegToRad, mgL = m * kGravity * L;
     double theta = target;
     for (int i = 0; i < 100; ++i) {
       const double f = k * (theta - target) + mgL * std::sin(theta), df = k + mgL * std::cos(theta);
@@ -259,8 +258,8 @@ SceneResult torsion_pendulum(const Params& p, Progress& progress) {
       if (std::abs(step_rad) < 1e-15) break;
     }
     r.metrics.push_back(compare_metric("angle_rad", label, q[0], theta, one(p, "tolerance_rad"), 1.0, "balance angle, absolute error [rad]"));
-    measured.x.push_back(target_deg), measured.y.push_back(q[0] / kDegree);
-    exact.x.push_back(target_deg), exact.y.push_back(theta / kDegree);
+    measured.x.push_back(target_deg), measured.y.push_back(q[0] / kDegToRad);
+    exact.x.push_back(target_deg), exact.y.push_back(theta / kDegToRad);
   }
   plot.series = {std::move(exact), std::move(measured)};
   r.plots.push_back(std::move(plot));
@@ -295,9 +294,9 @@ SceneResult cylinder_groove(const Params& p, Progress& progress) {
   spec.gravity_W = {0, -kGravity, 0};
   spec.settle.duration_s = 0.2;
   spec.passive.min_flexion_rad = 0.0;
-  spec.passive.max_flexion_rad = one(p, "max_flexion_deg") * kDegree;
+  spec.passive.max_flexion_rad = one(p, "max_flexion_deg") * kDegToRad;
   spec.passive.hold_s = 0.1;
-  spec.equilibrium.flexion_step_rad = one(p, "flexion_step_deg") * kDegree;
+  spec.equilibrium.flexion_step_rad = one(p, "flexion_step_deg") * kDegToRad;
   const Joint joint = build_joint(spec, progress);
   const std::vector<Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
   for (const Run& run : runs)
@@ -309,12 +308,12 @@ SceneResult cylinder_groove(const Params& p, Progress& progress) {
   const std::string label = case_of("segments", segments);
   double top = 0.0;
   for (double f : report.angles.at("flexion").flexion) top = std::max(top, f);
-  r.metrics.push_back(compare_metric("max_flexion_deg", label, top / kDegree, one(p, "max_flexion_deg"), 1e-3, 0.0,
+  r.metrics.push_back(compare_metric("max_flexion_deg", label, top / kDegToRad, one(p, "max_flexion_deg"), 1e-3, 0.0,
                                      "largest flexion recorded against the servo's turning point (nothing resists the turn)"));
   report_axes(helical, label, one(p, "tolerance_mm"), "groove's axis", r);
   r.metrics.push_back(compare_metric("cor_range_mm", label, report.cor_range[3].range_sagittal_m / kMm, 0.0, one(p, "tolerance_mm"), 1.0,
                                      "range of the helical-axis COR path in the sagittal plane [mm]"));
-  r.metrics.push_back(compare_metric("valgus_varus_range_deg", label, report.valgus_range_rad / kDegree, 0.0, one(p, "tolerance_deg"), 1.0,
+  r.metrics.push_back(compare_metric("valgus_varus_range_deg", label, report.valgus_range_rad / kDegToRad, 0.0, one(p, "tolerance_deg"), 1.0,
                                      "range of the valgus-varus angle over the sweep [deg]"));
   return r;
 }
@@ -340,7 +339,7 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
   in.servo_max_torque_Nm = 4.0;
   // Flexion by the servo, the centre free; a ball in a socket resists no turn, so valgus-varus
   // and internal rotation are held at zero (otherwise any turn would be an equilibrium).
-  const double top = one(p, "max_flexion_deg") * kDegree, step = one(p, "flexion_step_deg") * kDegree;
+  const double top = one(p, "max_flexion_deg") * kDegToRad, step = one(p, "flexion_step_deg") * kDegToRad;
   const int n = std::max(1, static_cast<int>(std::ceil(top / step)));
   std::vector<double> flexion;
   std::vector<Eigen::Isometry3d> X_AD;
@@ -350,7 +349,7 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
   auto sweep = progress.step("ball-socket sweep");
   for (int k = 0; k <= n; ++k) {
     in.servo_target_rad = top * k / n;
-    q = solve(energy, {0, 3, 4, 5}, in, spec.equilibrium, "ball-socket at " + std::to_string(in.servo_target_rad / kDegree) + " deg", r, q);
+    q = solve(energy, {0, 3, 4, 5}, in, spec.equilibrium, "ball-socket at " + std::to_string(in.servo_target_rad / kDegToRad) + " deg", r, q);
     const Eigen::Vector3d centre = q.segment<3>(3) * kMm;
     if (k == 0) first = centre;
     spread = std::max(spread, (centre - first).norm());
@@ -358,7 +357,7 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
     X_AD.push_back(joint.X_PA.inverse() * energy.poses(q)[1]);
   }
   analysis::CorOptions cor;
-  cor.window_rad = one(p, "window_deg") * kDegree;
+  cor.window_rad = one(p, "window_deg") * kDegToRad;
   const analysis::CorPath helical = analysis::cor_helical_axis(flexion, X_AD, cor);
   const std::string label = case_of("load_N", one(p, "load_N"));
   report_axes(helical, label, one(p, "tolerance_mm"), "socket's centre", r);
