@@ -129,7 +129,7 @@ int main_cli(int argc, char** argv) {
   metrics->add_option("--json", met.json_path, "write the report as JSON to FILE (- for stdout)");
 
   ValidateOptions val;
-  auto* validate = app.add_subcommand("validate", "check the joint models against analytic solutions: the engine (mass-spring, restitution, incline, wrapping) and the equilibrium model (elastic layer, ligament curve, torsion pendulum, cylinder in a groove, ball in a socket)");
+  auto* validate = app.add_subcommand("validate", "check the joint models against analytic solutions: the engine (mass-spring, restitution, incline, wrapping) and the equilibrium model (elastic layer, ligament curve, torsion pendulum, cylinder in a groove, ball in a socket, wrapping chains)");
   std::vector<std::string> scene_choices = sim::scene_names();
   scene_choices.push_back("all");
   validate->add_option("--scene", val.scene, "scene to run")->check(CLI::IsMember(scene_choices))->capture_default_str();

@@ -173,6 +173,10 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
         if (law != "linear" && law != "nonlinear") e.fail(e.raw("contact_law"), "contact_law", "expected linear or nonlinear, got '" + law + "'");
         es.contact_law = law == "nonlinear" ? sim::ContactLawKind::nonlinear : sim::ContactLawKind::linear;
       }
+      es.wrap = e.boolean("wrap", es.wrap);
+      es.wrap_regularisation_N_per_m = e.number("wrap_regularisation_N_per_m", es.wrap_regularisation_N_per_m, 1e-6, 1e3);
+      es.wrap_spacing_N_per_m = e.number("wrap_spacing_N_per_m", es.wrap_spacing_N_per_m, 0.0, 1e6);
+      es.node_contact_stiffness_N_per_m = e.number("node_contact_stiffness_N_per_m", es.node_contact_stiffness_N_per_m, 1.0, 1e12);
       e.done();
     }
     if (r.has("gravity_m_per_s2")) spec.gravity_W = r.vec3("gravity_m_per_s2", 1.0);

@@ -15,6 +15,7 @@ add_library(arthro_sim
   model.cpp
   protocol.cpp
   validation.cpp
+  wrap_geometry.cpp
   world.cpp
   internal/bullet_world.cpp
   internal/hacd.cpp

@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "sim/contact_law.h"
+#include "mesh/topology.h"
 #include "sim/distance_field.h"
 #include "sim/ligament_law.h"
 
@@ -71,10 +72,12 @@ std::vector<Sample> samples_of(const TriMesh& mesh, const std::function<bool(con
   return out;
 }
 
-// A point on a body (body < 0: the world) of a tissue's path.
+// A point of a tissue's path: fixed on a body (body < 0: the world), or a wrapping chain's
+// node (node >= 0: the index of its first parameter, the node's world position in mm).
 struct PathPoint {
   int body;
   Eigen::Vector3d p;
+  int node = -1;
 };
 
 }  // namespace
@@ -82,6 +85,8 @@ struct PathPoint {
 struct JointEnergy::Impl {
   const Joint& joint;
   int n_bodies = 0;
+  int n_pose = 0;                                // 6 per free bone; the nodes' parameters follow
+  int n_nodes = 0;
   std::vector<int> moving;                       // body indices of the free bones, distal first
   std::vector<int> param_of;                     // per body: its first parameter, -1 when fixed
   Eigen::Isometry3d X_WA = Eigen::Isometry3d::Identity();  // proximal anatomical frame (fixed)
@@ -109,12 +114,21 @@ struct JointEnergy::Impl {
     std::vector<PathPoint> points;
     double slack, k_strain, toe, max_force;
     bool muscle;
+    int nodes = 0;                               // > 0: a wrapping chain, per-segment springs
+    double node_radius = 0, node_mass = 0;
   };
   std::vector<TissuePath> tissues;
+  // Bodies a wrapping node presses on, each with its relative frame X_BW.
+  struct Toucher {
+    int body, frame;
+  };
+  std::vector<Toucher> touchers;
+  double k_regularisation = 0, k_spacing = 0, k_node = 0;
+  Eigen::VectorXd initial_nodes;                 // every node's world position at the spec's pose [mm]
 
   explicit Impl(const Joint& j) : joint(j) {}
 
-  int size() const { return 6 * static_cast<int>(moving.size()); }
+  int size() const { return n_pose + 3 * n_nodes; }
 
   std::vector<Eigen::Isometry3d> poses(const Eigen::VectorXd& q) const {
     std::vector<Eigen::Isometry3d> X(static_cast<std::size_t>(n_bodies));
@@ -149,7 +163,8 @@ struct JointEnergy::Impl {
     for (const auto& x : X) out.push_back(mat(x));
     for (const auto& [b, a] : relative) {
       const Eigen::Isometry3d W = b >= 0 ? X[static_cast<std::size_t>(b)] : Eigen::Isometry3d::Identity();
-      out.push_back(mat(W.inverse() * X[static_cast<std::size_t>(a)]));
+      const Eigen::Isometry3d A = a >= 0 ? X[static_cast<std::size_t>(a)] : Eigen::Isometry3d::Identity();
+      out.push_back(mat(W.inverse() * A));
     }
     return out;
   }
@@ -161,8 +176,9 @@ struct JointEnergy::Impl {
     std::vector<std::vector<bool>> depends;           // [frame][param]
   };
 
+  // Frames depend on the pose parameters only: derivatives in those.
   Derivatives derivatives(const Eigen::VectorXd& q) const {
-    const int n = size();
+    const int n = n_pose;
     Derivatives d;
     d.F = frames(q);
     const std::size_t nf = d.F.size();
@@ -209,6 +225,17 @@ struct JointEnergy::Impl {
                                      side);
   }
 
+  // A tissue's path points in the world at q (F: the frames at q).
+  std::vector<Eigen::Vector3d> path_points(const TissuePath& path, const Eigen::VectorXd& q, const std::vector<Mat34>& F) const {
+    std::vector<Eigen::Vector3d> x;
+    x.reserve(path.points.size());
+    for (const PathPoint& pp : path.points) {
+      if (pp.node >= 0) x.push_back(kMm * q.segment<3>(pp.node));
+      else x.push_back(pp.body < 0 ? pp.p : apply(F[static_cast<std::size_t>(pp.body)], pp.p));
+    }
+    return x;
+  }
+
   // The surface b at y (b's frame): a bone's field, or a bulk cylinder (world frame).
   DistanceField::Sample surface(const Pair& pr, const Eigen::Vector3d& y) const {
     if (pr.b >= 0) return fields[static_cast<std::size_t>(pr.b)]->at(y, pr.law.h_m);
@@ -246,6 +273,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     if (!model.bodies[static_cast<std::size_t>(i)].fixed && i != joint.distal) m.moving.push_back(i);
   if (m.moving.size() > static_cast<std::size_t>(kMaxFree))
     throw InputError("bones: the equilibrium model takes at most " + std::to_string(kMaxFree) + " moving bones, the spec has " + std::to_string(m.moving.size()));
+  m.n_pose = 6 * static_cast<int>(m.moving.size());
   m.param_of.assign(static_cast<std::size_t>(m.n_bodies), -1);
   for (std::size_t k = 0; k < m.moving.size(); ++k) m.param_of[static_cast<std::size_t>(m.moving[k])] = 6 * static_cast<int>(k);
   m.X_DR_ref.resize(static_cast<std::size_t>(m.n_bodies));
@@ -300,6 +328,19 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     }
     for (std::size_t k = 0; k < m.bulks.size(); ++k) m.pairs.push_back({a, -static_cast<int>(k) - 1, law_of(ua, ua), 0});
   }
+  // Wrapping chains press on every bone tissue touches whose surface is closed (an open test
+  // shape's signed distance has no inside): those need a field to the node radius.
+  auto wrapped_over = [&](std::size_t b) {
+    return model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold();
+  };
+  const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
+  if (wraps) {
+    double radius = 0;
+    for (const Tissue& t : model.tissues)
+      if (t.nodes > 0) radius = std::max(radius, t.node_radius_m);
+    for (std::size_t b = 0; b < nb; ++b)
+      if (wrapped_over(b)) band[b] = std::max(band[b], radius);
+  }
   for (std::size_t b = 0; b < nb; ++b) {
     if (!(band[b] > 0)) continue;
     if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
@@ -319,17 +360,38 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     pr.frame = m.n_bodies + static_cast<int>(m.relative.size());
     m.relative.push_back({pr.b >= 0 ? pr.b : -1, pr.a});
   }
+  if (wraps)
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (!wrapped_over(b) || !m.fields[b]) continue;
+      m.touchers.push_back({static_cast<int>(b), m.n_bodies + static_cast<int>(m.relative.size())});
+      m.relative.push_back({static_cast<int>(b), -1});
+    }
+  m.k_regularisation = spec.equilibrium.wrap_regularisation_N_per_m;
+  m.k_spacing = spec.equilibrium.wrap_spacing_N_per_m;
+  m.k_node = spec.equilibrium.node_contact_stiffness_N_per_m;
+  std::vector<Eigen::Vector3d> node_start;
 
   // Tissues along their paths: origin, via points (fixed on their bones), insertion.
   for (std::size_t t = 0; t < model.tissues.size(); ++t) {
     const Tissue& tissue = model.tissues[t];
     Impl::TissuePath path;
     path.points.push_back({tissue.origin.body, tissue.origin.p_B});
-    for (const PointSpec& v : spec.tissues[t].via) {
-      int body = -1;
-      for (std::size_t b = 0; b < nb; ++b)
-        if (spec.bones[b].name == v.bone) body = static_cast<int>(b);
-      path.points.push_back({body, v.p_B});
+    if (wraps && tissue.nodes > 0) {
+      // The dynamic model's chain: nodes evenly spaced along origin, via points, insertion.
+      for (const Eigen::Vector3d& x : initial_chain(model, tissue)) {
+        path.points.push_back({-1, Eigen::Vector3d::Zero(), m.n_pose + 3 * static_cast<int>(node_start.size())});
+        node_start.push_back(x);
+      }
+      path.nodes = tissue.nodes;
+      path.node_radius = tissue.node_radius_m;
+      path.node_mass = tissue.node_mass_kg;
+    } else {
+      for (const PointSpec& v : spec.tissues[t].via) {
+        int body = -1;
+        for (std::size_t b = 0; b < nb; ++b)
+          if (spec.bones[b].name == v.bone) body = static_cast<int>(b);
+        path.points.push_back({body, v.p_B});
+      }
     }
     path.points.push_back({tissue.insertion.body, tissue.insertion.p_B});
     path.slack = tissue.slack_length_m;
@@ -339,11 +401,42 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     path.muscle = tissue.kind == TissueKind::muscle;
     m.tissues.push_back(std::move(path));
   }
+  m.n_nodes = static_cast<int>(node_start.size());
+  // An initial path through bone puts nodes inside it: each such node is first moved out along
+  // the field's gradient (to the nearest surface, plus its radius), as the dynamic model's
+  // contact pushes it out. Reported nowhere: the relaxation that follows moves them anyway.
+  for (std::size_t t = 0; t < m.tissues.size(); ++t) {
+    const Impl::TissuePath& path = m.tissues[t];
+    for (const PathPoint& pp : path.points) {
+      if (pp.node < 0) continue;
+      Eigen::Vector3d& x = node_start[static_cast<std::size_t>((pp.node - m.n_pose) / 3)];
+      for (const Impl::Toucher& tb : m.touchers) {
+        const Eigen::Isometry3d& X_WB = model.bodies[static_cast<std::size_t>(tb.body)].X_WB;
+        const DistanceField& field = *m.fields[static_cast<std::size_t>(tb.body)];
+        for (int it = 0; it < 20; ++it) {
+          const DistanceField::Sample f = field.at(X_WB.inverse() * x);
+          if (f.value >= path.node_radius || !(f.gradient.norm() > 0)) break;
+          x += (path.node_radius - f.value + 1e-5) * (X_WB.linear() * f.gradient.normalized());
+        }
+      }
+    }
+  }
+  m.initial_nodes.resize(3 * m.n_nodes);
+  for (int k = 0; k < m.n_nodes; ++k) m.initial_nodes.segment<3>(3 * k) = node_start[static_cast<std::size_t>(k)] / kMm;
 }
 
 JointEnergy::~JointEnergy() = default;
 
 int JointEnergy::size() const { return impl_->size(); }
+
+int JointEnergy::pose_size() const { return impl_->n_pose; }
+
+std::vector<std::pair<int, int>> JointEnergy::node_blocks() const {
+  std::vector<std::pair<int, int>> out;
+  for (const Impl::TissuePath& t : impl_->tissues)
+    if (t.nodes > 0) out.push_back({t.points[1].node, 3 * t.nodes});
+  return out;
+}
 
 std::vector<Eigen::Isometry3d> JointEnergy::poses(const Eigen::VectorXd& q) const { return impl_->poses(q); }
 
@@ -352,6 +445,7 @@ Eigen::VectorXd JointEnergy::initial() {
   m.X_DR_ref = m.X_DR_initial;
   const Joint& j = m.joint;
   Eigen::VectorXd q = Eigen::VectorXd::Zero(size());
+  q.tail(3 * m.n_nodes) = m.initial_nodes;
   const Eigen::Isometry3d X_AD = m.X_WA.inverse() * j.model.bodies[static_cast<std::size_t>(j.distal)].X_WB;
   const analysis::JointAngles a = analysis::joint_angles(X_AD.linear() * j.X_DF.linear(), m.side);
   q[0] = a.flexion;
@@ -394,7 +488,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
   auto params_of = [&](int frame) {
     std::vector<int> p;
     if (!with_derivatives || frame < 0) return p;
-    for (int i = 0; i < n; ++i)
+    for (int i = 0; i < m.n_pose; ++i)
       if (d.depends[static_cast<std::size_t>(frame)][static_cast<std::size_t>(i)]) p.push_back(i);
     return p;
   };
@@ -435,52 +529,129 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     constant_force(load.body, load.p_B, load.force_N);
   }
 
-  // Tissues: U(L) = Blankevoort energy + activation x max force x L.
+  // Tissues: U(L) = Blankevoort energy + activation x max force x L over the path's length L,
+  // straight through the via points or along a wrapping chain's nodes; a chain adds its
+  // regularisation (a weak spring on each segment, and equal spacing of the nodes), its nodes'
+  // weight and their contact with bone. (The whole chain's length carries the tension: with frictionless nodes the
+  // tension is the same in every segment, as in the dynamic model's chain at rest.)
   for (std::size_t t = 0; t < m.tissues.size(); ++t) {
     const Impl::TissuePath& path = m.tissues[t];
     const double active = m.activation_of(t, in) * path.max_force;
-    std::vector<Eigen::Vector3d> x;
-    for (const PathPoint& pp : path.points) x.push_back(pp.body < 0 ? pp.p : apply(F[static_cast<std::size_t>(pp.body)], pp.p));
-    double L = 0;
-    for (std::size_t s = 1; s < x.size(); ++s) L += (x[s] - x[s - 1]).norm();
-    energy += blankevoort_energy(L, path.slack, path.k_strain, path.toe) + active * L;
-    if (!with_derivatives) continue;
-    const double dU = blankevoort_tension(L, path.slack, path.k_strain, path.toe) + active;
-    const double ddU = blankevoort_stiffness(L, path.slack, path.k_strain, path.toe);
-    // dL/dq and the segments' own second derivatives.
-    Eigen::VectorXd dL = Eigen::VectorXd::Zero(n);
-    std::vector<Eigen::MatrixXd> Jp(x.size());
-    for (std::size_t k = 0; k < x.size(); ++k) {
-      Jp[k] = Eigen::MatrixXd::Zero(3, n);
-      const PathPoint& pp = path.points[k];
-      if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
-      const std::vector<int> ps = params_of(pp.body);
-      const Jac J = jacobian(pp.body, ps, pp.p);
-      for (std::size_t c = 0; c < ps.size(); ++c) Jp[k].col(ps[c]) = J.col(static_cast<Eigen::Index>(c));
+    const std::vector<Eigen::Vector3d> x = m.path_points(path, q, F);
+    std::vector<Eigen::MatrixXd> Jp;
+    if (with_derivatives) {
+      Jp.resize(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        Jp[k] = Eigen::MatrixXd::Zero(3, n);
+        const PathPoint& pp = path.points[k];
+        if (pp.node >= 0) {
+          Jp[k].middleCols<3>(pp.node) = kMm * Eigen::Matrix3d::Identity();
+          continue;
+        }
+        if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+        const std::vector<int> ps = params_of(pp.body);
+        const Jac J = jacobian(pp.body, ps, pp.p);
+        for (std::size_t c = 0; c < ps.size(); ++c) Jp[k].col(ps[c]) = J.col(static_cast<Eigen::Index>(c));
+      }
     }
-    for (std::size_t s = 1; s < x.size(); ++s) {
+    // Segment s at tension dU: adds dU dl/dq to g and dU d2l/dq2 to H; returns dl/dq.
+    auto segment = [&](std::size_t s, double dU) {
       const Eigen::Vector3d r = x[s] - x[s - 1];
       const double l = r.norm();
-      if (!(l > 0)) continue;
+      Eigen::VectorXd dl = Eigen::VectorXd::Zero(n);
+      if (!(l > 0)) return dl;
       const Eigen::Vector3d u = r / l;
       const Eigen::MatrixXd Jr = Jp[s] - Jp[s - 1];
-      dL += Jr.transpose() * u;
-      if (dU != 0.0) {
-        H += dU / l * (Jr.transpose() * (Eigen::Matrix3d::Identity() - u * u.transpose()) * Jr);
-        // u . (d2 x_s - d2 x_{s-1})
-        for (int end = 0; end < 2; ++end) {
-          const PathPoint& pp = path.points[end ? s : s - 1];
-          if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
-          const Eigen::Vector3d w = (end ? 1.0 : -1.0) * dU * u;
+      dl = Jr.transpose() * u;
+      if (dU == 0.0) return dl;
+      H += dU / l * (Jr.transpose() * (Eigen::Matrix3d::Identity() - u * u.transpose()) * Jr);
+      // u . (d2 x_s - d2 x_{s-1}) of the ends fixed on moving bones
+      for (int end = 0; end < 2; ++end) {
+        const PathPoint& pp = path.points[end ? s : s - 1];
+        if (pp.node >= 0 || pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+        const Eigen::Vector3d w = (end ? 1.0 : -1.0) * dU * u;
+        Mat34 M;
+        M.leftCols<3>() = w * pp.p.transpose();
+        M.col(3) = w;
+        second_order(pp.body, params_of(pp.body), M);
+      }
+      return dl;
+    };
+    std::vector<double> l(x.size(), 0.0);
+    double L = 0;
+    for (std::size_t s = 1; s < x.size(); ++s) L += l[s] = (x[s] - x[s - 1]).norm();
+    energy += blankevoort_energy(L, path.slack, path.k_strain, path.toe) + active * L;
+    // A chain's regularisation: 1/2 kr l^2 per segment and 1/2 ks (l - L / N)^2 (equal spacing).
+    const double kr = path.nodes > 0 ? m.k_regularisation : 0.0, ks = path.nodes > 0 ? m.k_spacing : 0.0;
+    const double mean = L / static_cast<double>(x.size() - 1);
+    for (std::size_t s = 1; s < x.size(); ++s) energy += 0.5 * kr * l[s] * l[s] + 0.5 * ks * (l[s] - mean) * (l[s] - mean);
+    if (with_derivatives) {
+      const double dU = blankevoort_tension(L, path.slack, path.k_strain, path.toe) + active;
+      const double ddU = blankevoort_stiffness(L, path.slack, path.k_strain, path.toe);
+      // Segment s carries dU + kr l_s + ks (l_s - L / N) (the spacing term's derivative in l_s).
+      Eigen::VectorXd dL = Eigen::VectorXd::Zero(n);
+      for (std::size_t s = 1; s < x.size(); ++s) {
+        const Eigen::VectorXd dl = segment(s, dU + kr * l[s] + ks * (l[s] - mean));
+        g += (dU + kr * l[s] + ks * (l[s] - mean)) * dl;
+        if (kr + ks > 0) H += (kr + ks) * dl * dl.transpose();
+        dL += dl;
+      }
+      H += (ddU - ks / static_cast<double>(x.size() - 1)) * dL * dL.transpose();
+    }
+    if (path.nodes == 0) continue;
+    for (std::size_t k = 1; k + 1 < x.size(); ++k) {
+      const int node = path.points[k].node;
+      // Weight, as the dynamic model's nodes have.
+      const Eigen::Vector3d weight = path.node_mass * m.joint.model.gravity_W;
+      energy -= weight.dot(x[k]);
+      if (with_derivatives) g.segment<3>(node) -= kMm * weight;
+      // Contact with bone: E = k d^3 / (3 r) at depth d = r - distance (force k d^2 / r).
+      const double r = path.node_radius;
+      for (const Impl::Toucher& tb : m.touchers) {
+        const DistanceField& field = *m.fields[static_cast<std::size_t>(tb.body)];
+        const Mat34& T = F[static_cast<std::size_t>(tb.frame)];
+        const Eigen::Vector3d y = apply(T, x[k]);
+        if (field.far_above(y, r)) continue;
+        const DistanceField::Sample f = field.at(y, r);
+        const double depth = r - f.value;
+        if (!(depth > 0)) continue;
+        energy += m.k_node * depth * depth * depth / (3 * r);
+        if (!with_derivatives) continue;
+        const double P = m.k_node * depth * depth / r, K = 2 * m.k_node * depth / r;
+        const Eigen::Matrix3d R = T.leftCols<3>();
+        const std::vector<int> ps = params_of(tb.frame);
+        // The distance's derivatives in (the body's pose parameters, the node's 3).
+        const int np = static_cast<int>(ps.size());
+        Eigen::VectorXd G(np + 3);
+        Eigen::MatrixXd Hd = Eigen::MatrixXd::Zero(np + 3, np + 3);
+        const Jac J = jacobian(tb.frame, ps, x[k]);
+        G.head(np) = (f.gradient.transpose() * J).transpose();
+        G.tail<3>() = kMm * R.transpose() * f.gradient;
+        Hd.topLeftCorner(np, np) = J.transpose() * f.hessian * J;
+        Hd.bottomRightCorner<3, 3>() = kMm * kMm * R.transpose() * f.hessian * R;
+        for (int a = 0; a < np; ++a) {
+          const Eigen::Vector3d cross = kMm * (J.col(a).transpose() * f.hessian * R).transpose() +
+                                        kMm * (d.D1[static_cast<std::size_t>(tb.frame)][static_cast<std::size_t>(ps[static_cast<std::size_t>(a)])].leftCols<3>().transpose() * f.gradient);
+          Hd.block<3, 1>(np, a) = cross;
+          Hd.block<1, 3>(a, np) = cross.transpose();
+        }
+        std::vector<int> at(ps);
+        for (int c = 0; c < 3; ++c) at.push_back(node + c);
+        const Eigen::MatrixXd block = K * G * G.transpose() - P * Hd;
+        for (int a = 0; a < np + 3; ++a) {
+          g[at[static_cast<std::size_t>(a)]] -= P * G[a];
+          for (int b = 0; b < np + 3; ++b) H(at[static_cast<std::size_t>(a)], at[static_cast<std::size_t>(b)]) += block(a, b);
+        }
+        if (np > 0) {
+          // -P grad . d2y of the body's frame
+          const Eigen::Vector3d w = -P * f.gradient;
           Mat34 M;
-          M.leftCols<3>() = w * pp.p.transpose();
+          M.leftCols<3>() = w * x[k].transpose();
           M.col(3) = w;
-          second_order(pp.body, params_of(pp.body), M);
+          second_order(tb.frame, ps, M);
         }
       }
     }
-    g += dU * dL;
-    H += ddU * dL * dL.transpose();
   }
 
   // Contact: elastic foundation on each sample of a against the surface of b.
@@ -565,11 +736,12 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
   for (std::size_t t = 0; t < m.tissues.size(); ++t) {
     const Impl::TissuePath& path = m.tissues[t];
     TissueState ts;
-    std::vector<Eigen::Vector3d> x;
-    for (const PathPoint& pp : path.points) x.push_back(pp.body < 0 ? pp.p : Eigen::Vector3d(X[static_cast<std::size_t>(pp.body)] * pp.p));
+    const std::vector<Eigen::Vector3d> x = m.path_points(path, q, F);
     for (std::size_t k = 1; k < x.size(); ++k) ts.length_m += (x[k] - x[k - 1]).norm();
     ts.activation = m.activation_of(t, in);
     ts.tension_N = blankevoort_tension(ts.length_m, path.slack, path.k_strain, path.toe) + ts.activation * path.max_force;
+    // A chain's regularising spring adds k x (mean segment length).
+    if (path.nodes > 0) ts.tension_N += m.k_regularisation * ts.length_m / static_cast<double>(x.size() - 1);
     const Eigen::Vector3d u0 = (x[1] - x[0]).normalized(), u1 = (x[x.size() - 2] - x.back()).normalized();
     ts.f_W_origin = ts.tension_N * u0;
     ts.f_W_insertion = ts.tension_N * u1;
@@ -621,14 +793,40 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
   const int m = static_cast<int>(idx.size());
   SolveResult out{q0, {}};
   Eigen::VectorXd& q = out.q;
-  // Residuals: translation parameters are millimetres, so dE/dq is in mN; rotations give N m.
+  const int n_pose = energy.pose_size();
+  auto rotation = [&](int i) { return i < n_pose && i % 6 < 3; };
+  // Largest change of a parameter per iteration: 0.1 rad, 1 mm for a bone, 5 mm for a node.
+  auto cap = [&](int i) { return rotation(i) ? 0.1 : i < n_pose ? 1.0 : 20.0; };
+  // Residuals: translation and node parameters are millimetres, so dE/dq is in mN; rotations give N m.
   auto residuals = [&](const Eigen::VectorXd& g, double& force, double& moment) {
     force = moment = 0;
     for (int k = 0; k < m; ++k) {
       const int i = idx[static_cast<std::size_t>(k)];
-      if (i % 6 < 3) moment = std::max(moment, std::abs(g[i]));
+      if (rotation(i)) moment = std::max(moment, std::abs(g[i]));
       else force = std::max(force, std::abs(g[i]) / kMm);
     }
+  };
+  // The free parameters by block: the bones' pose, then each wrapping chain's nodes (positions in g).
+  std::vector<int> pose_at;
+  std::vector<std::vector<int>> chain_at;
+  for (const auto& [first, count] : energy.node_blocks()) {
+    chain_at.emplace_back();
+    for (int k = 0; k < m; ++k)
+      if (idx[static_cast<std::size_t>(k)] >= first && idx[static_cast<std::size_t>(k)] < first + count) chain_at.back().push_back(k);
+    if (chain_at.back().empty()) chain_at.pop_back();
+  }
+  for (int k = 0; k < m; ++k)
+    if (idx[static_cast<std::size_t>(k)] < n_pose) pose_at.push_back(k);
+  auto sub = [](const Eigen::MatrixXd& A, const std::vector<int>& r, const std::vector<int>& c) {
+    Eigen::MatrixXd out(static_cast<Eigen::Index>(r.size()), static_cast<Eigen::Index>(c.size()));
+    for (std::size_t i = 0; i < r.size(); ++i)
+      for (std::size_t j = 0; j < c.size(); ++j) out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = A(r[i], c[j]);
+    return out;
+  };
+  auto part = [](const Eigen::VectorXd& v, const std::vector<int>& r) {
+    Eigen::VectorXd out(static_cast<Eigen::Index>(r.size()));
+    for (std::size_t i = 0; i < r.size(); ++i) out[static_cast<Eigen::Index>(i)] = v[r[i]];
+    return out;
   };
   for (int it = 0;; ++it) {
     JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
@@ -638,10 +836,76 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
       g[a] = ev.gradient[idx[static_cast<std::size_t>(a)]];
       for (int b = 0; b < m; ++b) H(a, b) = ev.hessian(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
     }
+    // Newton step on the Hessian made positive definite (eigenvalues by their magnitude). With
+    // wrapping chains their nodes are eliminated first, chain by chain (nodes of different
+    // chains do not interact): the Schur complement S on the bones' parameters is their
+    // stiffness with the chains relaxed, and its smallest eigenvalue is the one reported.
+    // Chains have soft modes (a node sliding along a slack chain), so there the step is kept
+    // within 0.1 rad and 1 mm by a shift mu of the whole matrix (Levenberg), not by scaling.
+    double smallest = 0;
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(m);
+    const Eigen::VectorXd gq = part(g, pose_at);
+    const Eigen::MatrixXd Hqq = sub(H, pose_at, pose_at);
+    struct Chain {
+      Eigen::MatrixXd V, Htq;
+      Eigen::VectorXd lambda, gt;
+    };
+    std::vector<Chain> chains(chain_at.size());
+    double top = 1e-12;
+    for (std::size_t c = 0; c < chain_at.size(); ++c) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sub(H, chain_at[c], chain_at[c]));
+      chains[c] = {eig.eigenvectors(), sub(H, chain_at[c], pose_at), eig.eigenvalues(), part(g, chain_at[c])};
+      top = std::max(top, chains[c].lambda.cwiseAbs().maxCoeff());
+    }
+    auto newton = [&](double mu) {
+      Eigen::MatrixXd S = Hqq;
+      S.diagonal().array() += mu;
+      Eigen::VectorXd r = gq;
+      std::vector<Eigen::MatrixXd> X(chains.size());
+      std::vector<Eigen::VectorXd> y(chains.size());
+      for (std::size_t c = 0; c < chains.size(); ++c) {
+        const Chain& ch = chains[c];
+        Eigen::VectorXd inv(ch.lambda.size());
+        for (Eigen::Index k = 0; k < inv.size(); ++k) inv[k] = 1.0 / (std::max(std::abs(ch.lambda[k]), 1e-9 * top) + mu);
+        const Eigen::MatrixXd Hinv = ch.V * inv.asDiagonal() * ch.V.transpose();
+        X[c] = Hinv * ch.Htq;
+        y[c] = Hinv * ch.gt;
+        S -= ch.Htq.transpose() * X[c];
+        r -= ch.Htq.transpose() * y[c];
+      }
+      Eigen::VectorXd dq = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pose_at.size()));
+      if (!pose_at.empty()) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(chains.empty() ? S : Eigen::MatrixXd(0.5 * (S + S.transpose())));
+        const Eigen::VectorXd lambda = eig.eigenvalues();
+        if (mu == 0.0) smallest = lambda[0];
+        const double big = std::max(1e-12, lambda.cwiseAbs().maxCoeff());
+        const Eigen::MatrixXd& V = eig.eigenvectors();
+        const Eigen::VectorXd rv = V.transpose() * r;
+        for (Eigen::Index k = 0; k < lambda.size(); ++k) dq -= V.col(k) * rv[k] / std::max(std::abs(lambda[k]), 1e-9 * big);
+      } else if (mu == 0.0) {
+        smallest = chains.empty() ? 0.0 : std::numeric_limits<double>::infinity();
+        for (const Chain& ch : chains) smallest = std::min(smallest, ch.lambda[0]);
+      }
+      Eigen::VectorXd out = Eigen::VectorXd::Zero(m);
+      for (std::size_t k = 0; k < pose_at.size(); ++k) out[pose_at[k]] = dq[static_cast<Eigen::Index>(k)];
+      for (std::size_t c = 0; c < chains.size(); ++c) {
+        const Eigen::VectorXd dx = -(y[c] + X[c] * dq);
+        for (std::size_t k = 0; k < chain_at[c].size(); ++k) out[chain_at[c][k]] = dx[static_cast<Eigen::Index>(k)];
+      }
+      return out;
+    };
+    // How far the step overshoots 0.1 rad / 1 mm (<= 1: within).
+    auto overshoot = [&](const Eigen::VectorXd& st) {
+      double worst = 0;
+      for (int k = 0; k < m; ++k) worst = std::max(worst, std::abs(st[k]) / cap(idx[static_cast<std::size_t>(k)]));
+      return worst;
+    };
+    step = newton(0.0);
+    if (!chains.empty())
+      for (double mu = 1e-9 * top; overshoot(step) > 1.0 && mu < 1e3 * top; mu *= 4) step = newton(mu);
     double force = 0, moment = 0;
     residuals(ev.gradient, force, moment);
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
-    out.report = {it, force, moment, m > 0 ? eig.eigenvalues()[0] : 0.0};
+    out.report = {it, force, moment, m > 0 ? smallest : 0.0};
     if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
       throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
     }
@@ -653,16 +917,9 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
           << " N m); the pose may have no stable equilibrium under these loads (add tissue, or a pronation hold)";
       throw ProcessError(msg.str());
     }
-    // Newton step on the Hessian made positive definite (shifted past its smallest eigenvalue).
-    const Eigen::VectorXd lambda = eig.eigenvalues();
-    const double top = std::max(1e-12, lambda.cwiseAbs().maxCoeff());
-    Eigen::VectorXd step = Eigen::VectorXd::Zero(m);
-    const Eigen::MatrixXd V = eig.eigenvectors();
-    const Eigen::VectorXd gv = V.transpose() * g;
-    for (int k = 0; k < m; ++k) step -= V.col(k) * gv[k] / std::max(std::abs(lambda[k]), 1e-9 * top);
     // At most 0.1 rad or 1 mm per iteration.
     double scale = 1.0;
-    for (int k = 0; k < m; ++k) scale = std::min(scale, (idx[static_cast<std::size_t>(k)] % 6 < 3 ? 0.1 : 1.0) / std::max(1e-300, std::abs(step[k])));
+    for (int k = 0; k < m; ++k) scale = std::min(scale, cap(idx[static_cast<std::size_t>(k)]) / std::max(1e-300, std::abs(step[k])));
     step *= scale;
     const double slope = g.dot(step);
     // The full step when it lowers the energy or, where the energy's change is below its
@@ -704,6 +961,7 @@ class Sweeper {
     for (const auto& t : joint.model.tissues) run_.recording.tissue_names.push_back(t.name);
     q_ = energy_.initial();
     free_.assign(static_cast<std::size_t>(energy_.size()), true);
+    relax_chains();
   }
 
 
@@ -754,13 +1012,37 @@ class Sweeper {
 
  private:
   // Continuation's predictor: the distal bone's parameters extrapolated along the secant of
-  // the poses at the last two targets (the other bones follow it, being relative to it).
+  // the poses at the last two targets (the other bones follow it, being relative to it), and
+  // the wrapping chains' nodes along theirs.
   void predict(double target) {
     if (std::isnan(held_target_) || std::isnan(last_target_) || last_target_ == held_target_) return;
     const double ratio = (target - last_target_) / (last_target_ - held_target_);
-    if (ratio > 0 && ratio <= 2) q_.segment<6>(0) = previous_.segment<6>(0) + ratio * (previous_.segment<6>(0) - held_.segment<6>(0));
+    if (!(ratio > 0 && ratio <= 2)) return;
+    q_.segment<6>(0) = previous_.segment<6>(0) + ratio * (previous_.segment<6>(0) - held_.segment<6>(0));
+    // Wrapping chains' nodes (world positions) along their own secant.
+    const int nodes = energy_.size() - energy_.pose_size();
+    q_.tail(nodes) = previous_.tail(nodes) + ratio * (previous_.tail(nodes) - held_.tail(nodes));
+  }
+  // The wrapping chains start on their initial paths (origin, via points, insertion), which may
+  // run through bone: first their nodes alone come to rest with the bones held at the spec's
+  // pose, as the dynamic model's chains settle before its bones have moved far.
+  void relax_chains() {
+    if (energy_.node_blocks().empty()) return;
+    std::vector<bool> nodes(free_.size(), false);
+    for (const auto& [first, count] : energy_.node_blocks())
+      for (int k = 0; k < count; ++k) nodes[static_cast<std::size_t>(first + k)] = true;
+    EnergyInputs in;
+    q_ = solve_equilibrium(energy_, q_, nodes, in, joint_.spec.equilibrium, "in run '" + run_.name + "' relaxing the tissue chains at the initial pose").q;
   }
   void solve(const EnergyInputs& in, const std::string& where) {
+    if (!solved_ && !energy_.node_blocks().empty()) {
+      // The first pose of a run with wrapping chains: the bones come to rest on the relaxed
+      // chains first (a start for the whole solve, which frees the chains again).
+      std::vector<bool> bones(free_.size(), false);
+      for (int i = 0; i < energy_.pose_size(); ++i) bones[static_cast<std::size_t>(i)] = free_[static_cast<std::size_t>(i)];
+      q_ = energy_.recentre(solve_equilibrium(energy_, q_, bones, in, joint_.spec.equilibrium, where + " (bones on the relaxed chains)").q);
+    }
+    solved_ = true;
     SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
     q_ = energy_.recentre(r.q);
     last_ = r.report;
@@ -790,6 +1072,7 @@ class Sweeper {
   Run& run_;
   Eigen::VectorXd q_;
   std::vector<bool> free_;
+  bool solved_ = false;
   RunSolve last_;
   Eigen::VectorXd previous_, held_;  // the poses at the last two servo targets
   double last_target_ = kNaN, held_target_ = kNaN;

@@ -16,6 +16,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/progress.h"
@@ -48,7 +49,12 @@ class JointEnergy {
   JointEnergy(const JointEnergy&) = delete;
   JointEnergy& operator=(const JointEnergy&) = delete;
 
-  int size() const;                      ///< number of pose parameters (6 per free bone)
+  /// Number of parameters: the pose's (6 per free bone), then 3 per node of every wrapping
+  /// chain (equilibrium.wrap: the node's world position [mm]).
+  int size() const;
+  int pose_size() const;                 ///< 6 per free bone: the first parameters
+  /// Each wrapping chain's node parameters: (first index, count).
+  std::vector<std::pair<int, int>> node_blocks() const;
   /// The spec's initial pose; the bones parameterised relative to the distal bone get their
   /// initial reference back (a run starts from the spec's pose, as in the dynamic model).
   Eigen::VectorXd initial();

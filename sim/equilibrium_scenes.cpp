@@ -14,6 +14,7 @@
 #include "sim/joint_analysis.h"
 #include "sim/ligament_law.h"
 #include "sim/protocol.h"
+#include "sim/wrap_geometry.h"
 
 namespace arthro::sim {
 
@@ -373,10 +374,76 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
   return r;
 }
 
+
+// --- wrap-cylinder, wrap-sphere (the dynamic model's scenes, solved quasi-statically) -------
+
+// A taut ligament's chain between two points fixed on the obstacle, its nodes the unknowns
+// (equilibrium.wrap): its length at rest against the shortest path over the obstacle offset by
+// the node radius. The moving bone the model needs is a small block far away, held; the chain's
+// insertion is on it (a tissue needs two bones).
+SceneResult wrap_scene(const Params& p, bool cylinder, Progress& progress) {
+  SceneResult r;
+  const double R = one(p, "radius_mm") * kMm, rn = one(p, "node_radius_mm") * kMm;
+  const WrapGeometry g = wrap_geometry(cylinder, R, rn, one(p, "span_mm") * kMm, one(p, "offset_mm") * kMm, one(p, "rise_mm") * kMm);
+  const double L = g.analytic_length(), tol = one(p, "tolerance_rel");
+  const std::string what = std::string(cylinder ? "wrap-cylinder" : "wrap-sphere") + "-equilibrium";
+  const int facets = static_cast<int>(std::lround(one(p, "facets")));
+  const int levels = static_cast<int>(std::lround(one(p, "sphere_levels")));
+  const double half = std::max(4 * R, std::abs(g.a.z() - g.b.z()) + 4 * R);
+  auto obstacle = shared(cylinder ? mesh::cylinder(R, half, facets, std::max(2, static_cast<int>(std::ceil(2 * half / (kPi * R / facets * 4))))) : mesh::sphere(R, levels));
+  const double s = 5 * kMm;
+  auto block = shared(mesh::box({-s, -s, -s}, {s, s, s}));
+  Plot conv{"convergence", what + ": length error against nodes", "nodes", "|length error| (relative)", true, true, {}};
+  Series conv_series{"equilibrium", {}, {}};
+  for (double nd : p.at("nodes")) {
+    const int n = static_cast<int>(std::lround(nd));
+    const std::string label = "nodes=" + std::to_string(n);
+    auto step = progress.step(what + " " + label);
+    JointSpec spec = two_bodies(what, obstacle, block, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, -1.0, 0), p);
+    spec.gravity_W = Eigen::Vector3d::Zero();
+    spec.equilibrium.wrap = true;
+    spec.equilibrium.node_contact_stiffness_N_per_m = one(p, "node_contact_stiffness_N_per_m");
+    spec.equilibrium.wrap_spacing_N_per_m = one(p, "wrap_spacing_N_per_m");
+    spec.equilibrium.wrap_regularisation_N_per_m = one(p, "wrap_regularisation_N_per_m");
+    TissueSpec chain;
+    chain.name = "chain";
+    chain.origin = {"fixed", g.a};
+    chain.insertion = {"moving", g.b - Eigen::Vector3d(0, -1.0, 0)};  // the held block's frame: at g.b in the world
+    // Start clear of the obstacle, as the dynamic scene does.
+    const Eigen::Vector3d mid = 0.5 * (g.a + g.b);
+    const Eigen::Vector3d side = cylinder || mid.norm() < 1e-9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d(mid.normalized());
+    chain.via = {{"fixed", side * (g.rho + 0.5 * R)}};
+    chain.segments = n + 1;
+    chain.node_radius_m = rn;
+    chain.node_mass_kg = 0.1;  // weightless here (no gravity); the dynamic model's check wants a mass
+    chain.stiffness_N_per_m = one(p, "stiffness_N_per_m");
+    chain.slack_length_m = one(p, "slack_ratio") * L;
+    spec.tissues = {chain};
+    const Joint joint = build_joint(spec, progress);
+    JointEnergy energy(joint);
+    std::vector<int> nodes;
+    for (const auto& [first, count] : energy.node_blocks())
+      for (int k = 0; k < count; ++k) nodes.push_back(first + k);
+    const EnergyInputs in;
+    const Eigen::VectorXd q = solve(energy, nodes, in, spec.equilibrium, what + " " + label, r, energy.initial());
+    const State st = energy.state(q, in, 0.0);
+    const double length = st.tissues[0].length_m;
+    for (Metric& m : wrap_metrics(g, label, n, "nodes", length, st.tissues[0].p_W_nodes, rn, tol)) r.metrics.push_back(std::move(m));
+    conv_series.x.push_back(n), conv_series.y.push_back(std::max(1e-12, std::abs(length / L - 1)));
+  }
+  Series slope{"1/N^2", {}, {}, true, 7};
+  if (!conv_series.x.empty())
+    for (double n : conv_series.x) slope.x.push_back(n), slope.y.push_back(conv_series.y.front() * std::pow(conv_series.x.front() / n, 2));
+  conv.series = {std::move(conv_series), std::move(slope)};
+  r.plots.push_back(std::move(conv));
+  return r;
+}
+
 }  // namespace
 
 const std::vector<std::string>& equilibrium_scene_names() {
-  static const std::vector<std::string> names{"sphere-layer", "ligament-curve", "torsion-pendulum", "cylinder-groove", "ball-socket"};
+  static const std::vector<std::string> names{"sphere-layer",    "ligament-curve",           "torsion-pendulum", "cylinder-groove",
+                                              "ball-socket",     "wrap-cylinder-equilibrium", "wrap-sphere-equilibrium"};
   return names;
 }
 
@@ -429,6 +496,22 @@ std::vector<SceneParameter> equilibrium_scene_parameters(const std::string& scen
          {"flexion_step_deg", {2}, "one solved pose per this much flexion", 0.1, 10},
          {"window_deg", {10}, "rotation between the poses of each finite helical axis", 1, 90},
          {"tolerance_mm", {0.01}, "pass when the axis and the centre move at most this", 1e-6, 10}};
+  } else if (scene == "wrap-cylinder-equilibrium" || scene == "wrap-sphere-equilibrium") {
+    spacing_mm = 0.25;
+    p = {{"radius_mm", {20}, "obstacle radius", 1, 1000},
+         {"nodes", {5, 10, 20, 40}, "nodes in the chain, one case each (the error falls with it)", 1, 1000, true},
+         {"node_radius_mm", {1}, "radius of each node", 0.01, 100},
+         {"stiffness_N_per_m", {12.5}, "the whole chain's stiffness (the dynamic scene's 500 N/m per segment over 40 segments)", 1e-3, 1e7},
+         {"slack_ratio", {0.5}, "slack length over the analytic path length (< 1 keeps the chain taut)", 0, 0.99},
+         {"span_mm", {80}, "distance between the end points along x", 1, 1e4},
+         {"offset_mm", {-10}, "end points' offset from the obstacle centre along y (as the dynamic scene)", -1e4, 1e4},
+         {"rise_mm", {40}, "end points' separation along the obstacle axis z", -1e4, 1e4},
+         {"facets", {256}, "wrap-cylinder: facets around the cylinder's mesh", 16, 4096},
+         {"sphere_levels", {6}, "wrap-sphere: subdivisions of the sphere's icosphere", 2, 8},
+         {"node_contact_stiffness_N_per_m", {1e6}, "equilibrium.node_contact_stiffness_N_per_m", 1, 1e12},
+         {"wrap_spacing_N_per_m", {100}, "equilibrium.wrap_spacing_N_per_m", 0, 1e6},
+         {"wrap_regularisation_N_per_m", {0.1}, "equilibrium.wrap_regularisation_N_per_m", 1e-6, 1e3},
+         {"tolerance_rel", {0.01}, "pass when |length - analytic| / analytic is at most this (for 10 or more nodes)", 1e-6, 1}};
   } else {
     throw InputError("unknown equilibrium scene '" + scene + "'");
   }
@@ -443,6 +526,8 @@ SceneResult run_equilibrium_scene(const std::string& scene, const Params& parame
   else if (scene == "torsion-pendulum") r = torsion_pendulum(parameters, progress);
   else if (scene == "cylinder-groove") r = cylinder_groove(parameters, progress);
   else if (scene == "ball-socket") r = ball_socket(parameters, progress);
+  else if (scene == "wrap-cylinder-equilibrium") r = wrap_scene(parameters, true, progress);
+  else if (scene == "wrap-sphere-equilibrium") r = wrap_scene(parameters, false, progress);
   else throw InputError("unknown equilibrium scene '" + scene + "'");
   r.model = "equilibrium";
   return r;

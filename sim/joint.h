@@ -175,6 +175,19 @@ struct EquilibriumSettings {
   int max_iterations = 80;               ///< Newton iterations per pose before the run fails
   double field_spacing_m = 0.5e-3;       ///< grid of the bones' signed-distance fields
   ContactLawKind contact_law = ContactLawKind::linear;
+  /// Tissues of more than one segment wrap over bone: their chain's nodes are unknowns of the
+  /// energy (the dynamic model's chain solved quasi-statically). Off: straight segments
+  /// through the via points, fixed on their bones.
+  bool wrap = false;
+  /// Wrapping chains: a zero-rest-length spring of this stiffness on every segment, so a chain
+  /// without tension (a slack ligament, a muscle at rest) still has one shape; it adds
+  /// k x segment length to each segment's tension.
+  double wrap_regularisation_N_per_m = 0.1;
+  /// Wrapping chains: 1/2 k (l - L / N)^2 per segment keeps the nodes evenly spaced along the
+  /// chain (zero, and no force, when they are; nodes cannot bunch where the chain bends).
+  double wrap_spacing_N_per_m = 100.0;
+  /// Wrapping nodes against bone: force k d^2 / r at a depth d below the node's radius r.
+  double node_contact_stiffness_N_per_m = 1e6;
 };
 
 struct JointSpec {

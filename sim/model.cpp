@@ -228,4 +228,23 @@ Shape sphere_shell(const TriMesh& mesh_B, double radius_m, double spacing_m) {
   return s;
 }
 
+std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& t) {
+  auto world = [&](const Attachment& a) { return a.body < 0 ? a.p_B : Eigen::Vector3d(model.bodies[static_cast<std::size_t>(a.body)].X_WB * a.p_B); };
+  std::vector<Eigen::Vector3d> path{world(t.origin)};
+  path.insert(path.end(), t.via_W.begin(), t.via_W.end());
+  path.push_back(world(t.insertion));
+  std::vector<double> along(path.size(), 0.0);
+  for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
+  std::vector<Eigen::Vector3d> nodes;
+  std::size_t seg = 1;
+  for (int n = 0; n < t.nodes; ++n) {
+    const double d = along.back() * (n + 1) / (t.nodes + 1);
+    while (seg + 1 < path.size() && along[seg] < d) ++seg;
+    const double len = along[seg] - along[seg - 1];
+    const double u = len > 0 ? (d - along[seg - 1]) / len : 0.0;
+    nodes.push_back(path[seg - 1] + u * (path[seg] - path[seg - 1]));
+  }
+  return nodes;
+}
+
 }  // namespace arthro::sim

@@ -150,6 +150,10 @@ struct Model {
 /// Throws InputError naming the first non-physical value ("bodies[1] 'ulna': mass_kg = -2").
 void check_model(const Model& model);
 
+/// A chain's starting node centres [m, world]: `tissue.nodes` points evenly spaced along the
+/// polyline origin, via points, insertion at the bodies' initial poses (both joint models).
+std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& tissue);
+
 /// A moving body from a closed mesh (body frame = mesh frame) of the given density [kg/m^3]:
 /// mass, centre of mass and inertia from the mesh; `shape` is how it collides.
 Body body_from_mesh(std::string name, const TriMesh& mesh_B, double density_kg_per_m3, Shape shape);

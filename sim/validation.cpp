@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "common/units.h"
 #include "sim/equilibrium_scenes.h"
+#include "sim/wrap_geometry.h"
 #include "sim/world.h"
 
 namespace arthro::sim {
@@ -399,61 +400,11 @@ SceneResult incline(const Params& p, Progress& progress) {
 
 // --- wrapping -------------------------------------------------------------------------------
 
-struct WrapGeometry {
-  Eigen::Vector3d a, b;  // fixed end points [m], obstacle centred at the origin, axis z
-  double rho;            // obstacle radius + node radius: where node centres run
-  bool cylinder;
-
-  /// Shortest path from a to b over the obstacle offset by the node radius.
-  double analytic_length() const {
-    if (cylinder) {
-      const Eigen::Vector2d a2 = a.head<2>(), b2 = b.head<2>();
-      const double da = a2.norm(), db = b2.norm();
-      double span = std::atan2(a2.y(), a2.x()) - std::atan2(b2.y(), b2.x());  // counter-clockwise from b to a, over +y
-      if (span < 0) span += 2 * kPi;
-      const double phi = span - std::acos(rho / da) - std::acos(rho / db);
-      if (phi <= 0) return (a - b).norm();
-      const double H = std::sqrt(da * da - rho * rho) + rho * phi + std::sqrt(db * db - rho * rho);
-      return std::hypot(H, a.z() - b.z());
-    }
-    const double da = a.norm(), db = b.norm();
-    const double phi = std::acos(std::clamp(a.dot(b) / (da * db), -1.0, 1.0)) - std::acos(rho / da) - std::acos(rho / db);
-    if (phi <= 0) return (a - b).norm();
-    return std::sqrt(da * da - rho * rho) + rho * phi + std::sqrt(db * db - rho * rho);
-  }
-  double distance_to_centre(const Eigen::Vector3d& p) const { return cylinder ? p.head<2>().norm() : p.norm(); }
-  /// True when p lies where the analytic path touches the obstacle (between the tangent points).
-  bool in_wrap(const Eigen::Vector3d& p) const {
-    if (cylinder) {
-      // Angles counter-clockwise from b's tangent point; the arc ends at a's.
-      auto angle = [](const Eigen::Vector3d& q) { return std::atan2(q.y(), q.x()); };
-      auto ccw = [](double from, double to) { return std::fmod(std::fmod(to - from, 2 * kPi) + 2 * kPi, 2 * kPi); };
-      const double tb = angle(b) + std::acos(rho / b.head<2>().norm());
-      const double ta = angle(a) - std::acos(rho / a.head<2>().norm());
-      return ccw(tb, angle(p)) < ccw(tb, ta);
-    }
-    const Eigen::Vector3d n = a.cross(b).normalized();
-    const Eigen::Vector3d q = p - n * n.dot(p);
-    const double ang_a = std::acos(std::clamp(a.normalized().dot(q.normalized()), -1.0, 1.0));
-    const double ang_b = std::acos(std::clamp(b.normalized().dot(q.normalized()), -1.0, 1.0));
-    return ang_a > std::acos(rho / a.norm()) && ang_b > std::acos(rho / b.norm());
-  }
-};
-
 SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
   SceneResult r;
   const double R = one(p, "radius_mm") * 1e-3, rn = one(p, "node_radius_mm") * 1e-3;
-  WrapGeometry g;
-  g.cylinder = cylinder;
-  g.rho = R + rn;
-  const double span = one(p, "span_mm") * 1e-3, off = one(p, "offset_mm") * 1e-3, rise = one(p, "rise_mm") * 1e-3;
-  g.a = Eigen::Vector3d(-span / 2, off, -rise / 2);
-  g.b = Eigen::Vector3d(span / 2, off, rise / 2);
-  if (g.distance_to_centre(g.a) <= g.rho * 1.01 || g.distance_to_centre(g.b) <= g.rho * 1.01)
-    throw InputError("--set span_mm/offset_mm/radius_mm: the end points must lie outside the obstacle (radius + node radius = " + fmt(g.rho * 1e3) + " mm)");
+  const WrapGeometry g = wrap_geometry(cylinder, R, rn, one(p, "span_mm") * 1e-3, one(p, "offset_mm") * 1e-3, one(p, "rise_mm") * 1e-3);
   const double L = g.analytic_length();
-  if (L <= (g.a - g.b).norm() * (1 + 1e-9))
-    throw InputError("--set span_mm/offset_mm/radius_mm: the straight line between the end points misses the obstacle, so there is nothing to wrap");
   const double tol = one(p, "tolerance_rel");
   const std::string what = cylinder ? "wrap-cylinder" : "wrap-sphere";
 
@@ -472,7 +423,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     obstacle.fixed = true;
     obstacle.shape.kind = cylinder ? ShapeKind::cylinder : ShapeKind::sphere;
     obstacle.shape.radius_m = R;
-    obstacle.shape.half_extents_m = Eigen::Vector3d(R, R, std::max(4 * R, rise + 4 * R));
+    obstacle.shape.half_extents_m = Eigen::Vector3d(R, R, std::max(4 * R, std::abs(g.b.z() - g.a.z()) + 4 * R));
     model.bodies.push_back(obstacle);
     Tissue chain;
     chain.name = "chain";
@@ -503,18 +454,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     });
     r.sim_seconds += duration;
     const double length = last.tissues[0].length_m;
-    Metric m = compare_metric("path_length_mm", label, length * 1e3, L * 1e3, tol, 0.0,
-                       cylinder ? "analytic: helix on the cylinder of radius + node radius, unrolled" : "analytic: great circle on the sphere of radius + node radius");
-    // Below 10 segments the chain is too coarse to be held to the tolerance: reported only.
-    if (n < 10) m.informational = true, m.pass = true, m.note += "; informational below 10 segments";
-    r.metrics.push_back(m);
-    double off_surface = 0;
-    int on = 0;
-    for (const auto& q : last.tissues[0].p_W_nodes)
-      if (g.in_wrap(q)) off_surface = std::max(off_surface, std::abs(g.distance_to_centre(q) - g.rho)), ++on;
-    Metric surf = compare_metric("wrapped_nodes_off_surface_mm", label, off_surface * 1e3, 0.0, 0.1, rn * 1e3,
-                          "largest |distance to surface| of the " + std::to_string(on) + " nodes in the wrap arc, relative to the node radius");
-    r.metrics.push_back(surf);
+    for (Metric& m : wrap_metrics(g, label, n, "segments", length, last.tissues[0].p_W_nodes, rn, tol)) r.metrics.push_back(std::move(m));
     conv_series.x.push_back(n), conv_series.y.push_back(std::max(1e-9, std::abs(length / L - 1)));
     thin(series);
     settle.series.push_back(std::move(series));

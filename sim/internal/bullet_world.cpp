@@ -297,24 +297,9 @@ void BulletWorld::add_tissue(const Tissue& t) {
   Chain chain;
   if (t.nodes > 0) {
     // Initial path: origin, via points, insertion; nodes evenly spaced along it.
-    std::vector<Eigen::Vector3d> path;
-    auto world_point = [&](const Attachment& a) {
-      return a.body < 0 ? a.p_B : Eigen::Vector3d(model_.bodies[a.body].X_WB * a.p_B);
-    };
-    path.push_back(world_point(t.origin));
-    for (const auto& v : t.via_W) path.push_back(v);
-    path.push_back(world_point(t.insertion));
-    std::vector<double> along(path.size(), 0.0);
-    for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
     chain.shape = std::make_unique<btSphereShape>(t.node_radius_m * s_);
     const double inertia = 0.4 * t.node_mass_kg * t.node_radius_m * t.node_radius_m * s_ * s_;
-    std::size_t seg = 1;
-    for (int n = 0; n < t.nodes; ++n) {
-      const double d = along.back() * (n + 1) / (t.nodes + 1);
-      while (seg + 1 < path.size() && along[seg] < d) ++seg;
-      const double len = along[seg] - along[seg - 1];
-      const double u = len > 0 ? (d - along[seg - 1]) / len : 0.0;
-      const Eigen::Vector3d p = path[seg - 1] + u * (path[seg] - path[seg - 1]);
+    for (const Eigen::Vector3d& p : initial_chain(model_, t)) {
       btRigidBody::btRigidBodyConstructionInfo ci(t.node_mass_kg, nullptr, chain.shape.get(), btVector3(inertia, inertia, inertia));
       ci.m_startWorldTransform = btTransform(btQuaternion::getIdentity(), bt(p, s_));
       auto node = std::make_unique<btRigidBody>(ci);

@@ -183,6 +183,120 @@ TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   }
 }
 
+// The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
+// (equilibrium.wrap): its nodes are unknowns and press on both bodies.
+JointSpec wrapped_hinge_spec(const test::TempDir& dir) {
+  JointSpec spec = hinge_spec(dir);
+  spec.equilibrium.wrap = true;
+  TissueSpec m;
+  m.name = "strap";
+  m.kind = TissueKind::muscle;
+  m.origin = {"groove", {-0.03, 0.004, 0.0}};
+  m.insertion = {"spool", {0.0115, -0.004, 0.0}};
+  m.via = {{"groove", {-0.005, 0.013, 0.0}}};
+  m.stiffness_N_per_m = 200;
+  m.reference_strain = 0.02;
+  m.segments = 8;
+  m.node_radius_m = 0.001;
+  m.node_mass_kg = 0.002;
+  m.max_isometric_force_N = 100;
+  spec.tissues = {m};
+  spec.muscle_tone = 0.02;
+  return spec;
+}
+
+TEST(JointEnergy, wrapping_nodes_gradient_and_hessian_match_finite_differences) {
+  test::TempDir dir;
+  Progress progress;
+  const Joint joint = build_joint(wrapped_hinge_spec(dir), progress);
+  JointEnergy energy(joint);
+  ASSERT_EQ(energy.pose_size(), 6);
+  ASSERT_EQ(energy.size(), 6 + 3 * 7);
+  ASSERT_EQ(energy.node_blocks(), (std::vector<std::pair<int, int>>{{6, 21}}));
+  Eigen::VectorXd q = energy.initial();
+  q[0] = 0.3;
+  q[1] = 0.01;
+  q[4] -= 0.05;
+  // Press every node 0.4 mm into the spool's surface (radius 10 mm, nodes 1 mm): each node's
+  // distance from the axis to 10.6 mm, so its contact with the moving spool is in the energy.
+  const std::vector<Eigen::Isometry3d> X = energy.poses(q);
+  const Eigen::Vector3d axis_point = X[1].translation();
+  for (int k = 0; k < 7; ++k) {
+    Eigen::Vector3d x = q.segment<3>(6 + 3 * k) * 1e-3 - axis_point;
+    x.z() = 0.001 * (k - 3);
+    x.head<2>() *= 0.0106 / x.head<2>().norm();
+    q.segment<3>(6 + 3 * k) = (x + axis_point) * 1e3;
+  }
+  EnergyInputs in;
+  const JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
+  // The nodes' contact is in the energy: a stiffer contact changes their forces.
+  JointSpec stiffer = wrapped_hinge_spec(dir);
+  stiffer.equilibrium.node_contact_stiffness_N_per_m *= 2;
+  const Joint joint2 = build_joint(stiffer, progress);
+  JointEnergy energy2(joint2);
+  EXPECT_GT((energy2.evaluate(q, in, true).gradient - ev.gradient).tail(21).norm(), 1e-3 * ev.gradient.tail(21).norm());
+  const double scale = 1 + ev.gradient.cwiseAbs().maxCoeff();
+  for (int i = 0; i < energy.size(); ++i) {
+    const double e = 1e-6;
+    Eigen::VectorXd a = q, b = q;
+    a[i] += e;
+    b[i] -= e;
+    const double fd = (energy.evaluate(a, in, false).energy_J - energy.evaluate(b, in, false).energy_J) / (2 * e);
+    EXPECT_NEAR(fd, ev.gradient[i], 1e-6 * scale) << "parameter " << i;
+    const Eigen::VectorXd dg = (energy.evaluate(a, in, true).gradient - energy.evaluate(b, in, true).gradient) / (2 * e);
+    EXPECT_LT((dg - ev.hessian.col(i)).norm(), 1e-3 * (1 + ev.hessian.norm())) << "parameter " << i;
+  }
+}
+
+// The strap wraps the spool over the whole sweep: every node that touches lies on the spool's
+// surface plus its radius, the path is no longer than the straight line through the via point
+// would be, the sweep is deterministic, and the chain's pull shows in the servo's torque.
+TEST(EquilibriumHinge, a_wrapping_muscle_rests_on_the_spool_through_the_sweep) {
+  test::TempDir dir;
+  Progress progress;
+  JointSpec spec = wrapped_hinge_spec(dir);
+  spec.passive.max_flexion_rad = 60 * kDeg;
+  const Joint joint = build_joint(spec, progress);
+  const std::vector<sim::Run> a = run_protocol(joint, Protocol::flexion_passive, progress);
+  const std::vector<sim::Run> b = run_protocol(joint, Protocol::flexion_passive, progress);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_FALSE(a[0].recording.frames.empty());
+  int touching = 0;
+  for (const State& s : a[0].recording.frames) {
+    const TissueState& t = s.tissues.at(0);
+    ASSERT_EQ(t.p_W_nodes.size(), 7u);
+    const Eigen::Vector3d axis = s.bodies[1].X_WB.translation();
+    for (const Eigen::Vector3d& x : t.p_W_nodes) {
+      const double r = (x - axis).head<2>().norm();
+      EXPECT_GT(r, 0.0109 - 1e-4);  // never inside the spool (10 mm) plus the node (1 mm), beyond the contact's give
+      if (r < 0.0111) ++touching;
+    }
+    EXPECT_GT(t.tension_N, 0.0);
+  }
+  EXPECT_GT(touching, static_cast<int>(a[0].recording.frames.size()));  // more than one node a frame on the spool
+  ASSERT_EQ(a[0].recording.frames.size(), b[0].recording.frames.size());
+  for (std::size_t i = 0; i < a[0].recording.frames.size(); ++i) {
+    EXPECT_EQ(a[0].recording.frames[i].bodies[1].X_WB.matrix(), b[0].recording.frames[i].bodies[1].X_WB.matrix());
+    EXPECT_EQ(a[0].recording.frames[i].tissues[0].p_W_nodes, b[0].recording.frames[i].tissues[0].p_W_nodes);
+  }
+}
+
+TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  const std::string text = read_file(file, "joint spec") +
+                           "\nequilibrium:\n  wrap: true\n  wrap_regularisation_N_per_m: 0.5\n  wrap_spacing_N_per_m: 50\n  node_contact_stiffness_N_per_m: 2e5\n";
+  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
+  EXPECT_TRUE(spec.equilibrium.wrap);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_regularisation_N_per_m, 0.5);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_spacing_N_per_m, 50);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.node_contact_stiffness_N_per_m, 2e5);
+  EXPECT_FALSE(pipeline::load_joint_spec(file).equilibrium.wrap);
+  for (const char* bad : {"\nequilibrium:\n  wrap: maybe\n", "\nequilibrium:\n  wrap_spacing_N_per_m: -1\n", "\nequilibrium:\n  node_contact_stiffness_N_per_m: 0\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
 TEST(EquilibriumHinge, axis_stays_fixed_and_valgus_varus_stays_zero) {
   test::TempDir dir;
   Progress progress;

@@ -87,6 +87,25 @@ TEST(Validation, chains_settle_on_the_geodesic_and_the_error_falls_with_segments
   }
 }
 
+TEST(Validation, equilibrium_chains_rest_on_the_geodesic_and_the_error_falls_with_nodes) {
+  for (const char* scene : {"wrap-cylinder-equilibrium", "wrap-sphere-equilibrium"}) {
+    const SceneResult r = run(scene);
+    EXPECT_TRUE(r.pass()) << scene;
+    EXPECT_EQ(r.model, "equilibrium");
+    double previous = 1;
+    for (int n : {10, 20, 40}) {
+      const Metric& m = find(r, "path_length_mm", "nodes=" + std::to_string(n));
+      EXPECT_LE(m.error_rel, 0.01) << scene << " " << n;
+      EXPECT_LT(m.error_rel, previous) << scene << " " << n;
+      previous = m.error_rel;
+      EXPECT_LE(find(r, "wrapped_nodes_off_surface_mm", "nodes=" + std::to_string(n)).value, 0.1) << scene << " " << n;
+    }
+  }
+  Progress p;
+  EXPECT_THROW(run_scene("wrap-cylinder-equilibrium", {{"offset_mm", {40}}}, p), InputError);  // nothing to wrap
+  EXPECT_THROW(run_scene("wrap-sphere-equilibrium", {{"segment_mass_kg", {0.1}}}, p), InputError);  // the dynamic scene's key
+}
+
 // Every metric of the scene agrees between the two settings to a tenth of its tolerance
 // (errors are relative to the metric's scale), and passes or fails alike.
 void expect_same_results(const char* scene, const std::map<std::string, std::vector<double>>& a_set,
