@@ -28,7 +28,7 @@ check_node() {
   major=${major%%.*}
   if [[ ! $major =~ ^[0-9]+$ ]] || ((major < 20)); then
     echo "install-deps: warning: Node.js $version found; the report's browser test (playwright-core) needs Node.js 20 or newer." >&2
-    echo "install-deps: put a Node.js >= 20 (with its npm) first on PATH and rerun; the build itself works with this one, the ReportBrowser test will fail." >&2
+    echo "install-deps: put a Node.js >= 20 (with its npm) first on PATH and rerun; the build itself works with this one, the ReportBrowser test will fail (configure with -DARTHRO_BROWSER_TEST=OFF to build without it)." >&2
   fi
 }
 

@@ -64,12 +64,15 @@ arthro_test(pipeline_tests
   pipeline/joint_config_test.cpp
   pipeline/optimize_cli_test.cpp
   pipeline/recording_io_test.cpp
-  pipeline/report_browser_test.cpp
   pipeline/run_cli_test.cpp
   pipeline/study_config_test.cpp
   pipeline/sweep_cli_test.cpp)
 add_dependencies(pipeline_tests arthro)
-# The report's browser test runs playwright-core from the npm install pipeline/ made.
+# The report's browser test (ARTHRO_BROWSER_TEST) runs playwright-core from the npm install
+# pipeline/ made.
+if(ARTHRO_BROWSER_TEST)
+  target_sources(pipeline_tests PRIVATE pipeline/report_browser_test.cpp)
+endif()
 target_compile_definitions(pipeline_tests PRIVATE ARTHRO_WEB_MODULES="${CMAKE_BINARY_DIR}/web/node_modules")
 
 arthro_test(optimize_tests
