@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ARTHRO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ARTHRO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ARTHRO_BUILD_BENCH "Build the benchmarks in bench/ (with the tests)" ON)
+option(ARTHRO_TSAN_TESTS "Build tests/tsan_tests: sim/ under ThreadSanitizer (.ci/run runs it)" OFF)
 option(ARTHRO_BROWSER_TEST "Build the report's browser test (npm installs playwright-core beside plotly.js; needs Node.js >= 20)" ON)
 
 find_program(CCACHE_PROGRAM ccache)

@@ -86,8 +86,29 @@ arthro_test(sim_tests
   sim/equilibrium_test.cpp
   sim/joint_test.cpp
   sim/mass_properties_test.cpp
+  sim/threads_test.cpp
   sim/validation_test.cpp
   sim/world_test.cpp)
+
+# ThreadSanitizer over sim/ used from several threads (sweeps and studies build joints, worlds
+# and equilibrium energies per thread): sim's sources compiled again with -fsanitize=thread into
+# one executable beside the Release build; the libraries under it stay uninstrumented, so a
+# race is found where sim/'s own code touches shared memory (a Bullet global, a cache).
+# .ci/run builds and runs it; it is not in ctest (the sanitizer's runtime is its own).
+if(ARTHRO_TSAN_TESTS)
+  find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
+  get_target_property(sim_sources arthro_sim SOURCES)
+  list(TRANSFORM sim_sources PREPEND ${ARTHRO_ROOT}/sim/)
+  add_executable(tsan_tests sim/threads_test.cpp ${sim_sources})
+  set_source_files_properties(${ARTHRO_ROOT}/sim/internal/bullet_world.cpp ${ARTHRO_ROOT}/sim/internal/hacd.cpp
+    PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
+  target_compile_options(tsan_tests PRIVATE -fsanitize=thread -g1)
+  target_link_options(tsan_tests PRIVATE -fsanitize=thread)
+  target_include_directories(tsan_tests SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
+  target_link_directories(tsan_tests PRIVATE ${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS})
+  target_link_libraries(tsan_tests PRIVATE arthro_mesh arthro_common GTest::gtest_main Threads::Threads
+    HACD-float64 BulletDynamics-float64 BulletCollision-float64 LinearMath-float64)
+endif()
 
 arthro_test(imaging_tests
   imaging/camera_test.cpp
