@@ -10,6 +10,7 @@
 #include "mesh/decimate.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
+#include "mesh/normals.h"
 #include "pipeline/joint_config.h"
 #include "sim/convex_decomposition.h"
 #include "sim/joint.h"
@@ -181,8 +182,19 @@ void report_fidelity() {
   const Shape shell = sphere_shell(ulna, 0.0015, 0.002);
   std::printf("ulna fidelity: HACD (of the ulna decimated to 2000 faces) %zu hulls, hull face centres to bone: mean %.3f mm, p99 %.3f mm, max %.3f mm\n", hulls.size(), hd.mean_m * 1e3,
               hd.p99_m * 1e3, hd.max_m * 1e3);
-  std::printf("ulna fidelity: sphere shell %lld spheres of 1.5 mm, 2 mm apart: surface offset 1.5 mm by construction (the cartilage layer)\n",
-              static_cast<long long>(shell.centres_B.rows()));
+  // The shell's spheres sit on the bone's vertices: their outside should be the 1.5 mm layer.
+  const ShellFidelity f = shell_fidelity(ulna.V, mesh::vertex_normals(ulna), shell.centres_B, 0.0015, 0.0015);
+  std::printf("ulna fidelity: sphere shell %lld spheres of 1.5 mm, 2 mm apart, against the 1.5 mm layer at the %d vertices: |deviation| mean %.3f mm, p99 %.3f mm, max %.3f mm "
+              "(deepest valley %.3f mm), %.1f %% uncovered\n",
+              static_cast<long long>(shell.centres_B.rows()), f.points, f.mean_abs_m * 1e3, f.p99_abs_m * 1e3, f.max_abs_m * 1e3, f.deepest_valley_m * 1e3, 100.0 * f.uncovered_fraction);
+  // The sample's own shells, as simulate builds them (sim::Joint::shell_fidelity).
+  const JointSpec spec = pipeline::load_joint_spec(std::string(ARTHRO_SOURCE_DIR) + "/samples/elbow/joint.yaml");
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  for (std::size_t i = 0; i < joint.shell_fidelity.size(); ++i)
+    if (const ShellFidelity& g = joint.shell_fidelity[i]; g.points > 0)
+      std::printf("sample %s shell: %d spheres against its cartilage over the articular region (%d points): |deviation| mean %.3f mm, p99 %.3f mm, max %.3f mm, %.1f %% uncovered\n",
+                  joint.model.bodies[i].name.c_str(), joint.shell_spheres[i], g.points, g.mean_abs_m * 1e3, g.p99_abs_m * 1e3, g.max_abs_m * 1e3, 100.0 * g.uncovered_fraction);
 }
 
 }  // namespace

@@ -85,6 +85,14 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   for (std::size_t i = 0; i < joint.model.bodies.size(); ++i) {
     const auto& b = joint.model.bodies[i];
     build[b.name] = {{"contact_faces", joint.contact_faces[i]}, {"shell_spheres", joint.shell_spheres[i]}, {"mass_kg", b.fixed ? 0.0 : round_to(b.mass_kg, 6)}};
+    if (const sim::ShellFidelity& f = joint.shell_fidelity[i]; f.points > 0)
+      build[b.name]["shell_fidelity"] = {{"points", f.points},
+                                         {"mean_abs_mm", mm(f.mean_abs_m)},
+                                         {"p99_abs_mm", mm(f.p99_abs_m)},
+                                         {"max_abs_mm", mm(f.max_abs_m)},
+                                         {"deepest_valley_mm", mm(f.deepest_valley_m)},
+                                         {"highest_bump_mm", mm(f.highest_bump_m)},
+                                         {"uncovered_fraction", round_to(f.uncovered_fraction, 6)}};
   }
   json extra = {{"spec", o.spec},
                 {"model", sim::joint_model_name(spec.model)},
@@ -112,6 +120,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   if (o.json_path != "-" && verbosity != Verbosity::quiet) {
     std::printf("%s: %zu run(s), %.2f s simulated in %.2f s wall (%.1fx real time), initial cartilage gap %.3f mm\n", o.protocol.c_str(), runs.size(),
                 simulated, wall, simulated / std::max(wall, 1e-9), joint.initial_gap_m * 1e3);
+    if (spec.model == sim::JointModel::dynamic)
+      for (std::size_t i = 0; i < joint.model.bodies.size(); ++i)
+        if (const sim::ShellFidelity& f = joint.shell_fidelity[i]; f.points > 0)
+          std::printf("contact shell of %s: %d spheres; against its cartilage surface over the articular region: |deviation| mean %.3f mm, p99 %.3f mm, max %.3f mm (deepest valley %.3f mm), %.1f %% uncovered\n",
+                      joint.model.bodies[i].name.c_str(), joint.shell_spheres[i], f.mean_abs_m * 1e3, f.p99_abs_m * 1e3, f.max_abs_m * 1e3, f.deepest_valley_m * 1e3,
+                      100.0 * f.uncovered_fraction);
     std::printf("recording: %s\n", (out / "recording.json").c_str());
   }
   return 0;

@@ -93,6 +93,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       const TriMesh& full = *surfaces.surface;
       const TriMesh& contact = *surfaces.contact;
       Shape shape;
+      ShellFidelity fidelity;
       if (bs.fixed) {
         shape.kind = ShapeKind::mesh;
         shape.mesh = contact;
@@ -123,6 +124,20 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
         shape.radius_m = radius;
         shape.centres_B.resize(joint_part.rows() + shaft_part.rows(), 3);
         shape.centres_B << joint_part, shaft_part;
+        // The shell against the cartilage surface it stands for, over the articular region: at
+        // its vertices and face centres.
+        std::vector<Eigen::Vector3d> at, normal;
+        for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
+          if (const Eigen::Vector3d p = contact.V.row(v).transpose(); bs.articular.contains(p)) at.push_back(p), normal.push_back(normals.row(v).transpose());
+        for (Eigen::Index f = 0; f < contact.num_faces(); ++f) {
+          const Eigen::Vector3d a = contact.V.row(contact.F(f, 0)), b = contact.V.row(contact.F(f, 1)), c = contact.V.row(contact.F(f, 2));
+          const Eigen::Vector3d n = (b - a).cross(c - a);
+          if (!bs.articular.contains(a) || !bs.articular.contains(b) || !bs.articular.contains(c) || !(n.norm() > 0)) continue;
+          at.push_back((a + b + c) / 3.0), normal.push_back(n.normalized());
+        }
+        Eigen::MatrixX3d P(static_cast<Eigen::Index>(at.size()), 3), N(static_cast<Eigen::Index>(at.size()), 3);
+        for (std::size_t k = 0; k < at.size(); ++k) P.row(static_cast<Eigen::Index>(k)) = at[k].transpose(), N.row(static_cast<Eigen::Index>(k)) = normal[k].transpose();
+        fidelity = shell_fidelity(P, N, shape.centres_B, radius, bs.cartilage_m);
       }
       Body body;
       if (bs.fixed) {
@@ -150,6 +165,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       body.linear_damping = bs.linear_damping;
       body.angular_damping = bs.angular_damping;
       joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
+      joint.shell_fidelity.push_back(fidelity);
       joint.contact_faces.push_back(static_cast<int>(contact.num_faces()));
       joint.surface_B.push_back(surfaces.surface);
       joint.contact_B.push_back(surfaces.contact);
@@ -176,6 +192,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     b.X_WB.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis.normalized()).toRotationMatrix();
     b.X_WB.translation() = 0.5 * (bulk.from_m + bulk.to_m);
     joint.shell_spheres.push_back(0);
+    joint.shell_fidelity.emplace_back();
     joint.contact_faces.push_back(0);
     joint.surface_B.emplace_back();
     joint.contact_B.emplace_back();

@@ -231,6 +231,9 @@ struct Joint {
   /// check needed it (null elsewhere); the equilibrium model reuses it.
   std::vector<std::shared_ptr<const mesh::SignedDistance>> contact_distance_B;
   std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
+  /// Per bone: its shell against its cartilage surface over the articular region (empty, 0
+  /// points, for fixed bones and the bulk; sim::shell_fidelity).
+  std::vector<ShellFidelity> shell_fidelity;
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
   /// compressed (allowed; bone surfaces that cross are a ProcessError).
   double initial_gap_m = 0.0;

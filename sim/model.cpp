@@ -3,7 +3,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <sstream>
+#include <unordered_map>
+#include <vector>
 
 #include "common/error.h"
 #include "sim/mass_properties.h"
@@ -245,6 +249,62 @@ std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& t) 
     nodes.push_back(path[seg - 1] + u * (path[seg] - path[seg - 1]));
   }
   return nodes;
+}
+
+ShellFidelity shell_fidelity(const Eigen::MatrixX3d& points, const Eigen::MatrixX3d& normals, const Eigen::MatrixX3d& centres, double radius_m, double thickness_m) {
+  ShellFidelity out;
+  out.points = static_cast<int>(points.rows());
+  if (points.rows() == 0 || centres.rows() == 0 || !(radius_m > 0)) return out;
+  // Spheres hashed in cells of one diameter: a sphere over p has its centre within a diameter
+  // (the shell's spheres sit on or below the surface).
+  const double cell = 2.0 * radius_m;
+  auto key = [&](const Eigen::Vector3d& x) {
+    return Eigen::Vector3i(static_cast<int>(std::floor(x.x() / cell)), static_cast<int>(std::floor(x.y() / cell)), static_cast<int>(std::floor(x.z() / cell)));
+  };
+  auto pack = [](const Eigen::Vector3i& k) {
+    return (static_cast<std::int64_t>(k.x()) * 73856093) ^ (static_cast<std::int64_t>(k.y()) * 19349663) ^ (static_cast<std::int64_t>(k.z()) * 83492791);
+  };
+  std::unordered_map<std::int64_t, std::vector<Eigen::Index>> grid;
+  for (Eigen::Index c = 0; c < centres.rows(); ++c) grid[pack(key(centres.row(c).transpose()))].push_back(c);
+  std::vector<double> dev;
+  dev.reserve(static_cast<std::size_t>(points.rows()));
+  int uncovered = 0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d p = points.row(i).transpose(), n = normals.row(i).transpose().normalized();
+    const Eigen::Vector3i k = key(p);
+    double height = -std::numeric_limits<double>::infinity();
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(pack(k + Eigen::Vector3i(dx, dy, dz)));
+          if (it == grid.end()) continue;
+          for (Eigen::Index c : it->second) {
+            // The line p + t n meets the sphere where |d - t n| = r, d = centre - p: the far root.
+            const Eigen::Vector3d d = centres.row(c).transpose() - p;
+            const double along = d.dot(n), lateral2 = d.squaredNorm() - along * along;
+            if (lateral2 > radius_m * radius_m) continue;
+            height = std::max(height, along + std::sqrt(radius_m * radius_m - lateral2));
+          }
+        }
+    if (!std::isfinite(height)) {
+      ++uncovered;
+      continue;
+    }
+    const double e = height - thickness_m;
+    out.deepest_valley_m = std::max(out.deepest_valley_m, -e);
+    out.highest_bump_m = std::max(out.highest_bump_m, e);
+    dev.push_back(std::abs(e));
+  }
+  out.uncovered_fraction = static_cast<double>(uncovered) / static_cast<double>(points.rows());
+  if (!dev.empty()) {
+    std::sort(dev.begin(), dev.end());
+    double sum = 0;
+    for (double v : dev) sum += v;
+    out.mean_abs_m = sum / static_cast<double>(dev.size());
+    out.p99_abs_m = dev[std::min(dev.size() - 1, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(dev.size()))) - 1)];
+    out.max_abs_m = dev.back();
+  }
+  return out;
 }
 
 }  // namespace arthro::sim

@@ -162,4 +162,17 @@ Body body_from_mesh(std::string name, const TriMesh& mesh_B, double density_kg_p
 /// spaced at least `spacing_m` apart (0: every vertex).
 Shape sphere_shell(const TriMesh& mesh_B, double radius_m, double spacing_m);
 
+/// How well a sphere shell stands for a layer of `thickness_m` over a surface: at each surface
+/// point p (outward unit normal n) the height, along n, of the outermost sphere surface above p,
+/// against the thickness. A point no sphere lies over (its normal line misses them all) is
+/// uncovered. Measured where a shell should hold the cartilage surface.
+struct ShellFidelity {
+  int points = 0;
+  double mean_abs_m = 0.0, p99_abs_m = 0.0, max_abs_m = 0.0;  ///< |height - thickness| at covered points
+  double deepest_valley_m = 0.0;   ///< largest thickness - height (between spheres)
+  double highest_bump_m = 0.0;     ///< largest height - thickness (over spheres, convex spots)
+  double uncovered_fraction = 0.0; ///< of the points
+};
+ShellFidelity shell_fidelity(const Eigen::MatrixX3d& points, const Eigen::MatrixX3d& normals, const Eigen::MatrixX3d& centres, double radius_m, double thickness_m);
+
 }  // namespace arthro::sim

@@ -225,6 +225,42 @@ TEST(IdealHinge, a_joint_pulled_apart_ends_in_a_dislocation_error) {
   }
 }
 
+// Spheres of radius r on a square grid of spacing s in the plane z = 0 standing for a layer r
+// thick: exact over a centre, a valley of r - sqrt(r^2 - s^2 / 2) at a cell's centre, and
+// points no sphere lies over once s / sqrt(2) exceeds r.
+TEST(ShellFidelity, a_grid_of_spheres_on_a_plane_has_its_analytic_valleys) {
+  const double r = 0.0015;
+  for (const double s : {0.002, 0.0025}) {
+    Eigen::MatrixX3d centres(0, 3), points(0, 3), normals(0, 3);
+    for (int i = -3; i <= 3; ++i)
+      for (int j = -3; j <= 3; ++j) {
+        centres.conservativeResize(centres.rows() + 1, 3);
+        centres.row(centres.rows() - 1) << i * s, j * s, 0.0;
+      }
+    // Points over the middle cells: a 21 x 21 grid over [-s, s]^2, cell centres included.
+    for (int i = -10; i <= 10; ++i)
+      for (int j = -10; j <= 10; ++j) {
+        points.conservativeResize(points.rows() + 1, 3);
+        points.row(points.rows() - 1) << i * s / 10, j * s / 10, 0.0;
+        normals.conservativeResize(normals.rows() + 1, 3);
+        normals.row(normals.rows() - 1) << 0.0, 0.0, 1.0;
+      }
+    const ShellFidelity f = shell_fidelity(points, normals, centres, r, r);
+    EXPECT_EQ(f.points, 441);
+    EXPECT_NEAR(f.highest_bump_m, 0.0, 1e-12);
+    if (s / std::sqrt(2.0) < r) {
+      EXPECT_EQ(f.uncovered_fraction, 0.0);
+      EXPECT_NEAR(f.deepest_valley_m, r - std::sqrt(r * r - s * s / 2), 1e-12);
+      EXPECT_NEAR(f.max_abs_m, f.deepest_valley_m, 1e-12);
+    } else {
+      EXPECT_GT(f.uncovered_fraction, 0.0);
+      EXPECT_LT(f.deepest_valley_m, r);
+    }
+    EXPECT_LE(f.p99_abs_m, f.max_abs_m);
+    EXPECT_GT(f.mean_abs_m, 0.0);
+  }
+}
+
 // The sample elbow (samples/elbow/joint.yaml): starts without the bones crossing and stays
 // reduced, with no guard trip, through every protocol.
 TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
@@ -232,6 +268,8 @@ TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   EXPECT_GT(joint.shell_spheres[1], 50);
+  EXPECT_GT(joint.shell_fidelity[1].points, joint.shell_spheres[1]);  // the ulna's shell was measured
+  EXPECT_EQ(joint.shell_fidelity[0].points, 0);                        // the fixed humerus has none
   EXPECT_GT(joint.initial_gap_m, -spec.bones[0].cartilage_m - spec.bones[1].cartilage_m);  // cartilage may start compressed, bone may not cross
   for (const Protocol p : {Protocol::settle, Protocol::flexion_passive, Protocol::flexion_active, Protocol::laxity}) {
     SCOPED_TRACE(protocol_name(p));
