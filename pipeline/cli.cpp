@@ -159,9 +159,9 @@ int main_cli(int argc, char** argv) {
   analyze->add_option("--cor-window-deg", ana.cor_window_deg, "flexion each window-fit and helical-axis COR window spans (the four-point method spans 30 deg)")
       ->check(CLI::Range(0.5, 90.0))
       ->capture_default_str();
-  analyze->add_option("--smoothing-s", ana.smoothing_s, "moving-average window over the bone poses before measuring (0: raw)")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
+  analyze->add_option("--smoothing-s", ana.smoothing_s,
+                      "moving-average window over the bone poses before measuring (0: raw); default: 0.05 for a dynamic-model recording, 0 for an equilibrium one (its poses are exact)")
+      ->check(CLI::Range(0.0, 10.0));
 
   LaxityOptions lax;
   auto* laxity = app.add_subcommand("laxity", "valgus-varus deformation from three skin markers photographed before and after a load");

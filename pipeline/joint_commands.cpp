@@ -146,12 +146,14 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     auto step = progress.step("read recording");
     rec = read_recording(o.dir);
   }
+  const std::string model = rec.json.contains("model") && rec.json["model"].is_string() ? rec.json["model"].get<std::string>() : std::string("dynamic");
+  const double smoothing_s = std::isnan(o.smoothing_s) ? (model == "equilibrium" ? 0.0 : 0.05) : o.smoothing_s;
   sim::JointReport r;
   {
     auto step = progress.step("analyze");
     sim::AnalysisOptions options;
     options.cor.window_rad = o.cor_window_deg * kDeg;
-    options.smoothing_s = o.smoothing_s;
+    options.smoothing_s = smoothing_s;
     r = sim::analyze_joint(rec.meta, rec.runs, options);
   }
 
@@ -160,8 +162,8 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
                  {"recording", o.dir},
                  {"joint", rec.meta.joint_name},
                  {"protocol", rec.meta.protocol},
-                 {"model", rec.json.contains("model") && rec.json["model"].is_string() ? rec.json["model"].get<std::string>() : std::string("dynamic")},
-                 {"options", {{"cor_window_deg", o.cor_window_deg}, {"smoothing_s", o.smoothing_s}}}};
+                 {"model", model},
+                 {"options", {{"cor_window_deg", o.cor_window_deg}, {"smoothing_s", smoothing_s}}}};
   report["max_penetration_mm"] = mm(r.max_penetration_m);
   report["max_penetration_at"] = r.max_penetration_where;
   std::vector<Plot> plots;

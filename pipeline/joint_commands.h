@@ -1,6 +1,7 @@
 #pragma once
 // `arthro simulate` (joint spec -> recording folder) and `arthro analyze` (recording folder ->
 // kinematics report and plots).
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -26,7 +27,10 @@ struct AnalyzeOptions {
   std::string plots_dir;   ///< default: beside the JSON file, else the recording folder
   bool no_plots = false;
   double cor_window_deg = 10.0;   ///< rotation each COR window spans
-  double smoothing_s = 0.05;      ///< moving-average window over the poses (0: raw)
+  /// Moving-average window over the poses (0: raw). NaN: by the recording's model, 0.05 s for
+  /// the dynamic model's (contact makes its motion jitter), 0 for the equilibrium model's (its
+  /// poses are exact: averaging would round the sweep's turning points off).
+  double smoothing_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Analyses a recording folder; prints a summary, writes the report and SVG plots. Returns 0.

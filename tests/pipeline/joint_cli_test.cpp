@@ -74,6 +74,7 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   for (const char* key : {"rom_deg", "valgus_varus_range_deg", "cor_path_range_mm", "moment_arm_peak_cm", "laxity_deg", "cor", "angle_curves"})
     EXPECT_TRUE(r.contains(key)) << key;
   EXPECT_GT(r["rom_deg"]["flexion"].get<double>(), 55.0);
+  EXPECT_EQ(r["options"]["smoothing_s"], 0.05);  // a dynamic recording: the motion-capture filter
   EXPECT_LT(r["cor_path_range_mm"].get<double>(), 0.1);
   EXPECT_TRUE(r["laxity_deg"].contains("load_1N"));
   EXPECT_TRUE(r["moment_arm_peak_cm"].contains("flexor"));
@@ -103,7 +104,13 @@ TEST(JointCli, equilibrium_model_is_one_flag_away_and_says_so_in_its_reports) {
   std::ifstream in(dir / "report.json");
   const nlohmann::json r = nlohmann::json::parse(in);
   EXPECT_EQ(r["model"], "equilibrium");
+  EXPECT_EQ(r["options"]["smoothing_s"], 0.0);  // exact poses are read raw
   EXPECT_LT(r["cor_path_range_mm"].get<double>(), 0.05);
+  // An explicit window is taken as given.
+  const auto smoothed = arthro("analyze " + (dir / "rec").string() + " --no-plots --smoothing-s 0.05 --json " + (dir / "smoothed.json").string());
+  ASSERT_EQ(smoothed.code, 0) << smoothed.out;
+  std::ifstream sm(dir / "smoothed.json");
+  EXPECT_EQ(nlohmann::json::parse(sm)["options"]["smoothing_s"], 0.05);
   const auto bad = arthro("simulate " + (dir / "hinge.yaml").string() + " --model kinematic --out " + (dir / "bad").string());
   EXPECT_EQ(bad.code, 2);
 }
