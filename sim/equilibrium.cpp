@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <sstream>
 
@@ -538,8 +539,8 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     const Impl::TissuePath& path = m.tissues[t];
     const double active = m.activation_of(t, in) * path.max_force;
     const std::vector<Eigen::Vector3d> x = m.path_points(path, q, F);
-    std::vector<Eigen::MatrixXd> Jp;
-    if (with_derivatives) {
+    std::vector<Eigen::MatrixXd> Jp;  // straight paths: each point's Jacobian over all parameters
+    if (with_derivatives && path.nodes == 0) {
       Jp.resize(x.size());
       for (std::size_t k = 0; k < x.size(); ++k) {
         Jp[k] = Eigen::MatrixXd::Zero(3, n);
@@ -585,18 +586,73 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     const double kr = path.nodes > 0 ? m.k_regularisation : 0.0, ks = path.nodes > 0 ? m.k_spacing : 0.0;
     const double mean = L / static_cast<double>(x.size() - 1);
     for (std::size_t s = 1; s < x.size(); ++s) energy += 0.5 * kr * l[s] * l[s] + 0.5 * ks * (l[s] - mean) * (l[s] - mean);
-    if (with_derivatives) {
+    if (with_derivatives && path.nodes == 0) {
       const double dU = blankevoort_tension(L, path.slack, path.k_strain, path.toe) + active;
       const double ddU = blankevoort_stiffness(L, path.slack, path.k_strain, path.toe);
-      // Segment s carries dU + kr l_s + ks (l_s - L / N) (the spacing term's derivative in l_s).
       Eigen::VectorXd dL = Eigen::VectorXd::Zero(n);
-      for (std::size_t s = 1; s < x.size(); ++s) {
-        const Eigen::VectorXd dl = segment(s, dU + kr * l[s] + ks * (l[s] - mean));
-        g += (dU + kr * l[s] + ks * (l[s] - mean)) * dl;
-        if (kr + ks > 0) H += (kr + ks) * dl * dl.transpose();
-        dL += dl;
+      for (std::size_t s = 1; s < x.size(); ++s) dL += segment(s, dU);
+      g += dU * dL;
+      H += ddU * dL * dL.transpose();
+    }
+    if (with_derivatives && path.nodes > 0) {
+      // A chain's segment depends on a few parameters only (its ends' nodes or bone): each
+      // segment's derivatives over those, added into g and H there. Segment s carries the
+      // tension dU + kr l_s + ks (l_s - L / N) (the spacing term's derivative in l_s).
+      const double dU = blankevoort_tension(L, path.slack, path.k_strain, path.toe) + active;
+      const double ddU = blankevoort_stiffness(L, path.slack, path.k_strain, path.toe);
+      std::vector<std::vector<int>> cols(x.size());
+      std::vector<Eigen::Matrix<double, 3, Eigen::Dynamic>> J(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        const PathPoint& pp = path.points[k];
+        if (pp.node >= 0) {
+          cols[k] = {pp.node, pp.node + 1, pp.node + 2};
+          J[k] = kMm * Eigen::Matrix3d::Identity();
+        } else if (pp.body >= 0 && !m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) {
+          cols[k] = params_of(pp.body);
+          J[k] = jacobian(pp.body, cols[k], pp.p);
+        }
       }
-      H += (ddU - ks / static_cast<double>(x.size() - 1)) * dL * dL.transpose();
+      Eigen::VectorXd dL = Eigen::VectorXd::Zero(n);
+      std::vector<int> all;
+      for (std::size_t s = 1; s < x.size(); ++s) {
+        std::vector<int> c;
+        std::set_union(cols[s - 1].begin(), cols[s - 1].end(), cols[s].begin(), cols[s].end(), std::back_inserter(c));
+        all.insert(all.end(), c.begin(), c.end());
+        const Eigen::Vector3d r = x[s] - x[s - 1];
+        if (!(l[s] > 0)) continue;
+        const Eigen::Vector3d u = r / l[s];
+        Eigen::Matrix<double, 3, Eigen::Dynamic> Jr = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, static_cast<Eigen::Index>(c.size()));
+        for (int end = 0; end < 2; ++end) {
+          const std::size_t k = end ? s : s - 1;
+          for (std::size_t j = 0; j < cols[k].size(); ++j) {
+            const auto at = static_cast<Eigen::Index>(std::lower_bound(c.begin(), c.end(), cols[k][j]) - c.begin());
+            Jr.col(at) += (end ? 1.0 : -1.0) * J[k].col(static_cast<Eigen::Index>(j));
+          }
+        }
+        const double tension = dU + kr * l[s] + ks * (l[s] - mean);
+        const Eigen::VectorXd dl = Jr.transpose() * u;
+        const Eigen::MatrixXd block = tension / l[s] * (Jr.transpose() * (Eigen::Matrix3d::Identity() - u * u.transpose()) * Jr) + (kr + ks) * dl * dl.transpose();
+        for (std::size_t a = 0; a < c.size(); ++a) {
+          g[c[a]] += tension * dl[static_cast<Eigen::Index>(a)];
+          dL[c[a]] += dl[static_cast<Eigen::Index>(a)];
+          for (std::size_t b = 0; b < c.size(); ++b) H(c[a], c[b]) += block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
+        }
+        // tension u . (d2 x_s - d2 x_{s-1}) of the ends fixed on moving bones
+        for (int end = 0; end < 2; ++end) {
+          const PathPoint& pp = path.points[end ? s : s - 1];
+          if (pp.node >= 0 || pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+          const Eigen::Vector3d w = (end ? 1.0 : -1.0) * tension * u;
+          Mat34 M;
+          M.leftCols<3>() = w * pp.p.transpose();
+          M.col(3) = w;
+          second_order(pp.body, params_of(pp.body), M);
+        }
+      }
+      std::sort(all.begin(), all.end());
+      all.erase(std::unique(all.begin(), all.end()), all.end());
+      const double coupling = ddU - ks / static_cast<double>(x.size() - 1);
+      for (int a : all)
+        for (int b : all) H(a, b) += coupling * dL[a] * dL[b];
     }
     if (path.nodes == 0) continue;
     for (std::size_t k = 1; k + 1 < x.size(); ++k) {
