@@ -533,8 +533,9 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
   // Tissues: U(L) = Blankevoort energy + activation x max force x L over the path's length L,
   // straight through the via points or along a wrapping chain's nodes; a chain adds its
   // regularisation (a weak spring on each segment, and equal spacing of the nodes), its nodes'
-  // weight and their contact with bone. (The whole chain's length carries the tension: with frictionless nodes the
-  // tension is the same in every segment, as in the dynamic model's chain at rest.)
+  // weight and their contact with bone. (The whole chain's length carries the tension: with
+  // frictionless nodes the tension is the same in every segment, as in the dynamic model's chain
+  // at rest.)
   for (std::size_t t = 0; t < m.tissues.size(); ++t) {
     const Impl::TissuePath& path = m.tissues[t];
     const double active = m.activation_of(t, in) * path.max_force;
@@ -545,17 +546,26 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       for (std::size_t k = 0; k < x.size(); ++k) {
         Jp[k] = Eigen::MatrixXd::Zero(3, n);
         const PathPoint& pp = path.points[k];
-        if (pp.node >= 0) {
-          Jp[k].middleCols<3>(pp.node) = kMm * Eigen::Matrix3d::Identity();
-          continue;
-        }
         if (pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
         const std::vector<int> ps = params_of(pp.body);
         const Jac J = jacobian(pp.body, ps, pp.p);
         for (std::size_t c = 0; c < ps.size(); ++c) Jp[k].col(ps[c]) = J.col(static_cast<Eigen::Index>(c));
       }
     }
-    // Segment s at tension dU: adds dU dl/dq to g and dU d2l/dq2 to H; returns dl/dq.
+    // tension u . (d2 x_s - d2 x_{s-1}): the second derivatives of segment s's ends fixed on
+    // moving bones.
+    auto ends_second_order = [&](std::size_t s, double tension, const Eigen::Vector3d& u) {
+      for (int end = 0; end < 2; ++end) {
+        const PathPoint& pp = path.points[end ? s : s - 1];
+        if (pp.node >= 0 || pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
+        const Eigen::Vector3d w = (end ? 1.0 : -1.0) * tension * u;
+        Mat34 M;
+        M.leftCols<3>() = w * pp.p.transpose();
+        M.col(3) = w;
+        second_order(pp.body, params_of(pp.body), M);
+      }
+    };
+    // Segment s at tension dU (a straight path): adds dU d2l/dq2 to H; returns dl/dq.
     auto segment = [&](std::size_t s, double dU) {
       const Eigen::Vector3d r = x[s] - x[s - 1];
       const double l = r.norm();
@@ -566,16 +576,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       dl = Jr.transpose() * u;
       if (dU == 0.0) return dl;
       H += dU / l * (Jr.transpose() * (Eigen::Matrix3d::Identity() - u * u.transpose()) * Jr);
-      // u . (d2 x_s - d2 x_{s-1}) of the ends fixed on moving bones
-      for (int end = 0; end < 2; ++end) {
-        const PathPoint& pp = path.points[end ? s : s - 1];
-        if (pp.node >= 0 || pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
-        const Eigen::Vector3d w = (end ? 1.0 : -1.0) * dU * u;
-        Mat34 M;
-        M.leftCols<3>() = w * pp.p.transpose();
-        M.col(3) = w;
-        second_order(pp.body, params_of(pp.body), M);
-      }
+      ends_second_order(s, dU, u);
       return dl;
     };
     std::vector<double> l(x.size(), 0.0);
@@ -637,16 +638,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
           dL[c[a]] += dl[static_cast<Eigen::Index>(a)];
           for (std::size_t b = 0; b < c.size(); ++b) H(c[a], c[b]) += block(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
         }
-        // tension u . (d2 x_s - d2 x_{s-1}) of the ends fixed on moving bones
-        for (int end = 0; end < 2; ++end) {
-          const PathPoint& pp = path.points[end ? s : s - 1];
-          if (pp.node >= 0 || pp.body < 0 || m.joint.model.bodies[static_cast<std::size_t>(pp.body)].fixed) continue;
-          const Eigen::Vector3d w = (end ? 1.0 : -1.0) * tension * u;
-          Mat34 M;
-          M.leftCols<3>() = w * pp.p.transpose();
-          M.col(3) = w;
-          second_order(pp.body, params_of(pp.body), M);
-        }
+        ends_second_order(s, tension, u);
       }
       std::sort(all.begin(), all.end());
       all.erase(std::unique(all.begin(), all.end()), all.end());
