@@ -124,7 +124,6 @@ struct JointEnergy::Impl {
     int body, frame;
   };
   std::vector<Toucher> touchers;
-  double k_regularisation = 0, k_spacing = 0, k_node = 0;
   Eigen::VectorXd initial_nodes;                 // every node's world position at the spec's pose [mm]
 
   explicit Impl(const Joint& j) : joint(j) {}
@@ -331,16 +330,16 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   }
   // Wrapping chains press on every bone tissue touches whose surface is closed (an open test
   // shape's signed distance has no inside): those need a field to the node radius.
-  auto wrapped_over = [&](std::size_t b) {
-    return model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold();
-  };
   const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
+  std::vector<bool> wrapped_over(nb, false);
+  for (std::size_t b = 0; b < nb && wraps; ++b)
+    wrapped_over[b] = model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold();
   if (wraps) {
     double radius = 0;
     for (const Tissue& t : model.tissues)
       if (t.nodes > 0) radius = std::max(radius, t.node_radius_m);
     for (std::size_t b = 0; b < nb; ++b)
-      if (wrapped_over(b)) band[b] = std::max(band[b], radius);
+      if (wrapped_over[b]) band[b] = std::max(band[b], radius);
   }
   for (std::size_t b = 0; b < nb; ++b) {
     if (!(band[b] > 0)) continue;
@@ -363,13 +362,10 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   }
   if (wraps)
     for (std::size_t b = 0; b < nb; ++b) {
-      if (!wrapped_over(b) || !m.fields[b]) continue;
+      if (!wrapped_over[b] || !m.fields[b]) continue;
       m.touchers.push_back({static_cast<int>(b), m.n_bodies + static_cast<int>(m.relative.size())});
       m.relative.push_back({static_cast<int>(b), -1});
     }
-  m.k_regularisation = spec.equilibrium.wrap_regularisation_N_per_m;
-  m.k_spacing = spec.equilibrium.wrap_spacing_N_per_m;
-  m.k_node = spec.equilibrium.node_contact_stiffness_N_per_m;
   std::vector<Eigen::Vector3d> node_start;
 
   // Tissues along their paths: origin, via points (fixed on their bones), insertion.
@@ -584,7 +580,8 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     for (std::size_t s = 1; s < x.size(); ++s) L += l[s] = (x[s] - x[s - 1]).norm();
     energy += blankevoort_energy(L, path.slack, path.k_strain, path.toe) + active * L;
     // A chain's regularisation: 1/2 kr l^2 per segment and 1/2 ks (l - L / N)^2 (equal spacing).
-    const double kr = path.nodes > 0 ? m.k_regularisation : 0.0, ks = path.nodes > 0 ? m.k_spacing : 0.0;
+    const EquilibriumSettings& es = m.joint.spec.equilibrium;
+    const double kr = path.nodes > 0 ? es.wrap_regularisation_N_per_m : 0.0, ks = path.nodes > 0 ? es.wrap_spacing_N_per_m : 0.0;
     const double mean = L / static_cast<double>(x.size() - 1);
     for (std::size_t s = 1; s < x.size(); ++s) energy += 0.5 * kr * l[s] * l[s] + 0.5 * ks * (l[s] - mean) * (l[s] - mean);
     if (with_derivatives && path.nodes == 0) {
@@ -663,9 +660,10 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
         const DistanceField::Sample f = field.at(y, r);
         const double depth = r - f.value;
         if (!(depth > 0)) continue;
-        energy += m.k_node * depth * depth * depth / (3 * r);
+        const double stiffness = es.node_contact_stiffness_N_per_m;
+        energy += stiffness * depth * depth * depth / (3 * r);
         if (!with_derivatives) continue;
-        const double P = m.k_node * depth * depth / r, K = 2 * m.k_node * depth / r;
+        const double P = stiffness * depth * depth / r, K = 2 * stiffness * depth / r;
         const Eigen::Matrix3d R = T.leftCols<3>();
         const std::vector<int> ps = params_of(tb.frame);
         // The distance's derivatives in (the body's pose parameters, the node's 3).
@@ -789,7 +787,7 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
     ts.activation = m.activation_of(t, in);
     ts.tension_N = blankevoort_tension(ts.length_m, path.slack, path.k_strain, path.toe) + ts.activation * path.max_force;
     // A chain's regularising spring adds k x (mean segment length).
-    if (path.nodes > 0) ts.tension_N += m.k_regularisation * ts.length_m / static_cast<double>(x.size() - 1);
+    if (path.nodes > 0) ts.tension_N += m.joint.spec.equilibrium.wrap_regularisation_N_per_m * ts.length_m / static_cast<double>(x.size() - 1);
     const Eigen::Vector3d u0 = (x[1] - x[0]).normalized(), u1 = (x[x.size() - 2] - x.back()).normalized();
     ts.f_W_origin = ts.tension_N * u0;
     ts.f_W_insertion = ts.tension_N * u1;

@@ -157,6 +157,22 @@ JointSpec hinge_spec(const test::TempDir& dir, const TriMesh& groove_mesh, const
 
 JointSpec hinge_spec(const test::TempDir& dir) { return hinge_spec(dir, test::trough(0.0105, 0.025, 96, 11), test::cylinder(0.010, 0.020, 128, 9)); }
 
+// Central differences (step 1e-6) of the energy against its gradient, and of the gradient
+// against the Hessian, in every parameter.
+void expect_derivatives_match_finite_differences(const JointEnergy& energy, const Eigen::VectorXd& q, const EnergyInputs& in) {
+  const JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
+  for (int i = 0; i < energy.size(); ++i) {
+    const double e = 1e-6;
+    Eigen::VectorXd a = q, b = q;
+    a[i] += e;
+    b[i] -= e;
+    const double fd = (energy.evaluate(a, in, false).energy_J - energy.evaluate(b, in, false).energy_J) / (2 * e);
+    EXPECT_NEAR(fd, ev.gradient[i], 1e-6 * (1 + ev.gradient.cwiseAbs().maxCoeff())) << "parameter " << i;
+    const Eigen::VectorXd dg = (energy.evaluate(a, in, true).gradient - energy.evaluate(b, in, true).gradient) / (2 * e);
+    EXPECT_LT((dg - ev.hessian.col(i)).norm(), 1e-3 * (1 + ev.hessian.norm())) << "parameter " << i;
+  }
+}
+
 TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   test::TempDir dir;
   Progress progress;
@@ -171,16 +187,7 @@ TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   in.loads = {Load{1, {0.5, 0, 2.0}, {0, 0, 0}, {0, -0.2, 0}, LoadFrame::world, {}}};
   const JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
   ASSERT_GT(ev.gradient.norm(), 0);
-  for (int i = 0; i < energy.size(); ++i) {
-    const double e = 1e-6;
-    Eigen::VectorXd a = q, b = q;
-    a[i] += e;
-    b[i] -= e;
-    const double fd = (energy.evaluate(a, in, false).energy_J - energy.evaluate(b, in, false).energy_J) / (2 * e);
-    EXPECT_NEAR(fd, ev.gradient[i], 1e-6 * (1 + ev.gradient.cwiseAbs().maxCoeff())) << "parameter " << i;
-    const Eigen::VectorXd dg = (energy.evaluate(a, in, true).gradient - energy.evaluate(b, in, true).gradient) / (2 * e);
-    EXPECT_LT((dg - ev.hessian.col(i)).norm(), 1e-3 * (1 + ev.hessian.norm())) << "parameter " << i;
-  }
+  expect_derivatives_match_finite_differences(energy, q, in);
 }
 
 // The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
@@ -235,17 +242,7 @@ TEST(JointEnergy, wrapping_nodes_gradient_and_hessian_match_finite_differences) 
   const Joint joint2 = build_joint(stiffer, progress);
   JointEnergy energy2(joint2);
   EXPECT_GT((energy2.evaluate(q, in, true).gradient - ev.gradient).tail(21).norm(), 1e-3 * ev.gradient.tail(21).norm());
-  const double scale = 1 + ev.gradient.cwiseAbs().maxCoeff();
-  for (int i = 0; i < energy.size(); ++i) {
-    const double e = 1e-6;
-    Eigen::VectorXd a = q, b = q;
-    a[i] += e;
-    b[i] -= e;
-    const double fd = (energy.evaluate(a, in, false).energy_J - energy.evaluate(b, in, false).energy_J) / (2 * e);
-    EXPECT_NEAR(fd, ev.gradient[i], 1e-6 * scale) << "parameter " << i;
-    const Eigen::VectorXd dg = (energy.evaluate(a, in, true).gradient - energy.evaluate(b, in, true).gradient) / (2 * e);
-    EXPECT_LT((dg - ev.hessian.col(i)).norm(), 1e-3 * (1 + ev.hessian.norm())) << "parameter " << i;
-  }
+  expect_derivatives_match_finite_differences(energy, q, in);
 }
 
 // The strap wraps the spool over the whole sweep: every node that touches lies on the spool's
