@@ -94,8 +94,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                                          {"highest_bump_mm", mm(f.highest_bump_m)},
                                          {"uncovered_fraction", round_to(f.uncovered_fraction, 6)}};
   }
+  const bool ef = spec.model == sim::JointModel::dynamic && spec.dynamic.contact == sim::DynamicContact::elastic_foundation;
+  // How the bones met: the equilibrium model always, the dynamic model as its spec says.
+  const std::string contact = spec.model == sim::JointModel::dynamic && !ef ? "shell" : "elastic_foundation";
   json extra = {{"spec", o.spec},
                 {"model", sim::joint_model_name(spec.model)},
+                {"contact", contact},
                 {"build", build},
                 {"initial_gap_mm", mm(joint.initial_gap_m)},
                 {"simulated_s", round_to(simulated, 6)},
@@ -108,6 +112,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                  {"arthro_version", kVersion},
                  {"protocol", o.protocol},
                  {"model", sim::joint_model_name(spec.model)},
+                 {"contact", contact},
                  {"out", o.out_dir},
                  {"runs", json::array()},
                  {"simulated_s", round_to(simulated, 6)},
@@ -120,7 +125,10 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   if (o.json_path != "-" && verbosity != Verbosity::quiet) {
     std::printf("%s: %zu run(s), %.2f s simulated in %.2f s wall (%.1fx real time), initial cartilage gap %.3f mm\n", o.protocol.c_str(), runs.size(),
                 simulated, wall, simulated / std::max(wall, 1e-9), joint.initial_gap_m * 1e3);
-    if (spec.model == sim::JointModel::dynamic)
+    if (ef)
+      std::printf("contact: elastic foundation on the cartilage layers (the equilibrium model's law, damping %g s); the shells only meet tissue nodes\n",
+                  spec.dynamic.contact_damping_s);
+    else if (spec.model == sim::JointModel::dynamic)
       for (std::size_t i = 0; i < joint.model.bodies.size(); ++i)
         if (const sim::ShellFidelity& f = joint.shell_fidelity[i]; f.points > 0)
           std::printf("contact shell of %s: %d spheres; against its cartilage surface over the articular region: |deviation| mean %.3f mm, p99 %.3f mm, max %.3f mm (deepest valley %.3f mm), %.1f %% uncovered\n",

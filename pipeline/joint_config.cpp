@@ -188,6 +188,13 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
       ss.erp = s.number("erp", ss.erp, 0.0, 1.0);
       ss.length_scale = s.number("length_scale", ss.length_scale, 1.0, 1000.0);
       ss.max_kinetic_energy_J = s.number("max_kinetic_energy_J", ss.max_kinetic_energy_J, 1e-6, 1e9);
+      if (s.has("contact")) {
+        const std::string contact = s.text("contact", "shell");
+        if (contact != "shell" && contact != "elastic_foundation")
+          s.fail(s.raw("contact"), "contact", "expected shell or elastic_foundation, got '" + contact + "'");
+        spec.dynamic.contact = contact == "shell" ? sim::DynamicContact::shell : sim::DynamicContact::elastic_foundation;
+      }
+      spec.dynamic.contact_damping_s = s.number("contact_damping_s", spec.dynamic.contact_damping_s, 0.0, 1.0);
       s.done();
     }
     {

@@ -43,6 +43,9 @@ class DistanceField {
   /// the grid); cheaper than at().
   bool far_above(const Eigen::Vector3d& p_B, double level) const;
 
+  /// The same field with an empty cache (for another thread).
+  std::unique_ptr<DistanceField> fresh() const { return std::make_unique<DistanceField>(surface_, spacing_, band_); }
+
   double spacing_m() const { return spacing_; }
   double band_m() const { return band_; }
   int bricks_computed() const { return computed_; }

@@ -10,9 +10,8 @@
 #include <sstream>
 
 #include "common/error.h"
-#include "sim/contact_law.h"
 #include "mesh/topology.h"
-#include "sim/distance_field.h"
+#include "sim/articular_contact.h"
 #include "sim/ligament_law.h"
 
 namespace arthro::sim {
@@ -41,38 +40,6 @@ Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
   return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
 }
 
-// A contact sample: a point of a moving bone's surface [m, body frame] and the area it stands for.
-struct Sample {
-  Eigen::Vector3d p;
-  double area_m2;
-};
-
-// Area-weighted vertices of `mesh` inside `inside`; with spacing > 0 thinned so kept samples are
-// at least that far apart, each dropped vertex's area going to the first kept one near it.
-std::vector<Sample> samples_of(const TriMesh& mesh, const std::function<bool(const Eigen::Vector3d&)>& inside, double spacing) {
-  std::vector<double> area(static_cast<std::size_t>(mesh.num_vertices()), 0.0);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    const double third = (b - a).cross(c - a).norm() / 6.0;
-    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(mesh.F(f, k))] += third;
-  }
-  std::vector<Sample> out;
-  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
-    const Eigen::Vector3d p = mesh.V.row(v).transpose();
-    if (!inside(p) || !(area[static_cast<std::size_t>(v)] > 0)) continue;
-    bool merged = false;
-    if (spacing > 0)
-      for (Sample& s : out)
-        if ((s.p - p).squaredNorm() < spacing * spacing) {
-          s.area_m2 += area[static_cast<std::size_t>(v)];
-          merged = true;
-          break;
-        }
-    if (!merged) out.push_back({p, area[static_cast<std::size_t>(v)]});
-  }
-  return out;
-}
-
 // A point of a tissue's path: fixed on a body (body < 0: the world), or a wrapping chain's
 // node (node >= 0: the index of its first parameter, the node's world position in mm).
 struct PathPoint {
@@ -96,19 +63,8 @@ struct JointEnergy::Impl {
   std::vector<Eigen::Vector3d> pivot_B;          // per body: centre of rotation parameters (COM)
   analysis::Side side = analysis::Side::right;
 
-  struct Pair {
-    int a, b;                                    // samples of a against the surface of b (b < 0: bulk index -b - 1)
-    ContactLaw law;
-    int frame;                                   // index of the relative pose X_BA among frames
-  };
-  std::vector<std::vector<Sample>> samples;      // per body
-  std::vector<std::unique_ptr<DistanceField>> fields;  // per body (null: no field needed)
-  std::vector<Pair> pairs;
-  struct Bulk {
-    Eigen::Vector3d from, to;
-    double radius;
-  };
-  std::vector<Bulk> bulks;
+  std::unique_ptr<ArticularContact> contact;
+  std::vector<int> pair_frame;                   // per contact pair: the index of its relative pose X_BA among frames
   // Frames whose derivatives are taken: every body's X_WB, then each pair's X_BA.
   std::vector<std::pair<int, int>> relative;     // (b, a) per relative frame
   struct TissuePath {
@@ -235,29 +191,6 @@ struct JointEnergy::Impl {
     }
     return x;
   }
-
-  // The surface b at y (b's frame): a bone's field, or a bulk cylinder (world frame).
-  DistanceField::Sample surface(const Pair& pr, const Eigen::Vector3d& y) const {
-    if (pr.b >= 0) return fields[static_cast<std::size_t>(pr.b)]->at(y, pr.law.h_m);
-    const Bulk& bulk = bulks[static_cast<std::size_t>(-pr.b - 1)];
-    const Eigen::Vector3d axis = bulk.to - bulk.from;
-    const double len2 = axis.squaredNorm();
-    const double s = std::clamp((y - bulk.from).dot(axis) / len2, 0.0, 1.0);
-    const Eigen::Vector3d r = y - (bulk.from + s * axis);
-    const double dist = r.norm();
-    DistanceField::Sample out;
-    out.value = dist - bulk.radius;
-    if (!(dist > 1e-12)) return out;
-    const Eigen::Vector3d n = r / dist;
-    out.gradient = n;
-    Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
-    if (s > 0 && s < 1) {
-      const Eigen::Vector3d a = axis / std::sqrt(len2);
-      P -= a * a.transpose();
-    }
-    out.hessian = P / dist;
-    return out;
-  }
 };
 
 JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(joint)) {
@@ -285,84 +218,30 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   }
   m.X_DR_initial = m.X_DR_ref;
 
-  // Contact: each moving bone's articular and shaft samples against every other bone (a moving
-  // partner only when it comes earlier, so each pair of moving bones is counted once) and the bulk.
+  // Contact (sim/articular_contact.h). Wrapping chains press on every bone tissue touches whose
+  // surface is closed (an open test shape's signed distance has no inside): those need a field
+  // to the node radius.
   const std::size_t nb = spec.bones.size();
-  m.samples.resize(static_cast<std::size_t>(m.n_bodies));
-  m.fields.resize(static_cast<std::size_t>(m.n_bodies));
-  auto layer = [&](std::size_t i) {
-    const BoneSpec& b = spec.bones[i];
-    return CartilageLayer{b.cartilage_m, b.cartilage_modulus_Pa, b.cartilage_poisson_ratio};
-  };
-  // The pair's contact law; a layer the law cannot take is named by its bone's keys.
-  auto law_of = [&](std::size_t i, std::size_t j) {
-    try {
-      return contact_law(layer(i), layer(j), spec.equilibrium.contact_law);
-    } catch (const InputError& e) {
-      throw InputError("bones." + spec.bones[i].name + " / bones." + spec.bones[j].name +
-                       " (cartilage_mm, cartilage_modulus_MPa, cartilage_poisson_ratio): " + e.what() + "; the equilibrium model needs a cartilage layer on every bone that touches");
-    }
-  };
-  std::vector<double> band(nb, 0.0);
-  for (const BulkSpec& bulk : spec.bulk) m.bulks.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
-  for (int a : m.moving) {
-    const auto ua = static_cast<std::size_t>(a);
-    const BoneSpec& bs = spec.bones[ua];
-    if (!joint.contact_B[ua]) throw InputError("bones." + bs.name + ": a moving bone needs a surface mesh");
-    const TriMesh& cm = *joint.contact_B[ua];
-    auto articular = [&](const Eigen::Vector3d& p) { return bs.articular.contains(p); };
-    std::vector<Sample> s = samples_of(cm, articular, 0.0);
-    if (!bs.shaft.spheres.empty()) {
-      const std::vector<Sample> shaft =
-          samples_of(cm, [&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
-      s.insert(s.end(), shaft.begin(), shaft.end());
-    }
-    if (s.empty()) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
-    m.samples[ua] = std::move(s);
-    for (std::size_t b = 0; b < nb; ++b) {
-      if (static_cast<int>(b) == a) continue;
-      if (!model.bodies[b].fixed && static_cast<int>(b) > a) continue;
-      Impl::Pair pr{a, static_cast<int>(b), law_of(ua, b), 0};
-      band[b] = std::max(band[b], pr.law.h_m);
-      m.pairs.push_back(pr);
-    }
-    for (std::size_t k = 0; k < m.bulks.size(); ++k) m.pairs.push_back({a, -static_cast<int>(k) - 1, law_of(ua, ua), 0});
-  }
-  // Wrapping chains press on every bone tissue touches whose surface is closed (an open test
-  // shape's signed distance has no inside): those need a field to the node radius.
   const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
   std::vector<bool> wrapped_over(nb, false);
   for (std::size_t b = 0; b < nb && wraps; ++b)
     wrapped_over[b] = model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold();
+  std::vector<double> band(nb, 0.0);
   if (wraps) {
     double radius = 0;
     for (const Tissue& t : model.tissues)
       if (t.nodes > 0) radius = std::max(radius, t.node_radius_m);
     for (std::size_t b = 0; b < nb; ++b)
-      if (wrapped_over[b]) band[b] = std::max(band[b], radius);
+      if (wrapped_over[b]) band[b] = radius;
   }
-  for (std::size_t b = 0; b < nb; ++b) {
-    if (!(band[b] > 0)) continue;
-    if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
-    const double spacing = spec.equilibrium.field_spacing_m;
-    // The builder's signed distance to the contact mesh, when that is the whole surface.
-    std::shared_ptr<const mesh::SignedDistance> sd;
-    const TriMesh& surface = *joint.surface_B[b];
-    if (b < joint.contact_distance_B.size() && joint.contact_distance_B[b] && joint.contact_B[b] && joint.contact_B[b]->V == surface.V && joint.contact_B[b]->F == surface.F)
-      sd = joint.contact_distance_B[b];
-    else
-      sd = std::make_shared<const mesh::SignedDistance>(surface);
-    // The band leaves every stencil that reaches a far brick above the contact thickness: its
-    // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
-    m.fields[b] = std::make_unique<DistanceField>(sd, spacing, band[b] + 6.0 * spacing + 1e-4);
-  }
-  for (Impl::Pair& pr : m.pairs) {
-    pr.frame = m.n_bodies + static_cast<int>(m.relative.size());
+  m.contact = std::make_unique<ArticularContact>(joint, band);
+  for (const ContactPair& pr : m.contact->pairs()) {
+    m.pair_frame.push_back(m.n_bodies + static_cast<int>(m.relative.size()));
     m.relative.push_back({pr.b >= 0 ? pr.b : -1, pr.a});
   }
   if (wraps)
     for (std::size_t b = 0; b < nb; ++b) {
-      if (!wrapped_over[b] || !m.fields[b]) continue;
+      if (!wrapped_over[b] || !m.contact->field(static_cast<int>(b))) continue;
       m.touchers.push_back({static_cast<int>(b), m.n_bodies + static_cast<int>(m.relative.size())});
       m.relative.push_back({static_cast<int>(b), -1});
     }
@@ -409,7 +288,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
       Eigen::Vector3d& x = node_start[static_cast<std::size_t>((pp.node - m.n_pose) / 3)];
       for (const Impl::Toucher& tb : m.touchers) {
         const Eigen::Isometry3d& X_WB = model.bodies[static_cast<std::size_t>(tb.body)].X_WB;
-        const DistanceField& field = *m.fields[static_cast<std::size_t>(tb.body)];
+        const DistanceField& field = *m.contact->field(tb.body);
         for (int it = 0; it < 20; ++it) {
           const DistanceField::Sample f = field.at(X_WB.inverse() * x);
           if (f.value >= path.node_radius || !(f.gradient.norm() > 0)) break;
@@ -653,7 +532,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       // Contact with bone: E = k d^3 / (3 r) at depth d = r - distance (force k d^2 / r).
       const double r = path.node_radius;
       for (const Impl::Toucher& tb : m.touchers) {
-        const DistanceField& field = *m.fields[static_cast<std::size_t>(tb.body)];
+        const DistanceField& field = *m.contact->field(tb.body);
         const Mat34& T = F[static_cast<std::size_t>(tb.frame)];
         const Eigen::Vector3d y = apply(T, x[k]);
         if (field.far_above(y, r)) continue;
@@ -701,21 +580,23 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
   }
 
   // Contact: elastic foundation on each sample of a against the surface of b.
-  for (const Impl::Pair& pr : m.pairs) {
-    const Mat34& T = F[static_cast<std::size_t>(pr.frame)];
-    const std::vector<int> ps = params_of(pr.frame);
+  for (std::size_t k = 0; k < m.contact->pairs().size(); ++k) {
+    const ContactPair& pr = m.contact->pairs()[k];
+    const int frame = m.pair_frame[k];
+    const Mat34& T = F[static_cast<std::size_t>(frame)];
+    const std::vector<int> ps = params_of(frame);
     Mat34 M = Mat34::Zero();
-    for (const Sample& s : m.samples[static_cast<std::size_t>(pr.a)]) {
+    for (const ContactSample& s : m.contact->samples(pr.a)) {
       const Eigen::Vector3d y = apply(T, s.p);
-      if (pr.b >= 0 && m.fields[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m)) continue;
-      const DistanceField::Sample f = m.surface(pr, y);
+      if (m.contact->far(pr, y)) continue;
+      const DistanceField::Sample f = m.contact->surface(pr, y);
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0)) continue;
       energy += s.area_m2 * pr.law.energy_J_per_m2(overlap);
       if (!with_derivatives) continue;
       const double p = s.area_m2 * pr.law.pressure_Pa(overlap);
       const double k = s.area_m2 * pr.law.stiffness_Pa_per_m(overlap);
-      const Jac J = jacobian(pr.frame, ps, s.p);
+      const Jac J = jacobian(frame, ps, s.p);
       const Row gs = f.gradient.transpose() * J;
       // dE/dq = -p grad(s) . dy/dq;  d2E = k (grad . J)^2 - p (J^T hess J + grad . d2y).
       for (std::size_t a = 0; a < ps.size(); ++a) g[ps[a]] -= p * gs[static_cast<Eigen::Index>(a)];
@@ -727,7 +608,7 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       M.leftCols<3>() += w * s.p.transpose();
       M.col(3) += w;
     }
-    if (with_derivatives) second_order(pr.frame, ps, M);
+    if (with_derivatives) second_order(frame, ps, M);
   }
 
   // The examiner's hold on pronation, and the flexion servo.
@@ -795,17 +676,18 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
     for (std::size_t k = 1; k + 1 < x.size(); ++k) ts.p_W_nodes.push_back(x[k]);
     s.tissues.push_back(std::move(ts));
   }
-  for (const Impl::Pair& pr : m.pairs) {
+  for (std::size_t k = 0; k < m.contact->pairs().size(); ++k) {
+    const ContactPair& pr = m.contact->pairs()[k];
     if (pr.b < 0) continue;
-    const Mat34& T = F[static_cast<std::size_t>(pr.frame)];
+    const Mat34& T = F[static_cast<std::size_t>(m.pair_frame[k])];
     const Eigen::Isometry3d X_WB = X[static_cast<std::size_t>(pr.b)];
     Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
     double total = 0, deepest = 0;
     int touching = 0;
-    for (const Sample& smp : m.samples[static_cast<std::size_t>(pr.a)]) {
+    for (const ContactSample& smp : m.contact->samples(pr.a)) {
       const Eigen::Vector3d y = apply(T, smp.p);
-      if (m.fields[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m)) continue;
-      const DistanceField::Sample f = m.surface(pr, y);
+      if (m.contact->far(pr, y)) continue;
+      const DistanceField::Sample f = m.contact->surface(pr, y);
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0)) continue;
       const double p = smp.area_m2 * pr.law.pressure_Pa(overlap);

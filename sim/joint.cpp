@@ -10,6 +10,7 @@
 #include "mesh/normals.h"
 #include "mesh/signed_distance.h"
 #include "mesh/topology.h"
+#include "sim/articular_contact.h"
 
 namespace arthro::sim {
 
@@ -322,6 +323,14 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     }
   }
   joint.initial_gap_m = std::isfinite(gap) ? gap : 0.0;
+  if (spec.model == JointModel::dynamic && spec.dynamic.contact == DynamicContact::elastic_foundation) {
+    // The bones (and bulk) meet through the elastic foundation alone; their shells stay for the
+    // tissue nodes.
+    ArticularContact contact(joint);
+    const int nb = static_cast<int>(spec.bones.size());
+    for (const ContactPair& pr : contact.pairs()) model.no_collision.push_back({pr.a, pr.b >= 0 ? pr.b : nb - pr.b - 1});
+    model.force_fields.push_back(std::make_shared<ElasticContactField>(std::move(contact), spec.dynamic.contact_damping_s));
+  }
   return joint;
 }
 

@@ -190,10 +190,25 @@ struct EquilibriumSettings {
   double node_contact_stiffness_N_per_m = 1e6;
 };
 
+/// How the dynamic model's bones meet each other and the bulk.
+enum class DynamicContact {
+  shell,               ///< Bullet's rigid (or spring-damper) contact of the moving bones' sphere shells
+  elastic_foundation,  ///< the equilibrium model's law (sim/articular_contact.h) as a force, Bullet only integrating
+};
+
+/// The dynamic model's contact (its engine settings are JointSpec::solver).
+struct DynamicSettings {
+  DynamicContact contact = DynamicContact::shell;
+  /// elastic_foundation: the layer's relaxation time tau of the Kelvin-Voigt damping
+  /// (pressure p(d) + tau dp/dd dd/dt), which takes the energy out of the bones' bounce.
+  double contact_damping_s = 1e-3;
+};
+
 struct JointSpec {
   std::string name;
   JointModel model = JointModel::dynamic;
   EquilibriumSettings equilibrium;
+  DynamicSettings dynamic;
   /// Activation of every muscle throughout every protocol (muscle tone): the co-contraction
   /// that keeps a living joint's surfaces pressed together. The active protocol adds to it.
   double muscle_tone = 0.0;

@@ -197,6 +197,15 @@ void check_model(const Model& m) {
     c.finite("point_m", l.p_B);
     check_profile(c, "profile", l.profile, -1e12, 1e12);
   }
+  for (std::size_t i = 0; i < m.no_collision.size(); ++i) {
+    const Checker c("no_collision[" + std::to_string(i) + "]");
+    const auto [a, b] = m.no_collision[i];
+    const int n = static_cast<int>(m.bodies.size());
+    if (a < 0 || a >= n) c.fail("first", a, "names no body");
+    if (b < 0 || b >= n || b == a) c.fail("second", b, "names no other body");
+  }
+  for (std::size_t i = 0; i < m.force_fields.size(); ++i)
+    if (!m.force_fields[i]) Checker("force_fields[" + std::to_string(i) + "]").fail("field", 0, "is null");
 }
 
 Body body_from_mesh(std::string name, const TriMesh& mesh_B, double density, Shape shape) {

@@ -5,11 +5,13 @@
 // the world W, p_B a point in B.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "common/tri_mesh.h"
+#include "sim/state.h"
 
 namespace arthro::sim {
 
@@ -139,10 +141,34 @@ struct SolverSettings {
   double max_kinetic_energy_J = 1e4;
 };
 
+struct Model;
+
+/// A force on a body's centre of mass and a torque about it, world frame.
+struct BodyWrench {
+  Eigen::Vector3d force_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();
+};
+
+/// Forces the engine does not compute itself (the elastic-foundation contact of
+/// sim/articular_contact.h): evaluated from each state, applied by the next step, as the
+/// tissues' forces are. An implementation may keep caches (hence not const); each engine steps
+/// its own clone, so one model can be simulated on several threads.
+class ForceField {
+ public:
+  virtual ~ForceField() = default;
+  /// Adds the forces at `state` to `wrenches` (one per body of `model`) and the contact points
+  /// they make to `contacts`.
+  virtual void add(const Model& model, const State& state, std::vector<BodyWrench>& wrenches, std::vector<ContactPoint>& contacts) = 0;
+  virtual std::unique_ptr<ForceField> clone() const = 0;
+};
+
 struct Model {
   std::vector<Body> bodies;
   std::vector<Tissue> tissues;
   std::vector<Load> loads;
+  std::vector<std::shared_ptr<const ForceField>> force_fields;
+  /// Pairs of bodies the engine does not collide (a force field makes their contact).
+  std::vector<std::pair<int, int>> no_collision;
   Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};
   SolverSettings solver;
 };

@@ -124,6 +124,8 @@ class BulletWorld {
     btVector3 torque, force;
   };
   std::vector<Wrench> wrenches_;  // controller inputs for the next step only
+  std::vector<std::unique_ptr<ForceField>> fields_;  // this world's clones of the model's
+  std::vector<BodyWrench> field_wrenches_;            // their forces at the current state, for the next step
   State state_;
 };
 
@@ -163,7 +165,12 @@ BulletWorld::BulletWorld(const Model& model) : model_(model), s_(model.solver.le
   (void)threshold_set;
 
   for (const Body& b : model_.bodies) add_body(b);
+  for (const auto& [i, j] : model_.no_collision) {
+    bodies_[static_cast<std::size_t>(i)]->setIgnoreCollisionCheck(bodies_[static_cast<std::size_t>(j)].get(), true);
+    bodies_[static_cast<std::size_t>(j)]->setIgnoreCollisionCheck(bodies_[static_cast<std::size_t>(i)].get(), true);
+  }
   for (const Tissue& t : model_.tissues) add_tissue(t);
+  for (const auto& f : model_.force_fields) fields_.push_back(f->clone());
   read_state();
 }
 
@@ -399,6 +406,11 @@ void BulletWorld::step() {
     w.body->applyCentralForce(w.force);
   }
   wrenches_.clear();
+  for (std::size_t i = 0; i < field_wrenches_.size(); ++i) {
+    if (model_.bodies[i].fixed) continue;
+    bodies_[i]->applyTorque(bt(field_wrenches_[i].torque_Nm, s_ * s_));
+    bodies_[i]->applyCentralForce(bt(field_wrenches_[i].force_N, s_));
+  }
   apply_loads(t);
   world_->stepSimulation(model_.solver.time_step_s, 0, model_.solver.time_step_s);
   state_.time_s = t + model_.solver.time_step_s;
@@ -448,6 +460,12 @@ void BulletWorld::read_state() {
       out.force_N = cp.getAppliedImpulse() / (s_ * model_.solver.time_step_s);
       state_.body_contacts.push_back(out);
     }
+  }
+  if (!fields_.empty()) {
+    field_wrenches_.assign(bodies_.size(), BodyWrench{});
+    const std::size_t first = state_.body_contacts.size();
+    for (const auto& f : fields_) f->add(model_, state_, field_wrenches_, state_.body_contacts);
+    contacts += static_cast<int>(state_.body_contacts.size() - first);
   }
   state_.contacts = contacts;
 }

@@ -15,6 +15,7 @@
 #include "mesh/signed_distance.h"
 #include "common/read_file.h"
 #include "pipeline/joint_config.h"
+#include "sim/articular_contact.h"
 #include "sim/contact_law.h"
 #include "sim/distance_field.h"
 #include "sim/joint_analysis.h"
@@ -428,6 +429,108 @@ TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
   for (const char* bad : {"\nmodel: kinematic\n", "\nequilibrium:\n  contact_law: hertz\n", "\nequilibrium:\n  field_spacing_mm: 0\n"}) {
     SCOPED_TRACE(bad);
     EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
+// The dynamic model's elastic-foundation contact (solver.contact: elastic_foundation) is the
+// equilibrium model's law applied as a force: at rest, the force it puts on the spool is minus
+// the contact energy's gradient in the spool's position.
+TEST(ElasticContactField, its_force_at_rest_is_minus_the_contact_energys_gradient) {
+  test::TempDir dir;
+  Progress progress;
+  JointSpec spec = hinge_spec(dir);
+  const Joint eq = build_joint(spec, progress);
+  spec.model = JointModel::dynamic;
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  const Joint dyn = build_joint(spec, progress);
+  ASSERT_EQ(dyn.model.force_fields.size(), 1u);
+  EXPECT_TRUE(eq.model.force_fields.empty());
+  ASSERT_EQ(dyn.model.no_collision, (std::vector<std::pair<int, int>>{{1, 0}}));
+
+  JointEnergy energy(eq);
+  Eigen::VectorXd q = energy.initial();
+  q[0] = 0.4;
+  q[1] = 0.01;
+  q[4] -= 0.06;  // 0.06 mm into the groove, a little valgus: the layers carry tens of newtons
+  const JointEnergy::Evaluation ev = energy.evaluate(q, EnergyInputs{}, true);
+  State state;
+  for (const Eigen::Isometry3d& X : energy.poses(q)) state.bodies.push_back({X, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  std::vector<BodyWrench> wrenches(2);
+  std::vector<ContactPoint> contacts;
+  dyn.model.force_fields[0]->clone()->add(dyn.model, state, wrenches, contacts);
+  // E = E_contact - m g . x, and q[3..5] is the joint centre in the proximal anatomical frame [mm].
+  const Eigen::Matrix3d R_WA = eq.model.bodies[0].X_WB.linear() * eq.X_PA.linear();
+  const Eigen::Vector3d weight = eq.model.bodies[1].mass_kg * eq.model.gravity_W;
+  const Eigen::Vector3d expected = -R_WA * ev.gradient.segment<3>(3) * 1e3 - weight;
+  ASSERT_GT(expected.norm(), 10.0);
+  EXPECT_LT((wrenches[1].force_N - expected).norm(), 1e-9 * expected.norm()) << wrenches[1].force_N.transpose() << " vs " << expected.transpose();
+  EXPECT_EQ(wrenches[0].force_N, Eigen::Vector3d::Zero());  // the groove is fixed
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_NEAR(contacts[0].force_N, expected.norm(), 1e-9 * expected.norm());
+  const State at_rest = energy.state(q, EnergyInputs{}, 0.0);
+  ASSERT_EQ(at_rest.body_contacts.size(), 1u);
+  EXPECT_NEAR(at_rest.body_contacts[0].penetration_m, contacts[0].penetration_m, 1e-15);
+}
+
+// Swept slowly, the dynamic model with the elastic foundation stays within 0.01 mm of the
+// equilibrium model's poses of the same hinge (its servo lags a little behind).
+TEST(ElasticContactField, the_dynamic_hinge_agrees_with_the_equilibrium_hinge) {
+  test::TempDir dir;
+  Progress progress;
+  JointSpec spec = hinge_spec(dir);
+  spec.passive.speed_rad_per_s = 45 * kDeg;
+  spec.passive.max_flexion_rad = 60 * kDeg;
+  const std::vector<sim::Run> eq = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
+  spec.model = JointModel::dynamic;
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  // The layers are stiff (2 kg on about 8e6 N/m: 1950 rad/s); a light damping lets a step
+  // of 0.25 ms resolve them (explicit damping of tau = 1 ms would need a step below 0.1 ms).
+  spec.solver.time_step_s = 2.5e-4;
+  spec.dynamic.contact_damping_s = 2e-4;
+  const Joint joint = build_joint(spec, progress);
+  const std::vector<sim::Run> dyn = run_protocol(joint, Protocol::flexion_passive, progress);
+  // The spool's centre over flexion: the equilibrium's, interpolated at the dynamic frames.
+  auto centre_and_flexion = [&](const State& s) {
+    return std::pair{Eigen::Vector3d(s.bodies[1].X_WB * joint.p_D_centre), flexion_of(joint, s.bodies).angle};
+  };
+  std::vector<std::pair<Eigen::Vector3d, double>> e;
+  for (const State& s : eq[0].recording.frames) e.push_back(centre_and_flexion(s));
+  double worst = 0;
+  int compared = 0;
+  for (const State& s : dyn[0].recording.frames) {
+    if (s.time_s < spec.settle.duration_s + 0.1) continue;
+    const auto [c, f] = centre_and_flexion(s);
+    if (f > 55 * kDeg) break;  // the rising half, short of the turning point
+    for (std::size_t k = 1; k < e.size(); ++k)
+      if (e[k - 1].second <= f && f < e[k].second) {
+        const double t = (f - e[k - 1].second) / (e[k].second - e[k - 1].second);
+        worst = std::max(worst, (c - (e[k - 1].first + t * (e[k].first - e[k - 1].first))).norm());
+        ++compared;
+        break;
+      }
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_LT(worst, 1e-5);
+  std::printf("dynamic (elastic foundation) against equilibrium hinge: %d frames, spool centre apart by at most %.4f mm\n", compared, worst * 1e3);
+}
+
+TEST(DynamicSpec, contact_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  std::string text = read_file(file, "joint spec");
+  const std::string at = "  iterations: 50\n";
+  ASSERT_NE(text.find(at), std::string::npos);
+  auto with = [&](const std::string& lines) {
+    std::string t = text;
+    t.replace(t.find(at), at.size(), at + lines);
+    return t;
+  };
+  EXPECT_EQ(pipeline::load_joint_spec(file).dynamic.contact, DynamicContact::shell);
+  const JointSpec spec = pipeline::load_joint_spec_text(with("  contact: elastic_foundation\n  contact_damping_s: 0.002\n"), file.string(), file.parent_path(), {});
+  EXPECT_EQ(spec.dynamic.contact, DynamicContact::elastic_foundation);
+  EXPECT_DOUBLE_EQ(spec.dynamic.contact_damping_s, 0.002);
+  for (const char* bad : {"  contact: hertz\n", "  contact_damping_s: -1\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(with(bad), file.string(), file.parent_path(), {}), InputError);
   }
 }
 

@@ -1,0 +1,216 @@
+#include "sim/articular_contact.h"
+
+#include <algorithm>
+#include <functional>
+
+#include "common/error.h"
+#include "mesh/signed_distance.h"
+
+namespace arthro::sim {
+
+namespace {
+
+// Area-weighted vertices of `mesh` inside `inside`; with spacing > 0 thinned so kept samples are
+// at least that far apart, each dropped vertex's area going to the first kept one near it.
+std::vector<ContactSample> samples_of(const TriMesh& mesh, const std::function<bool(const Eigen::Vector3d&)>& inside, double spacing) {
+  std::vector<double> area(static_cast<std::size_t>(mesh.num_vertices()), 0.0);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    const double third = (b - a).cross(c - a).norm() / 6.0;
+    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(mesh.F(f, k))] += third;
+  }
+  std::vector<ContactSample> out;
+  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
+    const Eigen::Vector3d p = mesh.V.row(v).transpose();
+    if (!inside(p) || !(area[static_cast<std::size_t>(v)] > 0)) continue;
+    bool merged = false;
+    if (spacing > 0)
+      for (ContactSample& s : out)
+        if ((s.p - p).squaredNorm() < spacing * spacing) {
+          s.area_m2 += area[static_cast<std::size_t>(v)];
+          merged = true;
+          break;
+        }
+    if (!merged) out.push_back({p, area[static_cast<std::size_t>(v)]});
+  }
+  return out;
+}
+
+}  // namespace
+
+ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>& field_band_m) {
+  const Model& model = joint.model;
+  const JointSpec& spec = joint.spec;
+  const std::size_t nb = spec.bones.size();
+  samples_.resize(nb);
+  fields_.resize(nb);
+  auto layer = [&](std::size_t i) {
+    const BoneSpec& b = spec.bones[i];
+    return CartilageLayer{b.cartilage_m, b.cartilage_modulus_Pa, b.cartilage_poisson_ratio};
+  };
+  // The pair's contact law; a layer the law cannot take is named by its bone's keys.
+  auto law_of = [&](std::size_t i, std::size_t j) {
+    try {
+      return contact_law(layer(i), layer(j), spec.equilibrium.contact_law);
+    } catch (const InputError& e) {
+      throw InputError("bones." + spec.bones[i].name + " / bones." + spec.bones[j].name +
+                       " (cartilage_mm, cartilage_modulus_MPa, cartilage_poisson_ratio): " + e.what() +
+                       "; elastic-foundation contact needs a cartilage layer on every bone that touches");
+    }
+  };
+  std::vector<double> band(nb, 0.0);
+  for (std::size_t b = 0; b < nb && b < field_band_m.size(); ++b) band[b] = field_band_m[b];
+  for (const BulkSpec& bulk : spec.bulk) bulks_.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
+  // The distal bone first, then the other moving bones (the equilibrium model's order).
+  std::vector<int> moving;
+  if (joint.distal >= 0 && !model.bodies[static_cast<std::size_t>(joint.distal)].fixed) moving.push_back(joint.distal);
+  for (std::size_t b = 0; b < nb; ++b)
+    if (!model.bodies[b].fixed && static_cast<int>(b) != joint.distal) moving.push_back(static_cast<int>(b));
+  for (const int a : moving) {
+    const auto ua = static_cast<std::size_t>(a);
+    const BoneSpec& bs = spec.bones[ua];
+    if (!joint.contact_B[ua]) throw InputError("bones." + bs.name + ": a moving bone needs a surface mesh");
+    const TriMesh& cm = *joint.contact_B[ua];
+    std::vector<ContactSample> s = samples_of(cm, [&](const Eigen::Vector3d& p) { return bs.articular.contains(p); }, 0.0);
+    if (!bs.shaft.spheres.empty()) {
+      const std::vector<ContactSample> shaft =
+          samples_of(cm, [&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
+      s.insert(s.end(), shaft.begin(), shaft.end());
+    }
+    if (s.empty()) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
+    samples_[ua] = std::move(s);
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (b == ua) continue;
+      if (!model.bodies[b].fixed && b > ua) continue;
+      const ContactPair pr{a, static_cast<int>(b), law_of(ua, b)};
+      band[b] = std::max(band[b], pr.law.h_m);
+      pairs_.push_back(pr);
+    }
+    for (std::size_t k = 0; k < bulks_.size(); ++k) pairs_.push_back({a, -static_cast<int>(k) - 1, law_of(ua, ua)});
+  }
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (!(band[b] > 0)) continue;
+    if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
+    const double spacing = spec.equilibrium.field_spacing_m;
+    // The builder's signed distance to the contact mesh, when that is the whole surface.
+    std::shared_ptr<const mesh::SignedDistance> sd;
+    const TriMesh& surface = *joint.surface_B[b];
+    if (b < joint.contact_distance_B.size() && joint.contact_distance_B[b] && joint.contact_B[b] && joint.contact_B[b]->V == surface.V && joint.contact_B[b]->F == surface.F)
+      sd = joint.contact_distance_B[b];
+    else
+      sd = std::make_shared<const mesh::SignedDistance>(surface);
+    // The band leaves every stencil that reaches a far brick above the contact thickness: its
+    // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
+    fields_[b] = std::make_unique<DistanceField>(std::move(sd), spacing, band[b] + 6.0 * spacing + 1e-4);
+  }
+}
+
+ArticularContact::~ArticularContact() = default;
+ArticularContact::ArticularContact(ArticularContact&&) noexcept = default;
+
+ArticularContact ArticularContact::copy() const {
+  ArticularContact out;
+  out.samples_ = samples_;
+  out.pairs_ = pairs_;
+  out.bulks_ = bulks_;
+  out.fields_.resize(fields_.size());
+  for (std::size_t b = 0; b < fields_.size(); ++b)
+    if (fields_[b]) out.fields_[b] = fields_[b]->fresh();
+  return out;
+}
+
+bool ArticularContact::far(const ContactPair& pr, const Eigen::Vector3d& y) const {
+  return pr.b >= 0 && fields_[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m);
+}
+
+DistanceField::Sample ArticularContact::surface(const ContactPair& pr, const Eigen::Vector3d& y) const {
+  if (pr.b >= 0) return fields_[static_cast<std::size_t>(pr.b)]->at(y, pr.law.h_m);
+  const ContactBulk& bulk = bulks_[static_cast<std::size_t>(-pr.b - 1)];
+  const Eigen::Vector3d axis = bulk.to - bulk.from;
+  const double len2 = axis.squaredNorm();
+  const double s = std::clamp((y - bulk.from).dot(axis) / len2, 0.0, 1.0);
+  const Eigen::Vector3d r = y - (bulk.from + s * axis);
+  const double dist = r.norm();
+  DistanceField::Sample out;
+  out.value = dist - bulk.radius;
+  if (!(dist > 1e-12)) return out;
+  const Eigen::Vector3d n = r / dist;
+  out.gradient = n;
+  Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
+  if (s > 0 && s < 1) {
+    const Eigen::Vector3d a = axis / std::sqrt(len2);
+    P -= a * a.transpose();
+  }
+  out.hessian = P / dist;
+  return out;
+}
+
+ElasticContactField::ElasticContactField(ArticularContact contact, double damping_s) : contact_(std::move(contact)), damping_s_(damping_s) {}
+
+std::unique_ptr<ForceField> ElasticContactField::clone() const { return std::make_unique<ElasticContactField>(contact_.copy(), damping_s_); }
+
+void ElasticContactField::add(const Model& model, const State& state, std::vector<BodyWrench>& wrenches, std::vector<ContactPoint>& contacts) {
+  const int nb = contact_.num_bones();
+  // The body a pair's surface belongs to: a bone, or a bulk cylinder (fixed, after the bones).
+  auto body_of = [&](const ContactPair& pr) { return pr.b >= 0 ? pr.b : nb - pr.b - 1; };
+  auto com_W = [&](int i) {
+    return Eigen::Vector3d(state.bodies[static_cast<std::size_t>(i)].X_WB * model.bodies[static_cast<std::size_t>(i)].p_B_com);
+  };
+  // The velocity of the point x_W carried by body i.
+  auto velocity = [&](int i, const Eigen::Vector3d& c_W, const Eigen::Vector3d& x_W) {
+    const BodyState& bs = state.bodies[static_cast<std::size_t>(i)];
+    return Eigen::Vector3d(bs.v_W_com + bs.w_W.cross(x_W - c_W));
+  };
+  for (const ContactPair& pr : contact_.pairs()) {
+    const int b = body_of(pr);
+    const Eigen::Isometry3d& X_WA = state.bodies[static_cast<std::size_t>(pr.a)].X_WB;
+    const Eigen::Isometry3d X_WS = pr.b >= 0 ? state.bodies[static_cast<std::size_t>(b)].X_WB : Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d X_SA = X_WS.inverse() * X_WA;
+    const Eigen::Vector3d ca = com_W(pr.a), cb = com_W(b);
+    const bool b_moves = !model.bodies[static_cast<std::size_t>(b)].fixed;
+    Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+    double total = 0, deepest = 0;
+    for (const ContactSample& smp : contact_.samples(pr.a)) {
+      const Eigen::Vector3d y = X_SA * smp.p;
+      if (contact_.far(pr, y)) continue;
+      const DistanceField::Sample f = contact_.surface(pr, y);
+      const double overlap = pr.law.h_m - f.value;
+      if (!(overlap > 0) || !(f.gradient.squaredNorm() > 0)) continue;
+      // Out of b's surface: the field's own gradient, not normalised, so the force is exactly
+      // minus the contact energy's gradient (the equilibrium model's).
+      const Eigen::Vector3d n_W = X_WS.linear() * f.gradient;
+      const Eigen::Vector3d x_W = X_WS * y;
+      double p = pr.law.pressure_Pa(overlap);
+      if (damping_s_ > 0) {
+        // The overlap grows as a's point moves into b: dd/dt = -(v_a - v_b) . n.
+        const Eigen::Vector3d v = velocity(pr.a, ca, x_W) - (b_moves ? velocity(b, cb, x_W) : Eigen::Vector3d::Zero());
+        p += damping_s_ * pr.law.stiffness_Pa_per_m(overlap) * -v.dot(n_W);
+      }
+      if (!(p > 0)) continue;
+      const Eigen::Vector3d f_W = smp.area_m2 * p * n_W;
+      BodyWrench& wa = wrenches[static_cast<std::size_t>(pr.a)];
+      wa.force_N += f_W;
+      wa.torque_Nm += (x_W - ca).cross(f_W);
+      if (b_moves) {
+        BodyWrench& wb = wrenches[static_cast<std::size_t>(b)];
+        wb.force_N -= f_W;
+        wb.torque_Nm -= (x_W - cb).cross(f_W);
+      }
+      force += f_W;
+      centre += f_W.norm() * x_W;
+      total += f_W.norm();
+      deepest = std::max(deepest, overlap);
+    }
+    if (!(total > 0)) continue;
+    ContactPoint c;
+    c.body_a = pr.a;
+    c.body_b = b;
+    c.p_W = centre / total;
+    c.n_W = force.norm() > 0 ? Eigen::Vector3d(force.normalized()) : Eigen::Vector3d::UnitZ();
+    c.penetration_m = deepest;
+    c.force_N = force.norm();
+    contacts.push_back(c);
+  }
+}
+
+}  // namespace arthro::sim

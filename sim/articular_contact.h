@@ -1,0 +1,90 @@
+#pragma once
+// A joint's articular contact as an elastic foundation (sim/contact_law.h), shared by both joint
+// models: each moving bone's samples (area-weighted points of its contact mesh, dense on the
+// articular region and sparse on the shaft) press against the other bones' smooth signed-distance
+// fields (sim/distance_field.h) and the bulk cylinders, under the law of the two cartilage
+// layers. The equilibrium model takes the energy's derivatives from it; the dynamic model
+// applies its pressures as forces through the engine (ElasticContactField below), so the two
+// models differ only in how they solve.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <vector>
+
+#include "sim/contact_law.h"
+#include "sim/distance_field.h"
+#include "sim/joint.h"
+#include "sim/model.h"
+
+namespace arthro::sim {
+
+/// A point of a moving bone's surface [m, body frame] and the area it stands for [m^2].
+struct ContactSample {
+  Eigen::Vector3d p;
+  double area_m2;
+};
+
+/// Samples of bone a against the surface of b (b < 0: the bulk cylinder -b - 1) under `law`.
+struct ContactPair {
+  int a, b;
+  ContactLaw law;
+};
+
+/// A bulk cylinder (world frame [m]).
+struct ContactBulk {
+  Eigen::Vector3d from, to;
+  double radius;
+};
+
+class ArticularContact {
+ public:
+  /// Every moving bone against every fixed bone, every earlier moving bone (each pair of moving
+  /// bones once) and the bulk. A field is built for each bone a sample can touch, covering its
+  /// layers' summed thickness and at least `field_band_m[bone]` (when given: what else presses
+  /// on it, the equilibrium model's wrapping nodes). InputError for a moving bone without a
+  /// contact mesh or articular samples, or a cartilage layer the law cannot take.
+  explicit ArticularContact(const Joint& joint, const std::vector<double>& field_band_m = {});
+  ~ArticularContact();
+  ArticularContact(ArticularContact&&) noexcept;
+
+  const std::vector<ContactPair>& pairs() const { return pairs_; }
+  const std::vector<ContactSample>& samples(int body) const { return samples_[static_cast<std::size_t>(body)]; }
+  /// The body's field (null when nothing touches it).
+  const DistanceField* field(int body) const { return fields_[static_cast<std::size_t>(body)].get(); }
+  int num_bones() const { return static_cast<int>(fields_.size()); }
+
+  /// The surface of the pair's b at y (b's body frame; the world for a bulk cylinder).
+  DistanceField::Sample surface(const ContactPair& pair, const Eigen::Vector3d& y) const;
+  /// Whether y (as in surface()) is certainly out of the pair's contact: cheaper than surface().
+  bool far(const ContactPair& pair, const Eigen::Vector3d& y) const;
+
+  /// The same contact with fresh field caches over the same signed distances (DistanceField is
+  /// not thread-safe: one copy per thread or engine).
+  ArticularContact copy() const;
+
+ private:
+  ArticularContact() = default;
+  std::vector<std::vector<ContactSample>> samples_;   // per bone
+  std::vector<std::unique_ptr<DistanceField>> fields_;  // per bone
+  std::vector<ContactPair> pairs_;
+  std::vector<ContactBulk> bulks_;
+};
+
+/// The elastic-foundation contact as the dynamic model's contact force: at each state, every
+/// touching sample pushes both bones apart along the field's normal with its pressure plus a
+/// Kelvin-Voigt damping, p(d) + tau dp/dd dd/dt, never pulling (tau [s]: the layer's
+/// relaxation time; 0: purely elastic). At rest (dd/dt = 0) it is the equilibrium model's law.
+/// Reports one contact point per touching pair of bones, as the equilibrium model's state does.
+class ElasticContactField : public ForceField {
+ public:
+  /// The joint's bodies: its bones in spec order, then its bulk cylinders.
+  ElasticContactField(ArticularContact contact, double damping_s);
+  void add(const Model& model, const State& state, std::vector<BodyWrench>& wrenches, std::vector<ContactPoint>& contacts) override;
+  std::unique_ptr<ForceField> clone() const override;
+
+ private:
+  ArticularContact contact_;
+  double damping_s_ = 0.0;
+};
+
+}  // namespace arthro::sim
