@@ -119,6 +119,24 @@ std::vector<double> SignedDistance::values(const Eigen::MatrixX3d& points) const
   return d;
 }
 
+std::vector<double> SignedDistance::values_near(const Eigen::MatrixX3d& points) const {
+  const Impl& m = *impl_;
+  std::vector<double> d(static_cast<std::size_t>(points.rows()));
+  if (points.rows() == 0) return d;
+  // Each point's nearest surface point seeds the next point's search: neighbouring grid
+  // nodes have nearby nearest points, so the tree is pruned from the start.
+  auto point = [&](Eigen::Index i) { return Point(points(i, 0), points(i, 1), points(i, 2)); };
+  auto hint = m.tree.closest_point_and_primitive(point(0));
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    if (i > 0) hint = m.tree.closest_point_and_primitive(point(i), hint);
+    const Eigen::Vector3d p = points.row(i).transpose(), c(hint.first.x(), hint.first.y(), hint.first.z());
+    const auto f = static_cast<Eigen::Index>(hint.second - m.triangles.begin());
+    const double dist = (p - c).norm();
+    d[static_cast<std::size_t>(i)] = (p - c).dot(m.pseudo_normal(f, c)) < 0 ? -dist : dist;
+  }
+  return d;
+}
+
 Eigen::Vector3d SignedDistance::lower() const { return impl_->lo; }
 Eigen::Vector3d SignedDistance::upper() const { return impl_->hi; }
 

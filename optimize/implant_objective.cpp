@@ -8,7 +8,7 @@
 
 #include "common/error.h"
 #include "mesh/mesh_io.h"
-#include "mesh/metrics.h"
+#include "mesh/signed_distance.h"
 #include "sim/joint_analysis.h"
 #include "sim/protocol.h"
 
@@ -227,9 +227,10 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   const Eigen::Vector3d axis = placement_.A_BI.col(0).normalized(), on_axis = placement_.p_BI;
   Eigen::Vector3d shift = Eigen::Vector3d::Zero(), best_shift = shift;
   double best_deepest = std::numeric_limits<double>::infinity();
+  const mesh::SignedDistance implanted(inst.bone);  // one search tree for every push
   for (int iteration = 0;; ++iteration) {
     const Eigen::MatrixX3d moved = moving_points_P_.rowwise() + shift.transpose();
-    const std::vector<double> d = mesh::signed_distances(moved, inst.bone);
+    const std::vector<double> d = implanted.values(moved);
     Eigen::Vector3d push = Eigen::Vector3d::Zero();
     double deepest = 0.0;
     for (std::size_t k = 0; k < d.size(); ++k) {

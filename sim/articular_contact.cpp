@@ -103,6 +103,33 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
     fields_[b] = std::make_unique<DistanceField>(std::move(sd), spacing, band[b] + 6.0 * spacing + 1e-4);
   }
+  reset_memo();
+}
+
+void ArticularContact::reset_memo() {
+  seen_.clear();
+  spare_.clear();
+  for (const ContactPair& pr : pairs_) {
+    seen_.emplace_back(samples_[static_cast<std::size_t>(pr.a)].size(), Seen{Eigen::Vector3d::Zero(), -1.0});
+    spare_.push_back(pr.b >= 0 ? 0.5 * fields_[static_cast<std::size_t>(pr.b)]->spacing_m() : 0.0);
+  }
+}
+
+bool ArticularContact::cannot_touch(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y) const {
+  Seen& seen = seen_[pair][sample];
+  if ((y - seen.y).squaredNorm() < seen.clear_squared) return true;
+  const ContactPair& pr = pairs_[pair];
+  if (pr.b < 0) return false;
+  const double bound = fields_[static_cast<std::size_t>(pr.b)]->lower_bound(y);
+  if (!(bound > pr.law.h_m)) return false;
+  remember(pair, sample, y, bound);
+  return true;
+}
+
+void ArticularContact::remember(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y, double value) const {
+  // value - L |y' - y| > h + spare while |y' - y| < (value - h - spare) / L.
+  const double clear = (value - pairs_[pair].law.h_m - spare_[pair]) / DistanceField::kLipschitz;
+  seen_[pair][sample] = {y, clear > 0 ? clear * clear : -1.0};
 }
 
 ArticularContact::~ArticularContact() = default;
@@ -116,11 +143,8 @@ ArticularContact ArticularContact::copy() const {
   out.fields_.resize(fields_.size());
   for (std::size_t b = 0; b < fields_.size(); ++b)
     if (fields_[b]) out.fields_[b] = fields_[b]->fresh();
+  out.reset_memo();
   return out;
-}
-
-bool ArticularContact::far(const ContactPair& pr, const Eigen::Vector3d& y) const {
-  return pr.b >= 0 && fields_[static_cast<std::size_t>(pr.b)]->far_above(y, pr.law.h_m);
 }
 
 DistanceField::Sample ArticularContact::surface(const ContactPair& pr, const Eigen::Vector3d& y) const {
@@ -161,7 +185,8 @@ void ElasticContactField::add(const Model& model, const State& state, std::vecto
     const BodyState& bs = state.bodies[static_cast<std::size_t>(i)];
     return Eigen::Vector3d(bs.v_W_com + bs.w_W.cross(x_W - c_W));
   };
-  for (const ContactPair& pr : contact_.pairs()) {
+  for (std::size_t k = 0; k < contact_.pairs().size(); ++k) {
+    const ContactPair& pr = contact_.pairs()[k];
     const int b = body_of(pr);
     const Eigen::Isometry3d& X_WA = state.bodies[static_cast<std::size_t>(pr.a)].X_WB;
     const Eigen::Isometry3d X_WS = pr.b >= 0 ? state.bodies[static_cast<std::size_t>(b)].X_WB : Eigen::Isometry3d::Identity();
@@ -170,10 +195,13 @@ void ElasticContactField::add(const Model& model, const State& state, std::vecto
     const bool b_moves = !model.bodies[static_cast<std::size_t>(b)].fixed;
     Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
     double total = 0, deepest = 0;
-    for (const ContactSample& smp : contact_.samples(pr.a)) {
+    const std::vector<ContactSample>& samples = contact_.samples(pr.a);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const ContactSample& smp = samples[i];
       const Eigen::Vector3d y = X_SA * smp.p;
-      if (contact_.far(pr, y)) continue;
+      if (contact_.cannot_touch(k, i, y)) continue;
       const DistanceField::Sample f = contact_.surface(pr, y);
+      contact_.remember(k, i, y, f.value);
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0) || !(f.gradient.squaredNorm() > 0)) continue;
       // Out of b's surface: the field's own gradient, not normalised, so the force is exactly

@@ -55,8 +55,15 @@ class ArticularContact {
 
   /// The surface of the pair's b at y (b's body frame; the world for a bulk cylinder).
   DistanceField::Sample surface(const ContactPair& pair, const Eigen::Vector3d& y) const;
-  /// Whether y (as in surface()) is certainly out of the pair's contact: cheaper than surface().
-  bool far(const ContactPair& pair, const Eigen::Vector3d& y) const;
+  /// Whether sample `sample` of pair `pair`, now at y (as in surface()), certainly does not
+  /// touch, from where it was when last looked at: the surface's value cannot have dropped
+  /// below the layers' thickness since (the field is DistanceField::kLipschitz-Lipschitz; half
+  /// a grid spacing spare for the field's approximation of the distance), or y is in a far
+  /// brick of the field (DistanceField::lower_bound), which it then remembers. Skipping a sample that cannot touch changes no
+  /// sum: the contact's value and derivatives are the same, only cheaper, from one solver
+  /// iteration to the next. Evaluate with surface() and remember() the samples it keeps.
+  bool cannot_touch(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y) const;
+  void remember(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y, double value) const;
 
   /// The same contact with fresh field caches over the same signed distances (DistanceField is
   /// not thread-safe: one copy per thread or engine).
@@ -68,6 +75,13 @@ class ArticularContact {
   std::vector<std::unique_ptr<DistanceField>> fields_;  // per bone
   std::vector<ContactPair> pairs_;
   std::vector<ContactBulk> bulks_;
+  struct Seen {
+    Eigen::Vector3d y;
+    double clear_squared;  // the sample cannot touch while it stays closer to y than the root of this
+  };
+  void reset_memo();
+  mutable std::vector<std::vector<Seen>> seen_;  // per pair, per sample of its a
+  std::vector<double> spare_;                    // per pair: the field's approximation allowance
 };
 
 /// The elastic-foundation contact as the dynamic model's contact force: at each state, every

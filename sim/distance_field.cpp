@@ -1,6 +1,7 @@
 #include "sim/distance_field.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "common/error.h"
@@ -62,21 +63,21 @@ const DistanceField::Brick& DistanceField::brick(int bi, int bj, int bk) const {
     for (int k = 0; k < kBrick; ++k)
       for (int j = 0; j < kBrick; ++j)
         for (int i = 0; i < kBrick; ++i) points.row(n++) = (origin + spacing_ * Eigen::Vector3d(i, j, k)).transpose();
-    b->nodes = surface_->values(points);
+    b->nodes = surface_->values_near(points);
     ++computed_;
   }
   slot = std::move(b);
   return *slot;
 }
 
-bool DistanceField::far_above(const Eigen::Vector3d& p, double level) const {
+double DistanceField::lower_bound(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d u = (p - lo_) / spacing_;
   for (int a = 0; a < 3; ++a)
-    if (!(u[a] >= 1.0 && u[a] < nodes_[a] - 3.0)) return true;
+    if (!(u[a] >= 1.0 && u[a] < nodes_[a] - 3.0)) return band_;  // outside the grid: at() says band_ + more
   const Brick& b = brick(static_cast<int>(u[0]) / kBrick, static_cast<int>(u[1]) / kBrick, static_cast<int>(u[2]) / kBrick);
   // Every node of the stencil is within 2 sqrt(3) spacing of p, and the distance is
   // 1-Lipschitz: nodes in this brick's neighbours are above far_value - 3.5 spacing.
-  return b.far && b.far_value - 3.5 * spacing_ > level;
+  return b.far ? b.far_value - 3.5 * spacing_ : -std::numeric_limits<double>::infinity();
 }
 
 DistanceField::Sample DistanceField::at(const Eigen::Vector3d& p, double level) const {

@@ -41,7 +41,13 @@ class DistanceField {
   Sample at(const Eigen::Vector3d& p_B, double level = std::numeric_limits<double>::infinity()) const;
   /// Whether the field at p_B is certainly above `level` (a query in a far brick or outside
   /// the grid); cheaper than at().
-  bool far_above(const Eigen::Vector3d& p_B, double level) const;
+  bool far_above(const Eigen::Vector3d& p_B, double level) const { return lower_bound(p_B) > level; }
+  /// A value the field at p_B is certainly not below, known without evaluating it: in a far
+  /// brick or outside the grid; -infinity elsewhere.
+  double lower_bound(const Eigen::Vector3d& p_B) const;
+  /// The field's gradient is at most this long: each partial derivative of the B-spline is a
+  /// weighted mean of node differences over one spacing, at most 1 for a distance.
+  static constexpr double kLipschitz = 1.7320508075688772;
 
   /// The same field with an empty cache (for another thread).
   std::unique_ptr<DistanceField> fresh() const { return std::make_unique<DistanceField>(surface_, spacing_, band_); }

@@ -586,10 +586,13 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
     const Mat34& T = F[static_cast<std::size_t>(frame)];
     const std::vector<int> ps = params_of(frame);
     Mat34 M = Mat34::Zero();
-    for (const ContactSample& s : m.contact->samples(pr.a)) {
+    const std::vector<ContactSample>& samples = m.contact->samples(pr.a);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const ContactSample& s = samples[i];
       const Eigen::Vector3d y = apply(T, s.p);
-      if (m.contact->far(pr, y)) continue;
+      if (m.contact->cannot_touch(k, i, y)) continue;
       const DistanceField::Sample f = m.contact->surface(pr, y);
+      m.contact->remember(k, i, y, f.value);
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0)) continue;
       energy += s.area_m2 * pr.law.energy_J_per_m2(overlap);
@@ -684,10 +687,13 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
     Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
     double total = 0, deepest = 0;
     int touching = 0;
-    for (const ContactSample& smp : m.contact->samples(pr.a)) {
+    const std::vector<ContactSample>& samples = m.contact->samples(pr.a);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const ContactSample& smp = samples[i];
       const Eigen::Vector3d y = apply(T, smp.p);
-      if (m.contact->far(pr, y)) continue;
+      if (m.contact->cannot_touch(k, i, y)) continue;
       const DistanceField::Sample f = m.contact->surface(pr, y);
+      m.contact->remember(k, i, y, f.value);
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0)) continue;
       const double p = smp.area_m2 * pr.law.pressure_Pa(overlap);

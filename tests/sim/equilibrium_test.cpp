@@ -95,6 +95,21 @@ TEST(SignedDistance, sign_and_value_on_a_box) {
   EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
 }
 
+// values_near (each query seeded by the previous one's nearest point: how a distance field fills
+// a brick) gives the same values as the unseeded queries, inside, outside and across edges.
+TEST(SignedDistance, seeded_queries_give_the_same_values) {
+  const mesh::SignedDistance sd(test::cylinder(0.010, 0.020, 64, 5));
+  Eigen::MatrixX3d points(4 * 4 * 4 * 3, 3);
+  int n = 0;
+  for (const Eigen::Vector3d origin : {Eigen::Vector3d(0.0085, -0.001, 0.0), Eigen::Vector3d(0.009, 0.0, 0.0085), Eigen::Vector3d(-0.002, 0.0, -0.001)})
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) points.row(n++) = (origin + 0.0005 * Eigen::Vector3d(i, j, k)).transpose();
+  const std::vector<double> seeded = sd.values_near(points), plain = sd.values(points);
+  ASSERT_EQ(seeded.size(), plain.size());
+  for (std::size_t i = 0; i < plain.size(); ++i) EXPECT_EQ(seeded[i], plain[i]) << "point " << i;
+}
+
 TEST(DistanceField, matches_a_sphere_and_its_derivatives_are_exact) {
   const double R = 0.01;
   auto sd = std::make_shared<const mesh::SignedDistance>(test::sphere(R, 5));
@@ -189,6 +204,31 @@ TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   const JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
   ASSERT_GT(ev.gradient.norm(), 0);
   expect_derivatives_match_finite_differences(energy, q, in);
+}
+
+// The contact skips samples that cannot have come into touch since they were last looked at
+// (ArticularContact::cannot_touch): an energy that has seen other poses gives the same bytes as
+// a fresh one.
+TEST(JointEnergy, remembering_samples_changes_no_value) {
+  test::TempDir dir;
+  Progress progress;
+  const Joint joint = build_joint(hinge_spec(dir), progress);
+  JointEnergy seasoned(joint);
+  Eigen::VectorXd q = seasoned.initial();
+  q[4] -= 0.05;
+  EnergyInputs in;
+  for (int k = 0; k <= 20; ++k) {
+    Eigen::VectorXd x = q;
+    x[0] = 0.05 * k;            // flexed step by step, as a sweep does
+    x[3] += 0.02 * (k % 3);     // and shifted about
+    const JointEnergy::Evaluation a = seasoned.evaluate(x, in, true);
+    JointEnergy fresh(joint);
+    fresh.initial();
+    const JointEnergy::Evaluation b = fresh.evaluate(x, in, true);
+    ASSERT_EQ(a.energy_J, b.energy_J) << "step " << k;
+    ASSERT_EQ(a.gradient, b.gradient) << "step " << k;
+    ASSERT_EQ(a.hessian, b.hessian) << "step " << k;
+  }
 }
 
 // The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
