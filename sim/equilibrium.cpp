@@ -331,6 +331,35 @@ Eigen::VectorXd JointEnergy::initial() {
   return q;
 }
 
+Eigen::VectorXd JointEnergy::parameters(const std::vector<Eigen::Isometry3d>& X, const std::vector<Eigen::Vector3d>& nodes_W) const {
+  const Impl& m = *impl_;
+  const Joint& j = m.joint;
+  if (X.size() != static_cast<std::size_t>(m.n_bodies)) throw InputError("equilibrium: " + std::to_string(X.size()) + " poses for " + std::to_string(m.n_bodies) + " bodies");
+  if (!nodes_W.empty() && nodes_W.size() != static_cast<std::size_t>(m.n_nodes))
+    throw InputError("equilibrium: " + std::to_string(nodes_W.size()) + " node positions for " + std::to_string(m.n_nodes) + " wrapping nodes");
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(size());
+  q.tail(3 * m.n_nodes) = m.initial_nodes;
+  for (std::size_t k = 0; k < nodes_W.size(); ++k) q.segment<3>(m.n_pose + 3 * static_cast<Eigen::Index>(k)) = nodes_W[k] / kMm;
+  const Eigen::Isometry3d& X_WD = X[static_cast<std::size_t>(j.distal)];
+  const Eigen::Isometry3d X_AD = m.X_WA.inverse() * X_WD;
+  const analysis::JointAngles a = analysis::joint_angles(X_AD.linear() * j.X_DF.linear(), m.side);
+  q[0] = a.flexion;
+  q[1] = a.valgus;
+  q[2] = a.internal;
+  q.segment<3>(3) = (X_AD * j.p_D_centre) / kMm;
+  for (std::size_t k = 1; k < m.moving.size(); ++k) {
+    const auto b = static_cast<std::size_t>(m.moving[k]);
+    const int o = m.param_of[b];
+    const Eigen::Isometry3d X_DR = X_WD.inverse() * X[b];
+    const Eigen::Isometry3d& ref = m.X_DR_ref[b];
+    const Eigen::AngleAxisd turn(X_DR.linear() * ref.linear().transpose());
+    q.segment<3>(o) = turn.angle() * turn.axis();
+    const Eigen::Vector3d& c = m.pivot_B[b];
+    q.segment<3>(o + 3) = (X_DR.translation() - ref * c + X_DR.linear() * c) / kMm;
+  }
+  return q;
+}
+
 Eigen::VectorXd JointEnergy::recentre(const Eigen::VectorXd& q) {
   Impl& m = *impl_;
   const std::vector<Eigen::Isometry3d> X = m.poses(q);

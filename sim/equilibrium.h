@@ -60,6 +60,11 @@ class JointEnergy {
   Eigen::VectorXd initial();
   /// Every body's pose for parameters q.
   std::vector<Eigen::Isometry3d> poses(const Eigen::VectorXd& q) const;
+  /// The parameters of given poses of every body (those of fixed bodies are ignored) and, with
+  /// wrapping chains, the world positions of their nodes [m], chain after chain in tissue order
+  /// (empty: where the spec's pose puts them): poses(parameters(X, nodes)) gives X back. How a
+  /// solve starts from a pose found elsewhere (the dynamic model's).
+  Eigen::VectorXd parameters(const std::vector<Eigen::Isometry3d>& X, const std::vector<Eigen::Vector3d>& nodes_W = {}) const;
   /// Moves the reference of the bones parameterised relative to the distal bone to their pose
   /// at q and returns the same pose in the new parameters (their rotation vectors zero).
   Eigen::VectorXd recentre(const Eigen::VectorXd& q);

@@ -231,6 +231,22 @@ TEST(JointEnergy, remembering_samples_changes_no_value) {
   }
 }
 
+TEST(JointEnergy, parameters_of_poses_give_the_poses_back) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  JointSpec spec = pipeline::load_joint_spec(file);
+  spec.model = JointModel::equilibrium;
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  JointEnergy energy(joint);
+  Eigen::VectorXd q = energy.initial();
+  ASSERT_EQ(q.size(), 12);  // ulna and radius
+  const double turn[12] = {0.9, 0.05, -0.1, 1.5, -2.0, 0.7, 0.2, -0.15, 0.1, 0.8, 0.3, -0.6};
+  for (int i = 0; i < 12; ++i) q[i] += turn[i];
+  const Eigen::VectorXd back = energy.parameters(energy.poses(q));
+  EXPECT_LT((back - q).cwiseAbs().maxCoeff(), 1e-12) << (back - q).transpose();
+  EXPECT_THROW(energy.parameters({}), InputError);
+}
+
 // The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
 // (equilibrium.wrap): its nodes are unknowns and press on both bodies.
 JointSpec wrapped_hinge_spec(const test::TempDir& dir) {

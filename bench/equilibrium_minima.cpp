@@ -1,0 +1,156 @@
+// Whether the equilibrium model has more than one rest pose where the dynamic model disagrees
+// with it (docs/simulation.md, "One contact law in both models").
+//
+// For each STEP degrees of flexion on the rising half of a dynamic passive sweep, the dynamic
+// frame nearest that flexion is taken as a start and the equilibrium model is solved from it,
+// under the servo target of that frame. It is solved from the equilibrium sweep's own pose
+// nearest that target as well. If the two solutions are far apart and both are minima (positive
+// smallest Hessian eigenvalue), the equilibrium is not unique there: the dynamic model rests in
+// another minimum. Prints, per flexion: how far the dynamic pose moved to rest, how far apart the
+// two minima are (ulna centre and orientation, radius origin and orientation), their energies
+// and smallest eigenvalues.
+//
+// usage: equilibrium_minima JOINT.yaml DYNAMIC_DIR EQUILIBRIUM_DIR [STEP_DEG] [KEY=VALUE ...]
+//   (KEY=VALUE: joint spec overrides, as `arthro simulate --set`; both recordings from that spec)
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+#include "pipeline/joint_config.h"
+#include "pipeline/recording_io.h"
+#include "sim/equilibrium.h"
+
+namespace {
+
+using namespace arthro;
+constexpr double kDeg = M_PI / 180.0;
+
+const sim::Run& flexion_run(const pipeline::LoadedRecording& r, const std::string& dir) {
+  for (const sim::Run& run : r.runs)
+    if (run.name == "flexion") return run;
+  throw InputError(dir + ": no flexion run (record the flexion-passive protocol)");
+}
+
+// The frames of the rising half after settling, each a new highest flexion.
+std::vector<std::size_t> rising(const sim::Joint& joint, const sim::Run& run) {
+  std::vector<std::size_t> out;
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < run.recording.frames.size(); ++i) {
+    const sim::State& s = run.recording.frames[i];
+    if (s.time_s < run.settle_end_s - 1e-9) continue;
+    const double f = sim::flexion_of(joint, s.bodies).angle;
+    if (f < top - 10 * kDeg) break;
+    if (f > top) top = f, out.push_back(i);
+  }
+  return out;
+}
+
+double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a.transpose() * b).angle() / kDeg; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: %s JOINT.yaml DYNAMIC_DIR EQUILIBRIUM_DIR [STEP_DEG] [KEY=VALUE ...]\n", argv[0]);
+    return 2;
+  }
+  try {
+    double step = 10.0;
+    std::vector<std::string> sets;
+    for (int a = 4; a < argc; ++a) {
+      const std::string arg = argv[a];
+      if (arg.find('=') != std::string::npos) sets.push_back(arg);
+      else step = std::stod(arg);
+    }
+    sim::JointSpec spec = pipeline::load_joint_spec(argv[1], sets);
+    spec.model = sim::JointModel::equilibrium;
+    Progress quiet;
+    const sim::Joint joint = sim::build_joint(spec, quiet);
+    sim::JointEnergy energy(joint);
+    energy.initial();
+    const pipeline::LoadedRecording dyn = pipeline::read_recording(argv[2]), eq = pipeline::read_recording(argv[3]);
+    const sim::Run& drun = flexion_run(dyn, argv[2]);
+    const sim::Run& erun = flexion_run(eq, argv[3]);
+    const std::vector<std::size_t> dframes = rising(joint, drun), eframes = rising(joint, erun);
+    if (dframes.empty() || eframes.empty()) throw InputError("no rising half of the sweep in the recordings");
+    const std::vector<bool> all(static_cast<std::size_t>(energy.size()), true);
+    const int d = joint.distal, r = joint.radius;
+
+    std::printf("flexion_deg  dyn_to_rest_mm  dyn_to_rest_deg  ulna_apart_mm  ulna_apart_deg  radius_apart_mm  radius_apart_deg  E_from_dyn_J  E_from_eq_J  eig_from_dyn  eig_from_eq\n");
+    const double top = sim::flexion_of(joint, drun.recording.frames[dframes.back()].bodies).angle / kDeg;
+    for (double f = step; f <= top; f += step) {
+      // The dynamic frame nearest f, and the equilibrium frame nearest its servo target.
+      std::size_t best = dframes.front();
+      for (const std::size_t i : dframes)
+        if (std::abs(sim::flexion_of(joint, drun.recording.frames[i].bodies).angle - f * kDeg) <
+            std::abs(sim::flexion_of(joint, drun.recording.frames[best].bodies).angle - f * kDeg))
+          best = i;
+      const double target = drun.servo_target_rad[best];
+      std::size_t near = eframes.front();
+      for (const std::size_t i : eframes)
+        if (std::abs(erun.servo_target_rad[i] - target) < std::abs(erun.servo_target_rad[near] - target)) near = i;
+
+      sim::EnergyInputs in;
+      in.servo_target_rad = target;
+      in.servo_stiffness_Nm_per_rad = spec.passive.servo.stiffness_Nm_per_rad;
+      in.servo_max_torque_Nm = spec.passive.servo.max_torque_Nm;
+      in.pronation_stiffness_Nm_per_rad = spec.passive.pronation.stiffness_Nm_per_rad;
+      auto start_of = [&](const sim::State& s) {
+        std::vector<Eigen::Isometry3d> X;
+        for (const sim::BodyState& b : s.bodies) X.push_back(b.X_WB);
+        std::vector<Eigen::Vector3d> nodes;
+        if (spec.equilibrium.wrap)
+          for (const sim::TissueState& t : s.tissues) nodes.insert(nodes.end(), t.p_W_nodes.begin(), t.p_W_nodes.end());
+        return energy.parameters(X, nodes);
+      };
+      // As a sweep's first pose: the chains settle on the bones, the bones on the chains, then both.
+      auto rest = [&](const sim::State& s, const char* from, sim::RunSolve& report) {
+        char where[96];
+        std::snprintf(where, sizeof where, "from the %s pose at %.0f deg", from, f);
+        Eigen::VectorXd q = start_of(s);
+        if (!energy.node_blocks().empty()) {
+          std::vector<bool> nodes(all.size(), false), bones(all.size(), false);
+          for (const auto& [first, count] : energy.node_blocks())
+            for (int k = 0; k < count; ++k) nodes[static_cast<std::size_t>(first + k)] = true;
+          for (int i = 0; i < energy.pose_size(); ++i) bones[static_cast<std::size_t>(i)] = true;
+          q = sim::solve_equilibrium(energy, q, nodes, sim::EnergyInputs{}, spec.equilibrium, std::string(where) + " (chains)").q;
+          q = sim::solve_equilibrium(energy, q, bones, in, spec.equilibrium, std::string(where) + " (bones)").q;
+        }
+        const sim::SolveResult out = sim::solve_equilibrium(energy, q, all, in, spec.equilibrium, where);
+        report = out.report;
+        return out.q;
+      };
+      const sim::State& ds = drun.recording.frames[best];
+      sim::RunSolve rd, re;
+      Eigen::VectorXd qd, qe;
+      try {
+        qd = rest(ds, "dynamic", rd);
+        qe = rest(erun.recording.frames[near], "equilibrium", re);
+      } catch (const ProcessError& e) {
+        std::printf("%11.1f  %s\n", f, e.what());
+        continue;
+      }
+      const std::vector<Eigen::Isometry3d> Xd = energy.poses(qd), Xe = energy.poses(qe);
+      const Eigen::Vector3d cd = Xd[static_cast<std::size_t>(d)] * joint.p_D_centre, ce = Xe[static_cast<std::size_t>(d)] * joint.p_D_centre;
+      const Eigen::Vector3d c0 = ds.bodies[static_cast<std::size_t>(d)].X_WB * joint.p_D_centre;
+      const double moved_mm = (cd - c0).norm() * 1e3;
+      const double moved_deg = rotation_deg(ds.bodies[static_cast<std::size_t>(d)].X_WB.linear(), Xd[static_cast<std::size_t>(d)].linear());
+      double radius_mm = 0, radius_deg = 0;
+      if (r >= 0) {
+        radius_mm = (Xd[static_cast<std::size_t>(r)].translation() - Xe[static_cast<std::size_t>(r)].translation()).norm() * 1e3;
+        radius_deg = rotation_deg(Xd[static_cast<std::size_t>(r)].linear(), Xe[static_cast<std::size_t>(r)].linear());
+      }
+      std::printf("%11.1f  %14.3f  %15.3f  %13.3f  %14.3f  %15.3f  %16.3f  %12.6g  %11.6g  %12.3g  %11.3g\n", f, moved_mm, moved_deg, (cd - ce).norm() * 1e3,
+                  rotation_deg(Xd[static_cast<std::size_t>(d)].linear(), Xe[static_cast<std::size_t>(d)].linear()), radius_mm, radius_deg,
+                  energy.evaluate(qd, in, false).energy_J, energy.evaluate(qe, in, false).energy_J, rd.min_eigenvalue, re.min_eigenvalue);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "equilibrium_minima: %s\n", e.what());
+    return dynamic_cast<const InputError*>(&e) ? 2 : 1;
+  }
+  return 0;
+}
