@@ -10,6 +10,9 @@
 #include <vector>
 
 #include "common/progress.h"
+#include "mesh/shapes.h"
+#include "sim/joint.h"
+#include "sim/protocol.h"
 #include "sim/validation.h"
 
 namespace arthro::sim {
@@ -60,6 +63,50 @@ TEST(Threads, scenes_run_side_by_side_give_what_they_give_alone) {
     EXPECT_EQ(errors[i], "") << list[i % list.size()].scene;
     EXPECT_EQ(together[i], alone[i % list.size()]) << list[i % list.size()].scene;
   }
+}
+
+// One joint whose dynamic model meets bone through the elastic foundation (a force field with
+// lazily filled distance bricks), run by several threads at once: each world steps its own
+// clone of the field, so the runs do not touch each other's caches.
+TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_gives_alone) {
+  JointSpec spec;
+  spec.name = "hinge";
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  spec.dynamic.contact_damping_s = 2e-4;
+  spec.solver.time_step_s = 2.5e-4;
+  spec.gravity_W = {0, -9.81, 0};
+  spec.settle.duration_s = 0.05;
+  BoneSpec groove;
+  groove.name = "groove";
+  groove.mesh = std::make_shared<const TriMesh>(mesh::trough(0.0105, 0.025, 64, 7));
+  groove.fixed = true;
+  groove.contact_faces = 0;
+  groove.cartilage_m = 0.00025;
+  groove.landmarks_B = {{"medial_epicondyle", {0, 0, -0.02}}, {"lateral_epicondyle", {0, 0, 0.02}}, {"head_centre", {0, 0.3, 0}}};
+  BoneSpec spool;
+  spool.name = "spool";
+  spool.mesh = std::make_shared<const TriMesh>(mesh::cylinder(0.010, 0.020, 64, 5));
+  spool.contact_faces = 0;
+  spool.cartilage_m = 0.00025;
+  spool.mass_kg = 2.0;
+  spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
+  spec.bones = {groove, spool};
+  spec.roles.proximal = "groove";
+  spec.roles.distal = "spool";
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  ASSERT_EQ(joint.model.force_fields.size(), 1u);
+  auto last_pose = [&] {
+    Progress quiet;
+    const std::vector<sim::Run> runs = run_protocol(joint, Protocol::settle, quiet);
+    return runs.back().recording.frames.back().bodies[1].X_WB.matrix();
+  };
+  const Eigen::Matrix4d alone = last_pose();
+  std::vector<Eigen::Matrix4d> together(4);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < together.size(); ++i) threads.emplace_back([&, i] { together[i] = last_pose(); });
+  for (std::thread& t : threads) t.join();
+  for (const Eigen::Matrix4d& m : together) EXPECT_EQ(m, alone);
 }
 
 }  // namespace
