@@ -283,13 +283,14 @@ void report_axes(const analysis::CorPath& helical, const std::string& label, dou
 
 // --- cylinder-groove ------------------------------------------------------------------------
 
-SceneResult cylinder_groove(const Params& p, Progress& progress) {
-  SceneResult r;
+// A cylinder of radius_mm (segments facets) in a groove clearance_mm larger, pressed in by its
+// weight (mass_kg), swept by the servo from 0 to max_flexion_deg and back.
+JointSpec groove_spec(const std::string& name, const Params& p) {
   const double R = one(p, "radius_mm") * kMm, c = one(p, "clearance_mm") * kMm;
   const int segments = static_cast<int>(std::lround(one(p, "segments")));
   auto groove = shared(mesh::trough(R + c, 2.5 * R, segments, 11));
   auto spool = shared(mesh::cylinder(R, 2.0 * R, segments, 9));
-  JointSpec spec = two_bodies("cylinder-groove", groove, spool, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p);
+  JointSpec spec = two_bodies(name, groove, spool, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p);
   for (BoneSpec& b : spec.bones) b.cartilage_m = 0.5 * c;
   spec.bones[1].mass_kg = one(p, "mass_kg");
   spec.gravity_W = {0, -kGravity, 0};
@@ -298,6 +299,13 @@ SceneResult cylinder_groove(const Params& p, Progress& progress) {
   spec.passive.max_flexion_rad = one(p, "max_flexion_deg") * kDegToRad;
   spec.passive.hold_s = 0.1;
   spec.equilibrium.flexion_step_rad = one(p, "flexion_step_deg") * kDegToRad;
+  return spec;
+}
+
+SceneResult cylinder_groove(const Params& p, Progress& progress) {
+  SceneResult r;
+  const int segments = static_cast<int>(std::lround(one(p, "segments")));
+  const JointSpec spec = groove_spec("cylinder-groove", p);
   const Joint joint = build_joint(spec, progress);
   const std::vector<Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
   for (const Run& run : runs)
@@ -316,6 +324,80 @@ SceneResult cylinder_groove(const Params& p, Progress& progress) {
                                      "range of the helical-axis COR path in the sagittal plane [mm]"));
   r.metrics.push_back(compare_metric("valgus_varus_range_deg", label, report.valgus_range_rad / kDegToRad, 0.0, one(p, "tolerance_deg"), 1.0,
                                      "range of the valgus-varus angle over the sweep [deg]"));
+  return r;
+}
+
+// --- hinge-agreement: the two models on the same hinge ----------------------------------------
+
+// The spool's joint centre, valgus and internal rotation over flexion, on the rising half of a
+// run's sweep (after settling and `skip_s` more).
+struct HingeTrack {
+  std::vector<double> flexion;
+  std::vector<Eigen::Vector3d> centre;
+  std::vector<double> valgus, internal;
+};
+
+HingeTrack hinge_track(const Joint& joint, const Run& run, double skip_s) {
+  HingeTrack t;
+  for (const State& s : run.recording.frames) {
+    if (s.time_s < run.settle_end_s + skip_s - 1e-9) continue;
+    const FlexionReading f = flexion_of(joint, s.bodies);
+    if (!t.flexion.empty() && f.angle <= t.flexion.back()) {
+      if (f.angle < t.flexion.back() - 5 * kDegToRad) break;  // past the turning point
+      continue;
+    }
+    const Eigen::Isometry3d X_WA = s.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA;
+    const Eigen::Isometry3d X_WF = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.X_DF;
+    const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.roles.side);
+    t.flexion.push_back(f.angle);
+    t.centre.push_back(s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.p_D_centre);
+    t.valgus.push_back(a.valgus);
+    t.internal.push_back(a.internal);
+  }
+  return t;
+}
+
+SceneResult hinge_agreement(const Params& p, Progress& progress) {
+  SceneResult r;
+  JointSpec spec = groove_spec("hinge-agreement", p);
+  spec.passive.speed_rad_per_s = one(p, "speed_deg_per_s") * kDegToRad;
+  const Joint eq_joint = build_joint(spec, progress);
+  const std::vector<Run> eq = run_protocol(eq_joint, Protocol::flexion_passive, progress);
+  for (const Run& run : eq)
+    for (const RunSolve& solve : run.solves) r.steps += solve.iterations;
+  spec.model = JointModel::dynamic;
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  spec.dynamic.contact_damping_s = one(p, "contact_damping_s");
+  spec.solver.time_step_s = one(p, "time_step_s");
+  const Joint dyn_joint = build_joint(spec, progress);
+  const std::vector<Run> dyn = run_protocol(dyn_joint, Protocol::flexion_passive, progress);
+  r.steps += static_cast<long>(std::lround((dyn[0].recording.frames.back().time_s) / spec.solver.time_step_s));
+  // The dynamic frames against the equilibrium's, interpolated at the same flexion; the first
+  // 0.1 s of the sweep (the servo taking up its lag) and the last 5 deg before the turning point
+  // (where it slows) are left out.
+  const HingeTrack e = hinge_track(eq_joint, eq[0], 0.0), d = hinge_track(dyn_joint, dyn[0], 0.1);
+  double centre = 0, valgus = 0, internal = 0;
+  int compared = 0;
+  for (std::size_t i = 0; i < d.flexion.size(); ++i) {
+    const double f = d.flexion[i];
+    if (f > spec.passive.max_flexion_rad - 5 * kDegToRad) break;
+    const auto k = static_cast<std::size_t>(std::upper_bound(e.flexion.begin(), e.flexion.end(), f) - e.flexion.begin());
+    if (k == 0 || k == e.flexion.size()) continue;
+    const double t = (f - e.flexion[k - 1]) / (e.flexion[k] - e.flexion[k - 1]);
+    centre = std::max(centre, (d.centre[i] - (e.centre[k - 1] + t * (e.centre[k] - e.centre[k - 1]))).norm());
+    valgus = std::max(valgus, std::abs(d.valgus[i] - (e.valgus[k - 1] + t * (e.valgus[k] - e.valgus[k - 1]))));
+    internal = std::max(internal, std::abs(d.internal[i] - (e.internal[k - 1] + t * (e.internal[k] - e.internal[k - 1]))));
+    ++compared;
+  }
+  if (compared < 10) throw ProcessError("hinge-agreement: only " + std::to_string(compared) + " dynamic frames to compare (sweep further or slower)");
+  const std::string label = case_of("time_step_s", spec.solver.time_step_s);
+  const std::string over = " over " + std::to_string(compared) + " dynamic frames of the rising sweep";
+  r.metrics.push_back(compare_metric("centre_apart_mm", label, centre / kMm, 0.0, one(p, "tolerance_mm"), 1.0,
+                                     "largest distance between the two models' joint centres at the same flexion [mm]" + over));
+  r.metrics.push_back(compare_metric("valgus_apart_deg", label, valgus / kDegToRad, 0.0, one(p, "tolerance_deg"), 1.0,
+                                     "largest valgus-varus difference at the same flexion [deg]" + over));
+  r.metrics.push_back(compare_metric("internal_apart_deg", label, internal / kDegToRad, 0.0, one(p, "tolerance_deg"), 1.0,
+                                     "largest internal-external rotation difference at the same flexion [deg]" + over));
   return r;
 }
 
@@ -442,8 +524,8 @@ SceneResult wrap_scene(const Params& p, bool cylinder, Progress& progress) {
 }  // namespace
 
 const std::vector<std::string>& equilibrium_scene_names() {
-  static const std::vector<std::string> names{"sphere-layer",    "ligament-curve",           "torsion-pendulum", "cylinder-groove",
-                                              "ball-socket",     "wrap-cylinder-equilibrium", "wrap-sphere-equilibrium"};
+  static const std::vector<std::string> names{"sphere-layer",    "ligament-curve",           "torsion-pendulum",        "cylinder-groove",
+                                              "ball-socket",     "wrap-cylinder-equilibrium", "wrap-sphere-equilibrium", "hinge-agreement"};
   return names;
 }
 
@@ -496,6 +578,18 @@ std::vector<SceneParameter> equilibrium_scene_parameters(const std::string& scen
          {"flexion_step_deg", {2}, "one solved pose per this much flexion", 0.1, 10},
          {"window_deg", {10}, "rotation between the poses of each finite helical axis", 1, 90},
          {"tolerance_mm", {0.01}, "pass when the axis and the centre move at most this", 1e-6, 10}};
+  } else if (scene == "hinge-agreement") {
+    p = {{"radius_mm", {10}, "spool radius", 1, 100},
+         {"clearance_mm", {0.5}, "groove radius minus spool radius (the two cartilage layers, half each)", 0.01, 10},
+         {"segments", {128}, "facets around the spool and the groove", 16, 4096},
+         {"mass_kg", {2}, "spool mass (gravity presses it into the groove)", 1e-3, 1e3},
+         {"max_flexion_deg", {60}, "the servo sweeps 0 to this and back", 10, 170},
+         {"speed_deg_per_s", {45}, "the sweep's speed (slow: the dynamic model nearly at rest)", 0.1, 1000},
+         {"flexion_step_deg", {2}, "equilibrium: one solved pose per this much flexion", 0.1, 10},
+         {"time_step_s", {2.5e-4}, "dynamic: the step (it must resolve the stiff layers)", 1e-6, 0.01},
+         {"contact_damping_s", {2e-4}, "dynamic: the elastic foundation's relaxation time", 0, 1},
+         {"tolerance_mm", {0.5}, "pass when the joint centres are at most this far apart", 1e-9, 100},
+         {"tolerance_deg", {1}, "pass when the angles are at most this far apart", 1e-9, 100}};
   } else if (scene == "wrap-cylinder-equilibrium" || scene == "wrap-sphere-equilibrium") {
     spacing_mm = 0.25;
     p = {{"radius_mm", {20}, "obstacle radius", 1, 1000},
@@ -528,8 +622,9 @@ SceneResult run_equilibrium_scene(const std::string& scene, const Params& parame
   else if (scene == "ball-socket") r = ball_socket(parameters, progress);
   else if (scene == "wrap-cylinder-equilibrium") r = wrap_scene(parameters, true, progress);
   else if (scene == "wrap-sphere-equilibrium") r = wrap_scene(parameters, false, progress);
+  else if (scene == "hinge-agreement") r = hinge_agreement(parameters, progress);
   else throw InputError("unknown equilibrium scene '" + scene + "'");
-  r.model = "equilibrium";
+  r.model = scene == "hinge-agreement" ? "equilibrium and dynamic" : "equilibrium";
   return r;
 }
 

@@ -10,6 +10,8 @@
 //                     axis and valgus-varus stay put
 //   ball-socket       a ball pressed into a congruent socket turned 0-140 deg: the centre of
 //                     rotation stays at the socket's centre
+//   hinge-agreement   the cylinder-groove hinge swept in both models, the dynamic one with the
+//                     elastic-foundation contact: its poses against the equilibrium's
 #include <map>
 #include <string>
 #include <vector>

@@ -113,6 +113,8 @@ class Runner {
       msg << "the joint dislocated at t = " << world_.state().time_s << " s (run '" << run_.name << "'): bone '" << joint_.spec.roles.distal << "' moved "
           << d * 1e3 << " mm from '" << joint_.spec.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.roles.max_displacement_m * 1e3
           << "); the tissues or the articular contact cannot hold it under this protocol";
+      if (!joint_.model.force_fields.empty())
+        msg << " (with solver.contact: elastic_foundation, a time_step_s too long for the cartilage layers' stiffness also does this: try half)";
       throw ProcessError(msg.str());
     }
   }

@@ -20,6 +20,7 @@
 #include "sim/distance_field.h"
 #include "sim/joint_analysis.h"
 #include "sim/ligament_law.h"
+#include "sim/validation.h"
 #include "support/shapes.h"
 #include "support/temp_dir.h"
 
@@ -529,45 +530,17 @@ TEST(ElasticContactField, its_force_at_rest_is_minus_the_contact_energys_gradien
 }
 
 // Swept slowly, the dynamic model with the elastic foundation stays within 0.01 mm of the
-// equilibrium model's poses of the same hinge (its servo lags a little behind).
+// equilibrium model's poses of the same hinge (`arthro validate --scene hinge-agreement`).
 TEST(ElasticContactField, the_dynamic_hinge_agrees_with_the_equilibrium_hinge) {
-  test::TempDir dir;
   Progress progress;
-  JointSpec spec = hinge_spec(dir);
-  spec.passive.speed_rad_per_s = 45 * kDeg;
-  spec.passive.max_flexion_rad = 60 * kDeg;
-  const std::vector<sim::Run> eq = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
-  spec.model = JointModel::dynamic;
-  spec.dynamic.contact = DynamicContact::elastic_foundation;
-  // The layers are stiff (2 kg on about 8e6 N/m: 1950 rad/s); a light damping lets a step
-  // of 0.25 ms resolve them (explicit damping of tau = 1 ms would need a step below 0.1 ms).
-  spec.solver.time_step_s = 2.5e-4;
-  spec.dynamic.contact_damping_s = 2e-4;
-  const Joint joint = build_joint(spec, progress);
-  const std::vector<sim::Run> dyn = run_protocol(joint, Protocol::flexion_passive, progress);
-  // The spool's centre over flexion: the equilibrium's, interpolated at the dynamic frames.
-  auto centre_and_flexion = [&](const State& s) {
-    return std::pair{Eigen::Vector3d(s.bodies[1].X_WB * joint.p_D_centre), flexion_of(joint, s.bodies).angle};
-  };
-  std::vector<std::pair<Eigen::Vector3d, double>> e;
-  for (const State& s : eq[0].recording.frames) e.push_back(centre_and_flexion(s));
-  double worst = 0;
-  int compared = 0;
-  for (const State& s : dyn[0].recording.frames) {
-    if (s.time_s < spec.settle.duration_s + 0.1) continue;
-    const auto [c, f] = centre_and_flexion(s);
-    if (f > 55 * kDeg) break;  // the rising half, short of the turning point
-    for (std::size_t k = 1; k < e.size(); ++k)
-      if (e[k - 1].second <= f && f < e[k].second) {
-        const double t = (f - e[k - 1].second) / (e[k].second - e[k - 1].second);
-        worst = std::max(worst, (c - (e[k - 1].first + t * (e[k].first - e[k - 1].first))).norm());
-        ++compared;
-        break;
-      }
+  const SceneResult r = run_scene("hinge-agreement", {}, progress);
+  ASSERT_EQ(r.metrics.size(), 3u);
+  for (const Metric& m : r.metrics) {
+    EXPECT_TRUE(m.pass) << m.name;
+    EXPECT_LT(m.value, m.name == "centre_apart_mm" ? 0.01 : 0.001) << m.name;
+    std::printf("hinge-agreement: %s = %.3g (%s)\n", m.name.c_str(), m.value, m.note.c_str());
   }
-  EXPECT_GT(compared, 100);
-  EXPECT_LT(worst, 1e-5);
-  std::printf("dynamic (elastic foundation) against equilibrium hinge: %d frames, spool centre apart by at most %.4f mm\n", compared, worst * 1e3);
+  EXPECT_EQ(r.model, "equilibrium and dynamic");
 }
 
 TEST(DynamicSpec, contact_settings_are_read_and_checked) {
