@@ -169,14 +169,22 @@ DistanceField::Sample ArticularContact::surface(const ContactPair& pr, const Eig
   return out;
 }
 
+ContactPoint PressureSum::point(int body_a, int body_b) const {
+  ContactPoint c;
+  c.body_a = body_a;
+  c.body_b = body_b;
+  c.p_W = centre / weight;
+  c.n_W = force.norm() > 0 ? Eigen::Vector3d(force.normalized()) : Eigen::Vector3d::UnitZ();
+  c.penetration_m = deepest;
+  c.force_N = force.norm();
+  return c;
+}
+
 ElasticContactField::ElasticContactField(ArticularContact contact, double damping_s) : contact_(std::move(contact)), damping_s_(damping_s) {}
 
 std::unique_ptr<ForceField> ElasticContactField::clone() const { return std::make_unique<ElasticContactField>(contact_.copy(), damping_s_); }
 
 void ElasticContactField::add(const Model& model, const State& state, std::vector<BodyWrench>& wrenches, std::vector<ContactPoint>& contacts) {
-  const int nb = contact_.num_bones();
-  // The body a pair's surface belongs to: a bone, or a bulk cylinder (fixed, after the bones).
-  auto body_of = [&](const ContactPair& pr) { return pr.b >= 0 ? pr.b : nb - pr.b - 1; };
   auto com_W = [&](int i) {
     return Eigen::Vector3d(state.bodies[static_cast<std::size_t>(i)].X_WB * model.bodies[static_cast<std::size_t>(i)].p_B_com);
   };
@@ -187,14 +195,13 @@ void ElasticContactField::add(const Model& model, const State& state, std::vecto
   };
   for (std::size_t k = 0; k < contact_.pairs().size(); ++k) {
     const ContactPair& pr = contact_.pairs()[k];
-    const int b = body_of(pr);
+    const int b = contact_.body_of(pr);
     const Eigen::Isometry3d& X_WA = state.bodies[static_cast<std::size_t>(pr.a)].X_WB;
     const Eigen::Isometry3d X_WS = pr.b >= 0 ? state.bodies[static_cast<std::size_t>(b)].X_WB : Eigen::Isometry3d::Identity();
     const Eigen::Isometry3d X_SA = X_WS.inverse() * X_WA;
     const Eigen::Vector3d ca = com_W(pr.a), cb = com_W(b);
     const bool b_moves = !model.bodies[static_cast<std::size_t>(b)].fixed;
-    Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
-    double total = 0, deepest = 0;
+    PressureSum sum;
     const std::vector<ContactSample>& samples = contact_.samples(pr.a);
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const ContactSample& smp = samples[i];
@@ -224,20 +231,9 @@ void ElasticContactField::add(const Model& model, const State& state, std::vecto
         wb.force_N -= f_W;
         wb.torque_Nm -= (x_W - cb).cross(f_W);
       }
-      force += f_W;
-      centre += f_W.norm() * x_W;
-      total += f_W.norm();
-      deepest = std::max(deepest, overlap);
+      sum.add(x_W, f_W, f_W.norm(), overlap);
     }
-    if (!(total > 0)) continue;
-    ContactPoint c;
-    c.body_a = pr.a;
-    c.body_b = b;
-    c.p_W = centre / total;
-    c.n_W = force.norm() > 0 ? Eigen::Vector3d(force.normalized()) : Eigen::Vector3d::UnitZ();
-    c.penetration_m = deepest;
-    c.force_N = force.norm();
-    contacts.push_back(c);
+    if (sum.touching > 0) contacts.push_back(sum.point(pr.a, b));
   }
 }
 

@@ -30,6 +30,22 @@ struct ContactPair {
   ContactLaw law;
 };
 
+/// A pair's pressures summed into the one contact point a state reports for it: the resultant
+/// force, the centre of pressure (weighted as the caller says) and the deepest overlap.
+struct PressureSum {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+  double weight = 0.0, deepest = 0.0;
+  int touching = 0;
+  void add(const Eigen::Vector3d& x_W, const Eigen::Vector3d& f_W, double w, double overlap) {
+    force += f_W;
+    centre += w * x_W;
+    weight += w;
+    deepest = overlap > deepest ? overlap : deepest;
+    ++touching;
+  }
+  ContactPoint point(int body_a, int body_b) const;
+};
+
 /// A bulk cylinder (world frame [m]).
 struct ContactBulk {
   Eigen::Vector3d from, to;
@@ -52,6 +68,9 @@ class ArticularContact {
   /// The body's field (null when nothing touches it).
   const DistanceField* field(int body) const { return fields_[static_cast<std::size_t>(body)].get(); }
   int num_bones() const { return static_cast<int>(fields_.size()); }
+  /// The joint's body index of the pair's surface: its bone, or its bulk cylinder (the joint's
+  /// bodies are its bones in spec order, then its bulk cylinders).
+  int body_of(const ContactPair& pair) const { return pair.b >= 0 ? pair.b : num_bones() - pair.b - 1; }
 
   /// The surface of the pair's b at y (b's body frame; the world for a bulk cylinder).
   DistanceField::Sample surface(const ContactPair& pair, const Eigen::Vector3d& y) const;

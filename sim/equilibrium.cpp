@@ -713,9 +713,7 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
     if (pr.b < 0) continue;
     const Mat34& T = F[static_cast<std::size_t>(m.pair_frame[k])];
     const Eigen::Isometry3d X_WB = X[static_cast<std::size_t>(pr.b)];
-    Eigen::Vector3d force = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
-    double total = 0, deepest = 0;
-    int touching = 0;
+    PressureSum sum;
     const std::vector<ContactSample>& samples = m.contact->samples(pr.a);
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const ContactSample& smp = samples[i];
@@ -726,23 +724,10 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
       const double overlap = pr.law.h_m - f.value;
       if (!(overlap > 0)) continue;
       const double p = smp.area_m2 * pr.law.pressure_Pa(overlap);
-      const Eigen::Vector3d f_W = p * (X_WB.linear() * f.gradient);
-      force += f_W;
-      centre += p * (X_WB * y);
-      total += p;
-      deepest = std::max(deepest, overlap);
-      ++touching;
+      sum.add(X_WB * y, p * (X_WB.linear() * f.gradient), p, overlap);
     }
-    s.contacts += touching;
-    if (touching == 0) continue;
-    ContactPoint c;
-    c.body_a = pr.a;
-    c.body_b = pr.b;
-    c.p_W = centre / total;
-    c.n_W = force.norm() > 0 ? Eigen::Vector3d(force.normalized()) : Eigen::Vector3d::UnitZ();
-    c.penetration_m = deepest;
-    c.force_N = force.norm();
-    s.body_contacts.push_back(c);
+    s.contacts += sum.touching;
+    if (sum.touching > 0) s.body_contacts.push_back(sum.point(pr.a, pr.b));
   }
   return s;
 }

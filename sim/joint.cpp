@@ -327,8 +327,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     // The bones (and bulk) meet through the elastic foundation alone; their shells stay for the
     // tissue nodes.
     ArticularContact contact(joint);
-    const int nb = static_cast<int>(spec.bones.size());
-    for (const ContactPair& pr : contact.pairs()) model.no_collision.push_back({pr.a, pr.b >= 0 ? pr.b : nb - pr.b - 1});
+    for (const ContactPair& pr : contact.pairs()) model.no_collision.push_back({pr.a, contact.body_of(pr)});
     model.force_fields.push_back(std::make_shared<ElasticContactField>(std::move(contact), spec.dynamic.contact_damping_s));
   }
   return joint;
