@@ -107,6 +107,22 @@ JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const
       m.valgus_rad.push_back(it->second.valgus[f]);
     }
   for (const auto& c : report.moment_arms) m.moment_arms.push_back({c.muscle, c.flexion, c.excursion_m});
+
+  // The distal bone's track at every whole degree of the flexing branch. (Not the radius': on
+  // the sample it rests on either of two branches, 18 deg apart, and which one flips between
+  // implants far apart — docs/optimize.md, "Tracking".)
+  m.centre_A = meta.X_PA.inverse() * joint.p_P_centre;
+  JointMeasure::Track track{meta.bodies[static_cast<std::size_t>(meta.distal)], {}};
+  if (!flexion.empty()) {
+    const auto [lo, hi] = std::minmax_element(flexion.begin(), flexion.end());
+    for (double g = std::ceil(*lo / kDeg) * kDeg; g <= *hi; g += kDeg) {
+      Eigen::Isometry3d X;
+      if (!sim::analysis::pose_at(flexion, X_AD, g, X)) throw ProcessError("the flexing branch does not bracket " + std::to_string(g / kDeg) + " deg");
+      m.track_flexion_rad.push_back(g);
+      track.X_AB.push_back(X);
+    }
+  }
+  m.tracks.push_back(std::move(track));
   return m;
 }
 
@@ -121,6 +137,32 @@ double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vect
   int n = 0;
   for (double f = lo; f <= hi + 1e-12; f += step_rad, ++n) sum += (interpolate(fa, pa, f) - interpolate(fb, pb, f)).squaredNorm();
   return std::sqrt(sum / n);
+}
+
+TrackingRms tracking_rms(const JointMeasure& reference, const JointMeasure& other, double step_rad, double min_overlap_rad, double trim_rad) {
+  const std::vector<double>& fa = reference.track_flexion_rad;
+  const std::vector<double>& fb = other.track_flexion_rad;
+  if (fa.size() < 2 || fb.size() < 2) throw ProcessError("bone tracks with fewer than two poses");
+  const double lo = std::max(fa.front(), fb.front()) + trim_rad, hi = std::min(fa.back(), fb.back()) - trim_rad;
+  if (!(hi - lo >= min_overlap_rad))
+    throw ProcessError("the bone tracks share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
+                       std::to_string(min_overlap_rad / kDeg));
+  double position = 0, angle = 0;
+  int n = 0;
+  for (const JointMeasure::Track& a : reference.tracks) {
+    const auto b = std::find_if(other.tracks.begin(), other.tracks.end(), [&](const JointMeasure::Track& t) { return t.bone == a.bone; });
+    if (b == other.tracks.end()) throw ProcessError("the joint has no track of the bone '" + a.bone + "'");
+    const Eigen::Vector3d p_B = a.X_AB.front().inverse() * reference.centre_A;
+    for (double f = lo; f <= hi + 1e-12; f += step_rad, ++n) {
+      Eigen::Isometry3d Xa, Xb;
+      if (!sim::analysis::pose_at(fa, a.X_AB, std::min(f, hi), Xa) || !sim::analysis::pose_at(fb, b->X_AB, std::min(f, hi), Xb))
+        throw ProcessError("bone track of '" + a.bone + "' without a pose at " + std::to_string(f / kDeg) + " deg");
+      position += (Xa * p_B - Xb * p_B).squaredNorm();
+      angle += std::pow(Eigen::AngleAxisd(Xa.linear().transpose() * Xb.linear()).angle(), 2);
+    }
+  }
+  if (n == 0) return {};
+  return {std::sqrt(position / n), std::sqrt(angle / n)};
 }
 
 ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::implant::Placement& placement, const ObjectiveSettings& settings,
@@ -284,8 +326,17 @@ std::map<std::string, double> ImplantObjective::terms(const JointMeasure& m) con
   t["laxity_excess_deg"] = laxity_excess;
   t["penetration_excess_mm"] = std::max(0.0, m.max_penetration_m - settings_.penetration_allowance_m) * 1e3;
   const CostWeights& w = settings_.weights;
+  if (!n.tracks.empty()) {
+    const TrackingRms tracking = tracking_rms(n, m, settings_.cor_step_rad, settings_.min_overlap_rad, settings_.cor_trim_rad);
+    t["tracking_rms_mm"] = tracking.position_m * 1e3;
+    t["orientation_rms_deg"] = tracking.angle_rad / kDeg;
+  } else if (w.tracking_rms_per_mm > 0 || w.orientation_rms_per_deg > 0) {
+    throw ProcessError("the native measure has no bone tracks for the tracking terms");
+  }
   t["cost"] = w.cor_rms_per_mm * t["cor_rms_mm"] + w.rom_deficit_per_deg * t["rom_deficit_deg"] + w.laxity_per_deg * laxity_excess +
               w.penetration_per_mm * t["penetration_excess_mm"];
+  if (w.tracking_rms_per_mm > 0) t["cost"] += w.tracking_rms_per_mm * t["tracking_rms_mm"];
+  if (w.orientation_rms_per_deg > 0) t["cost"] += w.orientation_rms_per_deg * t["orientation_rms_deg"];
   t["extension_deg"] = m.extension_rad / kDeg;
   t["flexion_deg"] = m.flexion_rad / kDeg;
   t["valgus_range_deg"] = m.valgus_range_rad / kDeg;

@@ -41,6 +41,15 @@ struct JointMeasure {
     std::vector<double> flexion_rad, moment_arm_m;
   };
   std::vector<MomentArm> moment_arms;
+  /// Tracking: the distal bone's pose in the proximal anatomical frame at every whole degree of
+  /// the flexing branch (poses interpolated at exact angles), for the pose-matching terms.
+  struct Track {
+    std::string bone;
+    std::vector<Eigen::Isometry3d> X_AB;
+  };
+  std::vector<double> track_flexion_rad;
+  std::vector<Track> tracks;
+  Eigen::Vector3d centre_A = Eigen::Vector3d::Zero();  ///< the joint centre in the proximal anatomical frame
 };
 
 /// Builds the joint, runs the passive sweep (or, with `laxity_load_N` > 0, the laxity protocol
@@ -67,8 +76,25 @@ JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const
 double cor_path_rms(const std::vector<double>& flexion_a, const std::vector<Eigen::Vector3d>& path_a, const std::vector<double>& flexion_b,
                     const std::vector<Eigen::Vector3d>& path_b, double step_rad, double min_overlap_rad, double trim_rad = 0.0);
 
+/// How far two joints' moving bones track apart at matched flexion (both tracks interpolated every
+/// `step_rad` over the flexion they share): the RMS over bones and angles of the distance between
+/// the positions of the bone point that sits at the joint centre in `reference`'s first tracked
+/// pose [m], and of the angle between the bones' orientations [rad]. Bones are matched by name.
+/// `trim_rad` is left out at each end of the shared range (as for the COR path: where the sweep
+/// starts and where the bony stop ends it). ProcessError when a bone of `reference` has no track
+/// in `other`, or when they share less than `min_overlap_rad` after trimming.
+struct TrackingRms {
+  double position_m = 0.0, angle_rad = 0.0;
+};
+TrackingRms tracking_rms(const JointMeasure& reference, const JointMeasure& other, double step_rad, double min_overlap_rad, double trim_rad = 0.0);
+
 struct CostWeights {
   double cor_rms_per_mm = 1.0;
+  /// Pose matching beyond the COR path (tracking_rms): the distal bone's position at the joint
+  /// and its orientation, which the COR path does not see (a forearm turning about the same axis
+  /// but seated deeper, or tilted).
+  double tracking_rms_per_mm = 0.0;
+  double orientation_rms_per_deg = 0.0;
   double rom_deficit_per_deg = 0.05;
   double laxity_per_deg = 0.0;       ///< > 0 runs the laxity protocol (three sweeps instead of one)
   double penetration_per_mm = 1.0;

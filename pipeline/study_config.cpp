@@ -110,6 +110,8 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
   Reader cost = top.child("cost");
   auto& w = o.weights;
   w.cor_rms_per_mm = cost.number("cor_rms_per_mm", w.cor_rms_per_mm, 0, 1e6);
+  w.tracking_rms_per_mm = cost.number("tracking_rms_per_mm", w.tracking_rms_per_mm, 0, 1e6);
+  w.orientation_rms_per_deg = cost.number("orientation_rms_per_deg", w.orientation_rms_per_deg, 0, 1e6);
   w.rom_deficit_per_deg = cost.number("rom_deficit_per_deg", w.rom_deficit_per_deg, 0, 1e6);
   w.laxity_per_deg = cost.number("laxity_per_deg", w.laxity_per_deg, 0, 1e6);
   w.penetration_per_mm = cost.number("penetration_per_mm", w.penetration_per_mm, 0, 1e6);
@@ -195,6 +197,8 @@ std::string study_defaults_yaml() {
   y += "  failure_penalty: " + n(s.failure_penalty) + "            # cost of an evaluation that failed\n";
   y += "cost:\n";
   y += "  cor_rms_per_mm: " + n(o.weights.cor_rms_per_mm) + "                # RMS distance of the COR paths at matched flexion\n";
+  y += "  tracking_rms_per_mm: " + n(o.weights.tracking_rms_per_mm) + "           # RMS distance of the moving bones at the joint centre, matched flexion\n";
+  y += "  orientation_rms_per_deg: " + n(o.weights.orientation_rms_per_deg) + "       # RMS angle between the moving bones' orientations, matched flexion\n";
   y += "  rom_deficit_per_deg: " + n(o.weights.rom_deficit_per_deg) + "        # ROM lost against the native (or rom_target_deg)\n";
   y += "  laxity_per_deg: " + n(o.weights.laxity_per_deg) + "                # laxity at 90 deg outside the band (> 0 runs the laxity protocol)\n";
   y += "  penetration_per_mm: " + n(o.weights.penetration_per_mm) + "            # bone-bone penetration beyond the allowance\n";

@@ -229,9 +229,6 @@ CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<E
   return path;
 }
 
-namespace {
-
-// The pose at flexion f, interpolated between the first two consecutive frames that bracket it.
 bool pose_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, double f, Eigen::Isometry3d& out) {
   for (std::size_t k = 0; k + 1 < std::min(flexion.size(), X.size()); ++k) {
     const double a = flexion[k], b = flexion[k + 1];
@@ -245,8 +242,6 @@ bool pose_at(const std::vector<double>& flexion, const std::vector<Eigen::Isomet
   }
   return false;
 }
-
-}  // namespace
 
 CorPath cor_helical_axis_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, const std::vector<double>& at, double window_rad) {
   CorPath path{"helical_axis", {}, 0, 0};

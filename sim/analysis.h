@@ -103,6 +103,10 @@ CorPath cor_window_fit(const std::vector<double>& flexion, const std::vector<Eig
 /// of X_AD(j) X_AD(i)^-1 nearest A's origin, at the mean flexion of the pair.
 CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X_AD, const CorOptions& options);
 
+/// The pose at flexion f, interpolated between the first two consecutive frames whose flexion
+/// brackets it (translation linear, rotation slerped). False when no pair brackets f.
+bool pose_at(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, double f, Eigen::Isometry3d& out);
+
 /// Finite helical axes at given flexion angles: for each g of `at`, the screw axis between the
 /// poses interpolated at g - window/2 and g + window/2 (translation linear, rotation slerped
 /// between the two frames whose flexion brackets the angle; the first bracket along the frames).

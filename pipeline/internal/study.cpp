@@ -22,7 +22,7 @@ using nlohmann::json;
 
 const std::vector<std::string> kTerms{"cost",          "cor_rms_mm",       "rom_deficit_deg",      "laxity_excess_deg",  "penetration_excess_mm",
                                       "seat_mm",       "extension_deg",    "flexion_deg",          "valgus_range_deg",   "laxity_30_deg",
-                                      "laxity_90_deg", "peak_contact_force_N", "max_penetration_mm"};
+                                      "laxity_90_deg", "peak_contact_force_N", "max_penetration_mm", "tracking_rms_mm", "orientation_rms_deg"};
 
 void say(Verbosity verbosity, const std::string& text) {
   if (verbosity != Verbosity::quiet) std::fprintf(stderr, "%s\n", text.c_str());

@@ -55,6 +55,52 @@ TEST(CorPathRms, paths_sharing_too_little_flexion_are_a_process_error) {
   EXPECT_THROW(cor_path_rms(fa, a, fb, b, 5 * kDeg, 45 * kDeg, 0.0), ProcessError);
 }
 
+// Tracks every degree over [lo, hi] deg of one bone flexing about A's z through the joint centre
+// `c`, its pose then moved by `X_extra` (applied in the bone's own frame).
+JointMeasure::Track flexing_track(const std::string& bone, double lo, double hi, const Eigen::Vector3d& c, const Eigen::Isometry3d& X_extra,
+                                  std::vector<double>* flexion = nullptr) {
+  JointMeasure::Track t{bone, {}};
+  for (double d = lo; d <= hi + 1e-9; d += 1.0) {
+    if (flexion) flexion->push_back(d * kDeg);
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translate(c).rotate(Eigen::AngleAxisd(d * kDeg, Eigen::Vector3d::UnitZ())).translate(-c);
+    t.X_AB.push_back(X * X_extra);
+  }
+  return t;
+}
+
+TEST(TrackingRms, a_shifted_bone_gives_its_shift_and_a_tilted_one_its_angle_about_the_joint_centre) {
+  const Eigen::Vector3d c(0.002, -0.001, 0.0005);
+  JointMeasure reference;
+  reference.centre_A = c;
+  reference.tracks.push_back(flexing_track("ulna", 0, 120, c, Eigen::Isometry3d::Identity(), &reference.track_flexion_rad));
+  EXPECT_NEAR(tracking_rms(reference, reference, 5 * kDeg, 45 * kDeg).position_m, 0.0, 1e-15);
+
+  JointMeasure shifted;
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() = Eigen::Vector3d(0.0003, 0, -0.0004);  // in the bone's frame: 0.5 mm however it turns
+  shifted.tracks.push_back(flexing_track("ulna", 10, 130, c, shift, &shifted.track_flexion_rad));
+  const TrackingRms s = tracking_rms(reference, shifted, 5 * kDeg, 45 * kDeg);
+  EXPECT_NEAR(s.position_m, 0.0005, 1e-12);
+  EXPECT_NEAR(s.angle_rad, 0.0, 1e-12);
+
+  // Tilted 2 deg about an axis through the joint centre: the centre stays, the angle is 2 deg.
+  JointMeasure tilted;
+  Eigen::Isometry3d tilt = Eigen::Isometry3d::Identity();
+  tilt.translate(c).rotate(Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitX())).translate(-c);
+  tilted.tracks.push_back(flexing_track("ulna", 0, 120, c, tilt, &tilted.track_flexion_rad));
+  const TrackingRms t = tracking_rms(reference, tilted, 5 * kDeg, 45 * kDeg);
+  EXPECT_NEAR(t.position_m, 0.0, 1e-12);
+  EXPECT_NEAR(t.angle_rad, 2 * kDeg, 1e-12);
+
+  JointMeasure other_bone = shifted;
+  other_bone.tracks.front().bone = "radius";
+  EXPECT_THROW(tracking_rms(reference, other_bone, 5 * kDeg, 45 * kDeg), ProcessError);
+  JointMeasure short_sweep;
+  short_sweep.tracks.push_back(flexing_track("ulna", 100, 130, c, Eigen::Isometry3d::Identity(), &short_sweep.track_flexion_rad));
+  EXPECT_THROW(tracking_rms(reference, short_sweep, 5 * kDeg, 45 * kDeg), ProcessError);
+}
+
 // The terms of a measure against the native measure: no deficit for the native itself, the
 // ROM deficit in degrees on either side, penetration beyond the allowance.
 TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
@@ -80,6 +126,24 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   EXPECT_NEAR(t.at("penetration_excess_mm"), 0.5, 1e-9);
   const CostWeights& w = settings.weights;
   EXPECT_NEAR(t.at("cost"), w.cor_rms_per_mm * 0.2 + w.rom_deficit_per_deg * 15.0 + w.penetration_per_mm * 0.5, 1e-9);
+  EXPECT_EQ(t.count("tracking_rms_mm"), 0U);  // no tracks, no tracking terms
+
+  // With tracks and tracking weights: a forearm 0.5 mm off at the joint adds its weighted distance.
+  native.centre_A = Eigen::Vector3d(0.001, 0, 0);
+  native.tracks.push_back(flexing_track("ulna", 0, 120, native.centre_A, Eigen::Isometry3d::Identity(), &native.track_flexion_rad));
+  settings.weights.tracking_rms_per_mm = 2.0;
+  settings.weights.orientation_rms_per_deg = 0.5;
+  const ImplantObjective tracked(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+  JointMeasure off = native;
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() = Eigen::Vector3d(0, 0.0005, 0);
+  off.tracks = {flexing_track("ulna", 0, 120, native.centre_A, shift)};
+  const auto u = tracked.terms(off);
+  // The default step (0.0873 rad) falls between the tracks' whole degrees, where the poses'
+  // translations are interpolated linearly along the arc: 1e-5 mm.
+  EXPECT_NEAR(u.at("tracking_rms_mm"), 0.5, 1e-5);
+  EXPECT_NEAR(u.at("orientation_rms_deg"), 0.0, 1e-9);
+  EXPECT_NEAR(u.at("cost"), 2.0 * u.at("tracking_rms_mm"), 1e-12);
 }
 
 TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the_clearance_cannot_be_reached) {
