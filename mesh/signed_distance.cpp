@@ -31,7 +31,44 @@ struct SignedDistance::Impl {
   std::map<std::pair<int, int>, Eigen::Vector3d> edge_normal;  // sum of the two faces' normals
   Eigen::Vector3d lo, hi;
 
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> face_lo, face_hi;  // each face's axis-aligned bounds
+
   Eigen::Vector3d corner(Eigen::Index f, int k) const { return mesh.V.row(mesh.F(f, k)).transpose(); }
+
+  // The point of face f nearest to p, by the Voronoi regions of its vertices, edges and interior
+  // (the standard construction, e.g. Ericson 2005, 5.1.5). Non-finite for a degenerate face
+  // whose interior region is all there is.
+  Eigen::Vector3d nearest_on_face(Eigen::Index f, const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d a = corner(f, 0), b = corner(f, 1), c = corner(f, 2);
+    const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Eigen::Vector3d bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+    const Eigen::Vector3d cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+    const double denominator = 1.0 / (va + vb + vc);
+    return a + ab * (vb * denominator) + ac * (vc * denominator);
+  }
+
+  // Squared distance from p to face f's bounds: no point of the face is nearer.
+  double box_distance_squared(Eigen::Index f, const Eigen::Vector3d& p) const {
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double below = face_lo(f, k) - p[k], above = p[k] - face_hi(f, k);
+      const double out = below > 0 ? below : above > 0 ? above : 0.0;
+      sum += out * out;
+    }
+    return sum;
+  }
 
   // The pseudo-normal of the feature of face f nearest to c: its vertex, its edge or itself.
   Eigen::Vector3d pseudo_normal(Eigen::Index f, const Eigen::Vector3d& c) const {
@@ -100,6 +137,14 @@ SignedDistance::SignedDistance(const TriMesh& mesh) : impl_(std::make_unique<Imp
       it->second += unit;
     }
   }
+  m.face_lo.resize(mesh.num_faces(), 3);
+  m.face_hi.resize(mesh.num_faces(), 3);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const double x0 = mesh.V(mesh.F(f, 0), k), x1 = mesh.V(mesh.F(f, 1), k), x2 = mesh.V(mesh.F(f, 2), k);
+      m.face_lo(f, k) = std::min({x0, x1, x2});
+      m.face_hi(f, k) = std::max({x0, x1, x2});
+    }
   m.tree.insert(m.triangles.begin(), m.triangles.end());
   m.tree.build();
   m.tree.accelerate_distance_queries();
@@ -123,16 +168,56 @@ std::vector<double> SignedDistance::values_near(const Eigen::MatrixX3d& points) 
   const Impl& m = *impl_;
   std::vector<double> d(static_cast<std::size_t>(points.rows()));
   if (points.rows() == 0) return d;
-  // Each point's nearest surface point seeds the next point's search: neighbouring grid
-  // nodes have nearby nearest points, so the tree is pruned from the start.
-  auto point = [&](Eigen::Index i) { return Point(points(i, 0), points(i, 1), points(i, 2)); };
-  auto hint = m.tree.closest_point_and_primitive(point(0));
+  // One tree query for the cluster's centre c, whose nearest surface point q bounds every
+  // point's distance: |p - q|. The face nearest p lies within that of p, so inside the box
+  // that holds every such ball: the faces meeting it are the only candidates.
+  const Eigen::Vector3d lo = points.colwise().minCoeff().transpose(), hi = points.colwise().maxCoeff().transpose();
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  const auto [q_point, q_id] = m.tree.closest_point_and_primitive(Point(centre.x(), centre.y(), centre.z()));
+  const Eigen::Vector3d q(q_point.x(), q_point.y(), q_point.z());
+  const auto q_face = static_cast<Eigen::Index>(q_id - m.triangles.begin());
+  Eigen::Vector3d box_lo = lo, box_hi = hi;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    if (i > 0) hint = m.tree.closest_point_and_primitive(point(i), hint);
-    const Eigen::Vector3d p = points.row(i).transpose(), c(hint.first.x(), hint.first.y(), hint.first.z());
-    const auto f = static_cast<Eigen::Index>(hint.second - m.triangles.begin());
-    const double dist = (p - c).norm();
-    d[static_cast<std::size_t>(i)] = (p - c).dot(m.pseudo_normal(f, c)) < 0 ? -dist : dist;
+    const Eigen::Vector3d p = points.row(i).transpose();
+    const double r = (p - q).norm();
+    box_lo = box_lo.cwiseMin(p - Eigen::Vector3d::Constant(r));
+    box_hi = box_hi.cwiseMax(p + Eigen::Vector3d::Constant(r));
+  }
+  std::vector<Impl::Iterator> hits;
+  m.tree.all_intersected_primitives(CGAL::Bbox_3(box_lo.x(), box_lo.y(), box_lo.z(), box_hi.x(), box_hi.y(), box_hi.z()), std::back_inserter(hits));
+  // The candidates by their bounds' distance from the centre (ties by face index): a point r from
+  // the centre is at least (that distance - r) from the face, so its search stops at the first
+  // candidate farther than that from its best so far.
+  struct Candidate {
+    double from_centre;
+    Eigen::Index face;
+  };
+  std::vector<Candidate> candidates;
+  candidates.reserve(hits.size());
+  for (const auto& it : hits) {
+    const auto f = static_cast<Eigen::Index>(it - m.triangles.begin());
+    if (f != q_face) candidates.push_back({std::sqrt(m.box_distance_squared(f, centre)), f});
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.from_centre < b.from_centre || (a.from_centre == b.from_centre && a.face < b.face); });
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d p = points.row(i).transpose();
+    const double r = (p - centre).norm();
+    // Start from q's face (its point nearest p, no farther than q), then the other candidates.
+    Eigen::Index best_face = q_face;
+    Eigen::Vector3d best = m.nearest_on_face(q_face, p);
+    if (!best.allFinite() || (p - best).squaredNorm() > (p - q).squaredNorm()) best = q;
+    double best_squared = (p - best).squaredNorm();
+    for (const Candidate& c : candidates) {
+      const double reach = c.from_centre - r;
+      if (reach > 0 && reach * reach >= best_squared) break;
+      if (m.box_distance_squared(c.face, p) >= best_squared) continue;
+      const Eigen::Vector3d x = m.nearest_on_face(c.face, p);
+      const double squared = (p - x).squaredNorm();
+      if (squared < best_squared) best_squared = squared, best = x, best_face = c.face;
+    }
+    const double dist = (p - best).norm();
+    d[static_cast<std::size_t>(i)] = (p - best).dot(m.pseudo_normal(best_face, best)) < 0 ? -dist : dist;
   }
   return d;
 }

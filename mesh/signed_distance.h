@@ -27,9 +27,10 @@ class SignedDistance {
   double operator()(const Eigen::Vector3d& p) const;
   /// One value per row of `points` (#P by 3 [m]), computed on all cores.
   std::vector<double> values(const Eigen::MatrixX3d& points) const;
-  /// The same values for points in a row of neighbours (a brick of a distance field's grid):
-  /// each point's search starts from the previous point's nearest surface point.
-  /// Single-threaded.
+  /// The same values for a compact cluster of points (a brick of a distance field's grid): one
+  /// tree query for the cluster's centre bounds every point's distance, and the faces within
+  /// those bounds are searched directly. Equal to operator() up to rounding (the nearest point
+  /// is constructed by other arithmetic than the tree's). Single-threaded.
   std::vector<double> values_near(const Eigen::MatrixX3d& points) const;
   /// The mesh's axis-aligned bounds [m].
   Eigen::Vector3d lower() const;

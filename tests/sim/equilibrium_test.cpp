@@ -96,9 +96,9 @@ TEST(SignedDistance, sign_and_value_on_a_box) {
   EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
 }
 
-// values_near (each query seeded by the previous one's nearest point: how a distance field fills
-// a brick) gives the same values as the unseeded queries, inside, outside and across edges.
-TEST(SignedDistance, seeded_queries_give_the_same_values) {
+// values_near (a cluster's faces searched directly: how a distance field fills a brick) gives
+// the values of the tree's queries, inside, outside and across edges, up to rounding.
+TEST(SignedDistance, clustered_queries_give_the_same_values) {
   const mesh::SignedDistance sd(test::cylinder(0.010, 0.020, 64, 5));
   Eigen::MatrixX3d points(4 * 4 * 4 * 3, 3);
   int n = 0;
@@ -108,7 +108,23 @@ TEST(SignedDistance, seeded_queries_give_the_same_values) {
         for (int i = 0; i < 4; ++i) points.row(n++) = (origin + 0.0005 * Eigen::Vector3d(i, j, k)).transpose();
   const std::vector<double> seeded = sd.values_near(points), plain = sd.values(points);
   ASSERT_EQ(seeded.size(), plain.size());
-  for (std::size_t i = 0; i < plain.size(); ++i) EXPECT_EQ(seeded[i], plain[i]) << "point " << i;
+  for (std::size_t i = 0; i < plain.size(); ++i) EXPECT_NEAR(seeded[i], plain[i], 1e-15) << "point " << i;
+  // Bricks anywhere from deep inside to 8 mm outside, on a surface with edges and a coarse one.
+  for (const TriMesh& mesh : {test::cylinder(0.010, 0.020, 64, 5), test::sphere(0.01, 2)}) {
+    const mesh::SignedDistance field(mesh);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-0.02, 0.02);
+    for (int b = 0; b < 60; ++b) {
+      const Eigen::Vector3d origin(u(rng), u(rng), u(rng));
+      Eigen::MatrixX3d brick(64, 3);
+      int k = 0;
+      for (int z = 0; z < 4; ++z)
+        for (int y = 0; y < 4; ++y)
+          for (int x = 0; x < 4; ++x) brick.row(k++) = (origin + 0.0005 * Eigen::Vector3d(x, y, z)).transpose();
+      const std::vector<double> a = field.values_near(brick), b_ = field.values(brick);
+      for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b_[i], 1e-15) << "brick " << b << " point " << i;
+    }
+  }
 }
 
 TEST(DistanceField, matches_a_sphere_and_its_derivatives_are_exact) {
