@@ -270,15 +270,32 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   Eigen::Vector3d shift = Eigen::Vector3d::Zero(), best_shift = shift;
   double best_deepest = std::numeric_limits<double>::infinity();
   const mesh::SignedDistance implanted(inst.bone);  // one search tree for every push
+  // A point's distance at the shift it was last measured at bounds it now (the distance is
+  // 1-Lipschitz): a point that cannot be within the clearance is not measured again.
+  const auto n_points = static_cast<std::size_t>(moving_points_P_.rows());
+  std::vector<double> d(n_points, 0.0);
+  std::vector<Eigen::Vector3d> measured_at(n_points);
+  std::vector<bool> fresh(n_points, true);
   for (int iteration = 0;; ++iteration) {
-    const Eigen::MatrixX3d moved = moving_points_P_.rowwise() + shift.transpose();
-    const std::vector<double> d = implanted.values(moved);
+    std::vector<Eigen::Index> ask;
+    for (std::size_t k = 0; k < n_points; ++k) {
+      fresh[k] = iteration == 0 || d[k] - (shift - measured_at[k]).norm() <= settings_.seat_clearance_m;
+      if (fresh[k]) ask.push_back(static_cast<Eigen::Index>(k));
+    }
+    Eigen::MatrixX3d asked(static_cast<Eigen::Index>(ask.size()), 3);
+    for (std::size_t i = 0; i < ask.size(); ++i) asked.row(static_cast<Eigen::Index>(i)) = moving_points_P_.row(ask[i]) + shift.transpose();
+    const std::vector<double> values = implanted.values(asked);
+    for (std::size_t i = 0; i < ask.size(); ++i) {
+      d[static_cast<std::size_t>(ask[i])] = values[i];
+      measured_at[static_cast<std::size_t>(ask[i])] = shift;
+    }
     Eigen::Vector3d push = Eigen::Vector3d::Zero();
     double deepest = 0.0;
-    for (std::size_t k = 0; k < d.size(); ++k) {
+    for (std::size_t k = 0; k < n_points; ++k) {
+      if (!fresh[k]) continue;  // farther than the clearance
       const double overlap = settings_.seat_clearance_m - d[k];
       if (overlap <= 0) continue;
-      Eigen::Vector3d radial = moved.row(static_cast<Eigen::Index>(k)).transpose() - on_axis;
+      Eigen::Vector3d radial = moving_points_P_.row(static_cast<Eigen::Index>(k)).transpose() + shift - on_axis;
       radial -= radial.dot(axis) * axis;
       if (radial.norm() > 1e-9) push += overlap * radial.normalized();
       deepest = std::max(deepest, overlap);
