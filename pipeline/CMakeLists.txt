@@ -11,6 +11,7 @@ add_library(arthro_pipeline
   implant_config.cpp
   imaging_commands.cpp
   internal/point_study.cpp
+  internal/run_report.cpp
   internal/study.cpp
   joint_commands.cpp
   joint_config.cpp
@@ -21,7 +22,6 @@ add_library(arthro_pipeline
   report.cpp
   run_command.cpp
   run_config.cpp
-  run_report.cpp
   sensitivity_command.cpp
   slurm_script.cpp
   study_config.cpp

@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "common/read_file.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/internal/yaml_reader.h"
 #include "common/units.h"
 #include "mesh/mesh_io.h"

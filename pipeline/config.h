@@ -4,8 +4,7 @@
 // visitors over that single declaration, so file, struct and documentation cannot drift.
 #include <filesystem>
 #include <string>
-
-#include <nlohmann/json_fwd.hpp>
+#include <vector>
 
 #include "mesh/scan_to_surface.h"
 
@@ -24,9 +23,6 @@ void load_config_text(const std::string& text, const std::string& name, const st
 
 /// The config as YAML with every key, its value, unit and meaning in a comment.
 std::string config_defaults_yaml(const mesh::ScanToSurfaceConfig& config);
-
-/// The config as JSON (keys as in the YAML, values in the key's unit) for reports.
-nlohmann::json config_json(mesh::ScanToSurfaceConfig config);
 
 /// The closest of `candidates` to `word` by edit distance, or "" if none is close.
 std::string nearest_key(const std::string& word, const std::vector<std::string>& candidates);

@@ -20,6 +20,7 @@
 #include "mesh/mesh_io.h"
 #include "mesh/point_cloud_io.h"
 #include "pipeline/config.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/parameter_table.h"
 #include "pipeline/report.h"
 

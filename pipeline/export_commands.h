@@ -1,6 +1,5 @@
 #pragma once
 // `arthro repair` and `arthro export batch`: printable parts from the command line (export/).
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
@@ -19,9 +18,6 @@ struct ProfileOptions {
 /// The profile the options ask for (nullopt without --profile); InputError for overrides
 /// without a profile or limits that make no sense.
 std::optional<exporter::ProcessProfile> resolve_profile(const ProfileOptions& options);
-
-/// The check's report section (DESIGN keys: closed_manifold, self_intersections, volume_mm3).
-nlohmann::json check_json(const exporter::PrintCheck& check, const exporter::ProcessProfile* profile);
 
 /// The profile violations, one per line ("  wall: 0.62 mm < 0.80 mm over 40 faces at (x, y, z) mm").
 std::string violations_text(const exporter::PrintCheck& check);

@@ -14,6 +14,7 @@
 #include "imaging/goniometer.h"
 #include "imaging/markers.h"
 #include "imaging/triangle.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/report.h"
 
 namespace arthro::pipeline {

@@ -11,6 +11,7 @@
 #include "export/printability.h"
 #include "export/write_part.h"
 #include "pipeline/implant_config.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/report.h"
 
 namespace arthro::pipeline {

@@ -10,6 +10,8 @@
 #include "common/error.h"
 #include "common/plot.h"
 #include "common/version.h"
+#include "pipeline/internal/recording_json.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/recording_io.h"
 #include "pipeline/report.h"
@@ -154,7 +156,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     auto step = progress.step("read recording");
     rec = read_recording(o.dir);
   }
-  const std::string model = rec.json.contains("model") && rec.json["model"].is_string() ? rec.json["model"].get<std::string>() : std::string("dynamic");
+  const std::string& model = rec.model;
   const double smoothing_s = std::isnan(o.smoothing_s) ? (model == "equilibrium" ? 0.0 : 0.05) : o.smoothing_s;
   sim::JointReport r;
   {

@@ -12,6 +12,7 @@
 #include "mesh/scan_sim.h"
 #include "mesh/scan_to_surface.h"
 #include "pipeline/config.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/report.h"
 
 namespace arthro::pipeline {

@@ -21,6 +21,8 @@
 #include "mesh/mesh_io.h"
 #include "optimize/fit.h"
 #include "pipeline/implant_config.h"
+#include "pipeline/internal/recording_json.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/internal/study.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/report.h"

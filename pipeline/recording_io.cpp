@@ -3,12 +3,14 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
 #include "common/csv.h"
 #include "common/error.h"
 #include "common/number_text.h"
 #include "common/version.h"
+#include "pipeline/internal/recording_json.h"
 
 namespace arthro::pipeline {
 
@@ -192,20 +194,26 @@ void write_recording(const std::filesystem::path& dir, const sim::JointMeta& m, 
   write_file_atomic(dir / "recording.json", j.dump(1) + "\n");
 }
 
+void write_recording(const std::filesystem::path& dir, const sim::JointMeta& meta, const std::vector<sim::Run>& runs) {
+  write_recording(dir, meta, runs, json::object());
+}
+
 LoadedRecording read_recording(const std::filesystem::path& dir) {
   const std::string file = (dir / "recording.json").string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) throw InputError(file, "", "no recording here (run arthro simulate --out " + dir.string() + " first)");
   std::ifstream in(file, std::ios::binary);
   LoadedRecording out;
+  json parsed;
   try {
-    out.json = json::parse(in);
+    parsed = json::parse(in);
   } catch (const json::parse_error& e) {
     throw InputError(file, "byte " + std::to_string(e.byte), "not valid JSON");
   } catch (const json::exception& e) {  // a number beyond double range (out_of_range 406)
     throw InputError(file, "", std::string("not valid JSON: ") + e.what());
   }
-  const json& j = out.json;
+  const json& j = parsed;
+  if (j.is_object() && j.contains("model")) out.model = str(j, "model", file);
   sim::JointMeta& m = out.meta;
   try {
     m.joint_name = at(j, "joint", file).get<std::string>();

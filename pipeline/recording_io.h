@@ -5,20 +5,23 @@
 // touching bone-bone contact point of those frames). Columns carry their unit in the name.
 // Numbers are written in their shortest exact form, so reading gives back the same doubles.
 #include <filesystem>
-#include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "sim/joint_analysis.h"
 
 namespace arthro::pipeline {
 
-/// Writes every file atomically; `extra` is merged into recording.json (build facts, timings).
-void write_recording(const std::filesystem::path& dir, const sim::JointMeta& meta, const std::vector<sim::Run>& runs, const nlohmann::json& extra);
+/// Writes every file atomically (with facts of the build and timings beside the metadata:
+/// pipeline/internal/recording_json.h).
+void write_recording(const std::filesystem::path& dir, const sim::JointMeta& meta, const std::vector<sim::Run>& runs);
 
 struct LoadedRecording {
   sim::JointMeta meta;
   std::vector<sim::Run> runs;
-  nlohmann::json json;  ///< recording.json as read
+  /// The joint model that recorded it (recording.json's "model"; "dynamic" when absent: a
+  /// recording from before the equilibrium model).
+  std::string model = "dynamic";
 };
 
 /// InputError naming the file, line and column for a missing, truncated or malformed folder.

@@ -7,6 +7,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "pipeline/internal/report_json.h"
 
 namespace arthro::pipeline {
 

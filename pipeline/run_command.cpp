@@ -16,6 +16,7 @@
 #include "pipeline/config.h"
 #include "pipeline/implant_commands.h"
 #include "pipeline/implant_config.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/mesh_commands.h"
@@ -23,7 +24,7 @@
 #include "pipeline/sensitivity_command.h"
 #include "pipeline/report.h"
 #include "pipeline/run_config.h"
-#include "pipeline/run_report.h"
+#include "pipeline/internal/run_report.h"
 
 namespace arthro::pipeline {
 

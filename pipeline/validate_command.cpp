@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "common/plot.h"
 #include "common/version.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/report.h"
 #include "sim/validation.h"
 

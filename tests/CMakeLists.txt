@@ -23,6 +23,7 @@ arthro_test(common_tests
   common/file_name_test.cpp
   common/parallel_test.cpp
   common/plot_test.cpp
+  common/public_headers_test.cpp
   common/random_test.cpp
   common/sha256_test.cpp
   common/units_test.cpp

@@ -12,6 +12,7 @@
 #include "common/version.h"
 #include "mesh/mesh_io.h"
 #include "pipeline/implant_config.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/report.h"
 

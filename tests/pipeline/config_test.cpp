@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "pipeline/internal/report_json.h"
 #include "support/temp_dir.h"
 
 namespace arthro::pipeline {

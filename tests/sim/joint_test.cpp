@@ -157,8 +157,8 @@ TEST(IdealHinge, same_spec_gives_identical_recordings) {
   const JointMeta meta = joint_meta(joint, Protocol::flexion_passive);
   std::filesystem::create_directories(dir / "a");
   std::filesystem::create_directories(dir / "b");
-  pipeline::write_recording(dir / "a", meta, a, {});
-  pipeline::write_recording(dir / "b", meta, b, {});
+  pipeline::write_recording(dir / "a", meta, a);
+  pipeline::write_recording(dir / "b", meta, b);
   const std::string csv = test::read_bytes(dir / "a" / "flexion.csv");
   EXPECT_GT(csv.size(), 1000u);
   EXPECT_EQ(csv, test::read_bytes(dir / "b" / "flexion.csv"));
@@ -171,7 +171,7 @@ TEST(IdealHinge, recording_folder_round_trips_exactly) {
   const Joint& joint = sweep.joint;
   const auto& runs = sweep.runs;
   std::filesystem::create_directories(dir / "rec");
-  pipeline::write_recording(dir / "rec", joint_meta(joint, Protocol::flexion_passive), runs, {});
+  pipeline::write_recording(dir / "rec", joint_meta(joint, Protocol::flexion_passive), runs);
   const pipeline::LoadedRecording back = pipeline::read_recording(dir / "rec");
   ASSERT_EQ(back.runs.size(), 1u);
   ASSERT_EQ(back.runs[0].recording.frames.size(), runs[0].recording.frames.size());

@@ -1,4 +1,4 @@
-#include "pipeline/run_report.h"
+#include "pipeline/internal/run_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +16,7 @@
 #include "mesh/implant/family.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
+#include "pipeline/internal/report_json.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/recording_io.h"
