@@ -52,6 +52,14 @@ TEST(RecordingReader, reads_the_small_recording_with_its_contacts) {
   std::size_t contacts = 0;
   for (const auto& s : r.runs[0].recording.frames) contacts += s.body_contacts.size();
   EXPECT_EQ(contacts, 5u);
+  EXPECT_EQ(r.model, "dynamic");  // written before recordings named their model
+}
+
+TEST(RecordingReader, reads_the_model_and_refuses_one_that_is_not_a_string) {
+  test::TempDir dir;
+  EXPECT_EQ(read_recording(damaged_copy(dir, "recording.json", "{\n", "{\n \"model\": \"equilibrium\",\n")).model, "equilibrium");
+  test::TempDir other;
+  expect_refused(damaged_copy(other, "recording.json", "{\n", "{\n \"model\": 2,\n"), {"recording.json", "'model'", "expected a string"});
 }
 
 // Found by reading the reader while adding fuzz_recording: a file name that is not a string threw
