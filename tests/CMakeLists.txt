@@ -3,21 +3,24 @@ include(GoogleTest)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(arthro_test_support STATIC support/run_cli.cpp support/synthetic_photo.cpp support/temp_dir.cpp)
-target_link_libraries(arthro_test_support PUBLIC arthro_mesh GTest::gtest PRIVATE ${OpenCV_LIBS})
+target_link_libraries(arthro_test_support PUBLIC arthro_common GTest::gtest PRIVATE ${OpenCV_LIBS})
 target_include_directories(arthro_test_support SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_include_directories(arthro_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(arthro_test_support PRIVATE ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}")
 
+# Each test executable links the one library it tests (and what that library links): a test of
+# sim/ cannot reach pipeline/. Tests that read the sample through the spec readers are pipeline's.
 function(arthro_test name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE arthro_test_support arthro_pipeline GTest::gtest_main)
+  cmake_parse_arguments(PARSE_ARGV 1 T "" "" "LINK;SOURCES")
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE arthro_test_support ${T_LINK} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     ARTHRO_SOURCE_DIR="${ARTHRO_ROOT}"
     ARTHRO_BINARY="$<TARGET_FILE:arthro>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-arthro_test(common_tests
+arthro_test(common_tests LINK arthro_common SOURCES
   common/atomic_file_test.cpp
   common/csv_test.cpp
   common/file_name_test.cpp
@@ -29,11 +32,11 @@ arthro_test(common_tests
   common/units_test.cpp
   tools/fuzz_script_test.cpp)
 
-arthro_test(mesh_io_tests
+arthro_test(mesh_io_tests LINK arthro_mesh SOURCES
   mesh/mesh_io_test.cpp
   mesh/point_cloud_io_test.cpp)
 
-arthro_test(mesh_tests
+arthro_test(mesh_tests LINK arthro_mesh SOURCES
   mesh/cleanup_test.cpp
   mesh/decimate_test.cpp
   mesh/implant_test.cpp
@@ -49,18 +52,20 @@ arthro_test(mesh_tests
   mesh/thickness_test.cpp
   mesh/topology_test.cpp)
 
-arthro_test(export_tests
+arthro_test(export_tests LINK arthro_export SOURCES
   export/print_repair_test.cpp
   export/overhang_test.cpp
   export/printability_test.cpp
   export/slicer_validation_test.cpp
   export/write_part_test.cpp)
 
-arthro_test(pipeline_tests
+arthro_test(pipeline_tests LINK arthro_pipeline SOURCES
   pipeline/bad_input_test.cpp
   pipeline/cli_test.cpp
   pipeline/config_test.cpp
+  pipeline/elbow_sample_test.cpp
   pipeline/export_cli_test.cpp
+  pipeline/implant_objective_sample_test.cpp
   pipeline/joint_cli_test.cpp
   pipeline/joint_config_test.cpp
   pipeline/optimize_cli_test.cpp
@@ -76,13 +81,13 @@ if(ARTHRO_BROWSER_TEST)
 endif()
 target_compile_definitions(pipeline_tests PRIVATE ARTHRO_WEB_MODULES="${CMAKE_BINARY_DIR}/web/node_modules")
 
-arthro_test(optimize_tests
+arthro_test(optimize_tests LINK arthro_optimize SOURCES
   optimize/fit_test.cpp
   optimize/implant_objective_test.cpp
   optimize/optimizer_test.cpp
   optimize/sensitivity_test.cpp)
 
-arthro_test(sim_tests
+arthro_test(sim_tests LINK arthro_sim SOURCES
   sim/analysis_test.cpp
   sim/equilibrium_test.cpp
   sim/joint_test.cpp
@@ -111,7 +116,7 @@ if(ARTHRO_TSAN_TESTS)
     HACD-float64 BulletDynamics-float64 BulletCollision-float64 LinearMath-float64)
 endif()
 
-arthro_test(imaging_tests
+arthro_test(imaging_tests LINK arthro_imaging SOURCES
   imaging/camera_test.cpp
   imaging/goniometer_test.cpp
   imaging/markers_test.cpp

@@ -8,8 +8,7 @@
 
 #include "common/error.h"
 #include "mesh/implant/family.h"
-#include "pipeline/internal/study.h"
-#include "pipeline/joint_config.h"
+#include "support/ideal_hinge.h"
 #include "support/temp_dir.h"
 
 namespace arthro::optimize {
@@ -101,10 +100,13 @@ TEST(TrackingRms, a_shifted_bone_gives_its_shift_and_a_tilted_one_its_angle_abou
   EXPECT_THROW(tracking_rms(reference, short_sweep, 5 * kDeg, 45 * kDeg), ProcessError);
 }
 
+
+
 // The terms of a measure against the native measure: no deficit for the native itself, the
 // ROM deficit in degrees on either side, penetration beyond the allowance.
 TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
-  const sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  test::TempDir dir;
+  const sim::JointSpec spec = test::hinge_spec(dir);  // no simulation: only its tissues and bones
   JointMeasure native;
   path(0, 120, [](double) { return Eigen::Vector3d(0.001, 0, 0); }, native.cor_flexion_rad, native.cor_A);
   native.extension_rad = -5 * kDeg;
@@ -112,7 +114,7 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   native.slack_length_m.assign(spec.tissues.size(), 0.05);
   ObjectiveSettings settings;
   const auto& family = mesh::implant::family(settings.family);
-  const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+  const ImplantObjective objective(spec, mesh::implant::Placement{}, settings, Targets{native}, mesh::implant::default_values(family));
   const auto same = objective.terms(native);
   EXPECT_NEAR(same.at("cost"), 0.0, 1e-12);
   JointMeasure m = native;
@@ -133,7 +135,7 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   native.tracks.push_back(flexing_track("ulna", 0, 120, native.centre_A, Eigen::Isometry3d::Identity(), &native.track_flexion_rad));
   settings.weights.tracking_rms_per_mm = 2.0;
   settings.weights.orientation_rms_per_deg = 0.5;
-  const ImplantObjective tracked(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+  const ImplantObjective tracked(spec, mesh::implant::Placement{}, settings, Targets{native}, mesh::implant::default_values(family));
   JointMeasure off = native;
   Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
   shift.translation() = Eigen::Vector3d(0, 0.0005, 0);
@@ -144,34 +146,6 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   EXPECT_NEAR(u.at("tracking_rms_mm"), 0.5, 1e-5);
   EXPECT_NEAR(u.at("orientation_rms_deg"), 0.0, 1e-9);
   EXPECT_NEAR(u.at("cost"), 2.0 * u.at("tracking_rms_mm"), 1e-12);
-}
-
-TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the_clearance_cannot_be_reached) {
-  // An implant at the corner of the axis box (found by SLSQP in the recovery): the ulna's notch
-  // embraces it (most likely), and no push of the forearm reaches the 0.2 mm clearance. The dynamic model cannot
-  // start there; the equilibrium model, whose cartilage may start compressed, starts from the best
-  // seat, with the bone surfaces apart.
-  sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
-  ObjectiveSettings settings;
-  settings.free = {"capitellum_sagittal_radius_mm", "trochlear_sulcus_radius_mm", "axis_offset_y_mm", "axis_offset_z_mm", "axis_varus_valgus_deg", "axis_internal_external_deg"};
-  const std::vector<double> x = {11.249635144290394, 8.606224578500935, 2.0, -2.0, -1.0285712742152935, 0.4419789931464635};
-  JointMeasure native;
-  native.slack_length_m.assign(spec.tissues.size(), 0.05);
-  const auto& family = mesh::implant::family(settings.family);
-  for (const sim::JointModel model : {sim::JointModel::dynamic, sim::JointModel::equilibrium}) {
-    spec.model = model;
-    const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
-    if (model == sim::JointModel::dynamic) {
-      EXPECT_THROW(objective.implanted_spec(objective.values(x)), ProcessError);
-      continue;
-    }
-    double seat = 0;
-    const sim::JointSpec seated = objective.implanted_spec(objective.values(x), nullptr, &seat);
-    EXPECT_GT(seat, 0.0);
-    EXPECT_LE(seat, settings.max_seat_m);
-    Progress progress;
-    EXPECT_NO_THROW(sim::build_joint(seated, progress));  // the bone surfaces do not cross
-  }
 }
 
 }  // namespace

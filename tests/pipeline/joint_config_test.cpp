@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "common/read_file.h"
 #include "sim/joint.h"
 #include "support/temp_dir.h"
 
@@ -114,3 +115,60 @@ TEST(JointConfig, a_tissue_on_an_unknown_bone_is_named_when_the_joint_is_built) 
 
 }  // namespace
 }  // namespace arthro::pipeline
+
+// The models' settings in the sample's spec.
+namespace arthro::sim {
+namespace {
+
+TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  const std::string text = read_file(file, "joint spec") +
+                           "\nequilibrium:\n  wrap: true\n  wrap_regularisation_N_per_m: 0.5\n  wrap_spacing_N_per_m: 50\n  node_contact_stiffness_N_per_m: 2e5\n";
+  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
+  EXPECT_TRUE(spec.equilibrium.wrap);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_regularisation_N_per_m, 0.5);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_spacing_N_per_m, 50);
+  EXPECT_DOUBLE_EQ(spec.equilibrium.node_contact_stiffness_N_per_m, 2e5);
+  EXPECT_FALSE(pipeline::load_joint_spec(file).equilibrium.wrap);
+  for (const char* bad : {"\nequilibrium:\n  wrap: maybe\n", "\nequilibrium:\n  wrap_spacing_N_per_m: -1\n", "\nequilibrium:\n  node_contact_stiffness_N_per_m: 0\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
+TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  const std::string text = read_file(file, "joint spec") + "\nmodel: equilibrium\nequilibrium:\n  contact_law: nonlinear\n  field_spacing_mm: 0.4\n";
+  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
+  EXPECT_EQ(spec.model, JointModel::equilibrium);
+  EXPECT_EQ(spec.equilibrium.contact_law, ContactLawKind::nonlinear);
+  EXPECT_NEAR(spec.equilibrium.field_spacing_m, 0.4e-3, 1e-12);
+  EXPECT_EQ(pipeline::load_joint_spec(file).model, JointModel::dynamic);
+  for (const char* bad : {"\nmodel: kinematic\n", "\nequilibrium:\n  contact_law: hertz\n", "\nequilibrium:\n  field_spacing_mm: 0\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
+TEST(DynamicSpec, contact_settings_are_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  std::string text = read_file(file, "joint spec");
+  const std::string at = "  iterations: 50\n";
+  ASSERT_NE(text.find(at), std::string::npos);
+  auto with = [&](const std::string& lines) {
+    std::string t = text;
+    t.replace(t.find(at), at.size(), at + lines);
+    return t;
+  };
+  EXPECT_EQ(pipeline::load_joint_spec(file).dynamic.contact, DynamicContact::shell);
+  const JointSpec spec = pipeline::load_joint_spec_text(with("  contact: elastic_foundation\n  contact_damping_s: 0.002\n"), file.string(), file.parent_path(), {});
+  EXPECT_EQ(spec.dynamic.contact, DynamicContact::elastic_foundation);
+  EXPECT_DOUBLE_EQ(spec.dynamic.contact_damping_s, 0.002);
+  for (const char* bad : {"  contact: hertz\n", "  contact_damping_s: -1\n"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(pipeline::load_joint_spec_text(with(bad), file.string(), file.parent_path(), {}), InputError);
+  }
+}
+
+}  // namespace
+}  // namespace arthro::sim

@@ -8,6 +8,9 @@
 #include <string>
 
 #include "common/error.h"
+#include "sim/joint_analysis.h"
+#include "sim/protocol.h"
+#include "support/ideal_hinge.h"
 #include "support/temp_dir.h"
 
 namespace arthro::pipeline {
@@ -97,3 +100,66 @@ TEST(RecordingReader, a_missing_run_file_is_named) {
 
 }  // namespace
 }  // namespace arthro::pipeline
+
+// Recordings of the ideal hinge written and read back.
+namespace arthro::sim {
+namespace {
+
+using test::hinge_spec;
+
+struct ShortSweep {
+  Joint joint;
+  std::vector<sim::Run> runs;
+};
+ShortSweep short_sweep(const test::TempDir& dir) {
+  JointSpec spec = hinge_spec(dir);
+  spec.passive.max_flexion_rad = 20 * (M_PI / 180.0);
+  Progress progress;
+  ShortSweep s{build_joint(spec, progress), {}};
+  s.runs = run_protocol(s.joint, Protocol::flexion_passive, progress);
+  return s;
+}
+
+TEST(IdealHinge, same_spec_gives_identical_recordings) {
+  test::TempDir dir;
+  const ShortSweep first = short_sweep(dir), second = short_sweep(dir);
+  const auto& a = first.runs;
+  const auto& b = second.runs;
+  const Joint& joint = first.joint;
+  const JointMeta meta = joint_meta(joint, Protocol::flexion_passive);
+  std::filesystem::create_directories(dir / "a");
+  std::filesystem::create_directories(dir / "b");
+  pipeline::write_recording(dir / "a", meta, a);
+  pipeline::write_recording(dir / "b", meta, b);
+  const std::string csv = test::read_bytes(dir / "a" / "flexion.csv");
+  EXPECT_GT(csv.size(), 1000u);
+  EXPECT_EQ(csv, test::read_bytes(dir / "b" / "flexion.csv"));
+  EXPECT_EQ(test::read_bytes(dir / "a" / "recording.json"), test::read_bytes(dir / "b" / "recording.json"));
+}
+
+TEST(IdealHinge, recording_folder_round_trips_exactly) {
+  test::TempDir dir;
+  const ShortSweep sweep = short_sweep(dir);
+  const Joint& joint = sweep.joint;
+  const auto& runs = sweep.runs;
+  std::filesystem::create_directories(dir / "rec");
+  pipeline::write_recording(dir / "rec", joint_meta(joint, Protocol::flexion_passive), runs);
+  const pipeline::LoadedRecording back = pipeline::read_recording(dir / "rec");
+  ASSERT_EQ(back.runs.size(), 1u);
+  ASSERT_EQ(back.runs[0].recording.frames.size(), runs[0].recording.frames.size());
+  for (std::size_t f = 0; f < runs[0].recording.frames.size(); ++f) {
+    const State& x = runs[0].recording.frames[f];
+    const State& y = back.runs[0].recording.frames[f];
+    ASSERT_EQ(x.time_s, y.time_s);
+    for (std::size_t b = 0; b < x.bodies.size(); ++b) {
+      EXPECT_EQ(x.bodies[b].X_WB.translation(), y.bodies[b].X_WB.translation());
+      EXPECT_TRUE(x.bodies[b].X_WB.linear().isApprox(y.bodies[b].X_WB.linear(), 1e-15));
+      EXPECT_EQ(x.bodies[b].w_W, y.bodies[b].w_W);
+    }
+    EXPECT_EQ(x.body_contacts.size(), y.body_contacts.size());
+  }
+  EXPECT_EQ(back.meta.X_PA.matrix(), joint.X_PA.matrix());
+}
+
+}  // namespace
+}  // namespace arthro::sim

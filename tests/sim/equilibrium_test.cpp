@@ -13,8 +13,6 @@
 #include "common/error.h"
 #include "mesh/mesh_io.h"
 #include "mesh/signed_distance.h"
-#include "common/read_file.h"
-#include "pipeline/joint_config.h"
 #include "sim/articular_contact.h"
 #include "sim/contact_law.h"
 #include "sim/distance_field.h"
@@ -248,21 +246,6 @@ TEST(JointEnergy, remembering_samples_changes_no_value) {
   }
 }
 
-TEST(JointEnergy, parameters_of_poses_give_the_poses_back) {
-  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
-  JointSpec spec = pipeline::load_joint_spec(file);
-  spec.model = JointModel::equilibrium;
-  Progress progress;
-  const Joint joint = build_joint(spec, progress);
-  JointEnergy energy(joint);
-  Eigen::VectorXd q = energy.initial();
-  ASSERT_EQ(q.size(), 12);  // ulna and radius
-  const double turn[12] = {0.9, 0.05, -0.1, 1.5, -2.0, 0.7, 0.2, -0.15, 0.1, 0.8, 0.3, -0.6};
-  for (int i = 0; i < 12; ++i) q[i] += turn[i];
-  const Eigen::VectorXd back = energy.parameters(energy.poses(q));
-  EXPECT_LT((back - q).cwiseAbs().maxCoeff(), 1e-12) << (back - q).transpose();
-  EXPECT_THROW(energy.parameters({}), InputError);
-}
 
 // The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
 // (equilibrium.wrap): its nodes are unknowns and press on both bodies.
@@ -352,21 +335,6 @@ TEST(EquilibriumHinge, a_wrapping_muscle_rests_on_the_spool_through_the_sweep) {
   }
 }
 
-TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
-  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
-  const std::string text = read_file(file, "joint spec") +
-                           "\nequilibrium:\n  wrap: true\n  wrap_regularisation_N_per_m: 0.5\n  wrap_spacing_N_per_m: 50\n  node_contact_stiffness_N_per_m: 2e5\n";
-  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
-  EXPECT_TRUE(spec.equilibrium.wrap);
-  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_regularisation_N_per_m, 0.5);
-  EXPECT_DOUBLE_EQ(spec.equilibrium.wrap_spacing_N_per_m, 50);
-  EXPECT_DOUBLE_EQ(spec.equilibrium.node_contact_stiffness_N_per_m, 2e5);
-  EXPECT_FALSE(pipeline::load_joint_spec(file).equilibrium.wrap);
-  for (const char* bad : {"\nequilibrium:\n  wrap: maybe\n", "\nequilibrium:\n  wrap_spacing_N_per_m: -1\n", "\nequilibrium:\n  node_contact_stiffness_N_per_m: 0\n"}) {
-    SCOPED_TRACE(bad);
-    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
-  }
-}
 
 TEST(EquilibriumHinge, axis_stays_fixed_and_valgus_varus_stays_zero) {
   test::TempDir dir;
@@ -491,19 +459,6 @@ TEST(EquilibriumHinge, a_fixed_distal_bone_is_refused) {
   EXPECT_THROW(parse_joint_model("kinematic", "--model"), InputError);
 }
 
-TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
-  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
-  const std::string text = read_file(file, "joint spec") + "\nmodel: equilibrium\nequilibrium:\n  contact_law: nonlinear\n  field_spacing_mm: 0.4\n";
-  const JointSpec spec = pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
-  EXPECT_EQ(spec.model, JointModel::equilibrium);
-  EXPECT_EQ(spec.equilibrium.contact_law, ContactLawKind::nonlinear);
-  EXPECT_NEAR(spec.equilibrium.field_spacing_m, 0.4e-3, 1e-12);
-  EXPECT_EQ(pipeline::load_joint_spec(file).model, JointModel::dynamic);
-  for (const char* bad : {"\nmodel: kinematic\n", "\nequilibrium:\n  contact_law: hertz\n", "\nequilibrium:\n  field_spacing_mm: 0\n"}) {
-    SCOPED_TRACE(bad);
-    EXPECT_THROW(pipeline::load_joint_spec_text(read_file(file, "joint spec") + bad, file.string(), file.parent_path(), {}), InputError);
-  }
-}
 
 // The dynamic model's elastic-foundation contact (solver.contact: elastic_foundation) is the
 // equilibrium model's law applied as a force: at rest, the force it puts on the spool is minus
@@ -559,25 +514,6 @@ TEST(ElasticContactField, the_dynamic_hinge_agrees_with_the_equilibrium_hinge) {
   EXPECT_EQ(r.model, "equilibrium and dynamic");
 }
 
-TEST(DynamicSpec, contact_settings_are_read_and_checked) {
-  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
-  std::string text = read_file(file, "joint spec");
-  const std::string at = "  iterations: 50\n";
-  ASSERT_NE(text.find(at), std::string::npos);
-  auto with = [&](const std::string& lines) {
-    std::string t = text;
-    t.replace(t.find(at), at.size(), at + lines);
-    return t;
-  };
-  EXPECT_EQ(pipeline::load_joint_spec(file).dynamic.contact, DynamicContact::shell);
-  const JointSpec spec = pipeline::load_joint_spec_text(with("  contact: elastic_foundation\n  contact_damping_s: 0.002\n"), file.string(), file.parent_path(), {});
-  EXPECT_EQ(spec.dynamic.contact, DynamicContact::elastic_foundation);
-  EXPECT_DOUBLE_EQ(spec.dynamic.contact_damping_s, 0.002);
-  for (const char* bad : {"  contact: hertz\n", "  contact_damping_s: -1\n"}) {
-    SCOPED_TRACE(bad);
-    EXPECT_THROW(pipeline::load_joint_spec_text(with(bad), file.string(), file.parent_path(), {}), InputError);
-  }
-}
 
 }  // namespace
 }  // namespace arthro::sim

@@ -1,6 +1,6 @@
 // The joint model end to end: an ideal hinge (a spool in a matching groove) measured by the
-// analysis, the sample elbow built from its spec and put through every protocol, determinism,
-// and the guards (interpenetration, dislocation).
+// analysis, and the guards (interpenetration, dislocation). The sample elbow from its spec file:
+// tests/pipeline/elbow_sample_test.cpp.
 #include "sim/joint.h"
 
 #include <gtest/gtest.h>
@@ -9,10 +9,9 @@
 
 #include "common/error.h"
 #include "mesh/mesh_io.h"
-#include "pipeline/joint_config.h"
-#include "pipeline/recording_io.h"
 #include "sim/joint_analysis.h"
 #include "sim/protocol.h"
+#include "support/ideal_hinge.h"
 #include "support/shapes.h"
 #include "support/temp_dir.h"
 
@@ -21,37 +20,7 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// A spool of radius 10 mm (cartilage shell 0.5 mm) lying in a groove of radius 10.5 mm, pressed
-// in by gravity, turned by the flexion servo about its axis (z).
-JointSpec hinge_spec(const test::TempDir& dir) {
-  mesh::write_mesh(dir / "groove.stl", test::trough(0.0105, 0.025, 96, 11));
-  mesh::write_mesh(dir / "spool.stl", test::cylinder(0.010, 0.020, 128, 9));
-  JointSpec spec;
-  spec.name = "ideal hinge";
-  BoneSpec groove;
-  groove.name = "groove";
-  groove.mesh_file = dir / "groove.stl";
-  groove.fixed = true;
-  groove.contact_faces = 0;
-  groove.cartilage_m = 0.0;
-  groove.landmarks_B = {{"medial_epicondyle", {0, 0, -0.02}}, {"lateral_epicondyle", {0, 0, 0.02}}, {"head_centre", {0, 0.3, 0}}};
-  BoneSpec spool;
-  spool.name = "spool";
-  spool.mesh_file = dir / "spool.stl";
-  spool.contact_faces = 0;
-  spool.cartilage_m = 0.0005;
-  spool.mass_kg = 2.0;
-  spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
-  spec.bones = {groove, spool};
-  spec.roles.proximal = "groove";
-  spec.roles.distal = "spool";
-  spec.settle.duration_s = 0.2;
-  spec.passive.max_flexion_rad = 90 * kDeg;
-  spec.passive.min_flexion_rad = 0.0;
-  spec.passive.hold_s = 0.1;
-  spec.passive.servo = {0.5, 0.02, 2.0};
-  return spec;
-}
+using test::hinge_spec;
 
 TEST(IdealHinge, cor_stays_fixed_and_varus_valgus_stays_zero) {
   test::TempDir dir;
@@ -135,66 +104,9 @@ TEST(IdealHinge, tendon_over_a_pulley_has_the_pulley_radius_as_moment_arm) {
 }
 
 // A short sweep of the hinge (to 20 deg), from a fresh build each time.
-struct ShortSweep {
-  Joint joint;
-  std::vector<sim::Run> runs;
-};
-ShortSweep short_sweep(const test::TempDir& dir) {
-  JointSpec spec = hinge_spec(dir);
-  spec.passive.max_flexion_rad = 20 * kDeg;
-  Progress progress;
-  ShortSweep s{build_joint(spec, progress), {}};
-  s.runs = run_protocol(s.joint, Protocol::flexion_passive, progress);
-  return s;
-}
 
-TEST(IdealHinge, same_spec_gives_identical_recordings) {
-  test::TempDir dir;
-  const ShortSweep first = short_sweep(dir), second = short_sweep(dir);
-  const auto& a = first.runs;
-  const auto& b = second.runs;
-  const Joint& joint = first.joint;
-  const JointMeta meta = joint_meta(joint, Protocol::flexion_passive);
-  std::filesystem::create_directories(dir / "a");
-  std::filesystem::create_directories(dir / "b");
-  pipeline::write_recording(dir / "a", meta, a);
-  pipeline::write_recording(dir / "b", meta, b);
-  const std::string csv = test::read_bytes(dir / "a" / "flexion.csv");
-  EXPECT_GT(csv.size(), 1000u);
-  EXPECT_EQ(csv, test::read_bytes(dir / "b" / "flexion.csv"));
-  EXPECT_EQ(test::read_bytes(dir / "a" / "recording.json"), test::read_bytes(dir / "b" / "recording.json"));
-}
 
-TEST(IdealHinge, recording_folder_round_trips_exactly) {
-  test::TempDir dir;
-  const ShortSweep sweep = short_sweep(dir);
-  const Joint& joint = sweep.joint;
-  const auto& runs = sweep.runs;
-  std::filesystem::create_directories(dir / "rec");
-  pipeline::write_recording(dir / "rec", joint_meta(joint, Protocol::flexion_passive), runs);
-  const pipeline::LoadedRecording back = pipeline::read_recording(dir / "rec");
-  ASSERT_EQ(back.runs.size(), 1u);
-  ASSERT_EQ(back.runs[0].recording.frames.size(), runs[0].recording.frames.size());
-  for (std::size_t f = 0; f < runs[0].recording.frames.size(); ++f) {
-    const State& x = runs[0].recording.frames[f];
-    const State& y = back.runs[0].recording.frames[f];
-    ASSERT_EQ(x.time_s, y.time_s);
-    for (std::size_t b = 0; b < x.bodies.size(); ++b) {
-      EXPECT_EQ(x.bodies[b].X_WB.translation(), y.bodies[b].X_WB.translation());
-      EXPECT_TRUE(x.bodies[b].X_WB.linear().isApprox(y.bodies[b].X_WB.linear(), 1e-15));
-      EXPECT_EQ(x.bodies[b].w_W, y.bodies[b].w_W);
-    }
-    EXPECT_EQ(x.body_contacts.size(), y.body_contacts.size());
-  }
-  EXPECT_EQ(back.meta.X_PA.matrix(), joint.X_PA.matrix());
-}
 
-TEST(ElbowSample, bones_that_start_inside_each_other_are_refused) {
-  JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
-  spec.bones[1].X_WB.translation() += Eigen::Vector3d(0, 0.006, 0);  // the ulna 6 mm up into the humerus
-  Progress progress;
-  EXPECT_THROW(build_joint(spec, progress), ProcessError);
-}
 
 TEST(IdealHinge, a_missing_landmark_is_named) {
   test::TempDir dir;
@@ -261,31 +173,6 @@ TEST(ShellFidelity, a_grid_of_spheres_on_a_plane_has_its_analytic_valleys) {
   }
 }
 
-// The sample elbow (samples/elbow/joint.yaml): starts without the bones crossing and stays
-// reduced, with no guard trip, through every protocol.
-TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
-  const JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
-  Progress progress;
-  const Joint joint = build_joint(spec, progress);
-  EXPECT_GT(joint.shell_spheres[1], 50);
-  EXPECT_GT(joint.shell_fidelity[1].points, joint.shell_spheres[1]);  // the ulna's shell was measured
-  EXPECT_EQ(joint.shell_fidelity[0].points, 0);                        // the fixed humerus has none
-  EXPECT_GT(joint.initial_gap_m, -spec.bones[0].cartilage_m - spec.bones[1].cartilage_m);  // cartilage may start compressed, bone may not cross
-  for (const Protocol p : {Protocol::settle, Protocol::flexion_passive, Protocol::flexion_active, Protocol::laxity}) {
-    SCOPED_TRACE(protocol_name(p));
-    std::vector<sim::Run> runs;
-    ASSERT_NO_THROW(runs = run_protocol(joint, p, progress));
-    const JointReport r = analyze_joint(joint_meta(joint, p), runs, AnalysisOptions{});
-    EXPECT_LT(r.max_penetration_m, 0.002) << r.max_penetration_where;
-    if (p == Protocol::flexion_passive) {
-      EXPECT_GT(r.rom.flexion_rad, 100 * kDeg);
-      EXPECT_LT(r.rom.extension_rad, 5 * kDeg);
-    }
-    if (p == Protocol::laxity) {
-      EXPECT_EQ(r.laxity.size(), 2u);
-    }
-  }
-}
 
 }  // namespace
 }  // namespace arthro::sim

@@ -1,0 +1,45 @@
+// The implant objective on the sample elbow (its spec read from samples/elbow/joint.yaml): the
+// seating of an implant the forearm cannot clear.
+#include "optimize/implant_objective.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "mesh/implant/family.h"
+#include "pipeline/internal/study.h"
+#include "pipeline/joint_config.h"
+#include "support/temp_dir.h"
+
+namespace arthro::optimize {
+namespace {
+
+TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the_clearance_cannot_be_reached) {
+  // An implant at the corner of the axis box (found by SLSQP in the recovery): the ulna's notch
+  // embraces it (most likely), and no push of the forearm reaches the 0.2 mm clearance. The dynamic model cannot
+  // start there; the equilibrium model, whose cartilage may start compressed, starts from the best
+  // seat, with the bone surfaces apart.
+  sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  ObjectiveSettings settings;
+  settings.free = {"capitellum_sagittal_radius_mm", "trochlear_sulcus_radius_mm", "axis_offset_y_mm", "axis_offset_z_mm", "axis_varus_valgus_deg", "axis_internal_external_deg"};
+  const std::vector<double> x = {11.249635144290394, 8.606224578500935, 2.0, -2.0, -1.0285712742152935, 0.4419789931464635};
+  JointMeasure native;
+  native.slack_length_m.assign(spec.tissues.size(), 0.05);
+  const auto& family = mesh::implant::family(settings.family);
+  for (const sim::JointModel model : {sim::JointModel::dynamic, sim::JointModel::equilibrium}) {
+    spec.model = model;
+    const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+    if (model == sim::JointModel::dynamic) {
+      EXPECT_THROW(objective.implanted_spec(objective.values(x)), ProcessError);
+      continue;
+    }
+    double seat = 0;
+    const sim::JointSpec seated = objective.implanted_spec(objective.values(x), nullptr, &seat);
+    EXPECT_GT(seat, 0.0);
+    EXPECT_LE(seat, settings.max_seat_m);
+    Progress progress;
+    EXPECT_NO_THROW(sim::build_joint(seated, progress));  // the bone surfaces do not cross
+  }
+}
+
+}  // namespace
+}  // namespace arthro::optimize
