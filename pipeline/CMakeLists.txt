@@ -36,13 +36,29 @@ target_link_libraries(arthro_pipeline
 # The report's browser library (pipeline/web/package.json, locked): installed with npm at configure
 # time into the build tree and compiled into the binary with the report's own script and style,
 # so report.html needs no network when it is viewed and arthro no installed files.
+# Without the npm registry: ARTHRO_PLOTLY_JS (and its licence, ARTHRO_PLOTLY_LICENCE) name a
+# plotly.js bundle already on disk (plotly.js-dist-min 4.x's plotly.min.js, the version locked in
+# package-lock.json), and with ARTHRO_BROWSER_TEST=OFF nothing is installed.
+set(ARTHRO_PLOTLY_JS "" CACHE FILEPATH "a plotly.js bundle to embed in report.html instead of the one npm installs (needs ARTHRO_BROWSER_TEST=OFF)")
+set(ARTHRO_PLOTLY_LICENCE "" CACHE FILEPATH "the licence text of ARTHRO_PLOTLY_JS")
 set(web_src ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(web_dir ${CMAKE_BINARY_DIR}/web)
 set(plotly_js ${web_dir}/node_modules/plotly.js-dist-min/plotly.min.js)
+set(plotly_licence ${web_dir}/node_modules/plotly.js-dist-min/LICENSE)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${web_src}/package-lock.json ${web_src}/report.js ${web_src}/report.css)
 file(SHA256 ${web_src}/package-lock.json web_lock_hash)
 set(web_install "${web_lock_hash} browser_test=${ARTHRO_BROWSER_TEST}")
-if(NOT EXISTS ${plotly_js} OR NOT web_install STREQUAL "${ARTHRO_WEB_LOCK_HASH}")
+if(ARTHRO_PLOTLY_JS)
+  if(ARTHRO_BROWSER_TEST)
+    message(FATAL_ERROR "ARTHRO_PLOTLY_JS replaces npm's plotly.js, but the browser test needs npm's playwright-core: add -DARTHRO_BROWSER_TEST=OFF")
+  endif()
+  if(NOT EXISTS "${ARTHRO_PLOTLY_JS}" OR NOT EXISTS "${ARTHRO_PLOTLY_LICENCE}")
+    message(FATAL_ERROR "ARTHRO_PLOTLY_JS '${ARTHRO_PLOTLY_JS}' and ARTHRO_PLOTLY_LICENCE '${ARTHRO_PLOTLY_LICENCE}' must both name existing files")
+  endif()
+  set(plotly_js ${ARTHRO_PLOTLY_JS})
+  set(plotly_licence ${ARTHRO_PLOTLY_LICENCE})
+  message(STATUS "report.html embeds ${plotly_js} (ARTHRO_PLOTLY_JS); npm is not used")
+elseif(NOT EXISTS ${plotly_js} OR NOT web_install STREQUAL "${ARTHRO_WEB_LOCK_HASH}")
   find_program(NPM_PROGRAM npm)
   if(NOT NPM_PROGRAM)
     message(FATAL_ERROR "npm not found: the report's browser library is installed with npm (scripts/install-deps.sh installs it)")
@@ -59,7 +75,8 @@ if(NOT EXISTS ${plotly_js} OR NOT web_install STREQUAL "${ARTHRO_WEB_LOCK_HASH}"
                         "playwright-core) come from the npm registry when the build folder is configured the first time: check that "
                         "it is reachable (`npm ping`; a proxy is set with `npm config set proxy URL`). Once ${web_dir}/node_modules "
                         "exists, reconfiguring needs no network until pipeline/web/package-lock.json changes. "
-                        "-DARTHRO_BROWSER_TEST=OFF installs plotly.js alone (no playwright-core, no browser test).")
+                        "-DARTHRO_BROWSER_TEST=OFF installs plotly.js alone (no playwright-core, no browser test); "
+                        "-DARTHRO_BROWSER_TEST=OFF -DARTHRO_PLOTLY_JS=FILE -DARTHRO_PLOTLY_LICENCE=FILE uses a plotly.js bundle on disk and no npm.")
   endif()
   set(ARTHRO_WEB_LOCK_HASH ${web_install} CACHE INTERNAL "package-lock.json (and browser-test setting) the web folder was installed from")
 endif()
@@ -68,8 +85,8 @@ file(SHA256 ${web_src}/report.js h2)
 file(SHA256 ${web_src}/report.css h3)
 string(SHA256 web_hash "${h1}${h2}${h3}")
 set_source_files_properties(web_assets.cpp PROPERTIES
-  OBJECT_DEPENDS "${plotly_js};${web_src}/report.js;${web_src}/report.css"
-  COMPILE_DEFINITIONS "ARTHRO_PLOTLY_JS=\"${plotly_js}\";ARTHRO_PLOTLY_LICENCE=\"${web_dir}/node_modules/plotly.js-dist-min/LICENSE\";ARTHRO_REPORT_JS=\"${web_src}/report.js\";ARTHRO_REPORT_CSS=\"${web_src}/report.css\";ARTHRO_WEB_HASH=\"${web_hash}\"")
+  OBJECT_DEPENDS "${plotly_js};${plotly_licence};${web_src}/report.js;${web_src}/report.css"
+  COMPILE_DEFINITIONS "ARTHRO_PLOTLY_JS=\"${plotly_js}\";ARTHRO_PLOTLY_LICENCE=\"${plotly_licence}\";ARTHRO_REPORT_JS=\"${web_src}/report.js\";ARTHRO_REPORT_CSS=\"${web_src}/report.css\";ARTHRO_WEB_HASH=\"${web_hash}\"")
 
 add_executable(arthro main.cpp)
 target_link_libraries(arthro PRIVATE arthro_pipeline)
