@@ -166,6 +166,14 @@ OptimizationRun optimise(const optimize::ImplantObjective& objective, const opti
   std::string text = "# study " + hash + "\n" + history_header(objective);
   auto step = progress.step("optimise");
   const auto box = objective.bounds();
+  // The optimiser starts inside its box: a start outside it (a fit beyond the study's bounds) is
+  // moved to the nearest bound, and said so.
+  const auto params = objective.family().parameters();
+  for (std::size_t j = 0; j < x0.size(); ++j)
+    if (x0[j] < box.lower[j] || x0[j] > box.upper[j])
+      progress.warn("start: " + params[static_cast<std::size_t>(objective.free()[j])].name + " = " + number_text(x0[j]) + " is outside the bounds [" +
+                    number_text(box.lower[j]) + ", " + number_text(box.upper[j]) + "]: the optimiser starts at " +
+                    number_text(std::clamp(x0[j], box.lower[j], box.upper[j])));
   run.result = optimize::minimize(
       [&](const std::vector<double>& x) { return objective(x); }, x0, box.lower, box.upper, settings, cache,
       [&](const optimize::Evaluation& e) {

@@ -38,6 +38,21 @@ TEST(OptimizeCli, recover_takes_the_configs_joint_relative_to_the_config_and_nee
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
+// A start outside the study's bounds (the sample's fitted sulcus is, against its own study) is
+// moved into the box, and the report says so.
+TEST(OptimizeCli, a_start_outside_the_bounds_is_moved_to_the_bound_with_a_warning) {
+  TempDir dir;
+  write_text(dir / "study.yaml", "joint: " + sample_joint() +
+                                     "\nimplant:\n  start: defaults\n  free: [axis_offset_y_mm]\n  bounds: {axis_offset_y_mm: [0.5, 2]}\n"
+                                     "optimize:\n  max_evaluations: 1\n");
+  const Result r = arthro("optimize " + (dir / "study.yaml").string() + " --out " + (dir / "out").string() + " --json " + (dir / "r.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto warnings = read_json(dir / "r.json")["warnings"];
+  bool said = false;
+  for (const auto& w : warnings) said = said || w.get<std::string>().find("start: axis_offset_y_mm = 0 is outside the bounds [0.5, 2]: the optimiser starts at 0.5") != std::string::npos;
+  EXPECT_TRUE(said) << warnings.dump();
+}
+
 TEST(ImplantFitCli, fits_the_sample_humerus_and_writes_a_parameter_file_make_reads) {
   TempDir dir;
   const Result r = arthro("implant fit " + sample_joint() + " --out " + (dir / "fit.yaml").string() + " --json " + (dir / "fit.json").string());
