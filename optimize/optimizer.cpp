@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/number_text.h"
+#include "common/parallel.h"
 
 namespace arthro::optimize {
 
@@ -74,30 +75,38 @@ struct Run {
     return x;
   }
 
-  double evaluate(const double* u) {
-    const std::vector<double> x = physical(u);
+  // The objective at x, its failures caught and penalised (thread-safe: the objective is).
+  Evaluation compute(const std::vector<double>& x) const {
+    Evaluation e;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      e = (*objective)(x);
+      e.x = x;
+      if (!std::isfinite(e.cost)) {
+        e.ok = false;
+        e.error = "cost is not finite (" + number_text(e.cost) + ")";
+      }
+    } catch (const std::exception& ex) {
+      e = Evaluation{};
+      e.x = x;
+      e.ok = false;
+      e.error = ex.what();
+    }
+    if (!e.ok) e.cost = settings->failure_penalty;
+    e.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return e;
+  }
+
+  // An evaluation counted, in the order the optimiser asked for it: from the cache when x was
+  // evaluated before, else `fresh` (computed now or ahead).
+  double record(const std::vector<double>& x, const Evaluation* fresh) {
     Evaluation e;
     if (const Evaluation* hit = cache->find(x)) {
       e = *hit;
       e.cached = true;
       ++result.cached;
     } else {
-      const auto t0 = std::chrono::steady_clock::now();
-      try {
-        e = (*objective)(x);
-        e.x = x;
-        if (!std::isfinite(e.cost)) {
-          e.ok = false;
-          e.error = "cost is not finite (" + number_text(e.cost) + ")";
-        }
-      } catch (const std::exception& ex) {
-        e = Evaluation{};
-        e.x = x;
-        e.ok = false;
-        e.error = ex.what();
-      }
-      if (!e.ok) e.cost = settings->failure_penalty;
-      e.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      e = fresh ? *fresh : compute(x);
       cache->insert(e);
     }
     e.phase = phase;
@@ -111,26 +120,48 @@ struct Run {
     return e.cost;
   }
 
+  double evaluate(const double* u) { return record(physical(u), nullptr); }
+
   // Central differences of the cost in u (one-sided against a bound), two evaluations per
-  // parameter; the phase stops (NLopt forced stop) when they would overrun its budget.
+  // parameter; the phase stops (NLopt forced stop) when they would overrun its budget. The
+  // points are independent, so those not yet evaluated run together on `settings->jobs`
+  // threads; they are then counted in the order of a one-at-a-time run, so the history and
+  // the result do not depend on the thread count.
   void gradient(const double* u, unsigned n, double* grad) {
     const std::string value_phase = phase;
     phase += " gradient";
-    std::vector<double> at(u, u + n);
-    for (unsigned i = 0; i < n; ++i) {
-      if (result.evaluations + 2 > budget_end) {
-        std::fill(grad + i, grad + n, 0.0);
-        out_of_budget = true;
-        nlopt_force_stop(opt);
-        break;
+    const unsigned affordable = static_cast<unsigned>(std::clamp((budget_end - result.evaluations) / 2, 0, static_cast<int>(n)));
+    std::vector<std::vector<double>> points;
+    std::vector<double> lo(n), hi(n);
+    for (unsigned i = 0; i < affordable; ++i) {
+      const double h = settings->gradient_step;
+      hi[i] = std::min(1.0, u[i] + h);
+      lo[i] = std::max(0.0, u[i] - h);
+      for (const double v : {hi[i], lo[i]}) {
+        std::vector<double> at(u, u + n);
+        at[i] = v;
+        points.push_back(physical(at.data()));
       }
-      const double h = settings->gradient_step, lo = std::max(0.0, u[i] - h), hi = std::min(1.0, u[i] + h);
-      at[i] = hi;
-      const double f_hi = evaluate(at.data());
-      at[i] = lo;
-      const double f_lo = evaluate(at.data());
-      at[i] = u[i];
-      grad[i] = (f_hi - f_lo) / (hi - lo);
+    }
+    std::vector<std::size_t> todo;  // first occurrences of points not in the cache
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      bool earlier = false;
+      for (std::size_t q = 0; q < p && !earlier; ++q) earlier = points[q] == points[p];
+      if (!earlier && !cache->find(points[p])) todo.push_back(p);
+    }
+    std::vector<Evaluation> ahead(points.size());
+    std::vector<bool> has(points.size(), false);
+    parallel_tasks(todo.size(), [&](std::size_t t) { ahead[todo[t]] = compute(points[todo[t]]); }, settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
+    for (const std::size_t p : todo) has[p] = true;
+    for (unsigned i = 0; i < affordable; ++i) {
+      const double f_hi = record(points[2 * i], has[2 * i] ? &ahead[2 * i] : nullptr);
+      const double f_lo = record(points[2 * i + 1], has[2 * i + 1] ? &ahead[2 * i + 1] : nullptr);
+      grad[i] = (f_hi - f_lo) / (hi[i] - lo[i]);
+    }
+    if (affordable < n) {
+      std::fill(grad + affordable, grad + n, 0.0);
+      out_of_budget = true;
+      nlopt_force_stop(opt);
     }
     phase = value_phase;
   }

@@ -26,6 +26,7 @@ struct OptimizerSettings {
   double global_fraction = 0.6;        ///< share of max_evaluations a global method may use
   std::uint64_t seed = 1;              ///< crs2 and isres draw random points
   double failure_penalty = 1e3;        ///< cost of an evaluation that failed
+  int jobs = 0;                        ///< gradient-based methods: a gradient's evaluations run on this many threads (0: one per core)
 };
 
 /// "bobyqa" etc.: InputError naming the choices otherwise.

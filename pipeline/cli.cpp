@@ -243,6 +243,9 @@ int main_cli(int argc, char** argv) {
   optimize_cmd->add_option("STUDY", opt.config, "study config (YAML; `arthro config defaults --study` prints every key)");
   optimize_cmd->add_option("--out", opt.out, "output folder: best.yaml, implant.stl, implanted_bone.stl, history.csv, plots, optimize.json; resumable");
   optimize_cmd->add_option("--json", opt.json_path, "also write the report as JSON to FILE (- for stdout)");
+  optimize_cmd->add_option("--jobs", opt.jobs, "slsqp, mma, lbfgs: a gradient's evaluations run in parallel on this many threads (0: one per core); the history is the same whatever the number")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
   RecoverOptions recover;
   auto* recover_cmd = optimize_cmd->add_subcommand("recover", "recovery test: a synthetic patient whose articular surface is the family member TRUTH, optimised from the defaults");
   recover_cmd->add_option("--truth", recover.truth, "parameter file of the synthetic patient's implant (`implant defaults` shape)")->required();
@@ -252,6 +255,7 @@ int main_cli(int argc, char** argv) {
   recover_cmd->add_option("--config", recover.config, "study config for the optimiser, cost and free parameters (its joint key is replaced by --joint when given)");
   recover_cmd->add_option("--max-evaluations", recover.max_evaluations, "override the optimiser's evaluation budget (0: the config's)")->capture_default_str();
   recover_cmd->add_option("--free", recover.free, "parameters to recover (default: the config's free list, else all)");
+  recover_cmd->add_option("--jobs", recover.jobs, "as optimize --jobs")->check(CLI::Range(0, 4096))->capture_default_str();
 
   SensitivityOptions sens;
   auto* sensitivity_cmd = app.add_subcommand("sensitivity", "sensitivity of the implanted joint's kinematics to the implant parameters (local, Morris, Sobol)");

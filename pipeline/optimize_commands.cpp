@@ -250,6 +250,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
   const optimize::ImplantObjective objective(study.spec, study.placement, config.objective, optimize::Targets{study.native}, study.start);
   const fs::path out(o.out);
   const auto t0 = std::chrono::steady_clock::now();
+  config.optimizer.jobs = o.jobs;
   const OptimizationRun run = optimise(objective, config.optimizer, out / "history.csv", study.hash, objective.start(), progress, verbosity);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -340,6 +341,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   if (!o.joint.empty()) config.joint = o.joint;
   config.objective.measure_laxity = false;
   if (o.max_evaluations > 0) config.optimizer.max_evaluations = o.max_evaluations;
+  config.optimizer.jobs = o.jobs;
   if (!o.free.empty()) config.objective.free = o.free;
   const ImplantParameters truth = read_implant_parameters(o.truth);
   config.objective.family = truth.family;

@@ -17,6 +17,7 @@ int run_implant_fit(const ImplantFitOptions& options, Verbosity verbosity);
 
 struct OptimizeOptions {
   std::string config, out, json_path;
+  int jobs = 0;  ///< a gradient's evaluations in parallel (gradient-based methods; 0: one per core)
 };
 int run_optimize(const OptimizeOptions& options, Verbosity verbosity);
 /// The same on a study config already read (`arthro run`'s optimisation stage); options.config
@@ -29,6 +30,7 @@ struct RecoverOptions {
   std::string config;          ///< optional study config (optimiser, cost, free parameters)
   int max_evaluations = 0;     ///< > 0: overrides the config's
   std::vector<std::string> free;
+  int jobs = 0;                ///< as OptimizeOptions::jobs
 };
 int run_optimize_recover(const RecoverOptions& options, Verbosity verbosity);
 

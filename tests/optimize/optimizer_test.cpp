@@ -134,6 +134,52 @@ TEST(Optimizer, gradient_methods_use_central_differences_within_the_budget) {
   EXPECT_THROW(minimize(quadratic, {0, 0}, {-2, -2}, {2, 2}, s, cache), InputError);
 }
 
+// A gradient's evaluations run together on several threads: the history (points, costs, phases,
+// cache hits, failures) and the result are those of a one-at-a-time run.
+TEST(Optimizer, parallel_gradients_give_the_history_of_a_sequential_run) {
+  auto sometimes_failing = [](const std::vector<double>& x) {  // Rosenbrock's valley, with a hole
+    if (x[0] > -1.0 && x[0] < -0.5 && x[1] > 0.8) throw ProcessError("no implant here");
+    Evaluation e;
+    e.cost = (1 - x[0]) * (1 - x[0]) + 100 * (x[1] - x[0] * x[0]) * (x[1] - x[0] * x[0]);
+    return e;
+  };
+  struct Row {
+    std::vector<double> x;
+    double cost;
+    std::string phase;
+    bool ok, cached;
+    bool operator==(const Row& o) const { return x == o.x && cost == o.cost && phase == o.phase && ok == o.ok && cached == o.cached; }
+  };
+  for (const char* algorithm : {"slsqp", "lbfgs", "mma"}) {
+    std::vector<Row> rows[2];
+    OptimizerResult results[2];
+    for (const int jobs : {1, 4}) {
+      OptimizerSettings s;
+      s.algorithm = algorithm;
+      s.x_tolerance = 0;
+      s.jobs = jobs;
+      // A run stopped early, then resumed: the resumed run replays the first part from the
+      // cache, gradients included, then evaluates on.
+      EvaluationCache cache;
+      s.max_evaluations = 20;
+      minimize(sometimes_failing, {-1.5, 1.8}, {-2, -2}, {2, 2}, s, cache);
+      s.max_evaluations = 45;
+      std::vector<Row>& out = rows[jobs == 1 ? 0 : 1];
+      results[jobs == 1 ? 0 : 1] = minimize(sometimes_failing, {-1.5, 1.8}, {-2, -2}, {2, 2}, s, cache,
+                                            [&](const Evaluation& e) { out.push_back({e.x, e.cost, e.phase, e.ok, e.cached}); });
+    }
+    ASSERT_GT(rows[0].size(), 25u) << algorithm;
+    int replayed = 0;
+    for (const Row& r : rows[0]) replayed += r.cached;
+    EXPECT_GE(replayed, 15) << algorithm;                // the first run's, from the cache
+    EXPECT_FALSE(rows[0].back().cached) << algorithm;    // then evaluated on
+    EXPECT_TRUE(rows[0] == rows[1]) << algorithm;
+    EXPECT_EQ(results[0].x, results[1].x) << algorithm;
+    EXPECT_EQ(results[0].evaluations, results[1].evaluations) << algorithm;
+    EXPECT_EQ(results[0].failed, results[1].failed) << algorithm;
+  }
+}
+
 TEST(Optimizer, bad_settings_are_refused) {
   OptimizerSettings s;
   EvaluationCache cache;
