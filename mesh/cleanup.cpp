@@ -8,6 +8,9 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
 #include <numeric>
 
 #include "common/error.h"
@@ -47,29 +50,94 @@ std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int 
   return mean;
 }
 
-// Distance of each point to the least-squares plane of its k nearest neighbours (itself
-// excluded), divided by the neighbours' RMS distance to that plane.
-std::vector<double> plane_residual_ratios(const Eigen::MatrixX3d& points, int k) {
+// Each point's nearest neighbours (itself excluded), nearest first: `width` of them per point in
+// one flat list, for the outlier tests to share one search (the plane test runs on what the
+// statistical test kept, whose neighbours are these less the removed).
+struct Neighbours {
+  int width = 0;
+  std::vector<std::uint32_t> id;
+  std::vector<double> mean_distance;  // over the first k
+  const std::uint32_t* of(std::size_t i) const { return id.data() + i * static_cast<std::size_t>(width); }
+};
+
+Neighbours nearest_neighbours(const Eigen::MatrixX3d& points, int k, int width) {
   const internal::KnnIndex index(points);
-  std::vector<double> ratio(static_cast<std::size_t>(points.rows()), 0.0);
-  parallel_for(ratio.size(), [&](std::size_t begin, std::size_t end) {
-  std::vector<std::pair<std::size_t, double>> found;
-  Eigen::MatrixX3d local(k, 3);
-  for (Eigen::Index i = static_cast<Eigen::Index>(begin); i < static_cast<Eigen::Index>(end); ++i) {
-    index.nearest(points.row(i).transpose(), k + 1, found);
-    int n = 0;
-    for (const auto& [id, d2] : found)
-      if (id != static_cast<std::size_t>(i) && n < k) local.row(n++) = points.row(static_cast<Eigen::Index>(id));
-    if (n < 3) continue;
+  Neighbours out;
+  out.width = width;
+  const auto n = static_cast<std::size_t>(points.rows());
+  out.id.assign(n * static_cast<std::size_t>(width), std::numeric_limits<std::uint32_t>::max());
+  out.mean_distance.assign(n, 0.0);
+  parallel_for(n, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::pair<std::size_t, double>> found;
+    for (std::size_t i = begin; i < end; ++i) {
+      index.nearest(points.row(static_cast<Eigen::Index>(i)).transpose(), width + 1, found);
+      double sum = 0;
+      int m = 0, w = 0;
+      for (const auto& [id, d2] : found) {
+        if (id == i) continue;
+        if (m < k) sum += std::sqrt(d2), ++m;
+        if (w < width) out.id[i * static_cast<std::size_t>(width) + static_cast<std::size_t>(w++)] = static_cast<std::uint32_t>(id);
+      }
+      out.mean_distance[i] = m > 0 ? sum / m : 0.0;
+    }
+  });
+  return out;
+}
+
+// Distance of each point to the least-squares plane of its k nearest neighbours (itself
+// excluded), divided by the neighbours' RMS distance to that plane. `rows` are the points
+// tested (rows of `points`, increasing); a point's neighbours are the first k of `near` that
+// are in `rows`, or, when fewer than k of its listed neighbours are, a search among `rows`.
+std::vector<double> plane_residual_ratios(const Eigen::MatrixX3d& points, const std::vector<std::size_t>& rows, const Neighbours& near, int k) {
+  std::vector<char> tested(static_cast<std::size_t>(points.rows()), 0);
+  for (const std::size_t r : rows) tested[r] = 1;
+  Eigen::MatrixX3d kept(static_cast<Eigen::Index>(rows.size()), 3);
+  for (std::size_t j = 0; j < rows.size(); ++j) kept.row(static_cast<Eigen::Index>(j)) = points.row(static_cast<Eigen::Index>(rows[j]));
+  std::unique_ptr<internal::KnnIndex> fallback;  // built only if a point needs it
+  std::vector<std::size_t> short_listed;
+  std::vector<double> ratio(rows.size(), 0.0);
+  auto fit = [&](std::size_t j, const Eigen::MatrixX3d& local, int n) {
+    if (n < 3) return;
     const Eigen::RowVector3d centroid = local.topRows(n).colwise().mean();
     const Eigen::MatrixX3d centred = local.topRows(n).rowwise() - centroid;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(centred.transpose() * centred);
     const Eigen::Vector3d normal = eig.eigenvectors().col(0);
     const double rms = std::sqrt(std::max(eig.eigenvalues()[0], 0.0) / n);
-    const double offset = std::abs((points.row(i) - centroid).dot(normal.transpose()));
-    ratio[static_cast<std::size_t>(i)] = rms > 0 ? offset / rms : (offset > 0 ? 1e30 : 0.0);
-  }
+    const double offset = std::abs((kept.row(static_cast<Eigen::Index>(j)) - centroid).dot(normal.transpose()));
+    ratio[j] = rms > 0 ? offset / rms : (offset > 0 ? 1e30 : 0.0);
+  };
+  std::vector<char> needs_search(rows.size(), 0);
+  parallel_for(rows.size(), [&](std::size_t begin, std::size_t end) {
+    Eigen::MatrixX3d local(k, 3);
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t* list = near.of(rows[j]);
+      int n = 0;
+      for (int w = 0; w < near.width && n < k; ++w)
+        if (list[w] != std::numeric_limits<std::uint32_t>::max() && tested[list[w]]) local.row(n++) = points.row(static_cast<Eigen::Index>(list[w]));
+      if (n < k && n < static_cast<int>(rows.size()) - 1) {
+        needs_search[j] = 1;
+        continue;
+      }
+      fit(j, local, n);
+    }
   });
+  for (std::size_t j = 0; j < rows.size(); ++j)
+    if (needs_search[j]) short_listed.push_back(j);
+  if (!short_listed.empty()) {
+    fallback = std::make_unique<internal::KnnIndex>(kept);
+    parallel_for(short_listed.size(), [&](std::size_t begin, std::size_t end) {
+      std::vector<std::pair<std::size_t, double>> found;
+      Eigen::MatrixX3d local(k, 3);
+      for (std::size_t s = begin; s < end; ++s) {
+        const std::size_t j = short_listed[s];
+        fallback->nearest(kept.row(static_cast<Eigen::Index>(j)).transpose(), k + 1, found);
+        int n = 0;
+        for (const auto& [id, d2] : found)
+          if (id != j && n < k) local.row(n++) = kept.row(static_cast<Eigen::Index>(id));
+        fit(j, local, n);
+      }
+    });
+  }
   return ratio;
 }
 
@@ -107,32 +175,45 @@ CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& co
     if (cloud.has_normals()) points[static_cast<std::size_t>(i)].second = Vector(cloud.N(i, 0), cloud.N(i, 1), cloud.N(i, 2));
   }
 
+  // One neighbour search serves both outlier tests: the statistical test's k, and enough spare
+  // (kNeighbourSpare) that a point keeps k neighbours after the statistical test's removals.
+  constexpr int kNeighbourSpare = 8;
+  Neighbours near;
+  std::vector<std::size_t> rows(points.size());  // the input rows still kept
+  std::iota(rows.begin(), rows.end(), 0);
+  auto search = [&] { near = nearest_neighbours(cloud.P, config.outlier_neighbors, config.outlier_neighbors + kNeighbourSpare); };
   if (config.outlier_sigma > 0) {
     auto step = progress.step("outlier_removal");
-    const auto mean = mean_neighbor_distances(cloud.P, config.outlier_neighbors);
+    search();
+    const auto& mean = near.mean_distance;
     const double mu = std::accumulate(mean.begin(), mean.end(), 0.0) / static_cast<double>(mean.size());
     double var = 0;
     for (double m : mean) var += (m - mu) * (m - mu);
     const double sigma = std::sqrt(var / static_cast<double>(mean.size()));
     const double limit = mu + config.outlier_sigma * sigma;
-    std::vector<PointWithNormal> kept;
-    kept.reserve(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (mean[i] <= limit) kept.push_back(points[i]);
-    result.report.outliers_removed = static_cast<std::int64_t>(points.size() - kept.size());
-    points.swap(kept);
+    std::vector<std::size_t> kept;
+    kept.reserve(rows.size());
+    for (const std::size_t r : rows)
+      if (mean[r] <= limit) kept.push_back(r);
+    result.report.outliers_removed = static_cast<std::int64_t>(rows.size() - kept.size());
+    rows.swap(kept);
   }
 
   if (config.plane_outlier_sigma > 0) {
     auto step = progress.step("plane_outlier_removal");
-    Eigen::MatrixX3d P(static_cast<Eigen::Index>(points.size()), 3);
-    for (std::size_t i = 0; i < points.size(); ++i) P.row(static_cast<Eigen::Index>(i)) << points[i].first.x(), points[i].first.y(), points[i].first.z();
-    const auto ratio = plane_residual_ratios(P, config.outlier_neighbors);
+    if (near.width == 0) search();
+    const auto ratio = plane_residual_ratios(cloud.P, rows, near, config.outlier_neighbors);
+    std::vector<std::size_t> kept;
+    kept.reserve(rows.size());
+    for (std::size_t j = 0; j < rows.size(); ++j)
+      if (ratio[j] <= config.plane_outlier_sigma) kept.push_back(rows[j]);
+    result.report.plane_outliers_removed = static_cast<std::int64_t>(rows.size() - kept.size());
+    rows.swap(kept);
+  }
+  if (rows.size() != points.size()) {
     std::vector<PointWithNormal> kept;
-    kept.reserve(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (ratio[i] <= config.plane_outlier_sigma) kept.push_back(points[i]);
-    result.report.plane_outliers_removed = static_cast<std::int64_t>(points.size() - kept.size());
+    kept.reserve(rows.size());
+    for (const std::size_t r : rows) kept.push_back(points[r]);
     points.swap(kept);
   }
 
