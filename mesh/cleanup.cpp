@@ -252,7 +252,32 @@ CleanupResult clean_point_cloud(const PointCloud& cloud, const CleanupConfig& co
   }
   {
     auto step = progress.step("spacing");
-    result.report.average_spacing_m = average_spacing(result.cloud.P, 6);
+    // When the cloud is the input's kept rows in their order (its own normals, no grid), the
+    // outlier tests' neighbour lists hold each point's 6 nearest kept neighbours (or say that
+    // they do not): no third search.
+    constexpr int kSpacingNeighbours = 6;
+    bool listed = near.width >= kSpacingNeighbours && cloud.has_normals() && !(config.grid_cell_m > 0) && rows.size() > static_cast<std::size_t>(kSpacingNeighbours);
+    if (listed) {
+      std::vector<char> kept(static_cast<std::size_t>(cloud.size()), 0);
+      for (const std::size_t r : rows) kept[r] = 1;
+      std::vector<double> mean(rows.size(), 0.0);
+      std::vector<char> short_list(rows.size(), 0);
+      parallel_for(rows.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t j = begin; j < end; ++j) {
+          const std::uint32_t* list = near.of(rows[j]);
+          double sum = 0;
+          int n = 0;
+          for (int w = 0; w < near.width && n < kSpacingNeighbours; ++w)
+            if (list[w] != std::numeric_limits<std::uint32_t>::max() && kept[list[w]])
+              sum += std::sqrt((cloud.P.row(static_cast<Eigen::Index>(list[w])) - cloud.P.row(static_cast<Eigen::Index>(rows[j]))).squaredNorm()), ++n;
+          if (n < kSpacingNeighbours) short_list[j] = 1;
+          mean[j] = sum / kSpacingNeighbours;
+        }
+      });
+      for (const char c : short_list) listed = listed && !c;
+      if (listed) result.report.average_spacing_m = std::accumulate(mean.begin(), mean.end(), 0.0) / static_cast<double>(mean.size());
+    }
+    if (!listed) result.report.average_spacing_m = average_spacing(result.cloud.P, kSpacingNeighbours);
   }
   return result;
 }
