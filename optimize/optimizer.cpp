@@ -7,6 +7,7 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <optional>
 
 #include "common/error.h"
 #include "common/number_text.h"
@@ -143,19 +144,17 @@ struct Run {
         points.push_back(physical(at.data()));
       }
     }
-    std::vector<std::size_t> todo;  // first occurrences of points not in the cache
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      bool earlier = false;
-      for (std::size_t q = 0; q < p && !earlier; ++q) earlier = points[q] == points[p];
-      if (!earlier && !cache->find(points[p])) todo.push_back(p);
-    }
-    std::vector<Evaluation> ahead(points.size());
-    std::vector<bool> has(points.size(), false);
+    // Every point differs from u in one coordinate, so two of them coincide only where both
+    // are u, which the value evaluation just before has put in the cache.
+    std::vector<std::size_t> todo;
+    for (std::size_t p = 0; p < points.size(); ++p)
+      if (!cache->find(points[p])) todo.push_back(p);
+    std::vector<std::optional<Evaluation>> ahead(points.size());
     parallel_tasks(todo.size(), [&](std::size_t t) { ahead[todo[t]] = compute(points[todo[t]]); }, settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
-    for (const std::size_t p : todo) has[p] = true;
+    auto fresh = [&](std::size_t p) { return ahead[p] ? &*ahead[p] : nullptr; };
     for (unsigned i = 0; i < affordable; ++i) {
-      const double f_hi = record(points[2 * i], has[2 * i] ? &ahead[2 * i] : nullptr);
-      const double f_lo = record(points[2 * i + 1], has[2 * i + 1] ? &ahead[2 * i + 1] : nullptr);
+      const double f_hi = record(points[2 * i], fresh(2 * i));
+      const double f_lo = record(points[2 * i + 1], fresh(2 * i + 1));
       grad[i] = (f_hi - f_lo) / (hi[i] - lo[i]);
     }
     if (affordable < n) {
