@@ -29,27 +29,6 @@ using NormalMap = CGAL::Second_of_pair_property_map<PointWithNormal>;
 namespace {
 
 
-// Mean distance from each point to its k nearest neighbours (itself excluded).
-std::vector<double> mean_neighbor_distances(const Eigen::MatrixX3d& points, int k) {
-  const internal::KnnIndex index(points);
-  std::vector<double> mean(static_cast<std::size_t>(points.rows()), 0.0);
-  parallel_for(mean.size(), [&](std::size_t begin, std::size_t end) {
-    std::vector<std::pair<std::size_t, double>> found;
-    for (std::size_t i = begin; i < end; ++i) {
-      index.nearest(points.row(static_cast<Eigen::Index>(i)).transpose(), k + 1, found);
-      double sum = 0;
-      int n = 0;
-      for (const auto& [id, d2] : found) {
-        if (id == i) continue;
-        sum += std::sqrt(d2);
-        ++n;
-      }
-      mean[i] = n > 0 ? sum / n : 0.0;
-    }
-  });
-  return mean;
-}
-
 // Each point's nearest neighbours (itself excluded), nearest first: `width` of them per point in
 // one flat list, for the outlier tests to share one search (the plane test runs on what the
 // statistical test kept, whose neighbours are these less the removed).
@@ -156,7 +135,7 @@ void require_not_flat(const Eigen::MatrixX3d& P) {
 
 double average_spacing(const Eigen::MatrixX3d& points, int k) {
   if (points.rows() < k + 1) return 0.0;
-  const auto mean = mean_neighbor_distances(points, k);
+  const auto mean = nearest_neighbours(points, k, k).mean_distance;
   return std::accumulate(mean.begin(), mean.end(), 0.0) / static_cast<double>(mean.size());
 }
 
