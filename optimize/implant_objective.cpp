@@ -29,6 +29,19 @@ T interpolate(const std::vector<double>& t, const std::vector<T>& y, double at) 
   return y[i - 1] + s * (y[i] - y[i - 1]);
 }
 
+// The flexion two curves sampled at increasing angles share, less `trim_rad` at each end;
+// ProcessError naming `what` when a curve has fewer than two samples or less than
+// `min_overlap_rad` is left.
+std::pair<double, double> shared_flexion(const std::vector<double>& fa, const std::vector<double>& fb, double min_overlap_rad, double trim_rad,
+                                         const std::string& what) {
+  if (fa.size() < 2 || fb.size() < 2) throw ProcessError("the " + what + " have fewer than two samples");
+  const double lo = std::max(fa.front(), fb.front()) + trim_rad, hi = std::min(fa.back(), fb.back()) - trim_rad;
+  if (!(hi - lo >= min_overlap_rad))
+    throw ProcessError("the " + what + " share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
+                       std::to_string(min_overlap_rad / kDeg));
+  return {lo, hi};
+}
+
 // Mean one-sided laxity at a flexion angle from a laxity curve.
 double laxity_at(const sim::LaxityCurve& c, double flexion) {
   if (c.flexion.empty() || flexion < c.flexion.front() || flexion > c.flexion.back()) return std::numeric_limits<double>::quiet_NaN();
@@ -128,11 +141,7 @@ JointMeasure measure_runs(const sim::Joint& joint, sim::Protocol protocol, const
 
 double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vector3d>& pa, const std::vector<double>& fb,
                     const std::vector<Eigen::Vector3d>& pb, double step_rad, double min_overlap_rad, double trim_rad) {
-  if (fa.size() < 2 || fb.size() < 2) throw ProcessError("COR path with fewer than two points");
-  const double lo = std::max(fa.front(), fb.front()) + trim_rad, hi = std::min(fa.back(), fb.back()) - trim_rad;
-  if (!(hi - lo >= min_overlap_rad))
-    throw ProcessError("the COR paths share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
-                       std::to_string(min_overlap_rad / kDeg));
+  const auto [lo, hi] = shared_flexion(fa, fb, min_overlap_rad, trim_rad, "COR paths");
   double sum = 0;
   int n = 0;
   for (double f = lo; f <= hi + 1e-12; f += step_rad, ++n) sum += (interpolate(fa, pa, f) - interpolate(fb, pb, f)).squaredNorm();
@@ -142,11 +151,7 @@ double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vect
 TrackingRms tracking_rms(const JointMeasure& reference, const JointMeasure& other, double step_rad, double min_overlap_rad, double trim_rad) {
   const std::vector<double>& fa = reference.track_flexion_rad;
   const std::vector<double>& fb = other.track_flexion_rad;
-  if (fa.size() < 2 || fb.size() < 2) throw ProcessError("bone tracks with fewer than two poses");
-  const double lo = std::max(fa.front(), fb.front()) + trim_rad, hi = std::min(fa.back(), fb.back()) - trim_rad;
-  if (!(hi - lo >= min_overlap_rad))
-    throw ProcessError("the bone tracks share " + std::to_string(std::max(0.0, hi - lo) / kDeg) + " deg of flexion, less than " +
-                       std::to_string(min_overlap_rad / kDeg));
+  const auto [lo, hi] = shared_flexion(fa, fb, min_overlap_rad, trim_rad, "bone tracks");
   double position = 0, angle = 0;
   int n = 0;
   for (const JointMeasure::Track& a : reference.tracks) {
