@@ -19,6 +19,7 @@
 #include "sim/joint_analysis.h"
 #include "sim/ligament_law.h"
 #include "sim/validation.h"
+#include "support/ideal_hinge.h"
 #include "support/shapes.h"
 #include "support/temp_dir.h"
 
@@ -154,29 +155,13 @@ TEST(DistanceField, matches_a_sphere_and_its_derivatives_are_exact) {
 
 // A spool of radius 10 mm lying in a groove of radius 10.5 mm (cartilage 0.25 mm on each),
 // pressed in by gravity: the ideal hinge of tests/sim/joint_test.cpp, equilibrium model.
-JointSpec hinge_spec(const test::TempDir& dir, const TriMesh& groove_mesh, const TriMesh& spool_mesh) {
+JointSpec equilibrium_hinge_spec(const test::TempDir& dir, const TriMesh& groove_mesh, const TriMesh& spool_mesh) {
   mesh::write_mesh(dir / "groove.stl", groove_mesh);
   mesh::write_mesh(dir / "spool.stl", spool_mesh);
   JointSpec spec;
   spec.name = "ideal hinge";
   spec.model = JointModel::equilibrium;
-  BoneSpec groove;
-  groove.name = "groove";
-  groove.mesh_file = dir / "groove.stl";
-  groove.fixed = true;
-  groove.contact_faces = 0;
-  groove.cartilage_m = 0.00025;
-  groove.landmarks_B = {{"medial_epicondyle", {0, 0, -0.02}}, {"lateral_epicondyle", {0, 0, 0.02}}, {"head_centre", {0, 0.3, 0}}};
-  BoneSpec spool;
-  spool.name = "spool";
-  spool.mesh_file = dir / "spool.stl";
-  spool.contact_faces = 0;
-  spool.cartilage_m = 0.00025;
-  spool.mass_kg = 2.0;
-  spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
-  spec.bones = {groove, spool};
-  spec.roles.proximal = "groove";
-  spec.roles.distal = "spool";
+  test::set_hinge_bones(spec, dir / "groove.stl", dir / "spool.stl", 0.00025, 0.00025);
   spec.gravity_W = {0, -9.81, 0};
   spec.settle.duration_s = 0.2;
   spec.passive.max_flexion_rad = 90 * kDeg;
@@ -186,7 +171,7 @@ JointSpec hinge_spec(const test::TempDir& dir, const TriMesh& groove_mesh, const
   return spec;
 }
 
-JointSpec hinge_spec(const test::TempDir& dir) { return hinge_spec(dir, test::trough(0.0105, 0.025, 96, 11), test::cylinder(0.010, 0.020, 128, 9)); }
+JointSpec equilibrium_hinge_spec(const test::TempDir& dir) { return equilibrium_hinge_spec(dir, test::trough(0.0105, 0.025, 96, 11), test::cylinder(0.010, 0.020, 128, 9)); }
 
 // Central differences (step 1e-6) of the energy against its gradient, and of the gradient
 // against the Hessian, in every parameter.
@@ -207,7 +192,7 @@ void expect_derivatives_match_finite_differences(const JointEnergy& energy, cons
 TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
   test::TempDir dir;
   Progress progress;
-  const Joint joint = build_joint(hinge_spec(dir), progress);
+  const Joint joint = build_joint(equilibrium_hinge_spec(dir), progress);
   JointEnergy energy(joint);
   ASSERT_EQ(energy.size(), 6);
   Eigen::VectorXd q = energy.initial();
@@ -227,7 +212,7 @@ TEST(JointEnergy, gradient_and_hessian_match_finite_differences) {
 TEST(JointEnergy, remembering_samples_changes_no_value) {
   test::TempDir dir;
   Progress progress;
-  const Joint joint = build_joint(hinge_spec(dir), progress);
+  const Joint joint = build_joint(equilibrium_hinge_spec(dir), progress);
   JointEnergy seasoned(joint);
   Eigen::VectorXd q = seasoned.initial();
   q[4] -= 0.05;
@@ -250,7 +235,7 @@ TEST(JointEnergy, remembering_samples_changes_no_value) {
 // The hinge with a muscle from the groove over the spool to the spool's far side, wrapping
 // (equilibrium.wrap): its nodes are unknowns and press on both bodies.
 JointSpec wrapped_hinge_spec(const test::TempDir& dir) {
-  JointSpec spec = hinge_spec(dir);
+  JointSpec spec = equilibrium_hinge_spec(dir);
   spec.equilibrium.wrap = true;
   TissueSpec m;
   m.name = "strap";
@@ -341,7 +326,7 @@ TEST(EquilibriumHinge, axis_stays_fixed_and_valgus_varus_stays_zero) {
   Progress progress;
   // Finely faceted (256 around) on a 0.25 mm field: what is left of the axis' motion is the
   // facets' and the grid's own wobble (0.016 mm with 96 facets on the 0.5 mm default grid).
-  JointSpec spec = hinge_spec(dir, test::trough(0.0105, 0.025, 256, 11), test::cylinder(0.010, 0.020, 256, 9));
+  JointSpec spec = equilibrium_hinge_spec(dir, test::trough(0.0105, 0.025, 256, 11), test::cylinder(0.010, 0.020, 256, 9));
   spec.equilibrium.field_spacing_m = 0.25e-3;
   const Joint joint = build_joint(spec, progress);
   const std::vector<sim::Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
@@ -386,7 +371,7 @@ TriMesh renumbered(const TriMesh& m, unsigned seed) {
 TEST(EquilibriumHinge, renumbered_meshes_give_the_same_poses) {
   test::TempDir a, b;
   const TriMesh groove = test::trough(0.0105, 0.025, 96, 11), spool = test::cylinder(0.010, 0.020, 128, 9);
-  JointSpec sa = hinge_spec(a, groove, spool), sb = hinge_spec(b, renumbered(groove, 1), renumbered(spool, 2));
+  JointSpec sa = equilibrium_hinge_spec(a, groove, spool), sb = equilibrium_hinge_spec(b, renumbered(groove, 1), renumbered(spool, 2));
   for (JointSpec* s : {&sa, &sb}) s->passive.max_flexion_rad = 30 * kDeg;
   Progress progress;
   const std::vector<sim::Run> ra = run_protocol(build_joint(sa, progress), Protocol::flexion_passive, progress);
@@ -405,7 +390,7 @@ TEST(EquilibriumHinge, renumbered_meshes_give_the_same_poses) {
 
 TEST(EquilibriumHinge, same_spec_gives_identical_recordings) {
   test::TempDir dir;
-  JointSpec spec = hinge_spec(dir);
+  JointSpec spec = equilibrium_hinge_spec(dir);
   spec.passive.max_flexion_rad = 20 * kDeg;
   Progress progress;
   const std::vector<sim::Run> a = run_protocol(build_joint(spec, progress), Protocol::flexion_passive, progress);
@@ -424,7 +409,7 @@ TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
   // Gravity holds the spool in its groove and two collateral bands along its axis keep it from
   // sliding out: a 1 N side load 250 mm out tilts it, in opposite directions for valgus and varus.
   test::TempDir dir;
-  JointSpec spec = hinge_spec(dir);
+  JointSpec spec = equilibrium_hinge_spec(dir);
   for (const double side : {-1.0, 1.0}) {
     TissueSpec band;
     band.name = side < 0 ? "medial" : "lateral";
@@ -451,7 +436,7 @@ TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
 
 TEST(EquilibriumHinge, a_fixed_distal_bone_is_refused) {
   test::TempDir dir;
-  JointSpec spec = hinge_spec(dir);
+  JointSpec spec = equilibrium_hinge_spec(dir);
   Progress progress;
   Joint joint = build_joint(spec, progress);
   joint.model.bodies[1].fixed = true;
@@ -466,7 +451,7 @@ TEST(EquilibriumHinge, a_fixed_distal_bone_is_refused) {
 TEST(ElasticContactField, its_force_at_rest_is_minus_the_contact_energys_gradient) {
   test::TempDir dir;
   Progress progress;
-  JointSpec spec = hinge_spec(dir);
+  JointSpec spec = equilibrium_hinge_spec(dir);
   const Joint eq = build_joint(spec, progress);
   spec.model = JointModel::dynamic;
   spec.dynamic.contact = DynamicContact::elastic_foundation;
