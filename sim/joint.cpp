@@ -75,133 +75,114 @@ BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
   return out;
 }
 
-Joint build_joint(const JointSpec& spec, Progress& progress) {
-  Joint joint;
-  joint.spec = spec;
-  Model& model = joint.model;
-  model.gravity_W = spec.gravity_W;
-  model.solver = spec.solver;
-  if (spec.bones.empty()) throw InputError("bones: a joint needs at least one bone");
+namespace {
 
-  std::vector<TriMesh> contact_meshes;  // body frame
-  {
-    auto step = progress.step("build joint");
-    for (std::size_t i = 0; i < spec.bones.size(); ++i) {
-      const BoneSpec& bs = spec.bones[i];
-      for (std::size_t j = 0; j < i; ++j)
-        if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
-      const BoneSurfaces surfaces = bone_surfaces(bs, spec.model);
-      const TriMesh& full = *surfaces.surface;
-      const TriMesh& contact = *surfaces.contact;
-      Shape shape;
-      ShellFidelity fidelity;
-      if (bs.fixed) {
-        shape.kind = ShapeKind::mesh;
-        shape.mesh = contact;
-        shape.margin_m = bs.cartilage_m;
-      } else {
-        if (!(bs.cartilage_m > 0)) throw InputError("bones." + bs.name + ".cartilage_mm: a moving bone needs cartilage > 0 (its shell spheres' outside), got " + std::to_string(bs.cartilage_m * 1e3));
-        const double radius = bs.shell_sphere_radius_m > 0 ? bs.shell_sphere_radius_m : bs.cartilage_m;
-        if (radius < bs.cartilage_m) throw InputError("bones." + bs.name + ".shell_sphere_radius_mm: must be at least cartilage_mm");
-        // Shell spheres on the articular region's vertices, sunk so their outside is the cartilage.
-        const Eigen::MatrixX3d normals = mesh::vertex_normals(contact);
-        auto shell_of = [&](auto inside, double spacing) {
-          TriMesh region;
-          std::vector<Eigen::Vector3d> centres;
-          for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
-            if (inside(Eigen::Vector3d(contact.V.row(v).transpose())))
-              centres.push_back(Eigen::Vector3d(contact.V.row(v).transpose()) - (radius - bs.cartilage_m) * Eigen::Vector3d(normals.row(v).transpose()));
-          region.V.resize(static_cast<Eigen::Index>(centres.size()), 3);
-          for (std::size_t k = 0; k < centres.size(); ++k) region.V.row(static_cast<Eigen::Index>(k)) = centres[k].transpose();
-          region.F.resize(0, 3);
-          return sphere_shell(region, radius, spacing).centres_B;
-        };
-        const Eigen::MatrixX3d joint_part = shell_of([&](const Eigen::Vector3d& p) { return bs.articular.contains(p); }, bs.shell_spacing_m);
-        if (joint_part.rows() == 0) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
-        Eigen::MatrixX3d shaft_part(0, 3);
-        if (!bs.shaft.spheres.empty())
-          shaft_part = shell_of([&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
-        shape.kind = ShapeKind::sphere_shell;
-        shape.radius_m = radius;
-        shape.centres_B.resize(joint_part.rows() + shaft_part.rows(), 3);
-        shape.centres_B << joint_part, shaft_part;
-        // The shell against the cartilage surface it stands for, over the articular region: at
-        // its vertices and face centres.
-        std::vector<Eigen::Vector3d> at, normal;
-        for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
-          if (const Eigen::Vector3d p = contact.V.row(v).transpose(); bs.articular.contains(p)) at.push_back(p), normal.push_back(normals.row(v).transpose());
-        for (Eigen::Index f = 0; f < contact.num_faces(); ++f) {
-          const Eigen::Vector3d a = contact.V.row(contact.F(f, 0)), b = contact.V.row(contact.F(f, 1)), c = contact.V.row(contact.F(f, 2));
-          const Eigen::Vector3d n = (b - a).cross(c - a);
-          if (!bs.articular.contains(a) || !bs.articular.contains(b) || !bs.articular.contains(c) || !(n.norm() > 0)) continue;
-          at.push_back((a + b + c) / 3.0), normal.push_back(n.normalized());
-        }
-        Eigen::MatrixX3d P(static_cast<Eigen::Index>(at.size()), 3), N(static_cast<Eigen::Index>(at.size()), 3);
-        for (std::size_t k = 0; k < at.size(); ++k) P.row(static_cast<Eigen::Index>(k)) = at[k].transpose(), N.row(static_cast<Eigen::Index>(k)) = normal[k].transpose();
-        fidelity = shell_fidelity(P, N, shape.centres_B, radius, bs.cartilage_m);
-      }
-      Body body;
-      if (bs.fixed) {
-        body.name = bs.name;
-        body.shape = std::move(shape);
-        body.fixed = true;
-      } else {
-        if (!(bs.density_kg_per_m3 > 0) || !std::isfinite(bs.density_kg_per_m3))
-          throw InputError("bones." + bs.name + ".density_kg_per_m3: must be positive, got " + std::to_string(bs.density_kg_per_m3));
-        try {
-          body = body_from_mesh(bs.name, full, bs.density_kg_per_m3, std::move(shape));
-        } catch (const InputError& e) {
-          // Name the file the bone came from: the fix is there (arthro repair).
-          throw InputError(bs.mesh ? std::string(e.what()) : bs.mesh_file.string() + ": bones." + bs.name + ": " + e.what());
-        }
-        if (bs.mass_kg > 0) {
-          body.I_com_B *= bs.mass_kg / body.mass_kg;
-          body.mass_kg = bs.mass_kg;
-        } else if (bs.mass_kg < 0 || !std::isfinite(bs.mass_kg)) {
-          throw InputError("bones." + bs.name + ".mass_kg: must be >= 0 (0: from the mesh), got " + std::to_string(bs.mass_kg));
-        }
-      }
-      body.material = bs.material;
-      body.X_WB = bs.X_WB;
-      body.linear_damping = bs.linear_damping;
-      body.angular_damping = bs.angular_damping;
-      joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
-      joint.shell_fidelity.push_back(fidelity);
-      joint.contact_faces.push_back(static_cast<int>(contact.num_faces()));
-      joint.surface_B.push_back(surfaces.surface);
-      joint.contact_B.push_back(surfaces.contact);
-      contact_meshes.push_back(contact);
-      model.bodies.push_back(std::move(body));
-      step.update(static_cast<double>(i + 1) / spec.bones.size());
+// Building a joint, step by step: each bone's rigid body (its contact shell when it moves), the
+// soft-tissue bulk, the anatomical frames, the tissues, and the check that the bones do not
+// start inside each other.
+
+// A bone's body from its surfaces: for a moving bone, shell spheres on the contact mesh's
+// articular (and shaft) vertices sunk so their outside is the cartilage, and the shell's
+// fidelity to that cartilage surface.
+Body bone_body(const BoneSpec& bs, const BoneSurfaces& surfaces, ShellFidelity& fidelity) {
+  const TriMesh& full = *surfaces.surface;
+  const TriMesh& contact = *surfaces.contact;
+  Shape shape;
+  if (bs.fixed) {
+    shape.kind = ShapeKind::mesh;
+    shape.mesh = contact;
+    shape.margin_m = bs.cartilage_m;
+  } else {
+    if (!(bs.cartilage_m > 0)) throw InputError("bones." + bs.name + ".cartilage_mm: a moving bone needs cartilage > 0 (its shell spheres' outside), got " + std::to_string(bs.cartilage_m * 1e3));
+    const double radius = bs.shell_sphere_radius_m > 0 ? bs.shell_sphere_radius_m : bs.cartilage_m;
+    if (radius < bs.cartilage_m) throw InputError("bones." + bs.name + ".shell_sphere_radius_mm: must be at least cartilage_mm");
+    // Shell spheres on the articular region's vertices, sunk so their outside is the cartilage.
+    const Eigen::MatrixX3d normals = mesh::vertex_normals(contact);
+    auto shell_of = [&](auto inside, double spacing) {
+      TriMesh region;
+      std::vector<Eigen::Vector3d> centres;
+      for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
+        if (inside(Eigen::Vector3d(contact.V.row(v).transpose())))
+          centres.push_back(Eigen::Vector3d(contact.V.row(v).transpose()) - (radius - bs.cartilage_m) * Eigen::Vector3d(normals.row(v).transpose()));
+      region.V.resize(static_cast<Eigen::Index>(centres.size()), 3);
+      for (std::size_t k = 0; k < centres.size(); ++k) region.V.row(static_cast<Eigen::Index>(k)) = centres[k].transpose();
+      region.F.resize(0, 3);
+      return sphere_shell(region, radius, spacing).centres_B;
+    };
+    const Eigen::MatrixX3d joint_part = shell_of([&](const Eigen::Vector3d& p) { return bs.articular.contains(p); }, bs.shell_spacing_m);
+    if (joint_part.rows() == 0) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
+    Eigen::MatrixX3d shaft_part(0, 3);
+    if (!bs.shaft.spheres.empty())
+      shaft_part = shell_of([&](const Eigen::Vector3d& p) { return bs.shaft.contains(p) && !bs.articular.contains(p); }, bs.shaft_spacing_m);
+    shape.kind = ShapeKind::sphere_shell;
+    shape.radius_m = radius;
+    shape.centres_B.resize(joint_part.rows() + shaft_part.rows(), 3);
+    shape.centres_B << joint_part, shaft_part;
+    // The shell against the cartilage surface it stands for, over the articular region: at
+    // its vertices and face centres.
+    std::vector<Eigen::Vector3d> at, normal;
+    for (Eigen::Index v = 0; v < contact.num_vertices(); ++v)
+      if (const Eigen::Vector3d p = contact.V.row(v).transpose(); bs.articular.contains(p)) at.push_back(p), normal.push_back(normals.row(v).transpose());
+    for (Eigen::Index f = 0; f < contact.num_faces(); ++f) {
+      const Eigen::Vector3d a = contact.V.row(contact.F(f, 0)), b = contact.V.row(contact.F(f, 1)), c = contact.V.row(contact.F(f, 2));
+      const Eigen::Vector3d n = (b - a).cross(c - a);
+      if (!bs.articular.contains(a) || !bs.articular.contains(b) || !bs.articular.contains(c) || !(n.norm() > 0)) continue;
+      at.push_back((a + b + c) / 3.0), normal.push_back(n.normalized());
+    }
+    Eigen::MatrixX3d P(static_cast<Eigen::Index>(at.size()), 3), N(static_cast<Eigen::Index>(at.size()), 3);
+    for (std::size_t k = 0; k < at.size(); ++k) P.row(static_cast<Eigen::Index>(k)) = at[k].transpose(), N.row(static_cast<Eigen::Index>(k)) = normal[k].transpose();
+    fidelity = shell_fidelity(P, N, shape.centres_B, radius, bs.cartilage_m);
+  }
+  Body body;
+  if (bs.fixed) {
+    body.name = bs.name;
+    body.shape = std::move(shape);
+    body.fixed = true;
+  } else {
+    if (!(bs.density_kg_per_m3 > 0) || !std::isfinite(bs.density_kg_per_m3))
+      throw InputError("bones." + bs.name + ".density_kg_per_m3: must be positive, got " + std::to_string(bs.density_kg_per_m3));
+    try {
+      body = body_from_mesh(bs.name, full, bs.density_kg_per_m3, std::move(shape));
+    } catch (const InputError& e) {
+      // Name the file the bone came from: the fix is there (arthro repair).
+      throw InputError(bs.mesh ? std::string(e.what()) : bs.mesh_file.string() + ": bones." + bs.name + ": " + e.what());
+    }
+    if (bs.mass_kg > 0) {
+      body.I_com_B *= bs.mass_kg / body.mass_kg;
+      body.mass_kg = bs.mass_kg;
+    } else if (bs.mass_kg < 0 || !std::isfinite(bs.mass_kg)) {
+      throw InputError("bones." + bs.name + ".mass_kg: must be >= 0 (0: from the mesh), got " + std::to_string(bs.mass_kg));
     }
   }
+  body.material = bs.material;
+  body.X_WB = bs.X_WB;
+  body.linear_damping = bs.linear_damping;
+  body.angular_damping = bs.angular_damping;
+  return body;
+}
 
-  // Soft-tissue bulk: fixed cylinders (axis along the body's z).
-  for (const BulkSpec& bulk : spec.bulk) {
-    const Eigen::Vector3d axis = bulk.to_m - bulk.from_m;
-    if (!(axis.norm() > 0) || !(bulk.radius_m > 0) || !axis.allFinite())
-      throw InputError("bulk." + bulk.name + ": needs distinct from_mm and to_mm and a positive radius_mm");
-    for (const Body& b : model.bodies)
-      if (b.name == bulk.name) throw InputError("bulk." + bulk.name + ": the name is used by a bone");
-    Body b;
-    b.name = bulk.name;
-    b.fixed = true;
-    b.touches_tissue = false;  // the muscles run through their own bulk
-    b.shape.kind = ShapeKind::cylinder;
-    b.shape.radius_m = bulk.radius_m;
-    b.shape.half_extents_m = Eigen::Vector3d(0, 0, 0.5 * axis.norm());
-    b.X_WB.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis.normalized()).toRotationMatrix();
-    b.X_WB.translation() = 0.5 * (bulk.from_m + bulk.to_m);
-    joint.shell_spheres.push_back(0);
-    joint.shell_fidelity.emplace_back();
-    joint.contact_faces.push_back(0);
-    joint.surface_B.emplace_back();
-    joint.contact_B.emplace_back();
-    contact_meshes.emplace_back();
-    model.bodies.push_back(std::move(b));
-  }
+// A fixed cylinder of soft-tissue bulk (axis along the body's z).
+Body bulk_body(const BulkSpec& bulk, const Model& model) {
+  const Eigen::Vector3d axis = bulk.to_m - bulk.from_m;
+  if (!(axis.norm() > 0) || !(bulk.radius_m > 0) || !axis.allFinite())
+    throw InputError("bulk." + bulk.name + ": needs distinct from_mm and to_mm and a positive radius_mm");
+  for (const Body& b : model.bodies)
+    if (b.name == bulk.name) throw InputError("bulk." + bulk.name + ": the name is used by a bone");
+  Body b;
+  b.name = bulk.name;
+  b.fixed = true;
+  b.touches_tissue = false;  // the muscles run through their own bulk
+  b.shape.kind = ShapeKind::cylinder;
+  b.shape.radius_m = bulk.radius_m;
+  b.shape.half_extents_m = Eigen::Vector3d(0, 0, 0.5 * axis.norm());
+  b.X_WB.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis.normalized()).toRotationMatrix();
+  b.X_WB.translation() = 0.5 * (bulk.from_m + bulk.to_m);
+  return b;
+}
 
-  // Roles and anatomical frames.
+// The roles' bone indices, the anatomical frames and the points the analysis tracks.
+void set_frames(Joint& joint) {
+  const JointSpec& spec = joint.spec;
   const JointRoles& roles = spec.roles;
   joint.proximal = bone_index(spec, roles.proximal, "joint.proximal");
   joint.distal = bone_index(spec, roles.distal, "joint.distal");
@@ -224,62 +205,61 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
   joint.p_D_centre = X_WD0.inverse() * (prox.X_WB * joint.p_P_centre);
   if (!spec.bones[static_cast<std::size_t>(joint.proximal)].fixed)
     throw InputError("bones." + prox.name + ".fixed: the proximal bone must be fixed (the analysis measures the others against it)");
+}
 
-  // Tissues.
-  for (std::size_t i = 0; i < spec.tissues.size(); ++i) {
-    const TissueSpec& ts = spec.tissues[i];
-    const std::string where = (ts.kind == TissueKind::muscle ? "muscles." : "ligaments.") + ts.name;
-    for (std::size_t j = 0; j < i; ++j)
-      if (spec.tissues[j].name == ts.name) throw InputError(where + ": the name '" + ts.name + "' is used twice");
-    auto attach = [&](const PointSpec& p, const char* key) {
-      const int b = bone_index(spec, p.bone, where + "." + key);
-      if (!p.p_B.allFinite()) throw InputError(where + "." + key + ": point must be finite");
-      return Attachment{b, p.p_B};
-    };
-    Tissue t;
-    t.name = ts.name;
-    t.kind = ts.kind;
-    t.origin = attach(ts.origin, "origin");
-    t.insertion = attach(ts.insertion, "insertion");
-    if (t.origin.body == t.insertion.body)
-      throw InputError(where + ": origin and insertion are both on '" + ts.origin.bone + "'; a tissue within one rigid bone cannot act");
-    std::vector<Eigen::Vector3d> path{model.bodies[static_cast<std::size_t>(t.origin.body)].X_WB * t.origin.p_B};
-    for (std::size_t k = 0; k < ts.via.size(); ++k) {
-      const Attachment v = attach(ts.via[k], "via");
-      t.via_W.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
-      path.push_back(t.via_W.back());
-    }
-    path.push_back(model.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B);
-    double length = 0;
-    for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
-    if (!(length > 0)) throw InputError(where + ": origin and insertion coincide");
-    if (ts.segments < 1) throw InputError(where + ".segments: must be >= 1, got " + std::to_string(ts.segments));
-    t.nodes = ts.segments - 1;
-    t.node_radius_m = ts.node_radius_m;
-    t.node_mass_kg = ts.node_mass_kg;
-    t.node_damping = ts.node_damping;
-    t.stiffness_N_per_m = ts.stiffness_N_per_m;
-    t.damping_Ns_per_m = ts.damping_Ns_per_m;
-    t.max_isometric_force_N = ts.max_isometric_force_N;
-    if (!(ts.toe_strain >= 0) || !(ts.toe_strain < 1)) throw InputError(where + ".toe_strain: must be in [0, 1), got " + std::to_string(ts.toe_strain));
-    t.toe_strain = ts.toe_strain;
-    if (t.kind == TissueKind::muscle && spec.muscle_tone > 0) t.activation.points = {{0.0, spec.muscle_tone}};
-    if (ts.slack_length_m > 0) t.slack_length_m = ts.slack_length_m;
-    else if (ts.reference_strain > -1.0) t.slack_length_m = length / (1.0 + ts.reference_strain);
-    else throw InputError(where + ".reference_strain: must be > -1, got " + std::to_string(ts.reference_strain));
-    model.tissues.push_back(std::move(t));
+// Tissue i of the spec, its slack length from its path at the initial pose.
+Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
+  const TissueSpec& ts = spec.tissues[i];
+  const std::string where = (ts.kind == TissueKind::muscle ? "muscles." : "ligaments.") + ts.name;
+  for (std::size_t j = 0; j < i; ++j)
+    if (spec.tissues[j].name == ts.name) throw InputError(where + ": the name '" + ts.name + "' is used twice");
+  auto attach = [&](const PointSpec& p, const char* key) {
+    const int b = bone_index(spec, p.bone, where + "." + key);
+    if (!p.p_B.allFinite()) throw InputError(where + "." + key + ": point must be finite");
+    return Attachment{b, p.p_B};
+  };
+  Tissue t;
+  t.name = ts.name;
+  t.kind = ts.kind;
+  t.origin = attach(ts.origin, "origin");
+  t.insertion = attach(ts.insertion, "insertion");
+  if (t.origin.body == t.insertion.body)
+    throw InputError(where + ": origin and insertion are both on '" + ts.origin.bone + "'; a tissue within one rigid bone cannot act");
+  std::vector<Eigen::Vector3d> path{model.bodies[static_cast<std::size_t>(t.origin.body)].X_WB * t.origin.p_B};
+  for (std::size_t k = 0; k < ts.via.size(); ++k) {
+    const Attachment v = attach(ts.via[k], "via");
+    t.via_W.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
+    path.push_back(t.via_W.back());
   }
-  for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
-    for (const auto& name : spec.active.groups[g].muscles) {
-      bool found = false;
-      for (const auto& t : model.tissues) found = found || (t.name == name && t.kind == TissueKind::muscle);
-      if (!found) throw InputError("protocols.flexion_active.groups[" + std::to_string(g) + "].muscles: no muscle named '" + name + "'");
-    }
-  check_model(model);
+  path.push_back(model.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B);
+  double length = 0;
+  for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+  if (!(length > 0)) throw InputError(where + ": origin and insertion coincide");
+  if (ts.segments < 1) throw InputError(where + ".segments: must be >= 1, got " + std::to_string(ts.segments));
+  t.nodes = ts.segments - 1;
+  t.node_radius_m = ts.node_radius_m;
+  t.node_mass_kg = ts.node_mass_kg;
+  t.node_damping = ts.node_damping;
+  t.stiffness_N_per_m = ts.stiffness_N_per_m;
+  t.damping_Ns_per_m = ts.damping_Ns_per_m;
+  t.max_isometric_force_N = ts.max_isometric_force_N;
+  if (!(ts.toe_strain >= 0) || !(ts.toe_strain < 1)) throw InputError(where + ".toe_strain: must be in [0, 1), got " + std::to_string(ts.toe_strain));
+  t.toe_strain = ts.toe_strain;
+  if (t.kind == TissueKind::muscle && spec.muscle_tone > 0) t.activation.points = {{0.0, spec.muscle_tone}};
+  if (ts.slack_length_m > 0) t.slack_length_m = ts.slack_length_m;
+  else if (ts.reference_strain > -1.0) t.slack_length_m = length / (1.0 + ts.reference_strain);
+  else throw InputError(where + ".reference_strain: must be > -1, got " + std::to_string(ts.reference_strain));
+  return t;
+}
 
+// The least cartilage-to-cartilage gap at the initial pose: every shell sphere against every
+// other bone's contact mesh (signed distances, so a centre however deep inside counts) and
+// against the bulk. ProcessError where bone surfaces themselves cross. The signed distances it
+// needed are kept in joint.contact_distance_B.
+double initial_gap(Joint& joint, const std::vector<TriMesh>& contact_meshes) {
+  const JointSpec& spec = joint.spec;
+  const Model& model = joint.model;
   joint.contact_distance_B.resize(spec.bones.size() + spec.bulk.size());
-  // Cartilage-to-cartilage gap at the initial pose: every shell sphere against every other
-  // bone's contact mesh. A sphere centre inside another bone is an interpenetration.
   double gap = std::numeric_limits<double>::infinity();
   std::vector<double> bs_cartilage;
   for (const auto& bs : spec.bones) bs_cartilage.push_back(bs.cartilage_m);
@@ -322,7 +302,58 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       }
     }
   }
-  joint.initial_gap_m = std::isfinite(gap) ? gap : 0.0;
+  return std::isfinite(gap) ? gap : 0.0;
+}
+
+}  // namespace
+
+Joint build_joint(const JointSpec& spec, Progress& progress) {
+  Joint joint;
+  joint.spec = spec;
+  Model& model = joint.model;
+  model.gravity_W = spec.gravity_W;
+  model.solver = spec.solver;
+  if (spec.bones.empty()) throw InputError("bones: a joint needs at least one bone");
+
+  std::vector<TriMesh> contact_meshes;  // body frame
+  {
+    auto step = progress.step("build joint");
+    for (std::size_t i = 0; i < spec.bones.size(); ++i) {
+      const BoneSpec& bs = spec.bones[i];
+      for (std::size_t j = 0; j < i; ++j)
+        if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
+      const BoneSurfaces surfaces = bone_surfaces(bs, spec.model);
+      ShellFidelity fidelity;
+      Body body = bone_body(bs, surfaces, fidelity);
+      joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
+      joint.shell_fidelity.push_back(fidelity);
+      joint.contact_faces.push_back(static_cast<int>(surfaces.contact->num_faces()));
+      joint.surface_B.push_back(surfaces.surface);
+      joint.contact_B.push_back(surfaces.contact);
+      contact_meshes.push_back(*surfaces.contact);
+      model.bodies.push_back(std::move(body));
+      step.update(static_cast<double>(i + 1) / spec.bones.size());
+    }
+  }
+  for (const BulkSpec& bulk : spec.bulk) {
+    model.bodies.push_back(bulk_body(bulk, model));
+    joint.shell_spheres.push_back(0);
+    joint.shell_fidelity.emplace_back();
+    joint.contact_faces.push_back(0);
+    joint.surface_B.emplace_back();
+    joint.contact_B.emplace_back();
+    contact_meshes.emplace_back();
+  }
+  set_frames(joint);
+  for (std::size_t i = 0; i < spec.tissues.size(); ++i) model.tissues.push_back(tissue(spec, model, i));
+  for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
+    for (const auto& name : spec.active.groups[g].muscles) {
+      bool found = false;
+      for (const auto& t : model.tissues) found = found || (t.name == name && t.kind == TissueKind::muscle);
+      if (!found) throw InputError("protocols.flexion_active.groups[" + std::to_string(g) + "].muscles: no muscle named '" + name + "'");
+    }
+  check_model(model);
+  joint.initial_gap_m = initial_gap(joint, contact_meshes);
   if (spec.model == JointModel::dynamic && spec.dynamic.contact == DynamicContact::elastic_foundation) {
     // The bones (and bulk) meet through the elastic foundation alone; their shells stay for the
     // tissue nodes.
