@@ -100,15 +100,21 @@ struct JointEnergy::Impl {
     }
     for (std::size_t m = 1; m < moving.size(); ++m) {
       const int b = moving[m];
-      const int o = param_of[static_cast<std::size_t>(b)];
-      const Eigen::Isometry3d& ref = X_DR_ref[static_cast<std::size_t>(b)];
-      const Eigen::Vector3d& c = pivot_B[static_cast<std::size_t>(b)];
-      Eigen::Isometry3d X_DR = Eigen::Isometry3d::Identity();
-      X_DR.linear() = exp_so3(q.segment<3>(o)) * ref.linear();
-      X_DR.translation() = ref * c + kMm * q.segment<3>(o + 3) - X_DR.linear() * c;
-      X[static_cast<std::size_t>(b)] = X[static_cast<std::size_t>(d)] * X_DR;
+      X[static_cast<std::size_t>(b)] = X[static_cast<std::size_t>(d)] * relative_pose(b, q);
     }
     return X;
+  }
+
+  // A moving bone b other than the distal one: its pose relative to the distal bone, which
+  // depends on its own six parameters only.
+  Eigen::Isometry3d relative_pose(int b, const Eigen::VectorXd& q) const {
+    const int o = param_of[static_cast<std::size_t>(b)];
+    const Eigen::Isometry3d& ref = X_DR_ref[static_cast<std::size_t>(b)];
+    const Eigen::Vector3d& c = pivot_B[static_cast<std::size_t>(b)];
+    Eigen::Isometry3d X_DR = Eigen::Isometry3d::Identity();
+    X_DR.linear() = exp_so3(q.segment<3>(o)) * ref.linear();
+    X_DR.translation() = ref * c + kMm * q.segment<3>(o + 3) - X_DR.linear() * c;
+    return X_DR;
   }
 
   // All derivative frames at q: world poses of every body, then the pairs' relative poses.
@@ -174,12 +180,15 @@ struct JointEnergy::Impl {
     return std::clamp(joint.spec.muscle_tone, 0.0, 1.0);
   }
 
-  double pronation(const std::vector<Eigen::Isometry3d>& X) const {
+  // The radius' pronation about the forearm axis: the radial styloid in the forearm frame, which
+  // moves with the distal bone, so it depends on the radius' own parameters only (q: with the
+  // radius moving; its six parameters start at radius_param()).
+  double pronation(const Eigen::VectorXd& q) const {
     if (joint.radius < 0) return 0.0;
-    const Eigen::Isometry3d X_WF = X[static_cast<std::size_t>(joint.distal)] * joint.X_DF;
-    return analysis::pronation_angle(X_WF, X[static_cast<std::size_t>(joint.radius)] * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid,
-                                     side);
+    const Eigen::Vector3d p_D = relative_pose(joint.radius, q) * joint.p_R_radial_styloid;
+    return analysis::pronation_angle(joint.X_DF, p_D, joint.X_DF.inverse() * joint.p_D_radial_styloid, side);
   }
+  int radius_param() const { return joint.radius < 0 ? -1 : param_of[static_cast<std::size_t>(joint.radius)]; }
 
   // A tissue's path points in the world at q (F: the frames at q).
   std::vector<Eigen::Vector3d> path_points(const TissuePath& path, const Eigen::VectorXd& q, const std::vector<Mat34>& F) const {
@@ -644,27 +653,30 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
   }
 
   // The examiner's hold on pronation, and the flexion servo.
-  if (in.pronation_stiffness_Nm_per_rad > 0 && m.joint.radius >= 0) {
+  if (in.pronation_stiffness_Nm_per_rad > 0 && m.radius_param() >= 0) {
     const double k = in.pronation_stiffness_Nm_per_rad;
-    const double phi = m.pronation(m.poses(q));
+    const double phi = m.pronation(q);
     energy += 0.5 * k * phi * phi;
     if (with_derivatives) {
+      // Finite differences in the radius' six parameters (the others do not move it in the
+      // forearm frame).
+      const int r = m.radius_param();
       auto at = [&](int i, double si, int j, double sj) {
         Eigen::VectorXd x = q;
-        x[i] += si;
-        if (j >= 0) x[j] += sj;
-        return m.pronation(m.poses(x));
+        x[r + i] += si;
+        if (j >= 0) x[r + j] += sj;
+        return m.pronation(x);
       };
-      Eigen::VectorXd dphi(n);
-      for (int i = 0; i < n; ++i) dphi[i] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
-      g += k * phi * dphi;
-      H += k * dphi * dphi.transpose();
-      for (int i = 0; i < n; ++i)
-        for (int j = i; j < n; ++j) {
+      Eigen::Matrix<double, 6, 1> dphi;
+      for (int i = 0; i < 6; ++i) dphi[i] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
+      g.segment<6>(r) += k * phi * dphi;
+      H.block<6, 6>(r, r) += k * dphi * dphi.transpose();
+      for (int i = 0; i < 6; ++i)
+        for (int j = i; j < 6; ++j) {
           if (dphi[i] == 0.0 || dphi[j] == 0.0) continue;
           const double v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
-          H(i, j) += k * phi * v;
-          if (j != i) H(j, i) += k * phi * v;
+          H(r + i, r + j) += k * phi * v;
+          if (j != i) H(r + j, r + i) += k * phi * v;
         }
     }
   }
