@@ -185,6 +185,11 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
         {"flexion", {{"tissue", round_to(r.rom.flexion_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.flexion_contact_moment_Nm, 4)}}},
         {"extension", {{"tissue", round_to(r.rom.extension_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.extension_contact_moment_Nm, 4)}}}};
     report["valgus_varus_range_deg"] = deg(r.valgus_range_rad);
+    report["carrying_angle_deg"] = deg(r.carrying_angle_rad);
+    // Bottlang 2000's measures of the finite helical axes over the flexing branch.
+    report["flexion_axis_translation_mm"] = mm(r.flexion_axis.translation_m);
+    report["flexion_axis_rotation_deg"] = deg(r.flexion_axis.rotation_rad);
+    report["flexion_axis"] = {{"axes", r.flexion_axis.axes}, {"skipped", r.flexion_axis.skipped}};
     json cor = json::object();
     for (std::size_t k = 0; k < r.cor.size(); ++k)
       cor[r.cor[k].method] = {{"range_3d_mm", mm(r.cor_range[k].range_3d_m)},
@@ -237,7 +242,21 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     for (const auto& l : r.laxity) {
       std::ostringstream key;
       key << "load_" << l.load_N << "N";
-      lax[key.str()] = {{"at_90_deg", deg(l.at_rad)}, {"valgus_at_90_deg", deg(l.valgus_at_rad)}, {"varus_at_90_deg", deg(l.varus_at_rad)}};
+      json entry = json::object();
+      for (const auto& x : l.at_angles) {
+        std::ostringstream name;
+        name << "at_" << std::lround(x.flexion_rad / kDeg) << "_deg";
+        const std::string at = name.str();
+        entry[at] = deg(x.mean_rad);
+        entry["valgus_" + at] = deg(x.valgus_rad);
+        entry["varus_" + at] = deg(x.varus_rad);
+      }
+      // At 90 deg always (null where the sweeps did not reach it).
+      auto or_null = [](double rad) { return std::isfinite(rad) ? json(deg(rad)) : json(); };
+      entry["at_90_deg"] = or_null(l.at_rad);
+      entry["valgus_at_90_deg"] = or_null(l.valgus_at_rad);
+      entry["varus_at_90_deg"] = or_null(l.varus_at_rad);
+      lax[key.str()] = entry;
     }
     report["laxity_deg"] = lax;
 
@@ -299,6 +318,9 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
       std::printf("ROM                       %8.2f .. %.2f deg  (extension limited by %s; flexion by %s)\n", r.rom.extension_rad / kDeg,
                   r.rom.flexion_rad / kDeg, r.rom.extension_limited_by.c_str(), r.rom.flexion_limited_by.c_str());
       std::printf("valgus-varus range        %8.3f deg\n", r.valgus_range_rad / kDeg);
+      std::printf("carrying angle            %8.3f deg  (valgus at the extension end)\n", r.carrying_angle_rad / kDeg);
+      std::printf("flexion axis              %8.3f mm translation, %.3f deg rotation  (%d helical axes)\n", r.flexion_axis.translation_m * 1e3,
+                  r.flexion_axis.rotation_rad / kDeg, r.flexion_axis.axes);
       for (std::size_t k = 0; k < r.cor.size(); ++k)
         std::printf("COR %-12s range   %8.3f mm sagittal, %.3f mm 3-D  (%zu points, %d skipped)\n", r.cor[k].method.c_str(), r.cor_range[k].range_sagittal_m * 1e3,
                     r.cor_range[k].range_3d_m * 1e3, r.cor[k].points.size(), r.cor[k].skipped);
@@ -309,7 +331,9 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
         std::printf("\n");
       }
       for (const auto& l : r.laxity)
-        std::printf("laxity %5.1f N at 90 deg   %8.3f deg (valgus %+.3f, varus %+.3f)\n", l.load_N, l.at_rad / kDeg, l.valgus_at_rad / kDeg, l.varus_at_rad / kDeg);
+        for (const auto& x : l.at_angles)
+          std::printf("laxity %5.1f N at %3.0f deg  %8.3f deg (valgus %+.3f, varus %+.3f)\n", l.load_N, x.flexion_rad / kDeg, x.mean_rad / kDeg, x.valgus_rad / kDeg,
+                      x.varus_rad / kDeg);
     }
   }
   return 0;

@@ -204,6 +204,22 @@ CorPath cor_window_fit(const std::vector<double>& flexion, const std::vector<Eig
   return path;
 }
 
+namespace {
+
+// The screw axis of the motion x -> R x + t (R's angle-axis aa, angle > 0): its point nearest
+// the origin (Rodrigues) and its direction.
+CorPoint screw_axis(const Eigen::AngleAxisd& aa, const Eigen::Vector3d& t, double flexion) {
+  const Eigen::Vector3d axis = aa.axis();
+  const Eigen::Vector3d t_perp = t - axis * axis.dot(t);
+  CorPoint cp;
+  cp.flexion = flexion;
+  cp.p_A = 0.5 * (t_perp + axis.cross(t_perp) / std::tan(0.5 * aa.angle()));
+  cp.axis_A = axis;
+  return cp;
+}
+
+}  // namespace
+
 CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<Eigen::Isometry3d>& X, const CorOptions& o) {
   CorPath path{"helical_axis", {}, 0, 0};
   const std::size_t n = std::min(flexion.size(), X.size());
@@ -218,13 +234,7 @@ CorPath cor_helical_axis(const std::vector<double>& flexion, const std::vector<E
       ++path.skipped;
       continue;
     }
-    const Eigen::Vector3d axis = aa.axis();
-    const Eigen::Vector3d t_perp = t - axis * axis.dot(t);
-    // Rodrigues: the axis point perpendicular to the axis from the origin.
-    CorPoint cp;
-    cp.flexion = 0.5 * (flexion[i] + flexion[j]);
-    cp.p_A = 0.5 * (t_perp + axis.cross(t_perp) / std::tan(0.5 * aa.angle()));
-    path.points.push_back(cp);
+    path.points.push_back(screw_axis(aa, t, 0.5 * (flexion[i] + flexion[j])));
   }
   return path;
 }
@@ -258,12 +268,7 @@ CorPath cor_helical_axis_at(const std::vector<double>& flexion, const std::vecto
       ++path.skipped;
       continue;
     }
-    const Eigen::Vector3d axis = aa.axis();
-    const Eigen::Vector3d t_perp = t - axis * axis.dot(t);
-    CorPoint cp;
-    cp.flexion = g;
-    cp.p_A = 0.5 * (t_perp + axis.cross(t_perp) / std::tan(0.5 * aa.angle()));
-    path.points.push_back(cp);
+    path.points.push_back(screw_axis(aa, t, g));
   }
   return path;
 }
@@ -277,6 +282,37 @@ PathRange path_range(const CorPath& path) {
       r.range_sagittal_m = std::max(r.range_sagittal_m, d.head<2>().norm());
     }
   return r;
+}
+
+AxisMotion axis_motion(const CorPath& path) {
+  AxisMotion m;
+  std::vector<Eigen::Vector3d> u, p;
+  for (const CorPoint& cp : path.points) {
+    if (!(cp.axis_A.squaredNorm() > 0.5)) continue;
+    // One sense for all: the first axis'.
+    u.push_back(u.empty() || cp.axis_A.dot(u.front()) >= 0 ? cp.axis_A : Eigen::Vector3d(-cp.axis_A));
+    p.push_back(cp.p_A);
+  }
+  if (u.empty()) return m;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& x : u) mean += x;
+  mean.normalize();
+  // Where each axis pierces the plane through the origin perpendicular to the mean axis.
+  std::vector<Eigen::Vector3d> at;
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    const double along = mean.dot(u[k]);
+    if (!(along > 0.5)) {
+      ++m.skipped;  // more than 60 deg off the mean: no flexion axis
+      continue;
+    }
+    at.push_back(p[k] - (mean.dot(p[k]) / along) * u[k]);
+  }
+  for (std::size_t i = 0; i < u.size(); ++i)
+    for (std::size_t j = i + 1; j < u.size(); ++j) m.rotation_rad = std::max(m.rotation_rad, std::atan2(u[i].cross(u[j]).norm(), u[i].dot(u[j])));
+  for (std::size_t i = 0; i < at.size(); ++i)
+    for (std::size_t j = i + 1; j < at.size(); ++j) m.translation_m = std::max(m.translation_m, (at[i] - at[j]).norm());
+  m.axes = static_cast<int>(at.size());
+  return m;
 }
 
 std::vector<Eigen::Isometry3d> smooth_poses(const std::vector<Eigen::Isometry3d>& X, int half_window) {

@@ -55,6 +55,8 @@ struct CorPoint {
   double flexion = 0.0;
   Eigen::Vector3d p_A = Eigen::Vector3d::Zero();
   double radius_m = 0.0;  ///< four-point: sphere radius; velocity: |v_perp| / |w| of the tracked point
+  /// Helical axes: the axis' direction (unit, the rotation's sense); zero for the other methods.
+  Eigen::Vector3d axis_A = Eigen::Vector3d::Zero();
 };
 
 /// A COR path by one method, with the windows it had to skip.
@@ -123,6 +125,17 @@ struct PathRange {
   double range_sagittal_m = 0.0;
 };
 PathRange path_range(const CorPath& path);
+
+/// How far a path's helical axes move (Bottlang et al. 2000's measures of the flexion axis):
+/// rotation, the largest angle between two of the axes; translation, the largest distance
+/// between the points where two of them pierce the plane through A's origin perpendicular to
+/// their mean direction. Axes more than 60 deg off the mean are skipped (counted) from the
+/// translation; points without an axis (the other methods) are ignored.
+struct AxisMotion {
+  double translation_m = 0.0, rotation_rad = 0.0;
+  int axes = 0, skipped = 0;
+};
+AxisMotion axis_motion(const CorPath& path);
 
 /// Moving average of poses over +-half_window frames (translations averaged; quaternions
 /// sign-aligned, averaged and normalised), shrinking at the ends: the low-pass filter that

@@ -197,6 +197,7 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
     }
     r.rom.flexion_rad = a.flexion[top];
     r.rom.extension_rad = a.flexion[bottom];
+    r.carrying_angle_rad = a.valgus[bottom];
     const bool servo = ref->name != "active";
     if (!servo) {
       r.rom.flexion_limited_by = r.rom.extension_limited_by = "active motion (no servo)";
@@ -238,6 +239,7 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
   r.cor = {analysis::cor_four_point(flexion, p, o.cor), analysis::cor_velocity(flexion, c, v, w, o.cor),
            analysis::cor_window_fit(flexion, X_AD, o.cor), analysis::cor_helical_axis(flexion, X_AD, o.cor)};
   for (const auto& path : r.cor) r.cor_range.push_back(analysis::path_range(path));
+  r.flexion_axis = analysis::axis_motion(r.cor[3]);
 
   // Moment arms of the muscles over the flexing branch, where the excursion fit's window lies
   // inside the swept range (at its ends the angle stalls while the length still settles).
@@ -299,10 +301,22 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
       c.valgus_rad.push_back(vg[k] - base[k]);
       c.varus_rad.push_back(vr[k] - base[k]);
     }
-    const std::vector<double> at = {o.laxity_at_rad};
-    c.valgus_at_rad = analysis::resample(xv, yv, at)[0] - analysis::resample(x0, y0, at)[0];
-    c.varus_at_rad = analysis::resample(xr, yr, at)[0] - analysis::resample(x0, y0, at)[0];
-    c.at_rad = 0.5 * (c.valgus_at_rad - c.varus_at_rad);
+    // Loaded minus unloaded valgus at f: NaN outside the sweeps.
+    auto at = [&](double f) {
+      const std::vector<double> x = {f};
+      LaxityCurve::At out;
+      out.flexion_rad = f;
+      out.valgus_rad = analysis::resample(xv, yv, x)[0] - analysis::resample(x0, y0, x)[0];
+      out.varus_rad = analysis::resample(xr, yr, x)[0] - analysis::resample(x0, y0, x)[0];
+      out.mean_rad = 0.5 * (out.valgus_rad - out.varus_rad);
+      return out;
+    };
+    const LaxityCurve::At main = at(o.laxity_at_rad);
+    c.valgus_at_rad = main.valgus_rad;
+    c.varus_at_rad = main.varus_rad;
+    c.at_rad = main.mean_rad;
+    for (const double f : o.laxity_report_rad)
+      if (const LaxityCurve::At x = at(f); std::isfinite(x.mean_rad)) c.at_angles.push_back(x);
     r.laxity.push_back(std::move(c));
   }
   return r;

@@ -46,6 +46,9 @@ struct AnalysisOptions {
   double grid_step_rad = 0.0174533;         ///< curves are resampled every 1 deg of flexion
   double moment_arm_half_window_rad = 0.0873;  ///< +-5 deg excursion fit
   double laxity_at_rad = 1.5708;            ///< 90 deg
+  /// Laxity is also reported at each of these flexion angles inside the loaded sweeps' range:
+  /// 30, 60, 90 and 120 deg.
+  std::vector<double> laxity_report_rad{0.5235988, 1.0471976, 1.5707963, 2.0943951};
   /// Moving-average window over the moving bones' poses before anything is measured (the
   /// low-pass filter of motion capture; contact makes the simulated motion jitter). 0: raw.
   double smoothing_s = 0.05;
@@ -87,6 +90,11 @@ struct LaxityCurve {
   double valgus_at_rad = 0.0, varus_at_rad = 0.0;  ///< at options.laxity_at_rad
   /// Mean one-sided laxity at that angle: (valgus - varus) / 2.
   double at_rad = 0.0;
+  /// The same at each of options.laxity_report_rad inside the curve's range.
+  struct At {
+    double flexion_rad = 0.0, valgus_rad = 0.0, varus_rad = 0.0, mean_rad = 0.0;
+  };
+  std::vector<At> at_angles;
 };
 
 struct JointReport {
@@ -94,6 +102,10 @@ struct JointReport {
   std::string reference_run;                 ///< the unloaded sweep the curves come from
   RomResult rom;
   double valgus_range_rad = 0.0;             ///< unloaded, over the flexing branch
+  /// The unloaded valgus angle at the ROM's extension end: the carrying angle.
+  double carrying_angle_rad = 0.0;
+  /// Motion of the finite helical axes of the flexing branch (the helical_axis path).
+  analysis::AxisMotion flexion_axis;
   std::vector<analysis::CorPath> cor;        ///< four_point, velocity, window_fit, helical_axis
   std::vector<analysis::PathRange> cor_range;
   std::vector<MomentArmCurve> moment_arms;

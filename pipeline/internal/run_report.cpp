@@ -61,6 +61,9 @@ json kinematics(const json& a) {
           {"rom_limited_by", a.at("rom_limited_by")},
           {"valgus_varus_range_deg", a.at("valgus_varus_range_deg")},
           {"cor_path_range_mm", a.at("cor_path_range_mm")},
+          {"carrying_angle_deg", value_or_null(a, "carrying_angle_deg")},
+          {"flexion_axis_translation_mm", value_or_null(a, "flexion_axis_translation_mm")},
+          {"flexion_axis_rotation_deg", value_or_null(a, "flexion_axis_rotation_deg")},
           {"max_penetration_mm", a.at("max_penetration_mm")},
           {"laxity_deg", lax},
           {"moment_arms", arms}};

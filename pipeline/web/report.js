@@ -86,14 +86,18 @@
   }
 
   // --- kinematics -----------------------------------------------------------------------
-  var kin = section('kinematics', 'Native vs implanted kinematics', 'Passive flexion sweep of the native joint and of the joint with the optimised implant; laxity from the loaded sweeps at 90° of flexion.');
+  var kin = section('kinematics', 'Native vs implanted kinematics', 'Passive flexion sweep of the native joint and of the joint with the optimised implant; laxity from the loaded sweeps at 30° and 90° of flexion.');
   var rows = [
     ['ROM extension [deg]', ['rom_deg', 'extension'], 1], ['ROM flexion [deg]', ['rom_deg', 'flexion'], 1],
-    ['valgus-varus range [deg]', ['valgus_varus_range_deg'], 2], ['COR path range, sagittal [mm]', ['cor_path_range_mm'], 2],
+    ['valgus-varus range [deg]', ['valgus_varus_range_deg'], 2], ['carrying angle at extension [deg]', ['carrying_angle_deg'], 2],
+    ['COR path range, sagittal [mm]', ['cor_path_range_mm'], 2],
+    ['flexion axis translation [mm]', ['flexion_axis_translation_mm'], 2], ['flexion axis rotation [deg]', ['flexion_axis_rotation_deg'], 2],
     ['max penetration [mm]', ['max_penetration_mm'], 3]
   ];
   Object.keys(report.native.laxity_deg).forEach(function (load) {
-    rows.push(['laxity at 90°, ' + load.replace('load_', '') + ' [deg]', ['laxity_deg', load, 'at_90_deg'], 2]);
+    [30, 90].forEach(function (at) {
+      rows.push(['laxity at ' + at + '°, ' + load.replace('load_', '') + ' [deg]', ['laxity_deg', load, 'at_' + at + '_deg'], 2]);
+    });
   });
   Object.keys(report.native.moment_arms).forEach(function (m) {
     rows.push(['peak moment arm, ' + m + ' [cm]', ['moment_arms', m, 'peak_cm'], 2]);

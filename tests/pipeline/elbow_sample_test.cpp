@@ -67,5 +67,41 @@ TEST(JointEnergy, parameters_of_poses_give_the_poses_back) {
   EXPECT_THROW(energy.parameters({}), InputError);
 }
 
+// The examiner's hold on pronation, E = k phi^2 / 2: its gradient and Hessian against central
+// differences of the energy with and without it, at a pronated pose. It turns the radius only:
+// the ulna's parameters get none of it.
+TEST(JointEnergy, the_pronation_hold_has_the_derivatives_of_its_energy) {
+  JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  spec.model = JointModel::equilibrium;
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  JointEnergy energy(joint);
+  Eigen::VectorXd q = energy.initial();
+  q.segment<3>(6) += Eigen::Vector3d(0.05, 0.2, -0.03);  // the radius turned (pronated) about the forearm
+  EnergyInputs free, held;
+  held.pronation_stiffness_Nm_per_rad = 2.0;
+  auto hold = [&](const Eigen::VectorXd& x) { return energy.evaluate(x, held, false).energy_J - energy.evaluate(x, free, false).energy_J; };
+  const JointEnergy::Evaluation a = energy.evaluate(q, held, true), b = energy.evaluate(q, free, true);
+  const Eigen::VectorXd g = a.gradient - b.gradient;
+  const Eigen::MatrixXd H = a.hessian - b.hessian;
+  EXPECT_GT(hold(q), 1e-4);  // pronated: the hold pulls back
+  for (int i = 0; i < 12; ++i) {
+    SCOPED_TRACE(i);
+    const double e = 1e-5;
+    Eigen::VectorXd up = q, down = q;
+    up[i] += e;
+    down[i] -= e;
+    EXPECT_NEAR(g[i], (hold(up) - hold(down)) / (2 * e), 1e-6);
+    for (int j = 0; j < 12; ++j) {
+      Eigen::VectorXd uu = up, ud = up, du = down, dd = down;
+      uu[j] += e, ud[j] -= e, du[j] += e, dd[j] -= e;
+      EXPECT_NEAR(H(i, j), (hold(uu) - hold(ud) - hold(du) + hold(dd)) / (4 * e * e), 1e-3) << "j " << j;
+    }
+    if (i < 6) {
+      EXPECT_EQ(g[i], 0.0);  // the ulna's parameters
+    }
+  }
+}
+
 }  // namespace
 }  // namespace arthro::sim

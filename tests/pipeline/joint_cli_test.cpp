@@ -71,8 +71,15 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   ASSERT_EQ(ana.code, 0) << ana.out;
   std::ifstream in(dir / "report.json");
   const nlohmann::json r = nlohmann::json::parse(in);
-  for (const char* key : {"rom_deg", "valgus_varus_range_deg", "cor_path_range_mm", "moment_arm_peak_cm", "laxity_deg", "cor", "angle_curves"})
+  for (const char* key : {"rom_deg", "valgus_varus_range_deg", "cor_path_range_mm", "moment_arm_peak_cm", "laxity_deg", "cor", "angle_curves",
+                          "carrying_angle_deg", "flexion_axis_translation_mm", "flexion_axis_rotation_deg"})
     EXPECT_TRUE(r.contains(key)) << key;
+  EXPECT_LT(std::abs(r["carrying_angle_deg"].get<double>()), 1.0);  // the spool's forearm hangs straight
+  EXPECT_LT(r["flexion_axis_translation_mm"].get<double>(), 0.1);
+  // The sweep turns back at 60 deg: laxity at 30 deg; at 90 deg null.
+  EXPECT_TRUE(r["laxity_deg"]["load_1N"]["at_30_deg"].is_number());
+  EXPECT_TRUE(r["laxity_deg"]["load_1N"]["varus_at_30_deg"].is_number());
+  EXPECT_TRUE(r["laxity_deg"]["load_1N"]["at_90_deg"].is_null());
   EXPECT_GT(r["rom_deg"]["flexion"].get<double>(), 55.0);
   EXPECT_EQ(r["options"]["smoothing_s"], 0.05);  // a dynamic recording: the motion-capture filter
   EXPECT_LT(r["cor_path_range_mm"].get<double>(), 0.1);

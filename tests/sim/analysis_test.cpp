@@ -87,6 +87,10 @@ TEST(CorEstimators, all_four_find_a_fixed_hinge_axis) {
     for (const auto& cp : path.points) EXPECT_LT((cp.p_A - expect).norm(), 1e-7);
     EXPECT_LT(path_range(path).range_3d_m, 1e-7);
   }
+  const AxisMotion still = axis_motion(cor_helical_axis(m.flexion, m.X, o));
+  EXPECT_GT(still.axes, 50);
+  EXPECT_LT(still.translation_m, 1e-7);
+  EXPECT_LT(still.rotation_rad, 1e-7);
   // Four points of one circle are coplanar: the centre of the circle, in the tracked point's plane.
   const CorPath four = cor_four_point(m.flexion, m.p, o);
   ASSERT_GT(four.points.size(), 50u);
@@ -95,6 +99,29 @@ TEST(CorEstimators, all_four_find_a_fixed_hinge_axis) {
     EXPECT_LT((cp.p_A - Eigen::Vector3d(0.01, -0.02, 0.03)).norm(), 1e-7);
     EXPECT_NEAR(cp.radius_m, (Eigen::Vector3d(0.0, -0.25, 0.03) - Eigen::Vector3d(0.01, -0.02, 0.03)).norm(), 1e-7);
   }
+}
+
+TEST(AxisMotion, an_axis_that_turns_and_slides_gives_its_largest_turn_and_slide) {
+  // Axes in the y-z plane turning from 0 to 4 deg about x, through points 0 to 2 mm along x
+  // (perpendicular to every axis, so each is its axis' point nearest the origin and where it
+  // pierces the plane through the origin perpendicular to the mean axis).
+  CorPath path{"helical_axis", {}, 0, 0};
+  for (int k = 0; k <= 8; ++k) {
+    const double a = 4.0 * kDeg * k / 8.0;
+    CorPoint cp;
+    cp.p_A = Eigen::Vector3d(0.002 * ((k * 5) % 9) / 8.0, 0, 0);  // not in order
+    cp.axis_A = Eigen::Vector3d(0, std::sin(a), std::cos(a)) * (k == 3 ? -1.0 : 1.0);  // one axis in the other sense
+    path.points.push_back(cp);
+  }
+  CorPoint none;  // a point of another method: no axis
+  none.p_A = Eigen::Vector3d(1, 1, 1);
+  path.points.push_back(none);
+  const AxisMotion m = axis_motion(path);
+  EXPECT_EQ(m.axes, 9);
+  EXPECT_EQ(m.skipped, 0);
+  EXPECT_NEAR(m.rotation_rad, 4.0 * kDeg, 1e-12);
+  EXPECT_NEAR(m.translation_m, 0.002, 1e-12);
+  EXPECT_EQ(axis_motion(CorPath{}).axes, 0);
 }
 
 TEST(CorEstimators, rolling_wheel_cor_is_the_moving_contact_point) {

@@ -101,7 +101,7 @@ TEST(SignedDistance, clustered_queries_give_the_same_values) {
   const mesh::SignedDistance sd(test::cylinder(0.010, 0.020, 64, 5));
   Eigen::MatrixX3d points(4 * 4 * 4 * 3, 3);
   int n = 0;
-  for (const Eigen::Vector3d origin : {Eigen::Vector3d(0.0085, -0.001, 0.0), Eigen::Vector3d(0.009, 0.0, 0.0085), Eigen::Vector3d(-0.002, 0.0, -0.001)})
+  for (const Eigen::Vector3d& origin : {Eigen::Vector3d(0.0085, -0.001, 0.0), Eigen::Vector3d(0.009, 0.0, 0.0085), Eigen::Vector3d(-0.002, 0.0, -0.001)})
     for (int k = 0; k < 4; ++k)
       for (int j = 0; j < 4; ++j)
         for (int i = 0; i < 4; ++i) points.row(n++) = (origin + 0.0005 * Eigen::Vector3d(i, j, k)).transpose();
@@ -426,12 +426,43 @@ TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   const std::vector<sim::Run> runs = run_protocol(joint, Protocol::laxity, progress);
-  const JointReport r = analyze_joint(joint_meta(joint, Protocol::laxity), runs, AnalysisOptions{});
+  AnalysisOptions options;
+  options.laxity_report_rad = {5 * kDeg, 12 * kDeg, 50 * kDeg};  // the sweep reaches 20 deg
+  const JointReport r = analyze_joint(joint_meta(joint, Protocol::laxity), runs, options);
   ASSERT_EQ(r.laxity.size(), 1u);
   const LaxityCurve& c = r.laxity[0];
   ASSERT_FALSE(c.valgus_rad.empty());
   EXPECT_GT(c.valgus_rad[c.valgus_rad.size() / 2], 0.0);
   EXPECT_LT(c.varus_rad[c.varus_rad.size() / 2], 0.0);
+  // Reported at the angles inside the sweep, agreeing with the curve on its 1 deg grid.
+  ASSERT_EQ(c.at_angles.size(), 2u);
+  for (const LaxityCurve::At& at : c.at_angles) {
+    SCOPED_TRACE(at.flexion_rad / kDeg);
+    EXPECT_GT(at.valgus_rad, 0.0);
+    EXPECT_LT(at.varus_rad, 0.0);
+    EXPECT_DOUBLE_EQ(at.mean_rad, 0.5 * (at.valgus_rad - at.varus_rad));
+    const double on_grid = analysis::resample(c.flexion, c.valgus_rad, {at.flexion_rad})[0];
+    EXPECT_NEAR(at.valgus_rad, on_grid, 0.05 * std::abs(on_grid));
+  }
+  EXPECT_NEAR(c.at_angles[1].flexion_rad, 12 * kDeg, 1e-12);
+}
+
+// The carrying angle is the forearm's valgus at extension: styloids set 10 deg lateral of the
+// spool's long axis give a forearm that hinges at 10 deg valgus, and its helical axes stay put.
+TEST(EquilibriumHinge, a_forearm_set_in_valgus_has_that_carrying_angle_and_a_still_flexion_axis) {
+  test::TempDir dir;
+  JointSpec spec = equilibrium_hinge_spec(dir);
+  const double lateral = 0.25 * std::tan(10 * kDeg);
+  for (auto& [name, p] : spec.bones[1].landmarks_B)
+    if (name == "ulnar_styloid" || name == "radial_styloid") p.z() += lateral;
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  const std::vector<sim::Run> runs = run_protocol(joint, Protocol::flexion_passive, progress);
+  const JointReport r = analyze_joint(joint_meta(joint, Protocol::flexion_passive), runs, AnalysisOptions{});
+  EXPECT_NEAR(r.carrying_angle_rad, 10 * kDeg, 0.2 * kDeg);
+  EXPECT_GT(r.flexion_axis.axes, 20);
+  EXPECT_LT(r.flexion_axis.rotation_rad, 0.1 * kDeg);
+  EXPECT_LT(r.flexion_axis.translation_m, 1e-4);
 }
 
 TEST(EquilibriumHinge, a_fixed_distal_bone_is_refused) {
