@@ -51,8 +51,8 @@ void compare_meshes(const char* what, const TriMesh& a, const TriMesh& b) {
 void make_congruent(sim::Joint& joint, const sim::JointSpec& spec, const TriMesh& surface_P, double reach_m, double gap_m) {
   const sim::Body& prox = joint.model.bodies[static_cast<std::size_t>(joint.proximal)];
   sim::Body& dist = joint.model.bodies[static_cast<std::size_t>(joint.distal)];
-  const sim::BoneSpec& ds = spec.bones[static_cast<std::size_t>(joint.distal)];
-  const double cartilage_P = spec.bones[static_cast<std::size_t>(joint.proximal)].cartilage_m;
+  const sim::BoneSpec& ds = spec.anatomy.bones[static_cast<std::size_t>(joint.distal)];
+  const double cartilage_P = spec.anatomy.bones[static_cast<std::size_t>(joint.proximal)].cartilage_m;
   const Eigen::Isometry3d X_DP = dist.X_WB.inverse() * prox.X_WB;
   std::vector<Eigen::Vector3d> old_articular, kept;
   for (Eigen::Index k = 0; k < dist.shape.centres_B.rows(); ++k) {
@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
     sim::JointSpec sa = objective.implanted_spec(truth.values, nullptr, &seat_a);
     sim::JointSpec sb = objective.implanted_spec(moved, nullptr, &seat_b);
     const auto bone = static_cast<std::size_t>(objective.bone_index());  // the implanted bone
-    if (full) sa.bones[bone].contact_faces = sb.bones[bone].contact_faces = 0;
+    if (full) sa.anatomy.bones[bone].contact_faces = sb.anatomy.bones[bone].contact_faces = 0;
     std::printf("seat %.9f / %.9f mm\n", seat_a * 1e3, seat_b * 1e3);
 
     sim::Joint ja = sim::build_joint(sa, quiet);
@@ -157,10 +157,10 @@ int main(int argc, char** argv) {
       }
     }
     if (congruent) {
-      make_congruent(ja, sa, *sa.bones[bone].mesh, 4e-3, 0.1e-3);
-      make_congruent(jb, sa, *sa.bones[bone].mesh, 4e-3, 0.1e-3);
+      make_congruent(ja, sa, *sa.anatomy.bones[bone].mesh, 4e-3, 0.1e-3);
+      make_congruent(jb, sa, *sa.anatomy.bones[bone].mesh, 4e-3, 0.1e-3);
     }
-    compare_meshes("implanted bone", *sa.bones[bone].mesh, *sb.bones[bone].mesh);
+    compare_meshes("implanted bone", *sa.anatomy.bones[bone].mesh, *sb.anatomy.bones[bone].mesh);
     compare_meshes("contact mesh", ja.model.bodies[bone].shape.mesh, jb.model.bodies[bone].shape.mesh);
 
     const std::vector<sim::Run> ra = sim::run_protocol(ja, protocol, quiet);

@@ -196,16 +196,16 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
       throw InputError("implant.bounds." + name + ": [" + std::to_string(range.first) + ", " + std::to_string(range.second) +
                        "] must be increasing and inside the family's [" + std::to_string(p.lower) + ", " + std::to_string(p.upper) + "]");
   }
-  const std::string bone = settings.bone.empty() ? native.roles.proximal : settings.bone;
-  for (std::size_t b = 0; b < native.bones.size(); ++b)
-    if (native.bones[b].name == bone) bone_ = static_cast<int>(b);
+  const std::string bone = settings.bone.empty() ? native.anatomy.roles.proximal : settings.bone;
+  for (std::size_t b = 0; b < native.anatomy.bones.size(); ++b)
+    if (native.anatomy.bones[b].name == bone) bone_ = static_cast<int>(b);
   if (bone_ < 0) throw InputError("implant objective: no bone called '" + bone + "' in the joint");
-  const sim::BoneSpec& bs = native.bones[static_cast<std::size_t>(bone_)];
+  const sim::BoneSpec& bs = native.anatomy.bones[static_cast<std::size_t>(bone_)];
   bone_mesh_ = bs.mesh ? bs.mesh : std::make_shared<const TriMesh>(mesh::read_mesh(bs.mesh_file, bs.units));
   // The other bones are the same in every evaluation: read and decimated once, here.
-  for (std::size_t b = 0; b < native_.bones.size(); ++b) {
+  for (std::size_t b = 0; b < native_.anatomy.bones.size(); ++b) {
     if (static_cast<int>(b) == bone_) continue;
-    sim::BoneSpec& other = native_.bones[b];
+    sim::BoneSpec& other = native_.anatomy.bones[b];
     const sim::BoneSurfaces surfaces = sim::bone_surfaces(other, native_.model);
     other.mesh = surfaces.surface;
     other.contact_mesh = surfaces.contact;
@@ -213,7 +213,7 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   // The moving bones' vertices within 40 mm of the joint centre, for seating.
   const Eigen::Isometry3d X_WP = bs.X_WB;
   std::vector<Eigen::Vector3d> near;
-  for (const sim::BoneSpec& other : native.bones) {
+  for (const sim::BoneSpec& other : native.anatomy.bones) {
     if (other.fixed) continue;
     const TriMesh m = other.mesh ? *other.mesh : mesh::read_mesh(other.mesh_file, other.units);
     for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
@@ -223,9 +223,9 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   }
   moving_points_P_.resize(static_cast<Eigen::Index>(near.size()), 3);
   for (std::size_t i = 0; i < near.size(); ++i) moving_points_P_.row(static_cast<Eigen::Index>(i)) = near[i].transpose();
-  if (targets.native.slack_length_m.size() != native.tissues.size())
+  if (targets.native.slack_length_m.size() != native.anatomy.tissues.size())
     throw InputError("implant objective: the native measure has " + std::to_string(targets.native.slack_length_m.size()) + " slack lengths for " +
-                     std::to_string(native.tissues.size()) + " tissues");
+                     std::to_string(native.anatomy.tissues.size()) + " tissues");
   if (!settings.explicit_rom_rad.empty() && settings.explicit_rom_rad.size() != 2)
     throw InputError("implant objective: a ROM target is {extension, flexion}");
 }
@@ -260,10 +260,10 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   mesh::implant::MakeOptions mo;
   mo.edge_m = settings_.edge_m;
   sim::JointSpec spec = native_;
-  sim::BoneSpec& bs = spec.bones[static_cast<std::size_t>(bone_)];
+  sim::BoneSpec& bs = spec.anatomy.bones[static_cast<std::size_t>(bone_)];
   mesh::implant::Installation inst = mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
   bs.mesh = std::make_shared<const TriMesh>(inst.bone);
-  for (std::size_t t = 0; t < spec.tissues.size(); ++t) spec.tissues[t].slack_length_m = targets_.native.slack_length_m[t];
+  for (std::size_t t = 0; t < spec.anatomy.tissues.size(); ++t) spec.anatomy.tissues[t].slack_length_m = targets_.native.slack_length_m[t];
 
   // Seat the forearm: where the implant overlaps the moving bones, push them out together,
   // each step along the overlap-weighted mean direction away from the flexion axis (the
@@ -320,7 +320,7 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   const double seat = shift.norm();
   if (seat > 0) {
     const Eigen::Vector3d shift_W = bs.X_WB.linear() * shift;
-    for (sim::BoneSpec& other : spec.bones)
+    for (sim::BoneSpec& other : spec.anatomy.bones)
       if (!other.fixed) other.X_WB.pretranslate(shift_W);
   }
   if (seat_m) *seat_m = seat;

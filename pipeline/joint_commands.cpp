@@ -105,7 +105,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                 {"build", build},
                 {"initial_gap_mm", mm(joint.initial_gap_m)},
                 {"simulated_s", round_to(simulated, 6)},
-                {"time_step_s", spec.solver.time_step_s},
+                {"time_step_s", spec.dynamic.solver.time_step_s},
                 {"rate_hz", spec.output.rate_hz}};
   std::filesystem::create_directories(out);
   write_recording(out, sim::joint_meta(joint, protocol), runs, extra);

@@ -150,8 +150,8 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     Reader r(root, name, "");
     spec.name = r.text("name", "joint");
     const std::string side = r.text("side", "right");
-    if (side == "right") spec.roles.side = sim::analysis::Side::right;
-    else if (side == "left") spec.roles.side = sim::analysis::Side::left;
+    if (side == "right") spec.anatomy.roles.side = sim::analysis::Side::right;
+    else if (side == "left") spec.anatomy.roles.side = sim::analysis::Side::left;
     else r.fail(r.raw("side"), "side", "expected right or left, got '" + side + "'");
     spec.muscle_tone = r.number("muscle_tone", 0.0, 0.0, 1.0);
     if (r.has("model")) {
@@ -182,7 +182,7 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     if (r.has("gravity_m_per_s2")) spec.gravity_W = r.vec3("gravity_m_per_s2", 1.0);
     {
       Reader s = r.child("solver");
-      sim::SolverSettings& ss = spec.solver;
+      sim::SolverSettings& ss = spec.dynamic.solver;
       ss.time_step_s = s.number("time_step_s", ss.time_step_s, 1e-6, 0.05);
       ss.iterations = s.integer("iterations", ss.iterations, 1, 10000);
       ss.erp = s.number("erp", ss.erp, 0.0, 1.0);
@@ -204,7 +204,7 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
     }
     const std::vector<YAML::Node> bones = r.list("bones");
     if (bones.empty()) r.missing("bones");
-    for (const auto& b : bones) spec.bones.push_back(bone(Reader(b, name, "bones"), base));
+    for (const auto& b : bones) spec.anatomy.bones.push_back(bone(Reader(b, name, "bones"), base));
     for (const auto& node : r.list("bulk")) {
       Reader br(node, name, "bulk");
       sim::BulkSpec b;
@@ -213,18 +213,18 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
       b.to_m = br.vec3("to_mm", kMm);
       b.radius_m = br.required_number("radius_mm", 0.01, 1000.0) * kMm;
       br.done();
-      spec.bulk.push_back(b);
+      spec.anatomy.bulk.push_back(b);
     }
-    for (const auto& t : r.list("ligaments")) spec.tissues.push_back(tissue(Reader(t, name, "ligaments"), sim::TissueKind::ligament));
-    for (const auto& t : r.list("muscles")) spec.tissues.push_back(tissue(Reader(t, name, "muscles"), sim::TissueKind::muscle));
+    for (const auto& t : r.list("ligaments")) spec.anatomy.tissues.push_back(tissue(Reader(t, name, "ligaments"), sim::TissueKind::ligament));
+    for (const auto& t : r.list("muscles")) spec.anatomy.tissues.push_back(tissue(Reader(t, name, "muscles"), sim::TissueKind::muscle));
     {
       if (!r.has_child("joint")) r.missing("joint");
       Reader j = r.child("joint");
-      spec.roles.proximal = j.required_text("proximal");
-      spec.roles.distal = j.required_text("distal");
-      spec.roles.radius = j.text("radius", "");
-      if (j.has("centre_mm")) spec.roles.centre_P = j.vec3("centre_mm", kMm);
-      spec.roles.max_displacement_m = j.number("max_displacement_mm", spec.roles.max_displacement_m / kMm, 0.1, 1000.0) * kMm;
+      spec.anatomy.roles.proximal = j.required_text("proximal");
+      spec.anatomy.roles.distal = j.required_text("distal");
+      spec.anatomy.roles.radius = j.text("radius", "");
+      if (j.has("centre_mm")) spec.anatomy.roles.centre_P = j.vec3("centre_mm", kMm);
+      spec.anatomy.roles.max_displacement_m = j.number("max_displacement_mm", spec.anatomy.roles.max_displacement_m / kMm, 0.1, 1000.0) * kMm;
       j.done();
     }
     Reader p = r.child("protocols");

@@ -216,7 +216,7 @@ int run_implant_fit(const ImplantFitOptions& o, Verbosity verbosity) {
   const sim::JointSpec spec = load_joint_spec(o.joint);
   const auto& family = mesh::implant::family(o.family);
   const mesh::implant::Placement placement = placement_for(spec, family);
-  const sim::BoneSpec& bone = bone_named(spec, spec.roles.proximal);
+  const sim::BoneSpec& bone = bone_named(spec, spec.anatomy.roles.proximal);
   const TriMesh mesh = mesh::read_mesh(bone.mesh_file, bone.units);
   const std::vector<double> defaults = mesh::implant::default_values(family);
   optimize::FitResult fit;
@@ -365,7 +365,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   const optimize::ImplantObjective objective(spec, placement, config.objective, optimize::Targets{patient}, defaults);
   Sha256 h;
   h.update("recover\n" + read_file(o.truth, "truth") + config.text + read_file(config.joint, "joint spec"));
-  for (const auto& b : spec.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
+  for (const auto& b : spec.anatomy.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
   h.update(std::string("arthro ") + kVersion + "\n");
   for (const auto& n : config.objective.free) h.update(n + "\n");
   h.update(std::to_string(config.optimizer.max_evaluations));

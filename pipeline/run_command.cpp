@@ -108,7 +108,7 @@ Plan make_plan(const RunOptions& o) {
   }
   const fs::path spec_dir = fs::absolute(c.study.joint).parent_path();
   for (const ScanInput& s : c.scans) {
-    if (std::none_of(p.spec.bones.begin(), p.spec.bones.end(), [&](const auto& b) { return b.name == s.bone; }))
+    if (std::none_of(p.spec.anatomy.bones.begin(), p.spec.anatomy.bones.end(), [&](const auto& b) { return b.name == s.bone; }))
       throw InputError(c.file, "key scans.bones", "'" + s.bone + "' is not a bone of " + c.study.joint.string());
     for (const fs::path& f : {s.scan, s.reference}) {
       if (f.empty()) continue;
@@ -126,7 +126,7 @@ Plan make_plan(const RunOptions& o) {
   std::vector<std::string> jparts{"joint", p.key["reconstruct"], c.sections.at("joint"), c.sections.at("model")};
   jin[c.study.joint.string()] = joint_hash;
   jparts.push_back(jin[c.study.joint.string()]);
-  for (const auto& b : p.spec.bones) {
+  for (const auto& b : p.spec.anatomy.bones) {
     if (std::any_of(c.scans.begin(), c.scans.end(), [&](const ScanInput& s) { return s.bone == b.name; })) continue;
     jin[b.mesh_file.string()] = sha256_file(b.mesh_file);
     jparts.push_back(jin[b.mesh_file.string()]);
@@ -211,7 +211,7 @@ json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
   simulate(p, "settle", dir, "settle", {}, v);
   const sim::JointSpec spec = load_joint_spec(p.config.study.joint, p.sets);
   json bones = json::object();
-  for (const auto& b : spec.bones) bones[b.name] = {{"mesh", b.mesh_file.string()}, {"sha256", sha256_file(b.mesh_file)}};
+  for (const auto& b : spec.anatomy.bones) bones[b.name] = {{"mesh", b.mesh_file.string()}, {"sha256", sha256_file(b.mesh_file)}};
   write_json((dir / "joint.json").string(), {{"spec", p.config.study.joint.string()}, {"sets", p.sets}, {"bones", bones}});
   return {{"joint", "joint.json"}, {"settle", "settle"}};
 }

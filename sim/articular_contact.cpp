@@ -41,11 +41,11 @@ std::vector<ContactSample> samples_of(const TriMesh& mesh, const std::function<b
 ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>& field_band_m) {
   const Model& model = joint.model;
   const JointSpec& spec = joint.spec;
-  const std::size_t nb = spec.bones.size();
+  const std::size_t nb = spec.anatomy.bones.size();
   samples_.resize(nb);
   fields_.resize(nb);
   auto layer = [&](std::size_t i) {
-    const BoneSpec& b = spec.bones[i];
+    const BoneSpec& b = spec.anatomy.bones[i];
     return CartilageLayer{b.cartilage_m, b.cartilage_modulus_Pa, b.cartilage_poisson_ratio};
   };
   // The pair's contact law; a layer the law cannot take is named by its bone's keys.
@@ -53,14 +53,14 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     try {
       return contact_law(layer(i), layer(j), spec.equilibrium.contact_law);
     } catch (const InputError& e) {
-      throw InputError("bones." + spec.bones[i].name + " / bones." + spec.bones[j].name +
+      throw InputError("bones." + spec.anatomy.bones[i].name + " / bones." + spec.anatomy.bones[j].name +
                        " (cartilage_mm, cartilage_modulus_MPa, cartilage_poisson_ratio): " + e.what() +
                        "; elastic-foundation contact needs a cartilage layer on every bone that touches");
     }
   };
   std::vector<double> band(nb, 0.0);
   for (std::size_t b = 0; b < nb && b < field_band_m.size(); ++b) band[b] = field_band_m[b];
-  for (const BulkSpec& bulk : spec.bulk) bulks_.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
+  for (const BulkSpec& bulk : spec.anatomy.bulk) bulks_.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
   // The distal bone first, then the other moving bones (the equilibrium model's order).
   std::vector<int> moving;
   if (joint.distal >= 0 && !model.bodies[static_cast<std::size_t>(joint.distal)].fixed) moving.push_back(joint.distal);
@@ -68,7 +68,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     if (!model.bodies[b].fixed && static_cast<int>(b) != joint.distal) moving.push_back(static_cast<int>(b));
   for (const int a : moving) {
     const auto ua = static_cast<std::size_t>(a);
-    const BoneSpec& bs = spec.bones[ua];
+    const BoneSpec& bs = spec.anatomy.bones[ua];
     if (!joint.contact_B[ua]) throw InputError("bones." + bs.name + ": a moving bone needs a surface mesh");
     const TriMesh& cm = *joint.contact_B[ua];
     std::vector<ContactSample> s = samples_of(cm, [&](const Eigen::Vector3d& p) { return bs.articular.contains(p); }, 0.0);
@@ -90,7 +90,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
   }
   for (std::size_t b = 0; b < nb; ++b) {
     if (!(band[b] > 0)) continue;
-    if (!joint.surface_B[b]) throw InputError("bones." + spec.bones[b].name + ": no surface mesh for contact");
+    if (!joint.surface_B[b]) throw InputError("bones." + spec.anatomy.bones[b].name + ": no surface mesh for contact");
     const double spacing = spec.equilibrium.field_spacing_m;
     // The builder's signed distance to the contact mesh, when that is the whole surface.
     std::shared_ptr<const mesh::SignedDistance> sd;

@@ -207,7 +207,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   const Model& model = joint.model;
   const JointSpec& spec = joint.spec;
   m.n_bodies = static_cast<int>(model.bodies.size());
-  m.side = spec.roles.side;
+  m.side = spec.anatomy.roles.side;
   if (model.bodies[static_cast<std::size_t>(joint.distal)].fixed) throw InputError("joint.distal: the equilibrium model needs a moving distal bone");
   m.X_WA = model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA;
   m.moving.push_back(joint.distal);
@@ -230,7 +230,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   // Contact (sim/articular_contact.h). Wrapping chains press on every bone tissue touches whose
   // surface is closed (an open test shape's signed distance has no inside): those need a field
   // to the node radius.
-  const std::size_t nb = spec.bones.size();
+  const std::size_t nb = spec.anatomy.bones.size();
   const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
   std::vector<bool> wrapped_over(nb, false);
   for (std::size_t b = 0; b < nb && wraps; ++b)
@@ -271,10 +271,10 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
       path.node_radius = tissue.node_radius_m;
       path.node_mass = tissue.node_mass_kg;
     } else {
-      for (const PointSpec& v : spec.tissues[t].via) {
+      for (const PointSpec& v : spec.anatomy.tissues[t].via) {
         int body = -1;
         for (std::size_t b = 0; b < nb; ++b)
-          if (spec.bones[b].name == v.bone) body = static_cast<int>(b);
+          if (spec.anatomy.bones[b].name == v.bone) body = static_cast<int>(b);
         path.points.push_back({body, v.p_B});
       }
     }
@@ -1018,10 +1018,10 @@ class Sweeper {
     const Eigen::Vector3d o = X[static_cast<std::size_t>(joint_.proximal)] * joint_.p_P_centre;
     const Eigen::Vector3d c = X[static_cast<std::size_t>(joint_.distal)] * joint_.p_D_centre;
     const double d = (c - o).norm();
-    if (d > joint_.spec.roles.max_displacement_m) {
+    if (d > joint_.spec.anatomy.roles.max_displacement_m) {
       std::ostringstream msg;
-      msg << "the joint dislocated at t = " << time << " s (run '" << run_.name << "', equilibrium model): bone '" << joint_.spec.roles.distal << "' moved "
-          << d * 1e3 << " mm from '" << joint_.spec.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.roles.max_displacement_m * 1e3
+      msg << "the joint dislocated at t = " << time << " s (run '" << run_.name << "', equilibrium model): bone '" << joint_.spec.anatomy.roles.distal << "' moved "
+          << d * 1e3 << " mm from '" << joint_.spec.anatomy.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.anatomy.roles.max_displacement_m * 1e3
           << ")";
       throw ProcessError(msg.str());
     }

@@ -77,10 +77,10 @@ JointSpec two_bodies(const std::string& name, std::shared_ptr<const TriMesh> fix
   b.X_WB.translation() = moving_at;
   const Eigen::Vector3d c_B = centre - moving_at;
   b.landmarks_B = {{"ulnar_styloid", c_B - Eigen::Vector3d(0, 0.25, 0)}, {"radial_styloid", c_B + Eigen::Vector3d(0, -0.25, 0.02)}};
-  spec.bones = {a, b};
-  spec.roles.proximal = "fixed";
-  spec.roles.distal = "moving";
-  spec.roles.centre_P = centre;
+  spec.anatomy.bones = {a, b};
+  spec.anatomy.roles.proximal = "fixed";
+  spec.anatomy.roles.distal = "moving";
+  spec.anatomy.roles.centre_P = centre;
   return spec;
 }
 
@@ -136,9 +136,9 @@ SceneResult sphere_layer(const Params& p, Progress& progress) {
       const Eigen::Vector3d centre(0, R + h - d0, 0);
       JointSpec spec = two_bodies("sphere-layer", block, ball, centre, centre, p);
       spec.equilibrium.contact_law = nonlinear ? ContactLawKind::nonlinear : ContactLawKind::linear;
-      for (BoneSpec& b : spec.bones) b.cartilage_m = t, b.cartilage_modulus_Pa = E, b.cartilage_poisson_ratio = nu;
+      for (BoneSpec& b : spec.anatomy.bones) b.cartilage_m = t, b.cartilage_modulus_Pa = E, b.cartilage_poisson_ratio = nu;
       // Contact samples only where the sphere can touch: a cap 3 contact radii wide.
-      spec.bones[1].articular.spheres = {{Eigen::Vector3d(0, -R, 0), std::max(3.0 * std::sqrt(2.0 * R * 0.5 * h), 4 * kMm)}};
+      spec.anatomy.bones[1].articular.spheres = {{Eigen::Vector3d(0, -R, 0), std::max(3.0 * std::sqrt(2.0 * R * 0.5 * h), 4 * kMm)}};
       const Joint joint = build_joint(spec, progress);
       JointEnergy energy(joint);
       EnergyInputs in;
@@ -195,7 +195,7 @@ SceneResult ligament_curve(const Params& p, Progress& progress) {
     lig.stiffness_N_per_m = k / L0;
     lig.slack_length_m = L0;
     lig.toe_strain = toe;
-    spec.tissues = {lig};
+    spec.anatomy.tissues = {lig};
     const Joint joint = build_joint(spec, progress);
     JointEnergy energy(joint);
     EnergyInputs in;
@@ -240,7 +240,7 @@ SceneResult torsion_pendulum(const Params& p, Progress& progress) {
     auto step = progress.step("torsion-pendulum " + label);
     // The bob hangs L below the pivot; flexion turns it about world Z through the pivot.
     JointSpec spec = two_bodies("torsion-pendulum", pivot, bob, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, -L, 0), p);
-    spec.bones[1].mass_kg = m;
+    spec.anatomy.bones[1].mass_kg = m;
     spec.gravity_W = {0, -kGravity, 0};
     const Joint joint = build_joint(spec, progress);
     JointEnergy energy(joint);
@@ -291,8 +291,8 @@ JointSpec groove_spec(const std::string& name, const Params& p) {
   auto groove = shared(mesh::trough(R + c, 2.5 * R, segments, 11));
   auto spool = shared(mesh::cylinder(R, 2.0 * R, segments, 9));
   JointSpec spec = two_bodies(name, groove, spool, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p);
-  for (BoneSpec& b : spec.bones) b.cartilage_m = 0.5 * c;
-  spec.bones[1].mass_kg = one(p, "mass_kg");
+  for (BoneSpec& b : spec.anatomy.bones) b.cartilage_m = 0.5 * c;
+  spec.anatomy.bones[1].mass_kg = one(p, "mass_kg");
   spec.gravity_W = {0, -kGravity, 0};
   spec.settle.duration_s = 0.2;
   spec.passive.min_flexion_rad = 0.0;
@@ -348,7 +348,7 @@ HingeTrack hinge_track(const Joint& joint, const Run& run, double skip_s) {
     }
     const Eigen::Isometry3d X_WA = s.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA;
     const Eigen::Isometry3d X_WF = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.X_DF;
-    const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.roles.side);
+    const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.anatomy.roles.side);
     t.flexion.push_back(f.angle);
     t.centre.push_back(s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.p_D_centre);
     t.valgus.push_back(a.valgus);
@@ -368,10 +368,10 @@ SceneResult hinge_agreement(const Params& p, Progress& progress) {
   spec.model = JointModel::dynamic;
   spec.dynamic.contact = DynamicContact::elastic_foundation;
   spec.dynamic.contact_damping_s = one(p, "contact_damping_s");
-  spec.solver.time_step_s = one(p, "time_step_s");
+  spec.dynamic.solver.time_step_s = one(p, "time_step_s");
   const Joint dyn_joint = build_joint(spec, progress);
   const std::vector<Run> dyn = run_protocol(dyn_joint, Protocol::flexion_passive, progress);
-  r.steps += static_cast<long>(std::lround((dyn[0].recording.frames.back().time_s) / spec.solver.time_step_s));
+  r.steps += static_cast<long>(std::lround((dyn[0].recording.frames.back().time_s) / spec.dynamic.solver.time_step_s));
   // The dynamic frames against the equilibrium's, interpolated at the same flexion; the first
   // 0.1 s of the sweep (the servo taking up its lag) and the last 5 deg before the turning point
   // (where it slows) are left out.
@@ -390,7 +390,7 @@ SceneResult hinge_agreement(const Params& p, Progress& progress) {
     ++compared;
   }
   if (compared < 10) throw ProcessError("hinge-agreement: only " + std::to_string(compared) + " dynamic frames to compare (sweep further or slower)");
-  const std::string label = case_of("time_step_s", spec.solver.time_step_s);
+  const std::string label = case_of("time_step_s", spec.dynamic.solver.time_step_s);
   const std::string over = " over " + std::to_string(compared) + " dynamic frames of the rising sweep";
   r.metrics.push_back(compare_metric("centre_apart_mm", label, centre / kMm, 0.0, one(p, "tolerance_mm"), 1.0,
                                      "largest distance between the two models' joint centres at the same flexion [mm]" + over));
@@ -411,8 +411,8 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
   auto socket = shared(mesh::bowl(R + c, levels));
   auto ball = shared(mesh::sphere(R, levels));
   JointSpec spec = two_bodies("ball-socket", socket, ball, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p);
-  for (BoneSpec& b : spec.bones) b.cartilage_m = 0.5 * c;
-  spec.bones[1].mass_kg = m;
+  for (BoneSpec& b : spec.anatomy.bones) b.cartilage_m = 0.5 * c;
+  spec.anatomy.bones[1].mass_kg = m;
   spec.gravity_W = {0, -kGravity, 0};
   const Joint joint = build_joint(spec, progress);
   JointEnergy energy(joint);
@@ -448,7 +448,7 @@ SceneResult ball_socket(const Params& p, Progress& progress) {
   // A uniform sink d of the ball compresses the layers by d cos(theta) over the hemisphere:
   // F = (K / h) d 2 pi R^2 / 3. What the model sees is shifted by the distance field's smoothing
   // (it reads the socket about spacing^2 / (3 R) nearer) and by the socket's flat facets.
-  const double K = aggregate_modulus(spec.bones[0].cartilage_modulus_Pa, spec.bones[0].cartilage_poisson_ratio);
+  const double K = aggregate_modulus(spec.anatomy.bones[0].cartilage_modulus_Pa, spec.anatomy.bones[0].cartilage_poisson_ratio);
   Metric s = compare_metric("sink_mm", label, -first.y() / kMm, 3.0 * F * c / (2.0 * kPi * R * R * K) / kMm, 1.0, 0.0,
                             "how far below the socket's centre the ball's centre sits at 0 deg, against the elastic foundation on a hemisphere (the distance field's smoothing and the socket's facets lift the ball: reported, not judged)");
   s.informational = true, s.pass = true;
@@ -500,7 +500,7 @@ SceneResult wrap_scene(const Params& p, bool cylinder, Progress& progress) {
     chain.node_mass_kg = 0.1;  // weightless here (no gravity); the dynamic model's check wants a mass
     chain.stiffness_N_per_m = one(p, "stiffness_N_per_m");
     chain.slack_length_m = one(p, "slack_ratio") * L;
-    spec.tissues = {chain};
+    spec.anatomy.tissues = {chain};
     const Joint joint = build_joint(spec, progress);
     JointEnergy energy(joint);
     std::vector<int> nodes;

@@ -32,10 +32,10 @@ bool ContactRegion::contains(const Eigen::Vector3d& p) const {
 namespace {
 
 int bone_index(const JointSpec& spec, const std::string& name, const std::string& where) {
-  for (std::size_t i = 0; i < spec.bones.size(); ++i)
-    if (spec.bones[i].name == name) return static_cast<int>(i);
+  for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i)
+    if (spec.anatomy.bones[i].name == name) return static_cast<int>(i);
   std::string list;
-  for (const auto& b : spec.bones) list += (list.empty() ? "" : ", ") + b.name;
+  for (const auto& b : spec.anatomy.bones) list += (list.empty() ? "" : ", ") + b.name;
   throw InputError(where + ": no bone named '" + name + "' (bones: " + list + ")");
 }
 
@@ -183,17 +183,17 @@ Body bulk_body(const BulkSpec& bulk, const Model& model) {
 // The roles' bone indices, the anatomical frames and the points the analysis tracks.
 void set_frames(Joint& joint) {
   const JointSpec& spec = joint.spec;
-  const JointRoles& roles = spec.roles;
+  const JointRoles& roles = spec.anatomy.roles;
   joint.proximal = bone_index(spec, roles.proximal, "joint.proximal");
   joint.distal = bone_index(spec, roles.distal, "joint.distal");
   if (!roles.radius.empty()) joint.radius = bone_index(spec, roles.radius, "joint.radius");
   if (joint.proximal == joint.distal) throw InputError("joint: proximal and distal are the same bone '" + roles.proximal + "'");
-  const BoneSpec& prox = spec.bones[static_cast<std::size_t>(joint.proximal)];
-  const BoneSpec& dist = spec.bones[static_cast<std::size_t>(joint.distal)];
+  const BoneSpec& prox = spec.anatomy.bones[static_cast<std::size_t>(joint.proximal)];
+  const BoneSpec& dist = spec.anatomy.bones[static_cast<std::size_t>(joint.distal)];
   joint.X_PA = analysis::humerus_frame(landmark(prox, "medial_epicondyle", "proximal"), landmark(prox, "lateral_epicondyle", "proximal"),
                                        landmark(prox, "head_centre", "proximal"), roles.side);
   // The radial styloid is on the radius when there is one, else on the distal bone.
-  const BoneSpec& rs_bone = joint.radius >= 0 ? spec.bones[static_cast<std::size_t>(joint.radius)] : dist;
+  const BoneSpec& rs_bone = joint.radius >= 0 ? spec.anatomy.bones[static_cast<std::size_t>(joint.radius)] : dist;
   const Eigen::Vector3d rs_B = landmark(rs_bone, "radial_styloid", "forearm");
   const Eigen::Isometry3d X_WD0 = dist.X_WB;
   joint.p_D_radial_styloid = X_WD0.inverse() * (rs_bone.X_WB * rs_B);
@@ -203,16 +203,16 @@ void set_frames(Joint& joint) {
   joint.X_DF = analysis::forearm_frame(joint.p_D_track, joint.p_D_radial_styloid, elbow_centre_D, roles.side);
   joint.p_P_centre = roles.centre_P.allFinite() ? roles.centre_P : Eigen::Vector3d(joint.X_PA.translation());
   joint.p_D_centre = X_WD0.inverse() * (prox.X_WB * joint.p_P_centre);
-  if (!spec.bones[static_cast<std::size_t>(joint.proximal)].fixed)
+  if (!spec.anatomy.bones[static_cast<std::size_t>(joint.proximal)].fixed)
     throw InputError("bones." + prox.name + ".fixed: the proximal bone must be fixed (the analysis measures the others against it)");
 }
 
 // Tissue i of the spec, its slack length from its path at the initial pose.
 Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
-  const TissueSpec& ts = spec.tissues[i];
+  const TissueSpec& ts = spec.anatomy.tissues[i];
   const std::string where = (ts.kind == TissueKind::muscle ? "muscles." : "ligaments.") + ts.name;
   for (std::size_t j = 0; j < i; ++j)
-    if (spec.tissues[j].name == ts.name) throw InputError(where + ": the name '" + ts.name + "' is used twice");
+    if (spec.anatomy.tissues[j].name == ts.name) throw InputError(where + ": the name '" + ts.name + "' is used twice");
   auto attach = [&](const PointSpec& p, const char* key) {
     const int b = bone_index(spec, p.bone, where + "." + key);
     if (!p.p_B.allFinite()) throw InputError(where + "." + key + ": point must be finite");
@@ -259,16 +259,16 @@ Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
 double initial_gap(Joint& joint, const std::vector<TriMesh>& contact_meshes) {
   const JointSpec& spec = joint.spec;
   const Model& model = joint.model;
-  joint.contact_distance_B.resize(spec.bones.size() + spec.bulk.size());
+  joint.contact_distance_B.resize(spec.anatomy.bones.size() + spec.anatomy.bulk.size());
   double gap = std::numeric_limits<double>::infinity();
   std::vector<double> bs_cartilage;
-  for (const auto& bs : spec.bones) bs_cartilage.push_back(bs.cartilage_m);
+  for (const auto& bs : spec.anatomy.bones) bs_cartilage.push_back(bs.cartilage_m);
   for (std::size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];
     if (b.shape.kind != ShapeKind::sphere_shell) continue;
     Eigen::MatrixX3d centres_W(b.shape.centres_B.rows(), 3);
     for (Eigen::Index k = 0; k < centres_W.rows(); ++k) centres_W.row(k) = (b.X_WB * Eigen::Vector3d(b.shape.centres_B.row(k).transpose())).transpose();
-    for (const BulkSpec& bulk : spec.bulk) {
+    for (const BulkSpec& bulk : spec.anatomy.bulk) {
       const Eigen::Vector3d axis = (bulk.to_m - bulk.from_m).normalized();
       const double length = (bulk.to_m - bulk.from_m).norm();
       for (Eigen::Index k = 0; k < centres_W.rows(); ++k) {
@@ -278,13 +278,13 @@ double initial_gap(Joint& joint, const std::vector<TriMesh>& contact_meshes) {
           throw ProcessError("bone '" + b.name + "' starts inside bulk '" + bulk.name + "': move or shrink the bulk");
       }
     }
-    for (std::size_t j = 0; j < spec.bones.size(); ++j) {
+    for (std::size_t j = 0; j < spec.anatomy.bones.size(); ++j) {
       if (j == i) continue;
       if (!joint.contact_distance_B[j]) joint.contact_distance_B[j] = std::make_shared<const mesh::SignedDistance>(contact_meshes[j]);
       const Eigen::Isometry3d X_JW = model.bodies[j].X_WB.inverse();
       Eigen::MatrixX3d centres_J(centres_W.rows(), 3);
       for (Eigen::Index k = 0; k < centres_W.rows(); ++k) centres_J.row(k) = (X_JW * Eigen::Vector3d(centres_W.row(k).transpose())).transpose();
-      const double other_cartilage = spec.bones[j].cartilage_m;
+      const double other_cartilage = spec.anatomy.bones[j].cartilage_m;
       // Signed: a centre however deep inside the other bone counts as inside.
       const std::vector<double> d = joint.contact_distance_B[j]->values(centres_J);
       for (Eigen::Index k = 0; k < centres_W.rows(); ++k) {
@@ -312,16 +312,16 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
   joint.spec = spec;
   Model& model = joint.model;
   model.gravity_W = spec.gravity_W;
-  model.solver = spec.solver;
-  if (spec.bones.empty()) throw InputError("bones: a joint needs at least one bone");
+  model.solver = spec.dynamic.solver;
+  if (spec.anatomy.bones.empty()) throw InputError("bones: a joint needs at least one bone");
 
   std::vector<TriMesh> contact_meshes;  // body frame
   {
     auto step = progress.step("build joint");
-    for (std::size_t i = 0; i < spec.bones.size(); ++i) {
-      const BoneSpec& bs = spec.bones[i];
+    for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i) {
+      const BoneSpec& bs = spec.anatomy.bones[i];
       for (std::size_t j = 0; j < i; ++j)
-        if (spec.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
+        if (spec.anatomy.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
       const BoneSurfaces surfaces = bone_surfaces(bs, spec.model);
       ShellFidelity fidelity;
       Body body = bone_body(bs, surfaces, fidelity);
@@ -332,10 +332,10 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       joint.contact_B.push_back(surfaces.contact);
       contact_meshes.push_back(*surfaces.contact);
       model.bodies.push_back(std::move(body));
-      step.update(static_cast<double>(i + 1) / spec.bones.size());
+      step.update(static_cast<double>(i + 1) / spec.anatomy.bones.size());
     }
   }
-  for (const BulkSpec& bulk : spec.bulk) {
+  for (const BulkSpec& bulk : spec.anatomy.bulk) {
     model.bodies.push_back(bulk_body(bulk, model));
     joint.shell_spheres.push_back(0);
     joint.shell_fidelity.emplace_back();
@@ -345,7 +345,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     contact_meshes.emplace_back();
   }
   set_frames(joint);
-  for (std::size_t i = 0; i < spec.tissues.size(); ++i) model.tissues.push_back(tissue(spec, model, i));
+  for (std::size_t i = 0; i < spec.anatomy.tissues.size(); ++i) model.tissues.push_back(tissue(spec, model, i));
   for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
     for (const auto& name : spec.active.groups[g].muscles) {
       bool found = false;
@@ -368,7 +368,7 @@ FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s) {
   const auto p = static_cast<std::size_t>(joint.proximal), d = static_cast<std::size_t>(joint.distal);
   const Eigen::Isometry3d X_WA = s[p].X_WB * joint.X_PA;
   const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
-  const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.roles.side);
+  const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.anatomy.roles.side);
   const Eigen::Vector3d z_W = X_WA.linear().col(2);
   return {a.flexion, (s[d].w_W - s[p].w_W).dot(z_W)};
 }
@@ -381,8 +381,8 @@ FlexionReading pronation_of(const Joint& joint, const std::vector<BodyState>& s)
   if (joint.radius < 0) return {};
   const auto d = static_cast<std::size_t>(joint.distal), r = static_cast<std::size_t>(joint.radius);
   const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
-  const double angle = analysis::pronation_angle(X_WF, s[r].X_WB * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid, joint.spec.roles.side);
-  const double sign = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
+  const double angle = analysis::pronation_angle(X_WF, s[r].X_WB * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid, joint.spec.anatomy.roles.side);
+  const double sign = joint.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
   return {angle, sign * (s[r].w_W - s[d].w_W).dot(X_WF.linear().col(1))};
 }
 

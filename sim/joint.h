@@ -202,22 +202,30 @@ struct DynamicSettings {
   /// elastic_foundation: the layer's relaxation time tau of the Kelvin-Voigt damping
   /// (pressure p(d) + tau dp/dd dd/dt), which takes the energy out of the bones' bounce.
   double contact_damping_s = 1e-3;
+  /// Bullet's time step, iterations and contact settings (the joint spec's `solver` keys).
+  SolverSettings solver;
 };
 
+/// The joint itself, whichever model moves it: its bones (surfaces, cartilage, landmarks), its
+/// ligaments and muscles, the soft-tissue bulk, and which bone plays which role.
+struct Anatomy {
+  std::vector<BoneSpec> bones;
+  std::vector<TissueSpec> tissues;
+  std::vector<BulkSpec> bulk;
+  JointRoles roles;
+};
+
+/// A joint spec: the anatomy both models share, each model's own settings, and the protocols'.
 struct JointSpec {
   std::string name;
+  Anatomy anatomy;
   JointModel model = JointModel::dynamic;
   EquilibriumSettings equilibrium;
   DynamicSettings dynamic;
   /// Activation of every muscle throughout every protocol (muscle tone): the co-contraction
   /// that keeps a living joint's surfaces pressed together. The active protocol adds to it.
   double muscle_tone = 0.0;
-  std::vector<BoneSpec> bones;
-  std::vector<TissueSpec> tissues;
-  std::vector<BulkSpec> bulk;
-  JointRoles roles;
   Eigen::Vector3d gravity_W{0.0, -9.81, 0.0};
-  SolverSettings solver;
   SettleSettings settle;
   PassiveSettings passive;
   ActiveSettings active;

@@ -77,7 +77,7 @@ JointMeta joint_meta(const Joint& joint, Protocol protocol) {
   JointMeta m;
   m.joint_name = joint.spec.name;
   m.protocol = protocol_name(protocol);
-  m.side = joint.spec.roles.side;
+  m.side = joint.spec.anatomy.roles.side;
   for (const Body& b : joint.model.bodies) {
     m.bodies.push_back(b.name);
     m.fixed.push_back(b.fixed);

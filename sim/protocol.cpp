@@ -85,7 +85,7 @@ class Runner {
     const auto& bodies = world_.state().bodies;
     const FlexionReading p = pronation_of(joint_, bodies);
     const double torque = std::clamp(-h.stiffness_Nm_per_rad * p.angle - h.damping_Nms_per_rad * p.rate, -h.max_torque_Nm, h.max_torque_Nm);
-    const double sign = joint_.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
+    const double sign = joint_.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
     const Eigen::Vector3d y_W = (bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.X_DF).linear().col(1);
     world_.apply_wrench(joint_.radius, sign * torque * y_W, Eigen::Vector3d::Zero());
   }
@@ -108,10 +108,10 @@ class Runner {
     const Eigen::Vector3d o_W = bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.p_P_centre;
     const Eigen::Vector3d c_W = bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.p_D_centre;
     const double d = (c_W - o_W).norm();
-    if (d > joint_.spec.roles.max_displacement_m) {
+    if (d > joint_.spec.anatomy.roles.max_displacement_m) {
       std::ostringstream msg;
-      msg << "the joint dislocated at t = " << world_.state().time_s << " s (run '" << run_.name << "'): bone '" << joint_.spec.roles.distal << "' moved "
-          << d * 1e3 << " mm from '" << joint_.spec.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.roles.max_displacement_m * 1e3
+      msg << "the joint dislocated at t = " << world_.state().time_s << " s (run '" << run_.name << "'): bone '" << joint_.spec.anatomy.roles.distal << "' moved "
+          << d * 1e3 << " mm from '" << joint_.spec.anatomy.roles.proximal << "' (limit joint.max_displacement_mm = " << joint_.spec.anatomy.roles.max_displacement_m * 1e3
           << "); the tissues or the articular contact cannot hold it under this protocol";
       if (!joint_.model.force_fields.empty())
         msg << " (with solver.contact: elastic_foundation, a time_step_s too long for the cartilage layers' stiffness also does this: try half)";
@@ -170,8 +170,8 @@ Load laxity_load(const Joint& joint, double load_N) {
   // Perpendicular to the flexion plane: along the proximal frame's Z (to the right). A valgus
   // force moves the distal forearm laterally.
   const Eigen::Vector3d z_W = (joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
-  const double lateral = joint.spec.roles.side == analysis::Side::right ? 1.0 : -1.0;
-  const BoneSpec& distal = joint.spec.bones[static_cast<std::size_t>(joint.distal)];
+  const double lateral = joint.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
+  const BoneSpec& distal = joint.spec.anatomy.bones[static_cast<std::size_t>(joint.distal)];
   const auto it = distal.landmarks_B.find(joint.spec.laxity.landmark);
   if (it == distal.landmarks_B.end())
     throw InputError("protocols.laxity.landmark: bone '" + distal.name + "' has no landmark '" + joint.spec.laxity.landmark + "'");
@@ -200,7 +200,7 @@ std::string protocol_name(Protocol p) {
 std::vector<Run> run_protocol(const Joint& joint, Protocol protocol, Progress& progress) {
   if (joint.spec.model == JointModel::equilibrium) return run_protocol_equilibrium(joint, protocol, progress);
   const JointSpec& spec = joint.spec;
-  if (!(spec.output.rate_hz > 0) || spec.output.rate_hz * spec.solver.time_step_s > 1.0 + 1e-9)
+  if (!(spec.output.rate_hz > 0) || spec.output.rate_hz * spec.dynamic.solver.time_step_s > 1.0 + 1e-9)
     throw InputError("output.rate_hz: must be in (0, 1/time_step_s], got " + std::to_string(spec.output.rate_hz));
   if (!(spec.settle.duration_s >= 0)) throw InputError("protocols.settle.duration_s: must be >= 0");
   const PassiveSettings& p = spec.passive;

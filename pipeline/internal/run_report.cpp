@@ -303,7 +303,7 @@ json write_run_report(const RunReportInputs& in) {
   json bones = json::array();
   std::vector<std::string> moving;
   const sim::JointSpec spec = load_joint_spec(in.config.study.joint, in.joint_sets);
-  for (const auto& b : spec.bones) {
+  for (const auto& b : spec.anatomy.bones) {
     const TriMesh mesh = for_view(mesh::read_mesh(b.mesh_file, b.units));
     bones.push_back({{"name", b.name}, {"mesh", flat_mesh(mesh)}, {"fixed", b.name == proximal}});
     if (b.name != proximal) moving.push_back(b.name);

@@ -111,7 +111,7 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   path(0, 120, [](double) { return Eigen::Vector3d(0.001, 0, 0); }, native.cor_flexion_rad, native.cor_A);
   native.extension_rad = -5 * kDeg;
   native.flexion_rad = 130 * kDeg;
-  native.slack_length_m.assign(spec.tissues.size(), 0.05);
+  native.slack_length_m.assign(spec.anatomy.tissues.size(), 0.05);
   ObjectiveSettings settings;
   const auto& family = mesh::implant::family(settings.family);
   const ImplantObjective objective(spec, mesh::implant::Placement{}, settings, Targets{native}, mesh::implant::default_values(family));

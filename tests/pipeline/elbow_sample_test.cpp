@@ -20,7 +20,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 TEST(ElbowSample, bones_that_start_inside_each_other_are_refused) {
   JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
-  spec.bones[1].X_WB.translation() += Eigen::Vector3d(0, 0.006, 0);  // the ulna 6 mm up into the humerus
+  spec.anatomy.bones[1].X_WB.translation() += Eigen::Vector3d(0, 0.006, 0);  // the ulna 6 mm up into the humerus
   Progress progress;
   EXPECT_THROW(build_joint(spec, progress), ProcessError);
 }
@@ -34,7 +34,7 @@ TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
   EXPECT_GT(joint.shell_spheres[1], 50);
   EXPECT_GT(joint.shell_fidelity[1].points, joint.shell_spheres[1]);  // the ulna's shell was measured
   EXPECT_EQ(joint.shell_fidelity[0].points, 0);                        // the fixed humerus has none
-  EXPECT_GT(joint.initial_gap_m, -spec.bones[0].cartilage_m - spec.bones[1].cartilage_m);  // cartilage may start compressed, bone may not cross
+  EXPECT_GT(joint.initial_gap_m, -spec.anatomy.bones[0].cartilage_m - spec.anatomy.bones[1].cartilage_m);  // cartilage may start compressed, bone may not cross
   for (const Protocol p : {Protocol::settle, Protocol::flexion_passive, Protocol::flexion_active, Protocol::laxity}) {
     SCOPED_TRACE(protocol_name(p));
     std::vector<sim::Run> runs;

@@ -23,7 +23,7 @@ TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the
   settings.free = {"capitellum_sagittal_radius_mm", "trochlear_sulcus_radius_mm", "axis_offset_y_mm", "axis_offset_z_mm", "axis_varus_valgus_deg", "axis_internal_external_deg"};
   const std::vector<double> x = {11.249635144290394, 8.606224578500935, 2.0, -2.0, -1.0285712742152935, 0.4419789931464635};
   JointMeasure native;
-  native.slack_length_m.assign(spec.tissues.size(), 0.05);
+  native.slack_length_m.assign(spec.anatomy.tissues.size(), 0.05);
   const auto& family = mesh::implant::family(settings.family);
   for (const sim::JointModel model : {sim::JointModel::dynamic, sim::JointModel::equilibrium}) {
     spec.model = model;

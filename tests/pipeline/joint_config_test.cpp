@@ -53,14 +53,14 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 
 TEST(JointConfig, reads_units_once_into_si) {
   const sim::JointSpec s = load_joint_spec_text(kSpec, "joint.yaml", "/base");
-  ASSERT_EQ(s.bones.size(), 2u);
-  EXPECT_EQ(s.roles.side, sim::analysis::Side::left);
-  EXPECT_EQ(s.bones[0].mesh_file, std::filesystem::path("/base/h.stl"));
-  EXPECT_DOUBLE_EQ(s.bones[1].cartilage_m, 0.00075);
-  EXPECT_TRUE(s.bones[1].X_WB.translation().isApprox(Eigen::Vector3d(0.001, 0.002, 0.003)));
-  EXPECT_TRUE(s.bones[0].landmarks_B.at("head_centre").isApprox(Eigen::Vector3d(0, 0.3, 0)));
-  ASSERT_EQ(s.tissues.size(), 1u);
-  EXPECT_DOUBLE_EQ(s.tissues[0].stiffness_N_per_m, 50000.0);
+  ASSERT_EQ(s.anatomy.bones.size(), 2u);
+  EXPECT_EQ(s.anatomy.roles.side, sim::analysis::Side::left);
+  EXPECT_EQ(s.anatomy.bones[0].mesh_file, std::filesystem::path("/base/h.stl"));
+  EXPECT_DOUBLE_EQ(s.anatomy.bones[1].cartilage_m, 0.00075);
+  EXPECT_TRUE(s.anatomy.bones[1].X_WB.translation().isApprox(Eigen::Vector3d(0.001, 0.002, 0.003)));
+  EXPECT_TRUE(s.anatomy.bones[0].landmarks_B.at("head_centre").isApprox(Eigen::Vector3d(0, 0.3, 0)));
+  ASSERT_EQ(s.anatomy.tissues.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.anatomy.tissues[0].stiffness_N_per_m, 50000.0);
   EXPECT_NEAR(s.passive.max_flexion_rad, 120 * M_PI / 180, 1e-12);
   EXPECT_NEAR(s.passive.speed_rad_per_s, 60 * M_PI / 180, 1e-12);
 }
@@ -88,7 +88,7 @@ TEST(JointConfig, wrong_type_out_of_range_and_missing_keys_are_named) {
 
 TEST(JointConfig, set_overrides_apply_by_dotted_key_and_item_name) {
   const sim::JointSpec s = load_joint_spec_text(kSpec, "joint.yaml", "/base", {"bones.ulna.cartilage_mm=1.5", "protocols.flexion_passive.speed_deg_per_s=30"});
-  EXPECT_DOUBLE_EQ(s.bones[1].cartilage_m, 0.0015);
+  EXPECT_DOUBLE_EQ(s.anatomy.bones[1].cartilage_m, 0.0015);
   EXPECT_NEAR(s.passive.speed_rad_per_s, 30 * M_PI / 180, 1e-12);
   EXPECT_NE(error_of(kSpec, {"bones.femur.cartilage_mm=1"}).find("no item named 'femur'"), std::string::npos);
   EXPECT_NE(error_of(kSpec, {"bones.ulna.cartilage_mm=900"}).find("outside"), std::string::npos);

@@ -249,7 +249,7 @@ JointSpec wrapped_hinge_spec(const test::TempDir& dir) {
   m.node_radius_m = 0.001;
   m.node_mass_kg = 0.002;
   m.max_isometric_force_N = 100;
-  spec.tissues = {m};
+  spec.anatomy.tissues = {m};
   spec.muscle_tone = 0.02;
   return spec;
 }
@@ -418,7 +418,7 @@ TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
     band.stiffness_N_per_m = 50e3;
     band.reference_strain = 0.05;
     band.toe_strain = 0.06;
-    spec.tissues.push_back(band);
+    spec.anatomy.tissues.push_back(band);
   }
   spec.passive.max_flexion_rad = 20 * kDeg;
   spec.laxity.loads_N = {1.0};
@@ -453,7 +453,7 @@ TEST(EquilibriumHinge, a_forearm_set_in_valgus_has_that_carrying_angle_and_a_sti
   test::TempDir dir;
   JointSpec spec = equilibrium_hinge_spec(dir);
   const double lateral = 0.25 * std::tan(10 * kDeg);
-  for (auto& [name, p] : spec.bones[1].landmarks_B)
+  for (auto& [name, p] : spec.anatomy.bones[1].landmarks_B)
     if (name == "ulnar_styloid" || name == "radial_styloid") p.z() += lateral;
   Progress progress;
   const Joint joint = build_joint(spec, progress);

@@ -62,7 +62,7 @@ TEST(IdealHinge, tendon_over_a_pulley_has_the_pulley_radius_as_moment_arm) {
   both.F.resize(groove.num_faces() + drum.num_faces(), 3);
   both.F << groove.F, (drum.F.array() + static_cast<int>(groove.num_vertices())).matrix();
   mesh::write_mesh(dir / "groove_drum.stl", both);
-  spec.bones[0].mesh_file = dir / "groove_drum.stl";
+  spec.anatomy.bones[0].mesh_file = dir / "groove_drum.stl";
   spec.passive.max_flexion_rad = 80 * kDeg;
   spec.passive.min_flexion_rad = 60 * kDeg;  // the moment arm is measured on the way up
   spec.muscle_tone = 1.0;
@@ -81,7 +81,7 @@ TEST(IdealHinge, tendon_over_a_pulley_has_the_pulley_radius_as_moment_arm) {
   t.node_mass_kg = 0.01;
   t.node_damping = 0.9;
   t.max_isometric_force_N = 5;
-  spec.tissues = {t};
+  spec.anatomy.tissues = {t};
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   const auto runs = run_protocol(joint, Protocol::flexion_passive, progress);
@@ -112,7 +112,7 @@ TEST(IdealHinge, a_missing_landmark_is_named) {
   test::TempDir dir;
   Progress progress;
   JointSpec spec = hinge_spec(dir);
-  spec.bones[1].landmarks_B.erase("ulnar_styloid");
+  spec.anatomy.bones[1].landmarks_B.erase("ulnar_styloid");
   try {
     build_joint(spec, progress);
     FAIL() << "a missing landmark must be refused";
@@ -125,7 +125,7 @@ TEST(IdealHinge, a_joint_pulled_apart_ends_in_a_dislocation_error) {
   test::TempDir dir;
   JointSpec spec = hinge_spec(dir);
   spec.gravity_W = Eigen::Vector3d(0, 9.81, 0);  // pulls the spool out of its groove
-  spec.roles.max_displacement_m = 0.005;
+  spec.anatomy.roles.max_displacement_m = 0.005;
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   try {

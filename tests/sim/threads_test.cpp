@@ -73,7 +73,7 @@ TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_
   spec.name = "hinge";
   spec.dynamic.contact = DynamicContact::elastic_foundation;
   spec.dynamic.contact_damping_s = 2e-4;
-  spec.solver.time_step_s = 2.5e-4;
+  spec.dynamic.solver.time_step_s = 2.5e-4;
   spec.gravity_W = {0, -9.81, 0};
   spec.settle.duration_s = 0.05;
   BoneSpec groove;
@@ -90,9 +90,9 @@ TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_
   spool.cartilage_m = 0.00025;
   spool.mass_kg = 2.0;
   spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
-  spec.bones = {groove, spool};
-  spec.roles.proximal = "groove";
-  spec.roles.distal = "spool";
+  spec.anatomy.bones = {groove, spool};
+  spec.anatomy.roles.proximal = "groove";
+  spec.anatomy.roles.distal = "spool";
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   ASSERT_EQ(joint.model.force_fields.size(), 1u);

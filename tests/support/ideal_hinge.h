@@ -28,9 +28,9 @@ inline void set_hinge_bones(sim::JointSpec& spec, const std::filesystem::path& g
   spool.cartilage_m = spool_cartilage_m;
   spool.mass_kg = 2.0;
   spool.landmarks_B = {{"ulnar_styloid", {0, -0.25, 0}}, {"radial_styloid", {0, -0.25, 0.02}}};
-  spec.bones = {groove, spool};
-  spec.roles.proximal = "groove";
-  spec.roles.distal = "spool";
+  spec.anatomy.bones = {groove, spool};
+  spec.anatomy.roles.proximal = "groove";
+  spec.anatomy.roles.distal = "spool";
 }
 
 // A spool of radius 10 mm (cartilage shell 0.5 mm) lying in a groove of radius 10.5 mm, pressed
