@@ -90,19 +90,23 @@ struct JointEnergy::Impl {
     std::vector<Eigen::Isometry3d> X(static_cast<std::size_t>(n_bodies));
     for (int i = 0; i < n_bodies; ++i) X[static_cast<std::size_t>(i)] = joint.model.bodies[static_cast<std::size_t>(i)].X_WB;
     const int d = joint.distal;
-    {
-      const analysis::JointAngles angles{q[0], q[1], q[2]};
-      const Eigen::Matrix3d R_AF = analysis::rotation_from_angles(angles, side);
-      Eigen::Isometry3d X_AD = Eigen::Isometry3d::Identity();
-      X_AD.linear() = R_AF * joint.X_DF.linear().transpose();
-      X_AD.translation() = kMm * q.segment<3>(3) - X_AD.linear() * joint.p_D_centre;
-      X[static_cast<std::size_t>(d)] = X_WA * X_AD;
-    }
+    X[static_cast<std::size_t>(d)] = distal_pose(q);
     for (std::size_t m = 1; m < moving.size(); ++m) {
       const int b = moving[m];
       X[static_cast<std::size_t>(b)] = X[static_cast<std::size_t>(d)] * relative_pose(b, q);
     }
     return X;
+  }
+
+  // The distal bone's world pose: its six parameters are the joint angles and the joint
+  // centre's displacement in the proximal anatomical frame.
+  Eigen::Isometry3d distal_pose(const Eigen::VectorXd& q) const {
+    const analysis::JointAngles angles{q[0], q[1], q[2]};
+    const Eigen::Matrix3d R_AF = analysis::rotation_from_angles(angles, side);
+    Eigen::Isometry3d X_AD = Eigen::Isometry3d::Identity();
+    X_AD.linear() = R_AF * joint.X_DF.linear().transpose();
+    X_AD.translation() = kMm * q.segment<3>(3) - X_AD.linear() * joint.p_D_centre;
+    return X_WA * X_AD;
   }
 
   // A moving bone b other than the distal one: its pose relative to the distal bone, which
@@ -138,39 +142,118 @@ struct JointEnergy::Impl {
     std::vector<std::vector<bool>> depends;           // [frame][param]
   };
 
-  // Frames depend on the pose parameters only: derivatives in those.
+  // Frames depend on the pose parameters only: derivatives in those. Each moving bone's pose
+  // map (the distal bone's world pose, every other bone's pose relative to it) depends on its
+  // own six parameters: its first and second derivatives are central differences of that map
+  // alone, and every frame's follow from them by the product rule (a world pose is the distal
+  // pose times the relative one; a pair's relative frame is one world pose inverted times
+  // another).
   Derivatives derivatives(const Eigen::VectorXd& q) const {
+    using M4 = Eigen::Matrix4d;
     const int n = n_pose;
+    const auto un = static_cast<std::size_t>(n);
     Derivatives d;
     d.F = frames(q);
     const std::size_t nf = d.F.size();
-    d.D1.assign(nf, std::vector<Mat34>(static_cast<std::size_t>(n), Mat34::Zero()));
-    d.D2.assign(nf, std::vector<std::vector<Mat34>>(static_cast<std::size_t>(n), std::vector<Mat34>(static_cast<std::size_t>(n), Mat34::Zero())));
-    d.depends.assign(nf, std::vector<bool>(static_cast<std::size_t>(n), false));
-    auto shifted = [&](int i, double si, int j, double sj) {
-      Eigen::VectorXd x = q;
-      x[i] += si;
-      if (j >= 0) x[j] += sj;
-      return frames(x);
+    d.D1.assign(nf, std::vector<Mat34>(un, Mat34::Zero()));
+    d.D2.assign(nf, std::vector<std::vector<Mat34>>(un, std::vector<Mat34>(un, Mat34::Zero())));
+    d.depends.assign(nf, std::vector<bool>(un, false));
+    // A frame and its derivatives in every pose parameter (4 x 4; derivatives have a zero last row).
+    struct Diff {
+      M4 X = M4::Identity();
+      std::vector<M4> D1;
+      std::vector<std::vector<M4>> D2;
+      std::vector<bool> uses;
     };
-    for (int i = 0; i < n; ++i) {
-      const auto plus = shifted(i, kStep1, -1, 0), minus = shifted(i, -kStep1, -1, 0);
-      for (std::size_t f = 0; f < nf; ++f) {
-        d.D1[f][static_cast<std::size_t>(i)] = (plus[f] - minus[f]) / (2 * kStep1);
-        d.depends[f][static_cast<std::size_t>(i)] = (plus[f] - minus[f]).cwiseAbs().maxCoeff() > 0;
+    auto constant = [&](const M4& X) {
+      Diff f;
+      f.X = X;
+      f.D1.assign(un, M4::Zero());
+      f.D2.assign(un, std::vector<M4>(un, M4::Zero()));
+      f.uses.assign(un, false);
+      return f;
+    };
+    // Block k's map (parameters o = 6k .. o + 5) by central differences.
+    auto block = [&](int o, const std::function<Eigen::Isometry3d(const Eigen::VectorXd&)>& map) {
+      Diff f = constant(map(q).matrix());
+      auto at = [&](int i, double si, int j, double sj) {
+        Eigen::VectorXd x = q;
+        x[o + i] += si;
+        if (j >= 0) x[o + j] += sj;
+        return M4(map(x).matrix());
+      };
+      for (int i = 0; i < 6; ++i) {
+        f.D1[static_cast<std::size_t>(o + i)] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
+        f.uses[static_cast<std::size_t>(o + i)] = true;
       }
-    }
-    for (int i = 0; i < n; ++i)
-      for (int j = i; j < n; ++j) {
-        const auto pp = shifted(i, kStep2, j, kStep2), pm = shifted(i, kStep2, j, -kStep2);
-        const auto mp = shifted(i, -kStep2, j, kStep2), mm = shifted(i, -kStep2, j, -kStep2);
-        for (std::size_t f = 0; f < nf; ++f) {
-          if (!d.depends[f][static_cast<std::size_t>(i)] || !d.depends[f][static_cast<std::size_t>(j)]) continue;
-          const Mat34 v = (pp[f] - pm[f] - mp[f] + mm[f]) / (4 * kStep2 * kStep2);
-          d.D2[f][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = v;
-          d.D2[f][static_cast<std::size_t>(j)][static_cast<std::size_t>(i)] = v;
+      for (int i = 0; i < 6; ++i)
+        for (int j = i; j < 6; ++j) {
+          const M4 v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
+          f.D2[static_cast<std::size_t>(o + i)][static_cast<std::size_t>(o + j)] = v;
+          f.D2[static_cast<std::size_t>(o + j)][static_cast<std::size_t>(o + i)] = v;
         }
+      return f;
+    };
+    // (Terms whose factors do not depend on the parameters are zero and skipped.)
+    auto product = [&](const Diff& a, const Diff& b) {
+      Diff f = constant(a.X * b.X);
+      for (std::size_t i = 0; i < un; ++i) {
+        f.uses[i] = a.uses[i] || b.uses[i];
+        if (a.uses[i]) f.D1[i] += a.D1[i] * b.X;
+        if (b.uses[i]) f.D1[i] += a.X * b.D1[i];
       }
+      for (std::size_t i = 0; i < un; ++i)
+        for (std::size_t j = 0; j < un; ++j) {
+          if (!f.uses[i] || !f.uses[j]) continue;
+          M4& v = f.D2[i][j];
+          if (a.uses[i] && a.uses[j]) v += a.D2[i][j] * b.X;
+          if (a.uses[i] && b.uses[j]) v += a.D1[i] * b.D1[j];
+          if (a.uses[j] && b.uses[i]) v += a.D1[j] * b.D1[i];
+          if (b.uses[i] && b.uses[j]) v += a.X * b.D2[i][j];
+        }
+      return f;
+    };
+    auto inverse = [&](const Diff& a) {
+      const M4 V = a.X.inverse();
+      Diff f = constant(V);
+      f.uses = a.uses;
+      for (std::size_t i = 0; i < un; ++i)
+        if (f.uses[i]) f.D1[i] = -V * a.D1[i] * V;
+      for (std::size_t i = 0; i < un; ++i)
+        for (std::size_t j = 0; j < un; ++j)
+          if (f.uses[i] && f.uses[j]) f.D2[i][j] = V * (a.D1[i] * V * a.D1[j] + a.D1[j] * V * a.D1[i] - a.D2[i][j]) * V;
+      return f;
+    };
+    // World poses; and each moving bone's pose relative to the distal one (identity for it).
+    std::vector<Diff> world(static_cast<std::size_t>(n_bodies)), rel(static_cast<std::size_t>(n_bodies));
+    for (int b = 0; b < n_bodies; ++b) world[static_cast<std::size_t>(b)] = constant(joint.model.bodies[static_cast<std::size_t>(b)].X_WB.matrix());
+    const auto dist = static_cast<std::size_t>(joint.distal);
+    world[dist] = block(0, [&](const Eigen::VectorXd& x) { return distal_pose(x); });
+    rel[dist] = constant(M4::Identity());
+    for (std::size_t k = 1; k < moving.size(); ++k) {
+      const int b = moving[k];
+      rel[static_cast<std::size_t>(b)] = block(param_of[static_cast<std::size_t>(b)], [&](const Eigen::VectorXd& x) { return relative_pose(b, x); });
+      world[static_cast<std::size_t>(b)] = product(world[dist], rel[static_cast<std::size_t>(b)]);
+    }
+    auto moves = [&](int b) { return b >= 0 && param_of[static_cast<std::size_t>(b)] >= 0; };
+    auto keep = [&](std::size_t f, const Diff& x) {
+      for (std::size_t i = 0; i < un; ++i) {
+        if (!x.uses[i]) continue;
+        d.D1[f][i] = x.D1[i].topRows<3>();
+        d.depends[f][i] = d.D1[f][i].cwiseAbs().maxCoeff() > 0;
+      }
+      for (std::size_t i = 0; i < un; ++i)
+        for (std::size_t j = 0; j < un; ++j)
+          if (d.depends[f][i] && d.depends[f][j]) d.D2[f][i][j] = x.D2[i][j].topRows<3>();
+    };
+    for (int b = 0; b < n_bodies; ++b) keep(static_cast<std::size_t>(b), world[static_cast<std::size_t>(b)]);
+    for (std::size_t r = 0; r < relative.size(); ++r) {
+      const auto [b, a] = relative[r];
+      const std::size_t f = static_cast<std::size_t>(n_bodies) + r;
+      // Between two moving bones the distal pose cancels: X_WB^-1 X_WA = R_B^-1 R_A.
+      if (moves(a) && moves(b)) keep(f, product(inverse(rel[static_cast<std::size_t>(b)]), rel[static_cast<std::size_t>(a)]));
+      else keep(f, product(b >= 0 ? inverse(world[static_cast<std::size_t>(b)]) : constant(M4::Identity()), a >= 0 ? world[static_cast<std::size_t>(a)] : constant(M4::Identity())));
+    }
     return d;
   }
 
