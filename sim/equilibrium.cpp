@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <iterator>
@@ -38,6 +39,32 @@ Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
   const double a = w.norm();
   if (a < 1e-300) return Eigen::Matrix3d::Identity();
   return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+// Central differences of map(x), a function of the six parameters q[o .. o + 5] with the others
+// held: first derivatives at step kStep1, second (symmetric) at kStep2. T is a scalar or a matrix.
+template <class T>
+struct SixDifferences {
+  std::array<T, 6> d1;
+  std::array<std::array<T, 6>, 6> d2;
+};
+template <class T, class Map>
+SixDifferences<T> six_differences(const Eigen::VectorXd& q, int o, const Map& map) {
+  auto at = [&](int i, double si, int j, double sj) {
+    Eigen::VectorXd x = q;
+    x[o + i] += si;
+    if (j >= 0) x[o + j] += sj;
+    return T(map(x));
+  };
+  SixDifferences<T> out;
+  for (int i = 0; i < 6; ++i) out.d1[static_cast<std::size_t>(i)] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) {
+      const T v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
+      out.d2[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = v;
+      out.d2[static_cast<std::size_t>(j)][static_cast<std::size_t>(i)] = v;
+    }
+  return out;
 }
 
 // A point of a tissue's path: fixed on a body (body < 0: the world), or a wrapping chain's
@@ -176,22 +203,12 @@ struct JointEnergy::Impl {
     // Block k's map (parameters o = 6k .. o + 5) by central differences.
     auto block = [&](int o, const std::function<Eigen::Isometry3d(const Eigen::VectorXd&)>& map) {
       Diff f = constant(map(q).matrix());
-      auto at = [&](int i, double si, int j, double sj) {
-        Eigen::VectorXd x = q;
-        x[o + i] += si;
-        if (j >= 0) x[o + j] += sj;
-        return M4(map(x).matrix());
-      };
-      for (int i = 0; i < 6; ++i) {
-        f.D1[static_cast<std::size_t>(o + i)] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
-        f.uses[static_cast<std::size_t>(o + i)] = true;
+      const SixDifferences<M4> dm = six_differences<M4>(q, o, [&](const Eigen::VectorXd& x) { return M4(map(x).matrix()); });
+      for (std::size_t i = 0; i < 6; ++i) {
+        f.D1[static_cast<std::size_t>(o) + i] = dm.d1[i];
+        f.uses[static_cast<std::size_t>(o) + i] = true;
+        for (std::size_t j = 0; j < 6; ++j) f.D2[static_cast<std::size_t>(o) + i][static_cast<std::size_t>(o) + j] = dm.d2[i][j];
       }
-      for (int i = 0; i < 6; ++i)
-        for (int j = i; j < 6; ++j) {
-          const M4 v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
-          f.D2[static_cast<std::size_t>(o + i)][static_cast<std::size_t>(o + j)] = v;
-          f.D2[static_cast<std::size_t>(o + j)][static_cast<std::size_t>(o + i)] = v;
-        }
       return f;
     };
     // (Terms whose factors do not depend on the parameters are zero and skipped.)
@@ -744,23 +761,13 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       // Finite differences in the radius' six parameters (the others do not move it in the
       // forearm frame).
       const int r = m.radius_param();
-      auto at = [&](int i, double si, int j, double sj) {
-        Eigen::VectorXd x = q;
-        x[r + i] += si;
-        if (j >= 0) x[r + j] += sj;
-        return m.pronation(x);
-      };
-      Eigen::Matrix<double, 6, 1> dphi;
-      for (int i = 0; i < 6; ++i) dphi[i] = (at(i, kStep1, -1, 0) - at(i, -kStep1, -1, 0)) / (2 * kStep1);
+      const SixDifferences<double> dp = six_differences<double>(q, r, [&](const Eigen::VectorXd& x) { return m.pronation(x); });
+      const Eigen::Matrix<double, 6, 1> dphi = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(dp.d1.data());
       g.segment<6>(r) += k * phi * dphi;
       H.block<6, 6>(r, r) += k * dphi * dphi.transpose();
       for (int i = 0; i < 6; ++i)
-        for (int j = i; j < 6; ++j) {
-          if (dphi[i] == 0.0 || dphi[j] == 0.0) continue;
-          const double v = (at(i, kStep2, j, kStep2) - at(i, kStep2, j, -kStep2) - at(i, -kStep2, j, kStep2) + at(i, -kStep2, j, -kStep2)) / (4 * kStep2 * kStep2);
-          H(r + i, r + j) += k * phi * v;
-          if (j != i) H(r + j, r + i) += k * phi * v;
-        }
+        for (int j = 0; j < 6; ++j)
+          if (dphi[i] != 0.0 && dphi[j] != 0.0) H(r + i, r + j) += k * phi * dp.d2[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
     }
   }
   if (!std::isnan(in.servo_target_rad) && in.servo_stiffness_Nm_per_rad > 0) {
