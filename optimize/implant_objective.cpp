@@ -202,13 +202,15 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   if (bone_ < 0) throw InputError("implant objective: no bone called '" + bone + "' in the joint");
   const sim::BoneSpec& bs = native.anatomy.bones[static_cast<std::size_t>(bone_)];
   bone_mesh_ = bs.mesh ? bs.mesh : std::make_shared<const TriMesh>(mesh::read_mesh(bs.mesh_file, bs.units));
-  // The other bones are the same in every evaluation: read and decimated once, here.
+  // The other bones are the same in every evaluation: read, decimated and their cartilage
+  // shaped (against the native bones: an implant does not reshape the patient's cartilage) once,
+  // here.
+  const std::vector<sim::BoneSurfaces> surfaces = sim::joint_surfaces(native_);
   for (std::size_t b = 0; b < native_.anatomy.bones.size(); ++b) {
     if (static_cast<int>(b) == bone_) continue;
     sim::BoneSpec& other = native_.anatomy.bones[b];
-    const sim::BoneSurfaces surfaces = sim::bone_surfaces(other, native_.model);
-    other.mesh = surfaces.surface;
-    other.contact_mesh = surfaces.contact;
+    other.mesh = surfaces[b].surface;
+    other.contact_mesh = surfaces[b].contact;
   }
   // The moving bones' vertices within 40 mm of the joint centre, for seating.
   const Eigen::Isometry3d X_WP = bs.X_WB;

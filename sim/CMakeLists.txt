@@ -5,6 +5,7 @@ find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
 add_library(arthro_sim
   analysis.cpp
   articular_contact.cpp
+  cartilage.cpp
   contact_law.cpp
   distance_field.cpp
   equilibrium_scenes.cpp

@@ -1,16 +1,20 @@
 #include "sim/joint.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "common/error.h"
 #include "mesh/decimate.h"
+#include "mesh/implant/family.h"
 #include "mesh/mesh_io.h"
 #include "mesh/metrics.h"
 #include "mesh/normals.h"
 #include "mesh/signed_distance.h"
 #include "mesh/topology.h"
 #include "sim/articular_contact.h"
+#include "sim/cartilage.h"
 
 namespace arthro::sim {
 
@@ -305,7 +309,136 @@ double initial_gap(Joint& joint, const std::vector<TriMesh>& contact_meshes) {
   return std::isfinite(gap) ? gap : 0.0;
 }
 
+// The moving bones in the order the contact pairs them (sim/articular_contact.h): the distal
+// bone first, then the others in spec order. Each meets the fixed bones and the moving ones
+// before it.
+std::vector<std::size_t> moving_order(const JointSpec& spec, int distal) {
+  std::vector<std::size_t> out;
+  const auto& bones = spec.anatomy.bones;
+  if (distal >= 0 && !bones[static_cast<std::size_t>(distal)].fixed) out.push_back(static_cast<std::size_t>(distal));
+  for (std::size_t b = 0; b < bones.size(); ++b)
+    if (!bones[b].fixed && static_cast<int>(b) != distal) out.push_back(b);
+  return out;
+}
+
 }  // namespace
+
+mesh::implant::Placement proximal_placement(const JointSpec& spec) {
+  const BoneSpec* bone = nullptr;
+  for (const auto& b : spec.anatomy.bones)
+    if (b.name == spec.anatomy.roles.proximal) bone = &b;
+  if (!bone) throw InputError("joint: no proximal bone '" + spec.anatomy.roles.proximal + "'");
+  for (const char* l : {"medial_epicondyle", "lateral_epicondyle", "head_centre"})
+    if (!bone->landmarks_B.count(l)) throw InputError("bones." + bone->name + ".landmarks_mm: placing the implant needs '" + std::string(l) + "'");
+  if (!spec.anatomy.roles.centre_P.allFinite()) throw InputError("joint.centre_mm: placing the implant needs the joint centre on the flexion axis");
+  const Eigen::Vector3d c = spec.anatomy.roles.centre_P;
+  const Eigen::Vector3d lateral = bone->landmarks_B.at("lateral_epicondyle") - bone->landmarks_B.at("medial_epicondyle");
+  const Eigen::Vector3d proximal = bone->landmarks_B.at("head_centre") - c;
+  const bool right = spec.anatomy.roles.side == analysis::Side::right;
+  const Eigen::Vector3d anterior = right ? proximal.cross(lateral) : lateral.cross(proximal);
+  return mesh::implant::placement_from_axes(c, lateral, proximal, anterior);
+}
+
+std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports, CartilageAxis* fitted) {
+  const auto& bones = spec.anatomy.bones;
+  std::vector<BoneSurfaces> out;
+  // A fixed bone's smooth articular surface, installed on it; its flexion axis (world frame).
+  std::optional<FlexionAxis> surface_axis;
+  for (const BoneSpec& bs : bones) {
+    const ArticularSurface& as = bs.articular_surface;
+    if (!bs.fixed || as.family.empty() || bs.mesh) {
+      out.push_back(bone_surfaces(bs, spec.model));
+      continue;
+    }
+    if (bs.name != spec.anatomy.roles.proximal)
+      throw InputError("bones." + bs.name + ".articular_surface: only the proximal bone's (" + spec.anatomy.roles.proximal + ") is placed");
+    const mesh::implant::Family& family = mesh::implant::family(as.family);
+    const mesh::implant::Placement placement = proximal_placement(spec);
+    mesh::implant::MakeOptions mo;
+    mo.edge_m = as.edge_m;
+    BoneSpec installed = bs;
+    installed.mesh = std::make_shared<const TriMesh>(
+        mesh::implant::install(mesh::read_mesh(bs.mesh_file, bs.units), bs.name, family, as.values, placement, mo).bone);
+    out.push_back(bone_surfaces(installed, spec.model));
+    Eigen::Vector3d p_I, d_I;
+    if (family.flexion_axis(as.values, p_I, d_I)) surface_axis = FlexionAxis{bs.X_WB * placement.to_bone(p_I), (bs.X_WB.linear() * placement.A_BI * d_I).normalized()};
+  }
+  if (reports) reports->assign(bones.size(), CartilageReport{});
+  if (fitted) *fitted = CartilageAxis{};
+  auto shaped = [&](const BoneSpec& bs) { return !bs.fixed && bs.conforming.enabled && !bs.contact_mesh; };
+  if (std::none_of(bones.begin(), bones.end(), shaped)) return out;
+
+  // The flexion axis (the proximal frame's Z through the joint centre, world frame) and the
+  // flexion of the spec's pose, from which the arc turns the forearm.
+  Joint frames;
+  frames.spec = spec;
+  set_frames(frames);
+  std::vector<BodyState> s(bones.size());
+  for (std::size_t i = 0; i < bones.size(); ++i) s[i].X_WB = bones[i].X_WB;
+  const double flexion0 = flexion_of(frames, s).angle;
+  const Eigen::Isometry3d& X_WP = bones[static_cast<std::size_t>(frames.proximal)].X_WB;
+  FlexionAxis frame_axis;
+  frame_axis.direction = (X_WP.linear() * frames.X_PA.linear().col(2)).normalized();
+  frame_axis.point = X_WP * frames.p_P_centre;
+
+  // Partners are measured on their whole surfaces with their constant layers (how the contact
+  // sees them: the samples of one bone press on the field of the other).
+  std::vector<std::unique_ptr<mesh::SignedDistance>> distance(bones.size());
+  auto distance_of = [&](std::size_t b) -> const mesh::SignedDistance* {
+    if (!distance[b]) distance[b] = std::make_unique<mesh::SignedDistance>(*out[b].surface);
+    return distance[b].get();
+  };
+  const std::vector<std::size_t> order = moving_order(spec, frames.distal);
+  std::vector<ShapedBone> shaped_bones;
+  std::vector<std::size_t> index;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t a = order[k];
+    const BoneSpec& bs = bones[a];
+    if (!shaped(bs)) continue;
+    ShapedBone sb;
+    sb.contact = out[a].contact.get();
+    sb.region = &bs.articular;
+    sb.nominal_m = bs.cartilage_m;
+    sb.settings = bs.conforming;
+    sb.where = "bones." + bs.name + ".conforming_cartilage";
+    sb.X_WB = bs.X_WB;
+    sb.turns_rad = arc_turns(bs.conforming, flexion0, sb.where);
+    for (std::size_t b = 0; b < bones.size(); ++b) {
+      const auto before = order.begin() + static_cast<std::ptrdiff_t>(k);
+      if (b == a || !(bones[b].fixed || std::find(order.begin(), before, b) != before)) continue;
+      sb.partners.push_back({distance_of(b), bones[b].cartilage_m, bones[b].X_WB, bones[b].fixed});
+    }
+    shaped_bones.push_back(std::move(sb));
+    index.push_back(a);
+  }
+  // One axis for the forearm: fitted to the bones that ask for it.
+  std::vector<ShapedBone> fitting;
+  for (const ShapedBone& sb : shaped_bones)
+    if (sb.settings.fit_axis) fitting.push_back(sb);
+  CartilageAxis axis;
+  axis.axis = frame_axis;
+  if (!fitting.empty()) {
+    // The smooth articular surface's own axis when it has one; else the fitted one.
+    if (surface_axis) {
+      axis = fit_flexion_axis(fitting, *surface_axis, false);
+      axis.spread_frame_m = fit_flexion_axis(fitting, frame_axis, false).spread_m;
+      axis.from_surface = true;
+      axis.angle_from_frame_rad = std::acos(std::clamp(surface_axis->direction.dot(frame_axis.direction), -1.0, 1.0));
+      const Eigen::Vector3d r = surface_axis->point - frame_axis.point;
+      axis.offset_from_centre_m = (r - r.dot(surface_axis->direction) * surface_axis->direction).norm();
+    } else {
+      axis = fit_flexion_axis(fitting, frame_axis);
+    }
+  }
+  if (fitted) *fitted = axis;
+  for (std::size_t k = 0; k < shaped_bones.size(); ++k) {
+    const ShapedBone& sb = shaped_bones[k];
+    CartilageReport report;
+    out[index[k]].contact = std::make_shared<const TriMesh>(conform_cartilage(sb, sb.settings.fit_axis ? axis.axis : frame_axis, report));
+    if (reports) (*reports)[index[k]] = report;
+  }
+  return out;
+}
 
 Joint build_joint(const JointSpec& spec, Progress& progress) {
   Joint joint;
@@ -318,11 +451,13 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
   std::vector<TriMesh> contact_meshes;  // body frame
   {
     auto step = progress.step("build joint");
+    for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (spec.anatomy.bones[j].name == spec.anatomy.bones[i].name) throw InputError("bones: the name '" + spec.anatomy.bones[i].name + "' is used twice");
+    const std::vector<BoneSurfaces> all = joint_surfaces(spec, &joint.cartilage, &joint.cartilage_axis);
     for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i) {
       const BoneSpec& bs = spec.anatomy.bones[i];
-      for (std::size_t j = 0; j < i; ++j)
-        if (spec.anatomy.bones[j].name == bs.name) throw InputError("bones: the name '" + bs.name + "' is used twice");
-      const BoneSurfaces surfaces = bone_surfaces(bs, spec.model);
+      const BoneSurfaces& surfaces = all[i];
       ShellFidelity fidelity;
       Body body = bone_body(bs, surfaces, fidelity);
       joint.shell_spheres.push_back(bs.fixed ? 0 : static_cast<int>(body.shape.centres_B.rows()));
@@ -339,6 +474,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     model.bodies.push_back(bulk_body(bulk, model));
     joint.shell_spheres.push_back(0);
     joint.shell_fidelity.emplace_back();
+    joint.cartilage.emplace_back();
     joint.contact_faces.push_back(0);
     joint.surface_B.emplace_back();
     joint.contact_B.emplace_back();

@@ -13,6 +13,7 @@
 
 #include "common/progress.h"
 #include "common/units.h"
+#include "mesh/implant/install.h"
 #include "mesh/signed_distance.h"
 #include "sim/analysis.h"
 #include "sim/contact_law.h"
@@ -25,6 +26,72 @@ namespace arthro::sim {
 struct ContactRegion {
   std::vector<std::pair<Eigen::Vector3d, double>> spheres;  ///< centre, radius
   bool contains(const Eigen::Vector3d& p_B) const;
+};
+
+/// A moving bone's articular cartilage shaped to the bones it meets (sim/cartilage.h): over the
+/// articular region, where a partner's surface stays congruent as the forearm turns about the
+/// flexion axis through `flexion_rad`, the layer is as thick as leaves `clearance_m` between the
+/// two cartilage surfaces at the closest approach of the arc, within [min_m, max_m]; elsewhere
+/// it keeps the bone's cartilage_m.
+struct ConformingCartilage {
+  bool enabled = false;
+  double clearance_m = 0.2e-3;
+  double min_m = 0.4e-3, max_m = 2.0e-3;
+  double flexion_lo_rad = 0.0, flexion_hi_rad = 2.443;  ///< the arc (absolute flexion): 0-140 deg
+  double step_rad = 0.0873;                             ///< 5 deg between the arc's poses
+  /// A vertex counts as articulating with a partner when the partner's distance over the arc
+  /// varies by no more than this (a surface that turns under it, not a fossa it swings into).
+  double congruence_m = 1.0e-3;
+  /// The arc turns about the axis fitted to the partner's surface (sim/cartilage.h), not the
+  /// proximal frame's Z through the joint centre.
+  bool fit_axis = true;
+  /// Where the bones come closer over the arc than the thinnest layer allows, cut the bone back
+  /// under a layer of min_m (reported) rather than leave the surfaces overlapping there: for a
+  /// bone mesh that is not a true subchondral surface (a visualisation mesh, a coarse scan).
+  bool cut_bone = false;
+};
+
+/// An axis in the world frame [m].
+struct FlexionAxis {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::UnitZ();
+};
+
+/// The flexion axis the shaped cartilage turns about, and how congruent the surfaces are about
+/// it: the mean over the shaped vertices near a partner of how much the partner's distance
+/// varies over the arc, about the proximal frame's axis and about this one.
+struct CartilageAxis {
+  bool fitted = false;
+  bool from_surface = false;  ///< the axis of the proximal bone's articular_surface, not a fit
+  FlexionAxis axis;
+  double angle_from_frame_rad = 0.0, offset_from_centre_m = 0.0;  ///< from the frame's axis (the offset of this axis from the joint centre)
+  double spread_frame_m = 0.0, spread_m = 0.0;
+  int points = 0, evaluations = 0;
+};
+
+/// What shaping a bone's cartilage did (over the articular region of its contact mesh).
+struct CartilageReport {
+  bool conformed = false;
+  int vertices = 0;             ///< in the articular region
+  int conforming = 0;           ///< given a conforming thickness
+  int at_min = 0, at_max = 0;   ///< of those, clamped to min_m / max_m
+  double area_fraction = 0.0;   ///< of the region's area that conforms
+  double thickness_min_m = 0.0, thickness_mean_m = 0.0, thickness_max_m = 0.0;  ///< over the conforming vertices (area-weighted mean)
+  /// Largest min_m - required thickness: where the bones come closer over the arc than the
+  /// thinnest layer allows (the two cartilage surfaces then overlap by this much there).
+  double interference_m = 0.0;
+  int cut = 0;              ///< vertices where the bone was cut back (cut_bone)
+  double cut_max_m = 0.0;   ///< the deepest cut
+};
+
+/// A fixed bone's articular surface as a smooth member of an implant family (mesh/implant)
+/// fitted to it (`arthro implant fit`), installed on the bone as an implant is: the subchondral
+/// surface the cartilage layer covers, where the bone's own mesh is too rough to articulate on
+/// (a visualisation mesh, a coarse scan). Placed as the optimiser places that family.
+struct ArticularSurface {
+  std::string family;          ///< empty: the bone's own mesh
+  std::vector<double> values;  ///< the family's parameters, in its order and units
+  std::filesystem::path file;  ///< where they came from (reports, cache keys)
+  double edge_m = 1.0e-3;      ///< the surface's mesh edge length
 };
 
 struct BoneSpec {
@@ -58,6 +125,12 @@ struct BoneSpec {
   /// swings far (deep flexion) meets the other bones instead of passing through them.
   ContactRegion shaft;
   double shaft_spacing_m = 0.005;
+  /// Moving bones: cartilage shaped to the partners (applied to the contact mesh when the
+  /// spec does not hand one in; a handed-in contact_mesh is taken as already shaped).
+  ConformingCartilage conforming;
+  /// Fixed bones: the articular surface replaced by a family member (applied when the spec does
+  /// not hand in `mesh`; a handed-in mesh is taken as the bone).
+  ArticularSurface articular_surface;
   Material material{0.0, 0.0, 0.0, 0.0};
   double linear_damping = 0.0, angular_damping = 0.0;
   std::map<std::string, Eigen::Vector3d> landmarks_B;  ///< named points in the body frame [m]
@@ -257,6 +330,10 @@ struct Joint {
   /// Per bone: its shell against its cartilage surface over the articular region (empty, 0
   /// points, for fixed bones and the bulk; sim::shell_fidelity).
   std::vector<ShellFidelity> shell_fidelity;
+  /// Per bone (bulk included): what shaping its cartilage did (conformed = false: not shaped).
+  std::vector<CartilageReport> cartilage;
+  /// The axis the shaped cartilage turned about (fitted = false: none was fitted).
+  CartilageAxis cartilage_axis;
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
   /// compressed (allowed; bone surfaces that cross are a ProcessError).
   double initial_gap_m = 0.0;
@@ -270,6 +347,18 @@ struct BoneSurfaces {
   std::shared_ptr<const TriMesh> surface, contact;
 };
 BoneSurfaces bone_surfaces(const BoneSpec& bone, JointModel model);
+
+/// The frame in which an implant family (and an ArticularSurface) sits on the proximal bone:
+/// origin at the joint centre (roles.centre_P), x lateral (from the medial to the lateral
+/// epicondyle), y towards the humeral head, z anterior; mirrored for a right limb. InputError
+/// naming the missing landmark or the joint centre.
+mesh::implant::Placement proximal_placement(const JointSpec& spec);
+
+/// Every bone's surfaces (bone_surfaces), the moving bones' contact meshes then shaped by their
+/// conforming cartilage (sim/cartilage.h) against the others; `reports` (when given) gets one
+/// entry per bone. A caller that builds the joint many times with one bone replaced (the
+/// optimiser) shapes the others once, against the native bones, and hands them in.
+std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports = nullptr, CartilageAxis* axis = nullptr);
 
 /// Reads the meshes and builds the model. Throws InputError naming the bone, tissue or landmark
 /// (missing mesh, unknown bone, missing landmark, bad value) and ProcessError when the bone

@@ -89,6 +89,7 @@ arthro_test(optimize_tests LINK arthro_optimize SOURCES
 
 arthro_test(sim_tests LINK arthro_sim SOURCES
   sim/analysis_test.cpp
+  sim/cartilage_test.cpp
   sim/equilibrium_test.cpp
   sim/joint_test.cpp
   sim/mass_properties_test.cpp

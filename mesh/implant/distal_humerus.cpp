@@ -153,6 +153,12 @@ class DistalHumerus final : public Family {
     return std::hypot(q.x() - x, r - p(x)) * 1e-3;
   }
 
+  bool flexion_axis(const std::vector<double>& v, Eigen::Vector3d& point_I, Eigen::Vector3d& direction_I) const override {
+    point_I = Eigen::Vector3d(v[kOffsetX], v[kOffsetY], v[kOffsetZ]) * 1e-3;
+    direction_I = rotation(v) * Eigen::Vector3d::UnitX();
+    return true;
+  }
+
  private:
   static constexpr double kBedOverlapMm = 0.3;
   static constexpr double kResectionMarginMm = 5.0;

@@ -47,6 +47,12 @@ class Family {
   /// implant `values` describe (beyond the surface's ends: to its rim). Used to fit the family
   /// to a native bone.
   virtual double articular_distance(const std::vector<double>& values, const Eigen::Vector3d& p_I) const = 0;
+  /// When the articular surface is a surface of revolution about the joint's flexion axis: a
+  /// point of that axis and its unit direction (family frame [m]); false otherwise.
+  virtual bool flexion_axis(const std::vector<double>& values, Eigen::Vector3d& point_I, Eigen::Vector3d& direction_I) const {
+    (void)values, (void)point_I, (void)direction_I;
+    return false;
+  }
 };
 
 /// The family called `name` (`distal_humerus`, `radial_head`); InputError listing the known
