@@ -95,6 +95,31 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                                          {"deepest_valley_mm", mm(f.deepest_valley_m)},
                                          {"highest_bump_mm", mm(f.highest_bump_m)},
                                          {"uncovered_fraction", round_to(f.uncovered_fraction, 6)}};
+    if (const sim::CartilageReport& c = joint.cartilage[i]; c.conformed)
+      build[b.name]["conforming_cartilage"] = {{"region_vertices", c.vertices},
+                                               {"conforming_vertices", c.conforming},
+                                               {"at_min", c.at_min},
+                                               {"at_max", c.at_max},
+                                               {"area_fraction", round_to(c.area_fraction, 6)},
+                                               {"thickness_min_mm", mm(c.thickness_min_m)},
+                                               {"thickness_mean_mm", mm(c.thickness_mean_m)},
+                                               {"thickness_max_mm", mm(c.thickness_max_m)},
+                                               {"interference_mm", mm(c.interference_m)},
+                                               {"bone_cut_vertices", c.cut},
+                                               {"bone_cut_max_mm", mm(c.cut_max_m)}};
+  }
+  if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
+    const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
+    const Eigen::Vector3d p = X_PW * a.axis.point, d = X_PW.linear() * a.axis.direction;
+    build["cartilage_axis"] = {{"point_mm", {mm(p.x()), mm(p.y()), mm(p.z())}},
+                               {"direction", {round_to(d.x(), 6), round_to(d.y(), 6), round_to(d.z(), 6)}},
+                               {"source", a.from_surface ? "articular_surface" : "fitted"},
+                               {"angle_from_frame_deg", round_to(a.angle_from_frame_rad * 180.0 / M_PI, 4)},
+                               {"offset_from_centre_mm", mm(a.offset_from_centre_m)},
+                               {"spread_mm", mm(a.spread_m)},
+                               {"spread_about_frame_axis_mm", mm(a.spread_frame_m)},
+                               {"points", a.points},
+                               {"evaluations", a.evaluations}};
   }
   const bool ef = spec.model == sim::JointModel::dynamic && spec.dynamic.contact == sim::DynamicContact::elastic_foundation;
   // How the bones met: the equilibrium model always, the dynamic model as its spec says.
@@ -136,6 +161,17 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
           std::printf("contact shell of %s: %d spheres; against its cartilage surface over the articular region: |deviation| mean %.3f mm, p99 %.3f mm, max %.3f mm (deepest valley %.3f mm), %.1f %% uncovered\n",
                       joint.model.bodies[i].name.c_str(), joint.shell_spheres[i], f.mean_abs_m * 1e3, f.p99_abs_m * 1e3, f.max_abs_m * 1e3, f.deepest_valley_m * 1e3,
                       100.0 * f.uncovered_fraction);
+    for (std::size_t i = 0; i < joint.cartilage.size(); ++i)
+      if (const sim::CartilageReport& c = joint.cartilage[i]; c.conformed)
+        std::printf("cartilage of %s shaped to its partners: %d of %d articular vertices (%.1f %% of the area), thickness %.2f-%.2f mm (mean %.2f), %d at the thinnest, %d at the thickest; "
+                    "interference %.3f mm; bone cut back at %d vertices, by up to %.3f mm\n",
+                    joint.model.bodies[i].name.c_str(), c.conforming, c.vertices, 100.0 * c.area_fraction, c.thickness_min_m * 1e3, c.thickness_max_m * 1e3,
+                    c.thickness_mean_m * 1e3, c.at_min, c.at_max, c.interference_m * 1e3, c.cut, c.cut_max_m * 1e3);
+    if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted)
+      std::printf("flexion axis of the shaped cartilage (%s): %.2f deg and %.2f mm from the proximal frame's axis through the joint centre; "
+                  "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis)\n",
+                  a.from_surface ? "the articular surface's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3, a.spread_m * 1e3, a.points,
+                  a.spread_frame_m * 1e3);
     std::printf("recording: %s\n", (out / "recording.json").c_str());
   }
   return 0;

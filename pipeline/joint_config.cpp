@@ -11,6 +11,7 @@
 #include "common/read_file.h"
 #include "common/units.h"
 #include "pipeline/config.h"
+#include "pipeline/implant_config.h"
 #include "pipeline/internal/yaml_reader.h"
 
 namespace arthro::pipeline {
@@ -67,6 +68,38 @@ sim::BoneSpec bone(Reader r, const std::filesystem::path& base) {
   regions("articular_mm", b.articular);
   regions("shaft_mm", b.shaft);
   b.shaft_spacing_m = r.number("shaft_spacing_mm", b.shaft_spacing_m / kMm, 0.1, 100.0) * kMm;
+  if (r.has_child("articular_surface")) {
+    if (!b.fixed) r.fail(r.raw("articular_surface"), "articular_surface", "only a fixed bone's articular surface is replaced by a fitted one");
+    Reader ar = r.child("articular_surface");
+    const std::filesystem::path file = ar.required_text("parameters");
+    b.articular_surface.file = file.is_relative() ? base / file : file;
+    const ImplantParameters params = read_implant_parameters(b.articular_surface.file);
+    b.articular_surface.family = params.family;
+    b.articular_surface.values = params.values;
+    b.articular_surface.edge_m = ar.number("edge_mm", b.articular_surface.edge_m / kMm, 0.2, 5.0) * kMm;
+    ar.done();
+  }
+  if (r.has_child("conforming_cartilage")) {
+    if (b.fixed) r.fail(r.raw("conforming_cartilage"), "conforming_cartilage", "only a moving bone's cartilage is shaped (to the fixed bone it meets)");
+    Reader cr = r.child("conforming_cartilage");
+    sim::ConformingCartilage& c = b.conforming;
+    c.enabled = true;
+    c.clearance_m = cr.number("clearance_mm", c.clearance_m / kMm, 0.0, 5.0) * kMm;
+    c.min_m = cr.number("min_mm", c.min_m / kMm, 0.01, 10.0) * kMm;
+    c.max_m = cr.number("max_mm", c.max_m / kMm, 0.01, 10.0) * kMm;
+    if (c.max_m < c.min_m) cr.fail(cr.raw("max_mm"), "max_mm", "must be at least min_mm (" + std::to_string(c.min_m / kMm) + ")");
+    const std::vector<double> arc = cr.numbers("flexion_deg", {c.flexion_lo_rad * 180.0 / M_PI, c.flexion_hi_rad * 180.0 / M_PI}, -90.0, 200.0);
+    if (arc.size() != 2 || !(arc[1] > arc[0])) cr.fail(cr.raw("flexion_deg"), "flexion_deg", "expected [start, end] with end > start (degrees)");
+    c.flexion_lo_rad = arc[0] * M_PI / 180.0;
+    c.flexion_hi_rad = arc[1] * M_PI / 180.0;
+    c.step_rad = cr.number("step_deg", c.step_rad * 180.0 / M_PI, 0.1, 30.0) * M_PI / 180.0;
+    c.congruence_m = cr.number("congruence_mm", c.congruence_m / kMm, 0.01, 10.0) * kMm;
+    const std::string axis = cr.text("axis", "fit");
+    if (axis != "fit" && axis != "frame") cr.fail(cr.raw("axis"), "axis", "expected fit or frame, got '" + axis + "'");
+    c.fit_axis = axis == "fit";
+    c.cut_bone = cr.boolean("cut_bone", c.cut_bone);
+    cr.done();
+  }
   if (r.has_child("landmarks_mm")) {
     const YAML::Node lm = r.raw("landmarks_mm");
     if (!lm.IsMap()) r.fail(lm, "landmarks_mm", "expected a mapping of name: [x, y, z]");

@@ -365,7 +365,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   const optimize::ImplantObjective objective(spec, placement, config.objective, optimize::Targets{patient}, defaults);
   Sha256 h;
   h.update("recover\n" + read_file(o.truth, "truth") + config.text + read_file(config.joint, "joint spec"));
-  for (const auto& b : spec.anatomy.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
+  for (const auto& b : spec.anatomy.bones) h.update(bone_files_key(b));
   h.update(std::string("arthro ") + kVersion + "\n");
   for (const auto& n : config.objective.free) h.update(n + "\n");
   h.update(std::to_string(config.optimizer.max_evaluations));

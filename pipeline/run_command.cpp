@@ -131,6 +131,12 @@ Plan make_plan(const RunOptions& o) {
     jin[b.mesh_file.string()] = sha256_file(b.mesh_file);
     jparts.push_back(jin[b.mesh_file.string()]);
   }
+  // A fitted articular surface's parameters, wherever the bone came from.
+  for (const auto& b : p.spec.anatomy.bones)
+    if (!b.articular_surface.file.empty()) {
+      jin[b.articular_surface.file.string()] = sha256_file(b.articular_surface.file);
+      jparts.push_back(jin[b.articular_surface.file.string()]);
+    }
   // The reconstructed meshes enter through the reconstruction's key, not their path: a run
   // folder moved elsewhere keeps its cache.
   p.key["joint"] = key_of(jparts);

@@ -154,7 +154,12 @@ for target in "${targets[@]}"; do
   libs=(-lassimp -lz -lpthread)
   extra=()
   [[ $target == config ]] && { libs+=(-lyaml-cpp); extra=("$out/pipeline_config.cpp.o"); }
-  [[ $target == joint_spec ]] && { libs+=(-lyaml-cpp); extra=("$out/pipeline_config.cpp.o" "$out/pipeline_joint_config.cpp.o"); }
+  if [[ $target == joint_spec ]]; then
+    # The spec reader reads a fitted articular surface's parameter file (pipeline/implant_config.cpp).
+    libs+=(-lyaml-cpp)
+    extra=("$out/pipeline_config.cpp.o" "$out/pipeline_joint_config.cpp.o")
+    for src in "${implant_sources[@]}"; do extra+=("$out/$(echo "$src" | tr '/' '_').o"); done
+  fi
   [[ $target == table ]] && extra=("$out/common_csv.cpp.o" "$out/imaging_goniometer.cpp.o" "$out/imaging_triangle.cpp.o")
   [[ $target == recording ]] && extra=("$out/common_csv.cpp.o" "$out/pipeline_recording_io.cpp.o")
   if [[ $target == implant ]]; then

@@ -40,20 +40,13 @@ double parse_exact(const std::string& text, const std::string& where) {
 mesh::implant::Placement placement_for(const sim::JointSpec& spec, const mesh::implant::Family& family) {
   if (family.name() != "distal_humerus")
     throw InputError("implant family '" + family.name() + "': fitting and optimisation are available for distal_humerus (on the joint's proximal bone) only");
-  const sim::BoneSpec* bone = nullptr;
-  for (const auto& b : spec.anatomy.bones)
-    if (b.name == spec.anatomy.roles.proximal) bone = &b;
-  if (!bone) throw InputError("joint: no proximal bone '" + spec.anatomy.roles.proximal + "'");
-  for (const char* l : {"medial_epicondyle", "lateral_epicondyle", "head_centre"})
-    if (!bone->landmarks_B.count(l))
-      throw InputError("bones." + bone->name + ".landmarks_mm: placing the implant needs '" + std::string(l) + "'");
-  if (!spec.anatomy.roles.centre_P.allFinite()) throw InputError("joint.centre_mm: placing the implant needs the joint centre on the flexion axis");
-  const Eigen::Vector3d c = spec.anatomy.roles.centre_P;
-  const Eigen::Vector3d lateral = bone->landmarks_B.at("lateral_epicondyle") - bone->landmarks_B.at("medial_epicondyle");
-  const Eigen::Vector3d proximal = bone->landmarks_B.at("head_centre") - c;
-  const bool right = spec.anatomy.roles.side == sim::analysis::Side::right;
-  const Eigen::Vector3d anterior = right ? proximal.cross(lateral) : lateral.cross(proximal);
-  return mesh::implant::placement_from_axes(c, lateral, proximal, anterior);
+  return sim::proximal_placement(spec);
+}
+
+std::string bone_files_key(const sim::BoneSpec& bone) {
+  std::string out = bone.name + "\n" + sha256_file(bone.mesh_file) + "\n";
+  if (!bone.articular_surface.file.empty()) out += "articular_surface " + sha256_file(bone.articular_surface.file) + "\n";
+  return out;
 }
 
 const sim::BoneSpec& bone_named(const sim::JointSpec& spec, const std::string& name) {
@@ -118,7 +111,7 @@ Study prepare(const StudyConfig& config, Progress& progress) {
   }
   // Every bone's mesh and the arthro version: a cached evaluation is only valid for the same
   // joint simulated by the same code.
-  for (const auto& b : s.spec.anatomy.bones) h.update(b.name + "\n" + sha256_file(b.mesh_file) + "\n");
+  for (const auto& b : s.spec.anatomy.bones) h.update(bone_files_key(b));
   h.update(std::string("arthro ") + kVersion + "\n");
   s.hash = h.hex();
   if (config.start == "defaults") {

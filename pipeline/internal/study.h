@@ -33,6 +33,10 @@ mesh::implant::Placement placement_for(const sim::JointSpec& spec, const mesh::i
 
 const sim::BoneSpec& bone_named(const sim::JointSpec& spec, const std::string& name);
 
+/// What a cache key takes of a bone's files: its name, its mesh's SHA-256 and, when it has a
+/// fitted articular surface, that parameter file's.
+std::string bone_files_key(const sim::BoneSpec& bone);
+
 /// Bone vertices within `region_m` of the start surface and inside its axial extent.
 std::vector<Eigen::Vector3d> articular_points(const TriMesh& bone, const mesh::implant::Family& family, const std::vector<double>& start,
                                               const mesh::implant::Placement& placement, double region_m);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/csv.h"
 #include "mesh/mesh_io.h"
 #include "support/run_cli.h"
 #include "support/shapes.h"
@@ -120,6 +121,45 @@ TEST(JointCli, equilibrium_model_is_one_flag_away_and_says_so_in_its_reports) {
   EXPECT_EQ(nlohmann::json::parse(sm)["options"]["smoothing_s"], 0.05);
   const auto bad = arthro("simulate " + (dir / "hinge.yaml").string() + " --model kinematic --out " + (dir / "bad").string());
   EXPECT_EQ(bad.code, 2);
+}
+
+TEST(JointCli, shaped_cartilage_leaves_its_clearance_reports_what_it_did_and_repeats) {
+  // The spool's layer shaped to the groove: 10.5 - 10 - 0.25 (the groove's) - 0.1 (clearance)
+  // = 0.15 mm where the groove turns under it, instead of the constant 0.25 mm.
+  test::TempDir dir;
+  write_hinge(dir);
+  const std::string base = "simulate " + (dir / "hinge.yaml").string() +
+                           " --model equilibrium --protocol flexion-passive --set bones.groove.cartilage_mm=0.25 --set bones.spool.cartilage_mm=0.25 -q";
+  ASSERT_EQ(arthro(base + " --out " + (dir / "plain").string()).code, 0);
+  std::string spec = test::read_bytes(dir / "hinge.yaml");
+  const std::string at = "    cartilage_mm: 0.5\n";
+  spec.replace(spec.find(at), at.size(), at + "    conforming_cartilage: {clearance_mm: 0.1, min_mm: 0.05, max_mm: 1.0, flexion_deg: [0, 60], axis: frame}\n");
+  test::write_text(dir / "hinge.yaml", spec);
+  for (const char* run : {"shaped", "again"}) {
+    const auto r = arthro(base + " --out " + (dir / run).string());
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  std::ifstream in(dir / "shaped" / "recording.json");
+  const nlohmann::json build = nlohmann::json::parse(in)["build"];
+  ASSERT_TRUE(build["spool"].contains("conforming_cartilage")) << build;
+  const nlohmann::json c = build["spool"]["conforming_cartilage"];
+  EXPECT_GT(c["conforming_vertices"].get<int>(), 100) << c;
+  EXPECT_NEAR(c["thickness_min_mm"].get<double>(), 0.15, 0.01) << c;
+  EXPECT_EQ(c["bone_cut_vertices"], 0);
+  // The same inputs, the same bytes.
+  EXPECT_EQ(test::read_bytes(dir / "shaped" / "flexion.csv"), test::read_bytes(dir / "again" / "flexion.csv"));
+  // The two constant layers fill the groove (10 + 0.25 + 0.25 = 10.5 mm): the spool turns on its
+  // axis. The shaped layer leaves the 0.1 mm clearance, and the spool moves in it as the muscle
+  // and the ligaments pull.
+  auto off_axis = [&](const char* run) {
+    const CsvTable t = read_csv(dir / run / "flexion.csv");
+    double most = 0;
+    for (std::size_t r = 0; r < t.rows.size(); ++r) most = std::max(most, std::hypot(t.number(r, t.column("spool_x_m")), t.number(r, t.column("spool_y_m"))));
+    return most;
+  };
+  EXPECT_LT(off_axis("plain"), 0.02e-3);
+  EXPECT_GT(off_axis("shaped"), 0.03e-3);
+  EXPECT_LT(off_axis("shaped"), 0.12e-3);
 }
 
 TEST(JointCli, bad_spec_and_bad_recording_exit_2_naming_the_place) {

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "common/atomic_file.h"
 #include "common/read_file.h"
+#include "mesh/implant/family.h"
 #include "sim/joint.h"
 #include "support/temp_dir.h"
 
@@ -111,6 +113,52 @@ TEST(JointConfig, a_tissue_on_an_unknown_bone_is_named_when_the_joint_is_built) 
     const std::string m = e.what();
     EXPECT_TRUE(m.find("h.stl") != std::string::npos || m.find("ulnaa") != std::string::npos) << m;
   }
+}
+
+TEST(JointConfig, conforming_cartilage_is_read_into_si_and_checked) {
+  const std::string shaped = replaced(kSpec, "    cartilage_mm: 0.75\n",
+                                      "    cartilage_mm: 0.75\n    conforming_cartilage: {clearance_mm: 0.3, min_mm: 0.5, max_mm: 2.5, flexion_deg: [10, 130], step_deg: 2, "
+                                      "congruence_mm: 1.5, axis: frame, cut_bone: true}\n");
+  const sim::ConformingCartilage c = load_joint_spec_text(shaped, "joint.yaml", "/base").anatomy.bones[1].conforming;
+  EXPECT_TRUE(c.enabled);
+  EXPECT_DOUBLE_EQ(c.clearance_m, 0.0003);
+  EXPECT_DOUBLE_EQ(c.min_m, 0.0005);
+  EXPECT_DOUBLE_EQ(c.max_m, 0.0025);
+  EXPECT_NEAR(c.flexion_lo_rad, 10 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(c.flexion_hi_rad, 130 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(c.step_rad, 2 * M_PI / 180, 1e-12);
+  EXPECT_DOUBLE_EQ(c.congruence_m, 0.0015);
+  EXPECT_FALSE(c.fit_axis);
+  EXPECT_TRUE(c.cut_bone);
+  EXPECT_FALSE(load_joint_spec_text(kSpec, "joint.yaml", "/base").anatomy.bones[1].conforming.enabled);
+  EXPECT_NE(error_of(replaced(shaped, "max_mm: 2.5", "max_mm: 0.2")).find("must be at least min_mm"), std::string::npos);
+  EXPECT_NE(error_of(replaced(shaped, "flexion_deg: [10, 130]", "flexion_deg: [130, 10]")).find("conforming_cartilage.flexion_deg"), std::string::npos);
+  EXPECT_NE(error_of(replaced(shaped, "axis: frame", "axis: best")).find("expected fit or frame, got 'best'"), std::string::npos);
+  EXPECT_NE(error_of(replaced(shaped, "step_deg: 2", "stpe_deg: 2")).find("did you mean 'bones.conforming_cartilage.step_deg'"), std::string::npos);
+  const std::string on_fixed = replaced(kSpec, "    cartilage_mm: 0.5\n", "    cartilage_mm: 0.5\n    conforming_cartilage: {}\n");
+  EXPECT_NE(error_of(on_fixed).find("only a moving bone's cartilage is shaped"), std::string::npos) << error_of(on_fixed);
+}
+
+TEST(JointConfig, an_articular_surface_reads_its_fitted_parameters) {
+  test::TempDir dir;
+  write_file_atomic((dir.path() / "fit.yaml").string(), "family: distal_humerus\nparameters:\n  thickness_mm: 2.5\n");
+  const std::string spec = replaced(kSpec, "    cartilage_mm: 0.5\n", "    cartilage_mm: 0.5\n    articular_surface: {parameters: fit.yaml, edge_mm: 0.8}\n");
+  const sim::ArticularSurface a = load_joint_spec_text(spec, "joint.yaml", dir.path()).anatomy.bones[0].articular_surface;
+  EXPECT_EQ(a.family, "distal_humerus");
+  EXPECT_EQ(a.file, dir.path() / "fit.yaml");
+  EXPECT_DOUBLE_EQ(a.edge_m, 0.0008);
+  const auto& family = mesh::implant::family("distal_humerus");
+  ASSERT_EQ(a.values.size(), family.parameters().size());
+  EXPECT_DOUBLE_EQ(a.values[static_cast<std::size_t>(mesh::implant::parameter_index(family, "thickness_mm"))], 2.5);
+  std::string e;
+  try {
+    load_joint_spec_text(replaced(spec, "fit.yaml", "missing.yaml"), "joint.yaml", dir.path());
+  } catch (const InputError& err) {
+    e = err.what();
+  }
+  EXPECT_NE(e.find("missing.yaml"), std::string::npos) << e;
+  const std::string on_moving = replaced(kSpec, "    cartilage_mm: 0.75\n", "    cartilage_mm: 0.75\n    articular_surface: {parameters: fit.yaml}\n");
+  EXPECT_NE(error_of(on_moving).find("only a fixed bone's articular surface"), std::string::npos) << error_of(on_moving);
 }
 
 }  // namespace
