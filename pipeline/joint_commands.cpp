@@ -15,6 +15,8 @@
 #include "pipeline/joint_config.h"
 #include "pipeline/recording_io.h"
 #include "pipeline/report.h"
+#include "mesh/mesh_io.h"
+#include "sim/cartilage.h"
 #include "sim/joint_analysis.h"
 
 namespace arthro::pipeline {
@@ -133,6 +135,15 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                 {"time_step_s", spec.dynamic.solver.time_step_s},
                 {"rate_hz", spec.output.rate_hz}};
   std::filesystem::create_directories(out);
+  // A bone whose cartilage was shaped, or whose articular surface was replaced, as the contact
+  // saw it: its cartilage surface, for the report's 3D view.
+  for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i) {
+    const sim::BoneSpec& b = spec.anatomy.bones[i];
+    if (!joint.cartilage[i].conformed && (b.articular_surface.family.empty() || b.mesh)) continue;
+    const std::string file = "surface_" + b.name + ".stl";
+    mesh::write_mesh(out / file, sim::cartilage_surface(*joint.contact_B[i], b.cartilage_m));
+    extra["build"][b.name]["surface_mesh"] = file;
+  }
   write_recording(out, sim::joint_meta(joint, protocol), runs, extra);
 
   json report = {{"command", "simulate"},

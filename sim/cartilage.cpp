@@ -209,4 +209,10 @@ TriMesh conform_cartilage(const ShapedBone& bone, const FlexionAxis& axis, Carti
   return out;
 }
 
+TriMesh cartilage_surface(const TriMesh& contact_B, double layer_m) {
+  TriMesh out = contact_B;
+  out.V += layer_m * mesh::vertex_normals(contact_B);
+  return out;
+}
+
 }  // namespace arthro::sim

@@ -67,4 +67,8 @@ CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const Flexi
 /// thickness minus its constant layer, and in `report` what was done.
 TriMesh conform_cartilage(const ShapedBone& bone, const FlexionAxis& axis, CartilageReport& report);
 
+/// The cartilage surface a contact mesh stands for: each vertex moved out along its normal by
+/// the bone's constant layer (the shaped thickness is already in the mesh). For viewing.
+TriMesh cartilage_surface(const TriMesh& contact_B, double layer_m);
+
 }  // namespace arthro::sim

@@ -303,8 +303,11 @@ json write_run_report(const RunReportInputs& in) {
   json bones = json::array();
   std::vector<std::string> moving;
   const sim::JointSpec spec = load_joint_spec(in.config.study.joint, in.joint_sets);
+  // A bone whose cartilage the native joint shaped is shown by that cartilage surface.
+  const json native_build = load_json(native_dir / "recording" / "recording.json").value("build", json::object());
   for (const auto& b : spec.anatomy.bones) {
-    const TriMesh mesh = for_view(mesh::read_mesh(b.mesh_file, b.units));
+    const std::string shaped = native_build.contains(b.name) ? native_build[b.name].value("surface_mesh", std::string()) : std::string();
+    const TriMesh mesh = for_view(shaped.empty() ? mesh::read_mesh(b.mesh_file, b.units) : mesh::read_mesh(native_dir / "recording" / shaped, LengthUnit::mm));
     bones.push_back({{"name", b.name}, {"mesh", flat_mesh(mesh)}, {"fixed", b.name == proximal}});
     if (b.name != proximal) moving.push_back(b.name);
   }

@@ -196,7 +196,7 @@
   })));
 
   // --- 3D view --------------------------------------------------------------------------
-  var v3 = section('view3d', '3D view and motion', 'Bones as simulated; the implant is grey on the implanted humerus. Choose the motion and play it; the line is its COR path.');
+  var v3 = section('view3d', '3D view and motion', 'Bones as simulated (a bone whose cartilage was shaped, by its cartilage surface); the implant is grey on the implanted humerus. Choose the motion and play it; the line is its COR path.');
   var controls = el('div', { 'class': 'controls' });
   var select = el('select', { id: 'motion' }, [el('option', { value: 'native' }, ['native joint']), el('option', { value: 'implanted' }, ['implanted joint'])]);
   var play = el('button', { id: 'play', type: 'button' }, ['play']);

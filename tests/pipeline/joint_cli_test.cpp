@@ -146,6 +146,11 @@ TEST(JointCli, shaped_cartilage_leaves_its_clearance_reports_what_it_did_and_rep
   EXPECT_GT(c["conforming_vertices"].get<int>(), 100) << c;
   EXPECT_NEAR(c["thickness_min_mm"].get<double>(), 0.15, 0.01) << c;
   EXPECT_EQ(c["bone_cut_vertices"], 0);
+  // Its cartilage surface beside the recording, for the report's 3D view.
+  ASSERT_EQ(build["spool"].value("surface_mesh", ""), "surface_spool.stl");
+  const TriMesh surface = mesh::read_mesh(dir / "shaped" / "surface_spool.stl", LengthUnit::mm);
+  EXPECT_GT(surface.num_faces(), 1000);
+  EXPECT_FALSE(build["groove"].contains("surface_mesh"));
   // The same inputs, the same bytes.
   EXPECT_EQ(test::read_bytes(dir / "shaped" / "flexion.csv"), test::read_bytes(dir / "again" / "flexion.csv"));
   // The two constant layers fill the groove (10 + 0.25 + 0.25 = 10.5 mm): the spool turns on its
