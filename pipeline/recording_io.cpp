@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.h"
@@ -43,9 +44,36 @@ std::vector<std::string> frame_columns(const sim::JointMeta& m) {
   return c;
 }
 
+// Per tissue, how many points its path has between origin and insertion in this run (via
+// points or chain nodes; the same in every frame).
+std::vector<std::size_t> path_points(const sim::JointMeta& m, const sim::Run& run) {
+  std::vector<std::size_t> n(m.tissues.size(), 0);
+  if (run.recording.frames.empty()) return n;
+  for (std::size_t t = 0; t < n.size() && t < run.recording.frames.front().tissues.size(); ++t) n[t] = run.recording.frames.front().tissues[t].p_W_nodes.size();
+  for (const sim::State& s : run.recording.frames)
+    for (std::size_t t = 0; t < n.size() && t < s.tissues.size(); ++t)
+      if (s.tissues[t].p_W_nodes.size() != n[t]) throw ProcessError("run '" + run.name + "': tissue '" + m.tissues[t].name + "' changes its number of path points");
+  return n;
+}
+
+// The path points' columns after the frame columns: TISSUE_pK_x_m, _y_m, _z_m (K from 1).
+std::vector<std::string> path_columns(const sim::JointMeta& m, const std::vector<std::size_t>& points) {
+  std::vector<std::string> c;
+  for (std::size_t t = 0; t < m.tissues.size() && t < points.size(); ++t)
+    for (std::size_t k = 1; k <= points[t]; ++k)
+      for (const char* s : {"_x_m", "_y_m", "_z_m"}) {
+        std::ostringstream name;
+        name << m.tissues[t].name << "_p" << k << s;
+        c.push_back(name.str());
+      }
+  return c;
+}
+
 std::string frames_csv(const sim::JointMeta& m, const sim::Run& run) {
   std::string out;
-  const auto cols = frame_columns(m);
+  auto cols = frame_columns(m);
+  const std::vector<std::size_t> points = path_points(m, run);
+  for (const auto& c : path_columns(m, points)) cols.push_back(c);
   for (std::size_t i = 0; i < cols.size(); ++i) out += (i ? "," : "") + cols[i];
   out += '\n';
   for (std::size_t f = 0; f < run.recording.frames.size(); ++f) {
@@ -61,6 +89,9 @@ std::string frames_csv(const sim::JointMeta& m, const sim::Run& run) {
       for (double v : {t.length_m, t.tension_N, t.activation, t.u_W_insertion.x(), t.u_W_insertion.y(), t.u_W_insertion.z(), t.f_W_origin.x(),
                        t.f_W_origin.y(), t.f_W_origin.z(), t.f_W_insertion.x(), t.f_W_insertion.y(), t.f_W_insertion.z()})
         row.push_back(v);
+    for (const auto& t : s.tissues)
+      for (const Eigen::Vector3d& p : t.p_W_nodes)
+        for (int k = 0; k < 3; ++k) row.push_back(p[k]);
     for (std::size_t i = 0; i < row.size(); ++i) {
       if (i) out += ',';
       if (std::isnan(row[i])) out += "nan";
@@ -172,7 +203,8 @@ void write_recording(const std::filesystem::path& dir, const sim::JointMeta& m, 
                   {"time_step_s", run.recording.time_step_s},
                   {"frames", run.recording.frames.size()},
                   {"file", run.name + ".csv"},
-                  {"contacts_file", run.name + "_contacts.csv"}};
+                  {"contacts_file", run.name + "_contacts.csv"},
+                  {"path_points", path_points(m, run)}};
     // The equilibrium model's solves, per frame: how each pose was found and how unique it is.
     if (!run.solves.empty()) {
       json it = json::array(), f = json::array(), mo = json::array(), ev = json::array();
@@ -252,14 +284,25 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     throw InputError(file, "", std::string("unexpected structure: ") + e.what());
   }
 
-  const auto cols = frame_columns(m);
   for (const auto& r : at(j, "runs", file)) {
     sim::Run run;
+    std::vector<std::size_t> points;
     try {
       run.name = at(r, "name", file).get<std::string>();
       run.load_N = num(r, "load_N", file);
       run.settle_end_s = num(r, "settle_end_s", file);
       run.recording.time_step_s = num(r, "time_step_s", file);
+      // Recordings written before the paths were recorded have none.
+      if (r.contains("path_points")) {
+        const json& pp = r.at("path_points");
+        if (!pp.is_array() || pp.size() != m.tissues.size())
+          throw InputError(file, "", "runs." + run.name + ".path_points: expected one count per tissue (" + std::to_string(m.tissues.size()) + ")");
+        for (const auto& v : pp) {
+          if (!v.is_number_unsigned() || v.get<std::size_t>() > 10000)
+            throw InputError(file, "", "runs." + run.name + ".path_points: '" + v.dump() + "' is not a count of path points (0 to 10000)");
+          points.push_back(v.get<std::size_t>());
+        }
+      }
       if (r.contains("equilibrium")) {
         const json& e = r.at("equilibrium");
         const json &it = at(e, "iterations", file), &f = at(e, "residual_N", file), &mo = at(e, "residual_Nm", file), &ev = at(e, "min_hessian_eigenvalue", file);
@@ -272,6 +315,8 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     }
     run.recording.body_names = m.bodies;
     for (const auto& t : m.tissues) run.recording.tissue_names.push_back(t.name);
+    auto cols = frame_columns(m);
+    for (const auto& c : path_columns(m, points)) cols.push_back(c);
     const CsvTable table = read_csv(dir / str(r, "file", file));
     if (table.header != cols) throw InputError(table.file, "line 1", "columns do not match recording.json (" + std::to_string(cols.size()) + " expected)");
     for (std::size_t row = 0; row < table.rows.size(); ++row) {
@@ -312,6 +357,12 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
         for (int k = 0; k < 3; ++k) ts.f_W_insertion[k] = next();
         s.tissues.push_back(ts);
       }
+      for (std::size_t t = 0; t < points.size(); ++t)
+        for (std::size_t k = 0; k < points[t]; ++k) {
+          Eigen::Vector3d p;
+          for (int a = 0; a < 3; ++a) p[a] = next();
+          s.tissues[t].p_W_nodes.push_back(p);
+        }
       if (!std::isfinite(s.time_s)) throw InputError(table.file, "line " + std::to_string(table.lines[row]), "time_s is not finite");
       run.recording.frames.push_back(std::move(s));
     }

@@ -395,6 +395,22 @@ double moment_arm_perpendicular(const Eigen::Vector3d& p, const Eigen::Vector3d&
   return (p - p_axis).cross(u).dot(axis);
 }
 
+int crossing_segment(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& p_axis, const Eigen::Vector3d& axis, const Eigen::Vector3d& arm,
+                     const Eigen::Vector3d& forearm) {
+  // The two directions flattened onto the plane perpendicular to the axis; the bisecting
+  // plane's normal points to the arm's side.
+  const Eigen::Vector3d z = axis.normalized();
+  auto flat = [&](const Eigen::Vector3d& d) { return Eigen::Vector3d(d - z * z.dot(d)); };
+  const Eigen::Vector3d a = flat(arm), f = flat(forearm);
+  if (!(a.norm() > 0) || !(f.norm() > 0)) return -1;
+  const Eigen::Vector3d n = a.normalized() - f.normalized();
+  if (!(n.norm() > 1e-9)) return -1;
+  auto side = [&](const Eigen::Vector3d& p) { return (p - p_axis).dot(n) > 0; };
+  for (std::size_t k = 0; k + 1 < path.size(); ++k)
+    if (side(path[k]) != side(path[k + 1])) return static_cast<int>(k);
+  return -1;
+}
+
 Peak peak(const std::vector<double>& x, const std::vector<double>& y) {
   Peak best;
   for (std::size_t i = 0; i < std::min(x.size(), y.size()); ++i) {

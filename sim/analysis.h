@@ -159,6 +159,15 @@ std::vector<double> moment_arm_excursion(const std::vector<double>& flexion, con
 /// axis) of a unit force along u (the tissue's pull on its insertion p) = ((p - p_axis) x u) . axis.
 double moment_arm_perpendicular(const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& p_axis, const Eigen::Vector3d& axis);
 
+/// Where a tissue's path (origin first, insertion last) crosses the joint: the first segment
+/// path[k] -> path[k + 1] whose ends lie on opposite sides of the plane through the flexion axis
+/// (through p_axis along `axis`) that bisects the angle between the arm (direction `arm`, from
+/// the joint towards the shoulder) and the forearm (`forearm`, from the joint towards the hand).
+/// Its index k, or -1 when no segment crosses (the whole path on one side: a tissue inserting at
+/// the joint, or a path of fewer than two points) or the two directions coincide.
+int crossing_segment(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& p_axis, const Eigen::Vector3d& axis, const Eigen::Vector3d& arm,
+                     const Eigen::Vector3d& forearm);
+
 /// The peak of a curve: the value of largest magnitude and where it is. NaN entries are ignored.
 struct Peak {
   double value = 0.0;

@@ -256,11 +256,24 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
       const TissueState& ts = s.tissues[t];
       length.push_back(ts.length_m);
       const Eigen::Isometry3d X_WA = X_WA_of(m, s);
-      const auto& ins = m.tissues[t].insertion;
-      const Eigen::Vector3d p_ins = ins.body < 0 ? ins.p_B : Eigen::Vector3d(s.bodies[static_cast<std::size_t>(ins.body)].X_WB * ins.p_B);
-      perpendicular.push_back(ts.u_W_insertion.squaredNorm() > 0.5
-                                  ? analysis::moment_arm_perpendicular(p_ins, ts.u_W_insertion, X_WA.translation(), X_WA.linear().col(2))
-                                  : kNaN);
+      const Eigen::Vector3d p_axis = X_WA.translation(), axis = X_WA.linear().col(2);
+      auto world = [&](const Attachment& a) { return a.body < 0 ? a.p_B : Eigen::Vector3d(s.bodies[static_cast<std::size_t>(a.body)].X_WB * a.p_B); };
+      const Eigen::Vector3d p_ins = world(m.tissues[t].insertion);
+      // The line of action where the path crosses the joint (recordings with the path's points);
+      // else, or when no segment crosses (a muscle inserting at the joint), at the insertion.
+      std::vector<Eigen::Vector3d> path{world(m.tissues[t].origin)};
+      path.insert(path.end(), ts.p_W_nodes.begin(), ts.p_W_nodes.end());
+      path.push_back(p_ins);
+      const Eigen::Vector3d forearm = -(s.bodies[static_cast<std::size_t>(m.distal)].X_WB * m.X_DF).linear().col(1);
+      const int k = ts.p_W_nodes.empty() ? -1 : analysis::crossing_segment(path, p_axis, axis, X_WA.linear().col(1), forearm);
+      double arm = kNaN;
+      if (k >= 0 && (path[static_cast<std::size_t>(k)] - path[static_cast<std::size_t>(k) + 1]).norm() > 0) {
+        const Eigen::Vector3d u = (path[static_cast<std::size_t>(k)] - path[static_cast<std::size_t>(k) + 1]).normalized();
+        arm = analysis::moment_arm_perpendicular(path[static_cast<std::size_t>(k) + 1], u, p_axis, axis);
+      } else if (ts.u_W_insertion.squaredNorm() > 0.5) {
+        arm = analysis::moment_arm_perpendicular(p_ins, ts.u_W_insertion, p_axis, axis);
+      }
+      perpendicular.push_back(arm);
     }
     c.excursion_m = analysis::moment_arm_excursion(flexion, length, g, o.moment_arm_half_window_rad);
     c.perpendicular_m = analysis::resample(flexion, perpendicular, g);

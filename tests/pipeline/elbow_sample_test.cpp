@@ -87,6 +87,16 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
     EXPECT_NEAR(peaks[muscle].at / kDeg, deg, 8.0);
   }
+  // The perpendicular method takes the line of action where the path crosses the joint, so for
+  // the muscles that insert far down the forearm it agrees with the excursion (at the insertion
+  // it gave the wrong sign).
+  for (const MomentArmCurve& c : sweep.moment_arms)
+    if (c.muscle == "brachioradialis" || c.muscle == "extensor_carpi_radialis_longus") {
+      SCOPED_TRACE(c.muscle);
+      ASSERT_TRUE(c.perpendicular_peak.found);
+      EXPECT_GT(c.perpendicular_peak.value, 0.0);
+      EXPECT_NEAR(c.perpendicular_peak.value, c.excursion_peak.value, 0.15 * c.excursion_peak.value);
+    }
   const JointReport lax = analyze_joint(joint_meta(joint, Protocol::laxity), run_protocol(joint, Protocol::laxity, progress), options);
   ASSERT_EQ(lax.laxity.size(), 1u);
   std::map<int, double> at;

@@ -111,8 +111,21 @@ struct ShortSweep {
   Joint joint;
   std::vector<sim::Run> runs;
 };
-ShortSweep short_sweep(const test::TempDir& dir) {
+// with_chain: a flexor of four segments from the groove over the spool, so the frames carry
+// its nodes.
+ShortSweep short_sweep(const test::TempDir& dir, bool with_chain = false) {
   JointSpec spec = hinge_spec(dir);
+  if (with_chain) {
+    TissueSpec flexor;
+    flexor.name = "flexor";
+    flexor.kind = TissueKind::muscle;
+    flexor.origin = {"groove", {0.03, 0.0, 0.0}};
+    flexor.insertion = {"spool", {0.0, -0.012, 0.0}};
+    flexor.stiffness_N_per_m = 100.0;
+    flexor.reference_strain = -0.2;
+    flexor.segments = 4;
+    spec.anatomy.tissues.push_back(flexor);
+  }
   spec.passive.max_flexion_rad = 20 * (M_PI / 180.0);
   Progress progress;
   ShortSweep s{build_joint(spec, progress), {}};
@@ -139,7 +152,7 @@ TEST(IdealHinge, same_spec_gives_identical_recordings) {
 
 TEST(IdealHinge, recording_folder_round_trips_exactly) {
   test::TempDir dir;
-  const ShortSweep sweep = short_sweep(dir);
+  const ShortSweep sweep = short_sweep(dir, true);
   const Joint& joint = sweep.joint;
   const auto& runs = sweep.runs;
   std::filesystem::create_directories(dir / "rec");
@@ -157,7 +170,13 @@ TEST(IdealHinge, recording_folder_round_trips_exactly) {
       EXPECT_EQ(x.bodies[b].w_W, y.bodies[b].w_W);
     }
     EXPECT_EQ(x.body_contacts.size(), y.body_contacts.size());
+    // The tissues' path points (the flexor's chain nodes) come back too.
+    ASSERT_EQ(x.tissues.size(), y.tissues.size());
+    for (std::size_t t = 0; t < x.tissues.size(); ++t) EXPECT_EQ(x.tissues[t].p_W_nodes, y.tissues[t].p_W_nodes) << t;
   }
+  std::size_t nodes = 0;
+  for (const auto& t : runs[0].recording.frames.back().tissues) nodes += t.p_W_nodes.size();
+  EXPECT_GT(nodes, 0u);
   EXPECT_EQ(back.meta.X_PA.matrix(), joint.X_PA.matrix());
 }
 

@@ -211,6 +211,29 @@ TEST(MomentArms, tendon_over_a_pulley_has_the_pulley_radius) {
   EXPECT_TRUE(std::isnan(none[0]));
 }
 
+TEST(MomentArms, the_crossing_segment_is_where_the_path_passes_from_arm_to_forearm) {
+  // Elbow at 90 deg about z: the arm along +y, the forearm along +x. A muscle from the arm down
+  // past the joint in front of it to far along the forearm: origin on the arm, two nodes on the
+  // arm's side of the bisecting plane (x < y), one past it, the insertion far down the forearm.
+  const Eigen::Vector3d o = Eigen::Vector3d::Zero(), z = Eigen::Vector3d::UnitZ(), arm = Eigen::Vector3d::UnitY(), forearm = Eigen::Vector3d::UnitX();
+  const std::vector<Eigen::Vector3d> path{{0.02, 0.20, 0}, {0.03, 0.10, 0}, {0.03, 0.04, 0}, {0.05, 0.03, 0}, {0.25, 0.01, 0}};
+  EXPECT_EQ(crossing_segment(path, o, z, arm, forearm), 2);
+  // The line of action there, not at the insertion: the moment arm is that segment's line's
+  // distance from the axis (the line through (0.03, 0.04) and (0.05, 0.03)).
+  const Eigen::Vector3d u = (path[2] - path[3]).normalized();
+  const double expected = std::abs((path[3] - o).cross(u).z());
+  EXPECT_NEAR(std::abs(moment_arm_perpendicular(path[3], u, o, z)), expected, 1e-15);
+  EXPECT_GT(expected, 0.03);
+  // In full extension the plane is perpendicular to the limb: the crossing is where y changes sign.
+  const std::vector<Eigen::Vector3d> straight{{0.01, 0.10, 0}, {0.02, 0.01, 0}, {0.02, -0.01, 0}, {0.01, -0.20, 0}};
+  EXPECT_EQ(crossing_segment(straight, o, z, arm, -arm), 1);
+  // A path wholly on the arm's side (a muscle inserting at the joint), too short a path, or an
+  // arm and forearm along one line: no crossing.
+  EXPECT_EQ(crossing_segment({{0.01, 0.2, 0}, {0.02, 0.01, 0}}, o, z, arm, -arm), -1);
+  EXPECT_EQ(crossing_segment({{0.01, 0.2, 0}}, o, z, arm, forearm), -1);
+  EXPECT_EQ(crossing_segment(path, o, z, arm, arm), -1);
+}
+
 TEST(Curves, resample_interpolates_and_peak_finds_largest_magnitude) {
   const std::vector<double> x = {2.0, 0.0, 1.0};
   const std::vector<double> y = {4.0, 0.0, 1.0};
