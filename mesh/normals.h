@@ -1,5 +1,7 @@
 #pragma once
-// Per-vertex normals of a triangle mesh.
+// Per-vertex normals and areas of a triangle mesh.
+#include <vector>
+
 #include "common/tri_mesh.h"
 
 namespace arthro::mesh {
@@ -8,5 +10,8 @@ namespace arthro::mesh {
 /// row for a vertex with no faces of non-zero area). Faces wound counter-clockwise seen from
 /// outside give outward normals.
 Eigen::MatrixX3d vertex_normals(const TriMesh& mesh);
+
+/// The area each vertex stands for [m^2]: a third of each incident face's (#V values).
+std::vector<double> vertex_areas(const TriMesh& mesh);
 
 }  // namespace arthro::mesh

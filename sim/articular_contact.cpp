@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "common/error.h"
+#include "mesh/normals.h"
 #include "mesh/signed_distance.h"
 
 namespace arthro::sim {
@@ -13,12 +14,7 @@ namespace {
 // Area-weighted vertices of `mesh` inside `inside`; with spacing > 0 thinned so kept samples are
 // at least that far apart, each dropped vertex's area going to the first kept one near it.
 std::vector<ContactSample> samples_of(const TriMesh& mesh, const std::function<bool(const Eigen::Vector3d&)>& inside, double spacing) {
-  std::vector<double> area(static_cast<std::size_t>(mesh.num_vertices()), 0.0);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
-    const double third = (b - a).cross(c - a).norm() / 6.0;
-    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(mesh.F(f, k))] += third;
-  }
+  const std::vector<double> area = arthro::mesh::vertex_areas(mesh);
   std::vector<ContactSample> out;
   for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
     const Eigen::Vector3d p = mesh.V.row(v).transpose();

@@ -168,12 +168,7 @@ TriMesh conform_cartilage(const ShapedBone& bone, const FlexionAxis& axis, Carti
   if (region.empty() || bone.partners.empty()) return contact;
   const Need need = need_of(bone, rows_of(contact, region), axis, bone.turns_rad);
 
-  std::vector<double> area(static_cast<std::size_t>(contact.num_vertices()), 0.0);
-  for (Eigen::Index f = 0; f < contact.num_faces(); ++f) {
-    const Eigen::Vector3d a = contact.V.row(contact.F(f, 0)), b = contact.V.row(contact.F(f, 1)), d = contact.V.row(contact.F(f, 2));
-    const double third = (b - a).cross(d - a).norm() / 6.0;
-    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(contact.F(f, k))] += third;
-  }
+  const std::vector<double> area = mesh::vertex_areas(contact);
   const Eigen::MatrixX3d N = mesh::vertex_normals(contact);
   TriMesh out = contact;
   double region_area = 0.0, conforming_area = 0.0, weighted = 0.0;
