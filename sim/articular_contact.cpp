@@ -35,7 +35,6 @@ std::vector<ContactSample> samples_of(const TriMesh& mesh, const std::function<b
 }  // namespace
 
 ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>& field_band_m) {
-  const Model& model = joint.model;
   const JointSpec& spec = joint.spec;
   const std::size_t nb = spec.anatomy.bones.size();
   samples_.resize(nb);
@@ -57,13 +56,9 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
   std::vector<double> band(nb, 0.0);
   for (std::size_t b = 0; b < nb && b < field_band_m.size(); ++b) band[b] = field_band_m[b];
   for (const BulkSpec& bulk : spec.anatomy.bulk) bulks_.push_back({bulk.from_m, bulk.to_m, bulk.radius_m});
-  // The distal bone first, then the other moving bones (the equilibrium model's order).
-  std::vector<int> moving;
-  if (joint.distal >= 0 && !model.bodies[static_cast<std::size_t>(joint.distal)].fixed) moving.push_back(joint.distal);
-  for (std::size_t b = 0; b < nb; ++b)
-    if (!model.bodies[b].fixed && static_cast<int>(b) != joint.distal) moving.push_back(static_cast<int>(b));
-  for (const int a : moving) {
-    const auto ua = static_cast<std::size_t>(a);
+  for (const ContactBone& cb : contact_bones(spec, joint.distal)) {
+    const std::size_t ua = cb.bone;
+    const int a = static_cast<int>(ua);
     const BoneSpec& bs = spec.anatomy.bones[ua];
     if (!joint.contact_B[ua]) throw InputError("bones." + bs.name + ": a moving bone needs a surface mesh");
     const TriMesh& cm = *joint.contact_B[ua];
@@ -75,9 +70,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     }
     if (s.empty()) throw InputError("bones." + bs.name + ".articular_mm: no vertex of the contact mesh is inside the region");
     samples_[ua] = std::move(s);
-    for (std::size_t b = 0; b < nb; ++b) {
-      if (b == ua) continue;
-      if (!model.bodies[b].fixed && b > ua) continue;
+    for (const std::size_t b : cb.against) {
       const ContactPair pr{a, static_cast<int>(b), law_of(ua, b)};
       band[b] = std::max(band[b], pr.law.h_m);
       pairs_.push_back(pr);

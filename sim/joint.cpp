@@ -309,19 +309,23 @@ double initial_gap(Joint& joint, const std::vector<TriMesh>& contact_meshes) {
   return std::isfinite(gap) ? gap : 0.0;
 }
 
-// The moving bones in the order the contact pairs them (sim/articular_contact.h): the distal
-// bone first, then the others in spec order. Each meets the fixed bones and the moving ones
-// before it.
-std::vector<std::size_t> moving_order(const JointSpec& spec, int distal) {
-  std::vector<std::size_t> out;
+}  // namespace
+
+std::vector<ContactBone> contact_bones(const JointSpec& spec, int distal) {
   const auto& bones = spec.anatomy.bones;
-  if (distal >= 0 && !bones[static_cast<std::size_t>(distal)].fixed) out.push_back(static_cast<std::size_t>(distal));
+  std::vector<std::size_t> moving;
+  if (distal >= 0 && !bones[static_cast<std::size_t>(distal)].fixed) moving.push_back(static_cast<std::size_t>(distal));
   for (std::size_t b = 0; b < bones.size(); ++b)
-    if (!bones[b].fixed && static_cast<int>(b) != distal) out.push_back(b);
+    if (!bones[b].fixed && static_cast<int>(b) != distal) moving.push_back(b);
+  std::vector<ContactBone> out;
+  for (const std::size_t a : moving) {
+    ContactBone c{a, {}};
+    for (std::size_t b = 0; b < bones.size(); ++b)
+      if (b != a && (bones[b].fixed || b < a)) c.against.push_back(b);
+    out.push_back(std::move(c));
+  }
   return out;
 }
-
-}  // namespace
 
 mesh::implant::Placement proximal_placement(const JointSpec& spec) {
   const BoneSpec* bone = nullptr;
@@ -388,11 +392,10 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
     if (!distance[b]) distance[b] = std::make_unique<mesh::SignedDistance>(*out[b].surface);
     return distance[b].get();
   };
-  const std::vector<std::size_t> order = moving_order(spec, frames.distal);
   std::vector<ShapedBone> shaped_bones;
   std::vector<std::size_t> index;
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const std::size_t a = order[k];
+  for (const ContactBone& cb : contact_bones(spec, frames.distal)) {
+    const std::size_t a = cb.bone;
     const BoneSpec& bs = bones[a];
     if (!shaped(bs)) continue;
     ShapedBone sb;
@@ -403,11 +406,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
     sb.where = "bones." + bs.name + ".conforming_cartilage";
     sb.X_WB = bs.X_WB;
     sb.turns_rad = arc_turns(bs.conforming, flexion0, sb.where);
-    for (std::size_t b = 0; b < bones.size(); ++b) {
-      const auto before = order.begin() + static_cast<std::ptrdiff_t>(k);
-      if (b == a || !(bones[b].fixed || std::find(order.begin(), before, b) != before)) continue;
-      sb.partners.push_back({distance_of(b), bones[b].cartilage_m, bones[b].X_WB, bones[b].fixed});
-    }
+    for (const std::size_t b : cb.against) sb.partners.push_back({distance_of(b), bones[b].cartilage_m, bones[b].X_WB, bones[b].fixed});
     shaped_bones.push_back(std::move(sb));
     index.push_back(a);
   }

@@ -354,6 +354,16 @@ BoneSurfaces bone_surfaces(const BoneSpec& bone, JointModel model);
 /// naming the missing landmark or the joint centre.
 mesh::implant::Placement proximal_placement(const JointSpec& spec);
 
+/// The bone pairs of the articular contact (sim/articular_contact.h), by spec index: each moving
+/// bone, the distal bone first and then the others in spec order, with the bones its samples
+/// press on: every fixed bone and every moving bone earlier in the spec (each pair of moving
+/// bones once). Cartilage shaping measures a bone against the same partners.
+struct ContactBone {
+  std::size_t bone;
+  std::vector<std::size_t> against;
+};
+std::vector<ContactBone> contact_bones(const JointSpec& spec, int distal);
+
 /// Every bone's surfaces (bone_surfaces), the moving bones' contact meshes then shaped by their
 /// conforming cartilage (sim/cartilage.h) against the others; `reports` (when given) gets one
 /// entry per bone. A caller that builds the joint many times with one bone replaced (the
