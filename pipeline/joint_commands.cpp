@@ -139,7 +139,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   // saw it: its cartilage surface, for the report's 3D view.
   for (std::size_t i = 0; i < spec.anatomy.bones.size(); ++i) {
     const sim::BoneSpec& b = spec.anatomy.bones[i];
-    if (!joint.cartilage[i].conformed && (b.articular_surface.family.empty() || b.mesh)) continue;
+    if (!joint.cartilage[i].conformed && !b.installs_articular_surface()) continue;
     const std::string file = "surface_" + b.name + ".stl";
     mesh::write_mesh(out / file, sim::cartilage_surface(*joint.contact_B[i], b.cartilage_m));
     extra["build"][b.name]["surface_mesh"] = file;

@@ -83,47 +83,73 @@ std::vector<double> arc_turns(const ConformingCartilage& c, double flexion0_rad,
   return out;
 }
 
-CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start, bool search) {
-  // The vertices that meet a turning partner within reach of the thickest layer (with a
-  // millimetre to spare), at most 400 per bone.
-  // At most this many vertices per bone and poses per arc: the fit's cost is their product.
-  constexpr std::size_t kFitPoints = 200, kFitPoses = 8;
-  struct Points {
-    const ShapedBone* bone;
-    Eigen::MatrixX3d P_B;
-    std::vector<double> turns;
-  };
-  std::vector<Points> points;
-  CartilageAxis out;
+namespace {
+
+// The vertices the axis is judged by: those that meet a turning partner within reach of the
+// thickest layer (with a millimetre to spare), at most kFitPoints per bone, with the arc's turns
+// (every one, or at most kFitPoses of them for the search). Their cost is the product.
+constexpr std::size_t kFitPoints = 200, kFitPoses = 8;
+struct FitPoints {
+  const ShapedBone* bone;
+  Eigen::MatrixX3d P_B;
+  std::vector<double> turns;
+};
+
+std::vector<FitPoints> fit_points(const std::vector<ShapedBone>& bones, const FlexionAxis& at, bool few_poses, int& count) {
+  std::vector<FitPoints> out;
+  count = 0;
   for (const ShapedBone& bone : bones) {
     const std::vector<Eigen::Index> region = region_vertices(bone);
-    const Need need = need_of(bone, rows_of(*bone.contact, region), start, bone.turns_rad);
+    const Need need = need_of(bone, rows_of(*bone.contact, region), at, bone.turns_rad);
     std::vector<Eigen::Index> near;
     for (std::size_t i = 0; i < region.size(); ++i)
       if (need.turning[i] && need.thickness[i] <= bone.settings.max_m + 1e-3) near.push_back(region[i]);
     const std::size_t stride = std::max<std::size_t>(1, (near.size() + kFitPoints - 1) / kFitPoints);
     std::vector<Eigen::Index> kept;
     for (std::size_t i = 0; i < near.size(); i += stride) kept.push_back(near[i]);
-    std::vector<double> turns;
-    const std::size_t every = std::max<std::size_t>(1, (bone.turns_rad.size() + kFitPoses - 1) / kFitPoses);
-    for (std::size_t j = 0; j < bone.turns_rad.size(); j += every) turns.push_back(bone.turns_rad[j]);
-    if (turns.back() != bone.turns_rad.back()) turns.push_back(bone.turns_rad.back());
-    if (!kept.empty()) points.push_back({&bone, rows_of(*bone.contact, kept), turns}), out.points += static_cast<int>(kept.size());
+    std::vector<double> turns = bone.turns_rad;
+    if (few_poses) {
+      turns.clear();
+      const std::size_t every = std::max<std::size_t>(1, (bone.turns_rad.size() + kFitPoses - 1) / kFitPoses);
+      for (std::size_t j = 0; j < bone.turns_rad.size(); j += every) turns.push_back(bone.turns_rad[j]);
+      if (turns.back() != bone.turns_rad.back()) turns.push_back(bone.turns_rad.back());
+    }
+    if (!kept.empty()) out.push_back({&bone, rows_of(*bone.contact, kept), turns}), count += static_cast<int>(kept.size());
   }
+  return out;
+}
+
+// Mean spread of the nearest turning partner's distance over the arc about `axis`.
+double mean_spread(const std::vector<FitPoints>& points, const FlexionAxis& axis) {
+  double sum = 0.0;
+  int count = 0;
+  for (const FitPoints& p : points) {
+    const Need need = need_of(*p.bone, p.P_B, axis, p.turns);
+    for (std::size_t i = 0; i < need.spread.size(); ++i)
+      if (need.turning[i]) sum += need.spread[i], ++count;
+  }
+  return count > 0 ? sum / count : 0.0;
+}
+
+// The axis' angle from the frame's axis and its offset from the frame's point.
+void relate(CartilageAxis& a, const FlexionAxis& frame) {
+  const Eigen::Vector3d d = a.axis.direction;
+  a.angle_from_frame_rad = std::acos(std::clamp(d.dot(frame.direction.normalized()), -1.0, 1.0));
+  const Eigen::Vector3d r = a.axis.point - frame.point;
+  a.offset_from_centre_m = (r - r.dot(d) * d).norm();
+}
+
+}  // namespace
+
+CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start) {
+  CartilageAxis out;
   out.axis = start;
   out.fitted = true;
+  const std::vector<FitPoints> points = fit_points(bones, start, true, out.points);
   if (points.empty()) return out;
-  // Mean spread of the nearest turning partner's distance over the arc.
   auto spread = [&](const FlexionAxis& axis) {
-    double sum = 0.0;
-    int count = 0;
-    for (const Points& p : points) {
-      const Need need = need_of(*p.bone, p.P_B, axis, search ? p.turns : p.bone->turns_rad);
-      for (std::size_t i = 0; i < need.spread.size(); ++i)
-        if (need.turning[i]) sum += need.spread[i], ++count;
-    }
     ++out.evaluations;
-    return count > 0 ? sum / count : 0.0;
+    return mean_spread(points, axis);
   };
   // Pattern search over two tilts of the direction and two shifts of the point, across it.
   const Eigen::Vector3d d0 = start.direction.normalized();
@@ -138,7 +164,7 @@ CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const Flexi
   double best = spread(start);
   out.spread_frame_m = best;
   double angle_step = 2.0 * M_PI / 180.0, shift_step = 1e-3;
-  while (search && angle_step > 0.02 * M_PI / 180.0 && out.evaluations < 400) {
+  while (angle_step > 0.02 * M_PI / 180.0 && out.evaluations < 400) {
     bool moved = false;
     for (int k = 0; k < 4; ++k)
       for (const double sign : {1.0, -1.0}) {
@@ -151,9 +177,20 @@ CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const Flexi
   }
   out.axis = axis_of(x);
   out.spread_m = best;
-  out.angle_from_frame_rad = std::acos(std::clamp(out.axis.direction.dot(d0), -1.0, 1.0));
-  const Eigen::Vector3d r = out.axis.point - start.point;
-  out.offset_from_centre_m = (r - r.dot(out.axis.direction) * out.axis.direction).norm();
+  relate(out, start);
+  return out;
+}
+
+CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame) {
+  CartilageAxis out;
+  out.axis = axis;
+  out.fitted = true;
+  out.from_surface = true;
+  out.evaluations = 1;
+  out.spread_m = mean_spread(fit_points(bones, axis, false, out.points), axis);
+  int frame_points = 0;
+  out.spread_frame_m = mean_spread(fit_points(bones, frame, false, frame_points), frame);
+  relate(out, frame);
   return out;
 }
 

@@ -59,9 +59,13 @@ struct ShapedBone {
 std::vector<double> arc_turns(const ConformingCartilage& settings, double flexion0_rad, const std::string& where);
 
 /// The axis (world frame) that makes the partners' distances at the shaped bones' vertices vary
-/// least over their arcs, from `start`: a pattern search over the axis' direction and position
-/// (search = false: `start` itself, with its spread).
-CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start, bool search = true);
+/// least over their arcs, from `start` (the proximal frame's axis): a pattern search over the
+/// axis' direction and position.
+CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start);
+
+/// A given axis (the articular surface's, from_surface) with how much the partners' distances
+/// vary over the arcs about it and about the proximal frame's axis `frame`.
+CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame);
 
 /// The bone's contact mesh with its articular vertices moved along their normals by the shaped
 /// thickness minus its constant layer, and in `report` what was done.

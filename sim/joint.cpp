@@ -350,7 +350,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   std::optional<FlexionAxis> surface_axis;
   for (const BoneSpec& bs : bones) {
     const ArticularSurface& as = bs.articular_surface;
-    if (!bs.fixed || as.family.empty() || bs.mesh) {
+    if (!bs.installs_articular_surface()) {
       out.push_back(bone_surfaces(bs, spec.model));
       continue;
     }
@@ -418,16 +418,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   axis.axis = frame_axis;
   if (!fitting.empty()) {
     // The smooth articular surface's own axis when it has one; else the fitted one.
-    if (surface_axis) {
-      axis = fit_flexion_axis(fitting, *surface_axis, false);
-      axis.spread_frame_m = fit_flexion_axis(fitting, frame_axis, false).spread_m;
-      axis.from_surface = true;
-      axis.angle_from_frame_rad = std::acos(std::clamp(surface_axis->direction.dot(frame_axis.direction), -1.0, 1.0));
-      const Eigen::Vector3d r = surface_axis->point - frame_axis.point;
-      axis.offset_from_centre_m = (r - r.dot(surface_axis->direction) * surface_axis->direction).norm();
-    } else {
-      axis = fit_flexion_axis(fitting, frame_axis);
-    }
+    axis = surface_axis ? axis_spread(fitting, *surface_axis, frame_axis) : fit_flexion_axis(fitting, frame_axis);
   }
   if (fitted) *fitted = axis;
   for (std::size_t k = 0; k < shaped_bones.size(); ++k) {

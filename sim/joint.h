@@ -131,6 +131,8 @@ struct BoneSpec {
   /// Fixed bones: the articular surface replaced by a family member (applied when the spec does
   /// not hand in `mesh`; a handed-in mesh is taken as the bone).
   ArticularSurface articular_surface;
+  /// Whether the build installs `articular_surface` on this bone.
+  bool installs_articular_surface() const { return fixed && !articular_surface.family.empty() && !mesh; }
   Material material{0.0, 0.0, 0.0, 0.0};
   double linear_damping = 0.0, angular_damping = 0.0;
   std::map<std::string, Eigen::Vector3d> landmarks_B;  ///< named points in the body frame [m]
