@@ -371,13 +371,66 @@ std::map<std::string, double> ImplantObjective::terms(const JointMeasure& m) con
   return t;
 }
 
+std::vector<double> ImplantObjective::residuals(const JointMeasure& m) const {
+  const JointMeasure& n = targets_.native;
+  const CostWeights& w = settings_.weights;
+  std::vector<double> r;
+  // Every step over [front + trim, back - trim] of the native curve's flexion.
+  auto grid = [&](const std::vector<double>& f, const char* what) {
+    if (f.size() < 2) throw ProcessError(std::string("the native ") + what + " has fewer than two samples");
+    std::vector<double> g;
+    for (double a = f.front() + settings_.cor_trim_rad; a <= f.back() - settings_.cor_trim_rad + 1e-12; a += settings_.cor_step_rad) g.push_back(a);
+    if (g.empty()) throw ProcessError(std::string("the native ") + what + " is shorter than its trimmed ends");
+    return g;
+  };
+  auto block = [&](double weight, const std::vector<Eigen::Vector3d>& d) {
+    const double s = weight / std::sqrt(static_cast<double>(d.size()));
+    for (const Eigen::Vector3d& v : d)
+      for (int c = 0; c < 3; ++c) r.push_back(s * v[c]);
+  };
+  if (w.cor_rms_per_mm > 0) {
+    if (m.cor_A.empty()) throw ProcessError("the joint's COR path is empty");
+    std::vector<Eigen::Vector3d> d;
+    for (double f : grid(n.cor_flexion_rad, "COR path"))
+      d.push_back((interpolate(n.cor_flexion_rad, n.cor_A, f) - interpolate(m.cor_flexion_rad, m.cor_A, f)) * 1e3);
+    block(w.cor_rms_per_mm, d);
+  }
+  if (w.tracking_rms_per_mm > 0 || w.orientation_rms_per_deg > 0) {
+    if (n.tracks.empty()) throw ProcessError("the native measure has no bone tracks for the tracking terms");
+    std::vector<Eigen::Vector3d> dp, da;
+    for (const JointMeasure::Track& a : n.tracks) {
+      const auto b = std::find_if(m.tracks.begin(), m.tracks.end(), [&](const JointMeasure::Track& t) { return t.bone == a.bone; });
+      if (b == m.tracks.end() || m.track_flexion_rad.empty()) throw ProcessError("the joint has no track of the bone '" + a.bone + "'");
+      const Eigen::Vector3d p_B = a.X_AB.front().inverse() * n.centre_A;
+      for (double f : grid(n.track_flexion_rad, "bone track")) {
+        Eigen::Isometry3d Xa, Xb;
+        const double fb = std::clamp(f, m.track_flexion_rad.front(), m.track_flexion_rad.back());
+        if (!sim::analysis::pose_at(n.track_flexion_rad, a.X_AB, f, Xa) || !sim::analysis::pose_at(m.track_flexion_rad, b->X_AB, fb, Xb))
+          throw ProcessError("bone track of '" + a.bone + "' without a pose at " + std::to_string(f / kDeg) + " deg");
+        dp.push_back((Xa * p_B - Xb * p_B) * 1e3);
+        const Eigen::AngleAxisd turn(Xa.linear().transpose() * Xb.linear());
+        da.push_back(turn.axis() * turn.angle() / kDeg);
+      }
+    }
+    if (w.tracking_rms_per_mm > 0) block(w.tracking_rms_per_mm, dp);
+    if (w.orientation_rms_per_deg > 0) block(w.orientation_rms_per_deg, da);
+  }
+  const std::map<std::string, double> t = terms(m);
+  if (w.rom_deficit_per_deg > 0) r.push_back(w.rom_deficit_per_deg * t.at("rom_deficit_deg"));
+  if (w.laxity_per_deg > 0) r.push_back(w.laxity_per_deg * t.at("laxity_excess_deg"));
+  if (w.penetration_per_mm > 0) r.push_back(w.penetration_per_mm * t.at("penetration_excess_mm"));
+  return r;
+}
+
 Evaluation ImplantObjective::operator()(const std::vector<double>& x) const {
   const std::vector<double> v = values(x);
   family_->check(v);
   Evaluation e;
   e.x = x;
   double seat = 0.0;
-  e.terms = terms(measure(v, &seat));
+  const JointMeasure m = measure(v, &seat);
+  e.terms = terms(m);
+  e.residuals = residuals(m);
   e.terms["seat_mm"] = seat * 1e3;
   e.cost = e.terms.at("cost");
   return e;

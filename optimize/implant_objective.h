@@ -159,6 +159,15 @@ class ImplantObjective {
   /// Cost terms of a measure: cor_rms_mm, rom_deficit_deg, laxity_excess_deg,
   /// penetration_excess_mm, and the weighted sum `cost`.
   std::map<std::string, double> terms(const JointMeasure& m) const;
+  /// The cost terms as a residual vector for least squares (optimize.algorithm
+  /// levenberg_marquardt), each block weighted so that its squares sum to the square of its
+  /// weighted cost term: the COR path's and the tracked ulna's differences from the native at
+  /// every `cor_step_rad` over the native's flexing range less `cor_trim_rad` at each end (3
+  /// components each, in mm; the orientation as the rotation vector between the two, in deg;
+  /// the implanted joint's curves held at their ends beyond its own range, so the vector's
+  /// length is fixed), then the ROM deficit, laxity excess and penetration excess. Zero weights
+  /// drop their blocks.
+  std::vector<double> residuals(const JointMeasure& m) const;
   /// One evaluation of the free parameters x (throws when the implant or simulation fails; the
   /// optimiser penalises that).
   Evaluation operator()(const std::vector<double>& x) const;

@@ -2,6 +2,7 @@
 
 #include <nlopt.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,9 @@ constexpr AlgorithmName kAlgorithms[] = {
     {"lbfgs", NLOPT_LD_LBFGS, false, true},    {"direct_l", NLOPT_GN_DIRECT_L, true}, {"crs2", NLOPT_GN_CRS2_LM, true},
     {"isres", NLOPT_GN_ISRES, true},
 };
+
+// Not an NLopt method: Levenberg-Marquardt on the objective's residuals (run_least_squares).
+constexpr const char* kLeastSquares = "levenberg_marquardt";
 
 const AlgorithmName* find_algorithm(const std::string& name) {
   for (const AlgorithmName& a : kAlgorithms)
@@ -99,10 +103,13 @@ struct Run {
   }
 
   // An evaluation counted, in the order the optimiser asked for it: from the cache when x was
-  // evaluated before, else `fresh` (computed now or ahead).
-  double record(const std::vector<double>& x, const Evaluation* fresh) {
+  // evaluated before, else `fresh` (computed now or ahead). With `need_residuals`, a cached
+  // evaluation without residuals (replayed from a history file) is computed again.
+  Evaluation record(const std::vector<double>& x, const Evaluation* fresh, bool need_residuals = false) {
     Evaluation e;
-    if (const Evaluation* hit = cache->find(x)) {
+    const Evaluation* hit = cache->find(x);
+    if (hit && need_residuals && hit->ok && hit->residuals.empty()) hit = nullptr;
+    if (hit) {
       e = *hit;
       e.cached = true;
       ++result.cached;
@@ -118,16 +125,30 @@ struct Run {
       result.cost = e.cost;
     }
     if (*on_evaluation) (*on_evaluation)(e);
-    return e.cost;
+    return e;
   }
 
-  double evaluate(const double* u) { return record(physical(u), nullptr); }
+  // Evaluations of `points` (not yet cached ones computed together on `settings->jobs`
+  // threads), then counted in order, as a one-at-a-time run would: the history and the result
+  // do not depend on the thread count.
+  std::vector<Evaluation> record_all(const std::vector<std::vector<double>>& points, bool need_residuals = false) {
+    std::vector<std::size_t> todo;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const Evaluation* hit = cache->find(points[p]);
+      if (!hit || (need_residuals && hit->ok && hit->residuals.empty())) todo.push_back(p);
+    }
+    std::vector<std::optional<Evaluation>> ahead(points.size());
+    parallel_tasks(todo.size(), [&](std::size_t t) { ahead[todo[t]] = compute(points[todo[t]]); }, settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
+    std::vector<Evaluation> out;
+    for (std::size_t p = 0; p < points.size(); ++p) out.push_back(record(points[p], ahead[p] ? &*ahead[p] : nullptr, need_residuals));
+    return out;
+  }
+
+  double evaluate(const double* u) { return record(physical(u), nullptr).cost; }
 
   // Central differences of the cost in u (one-sided against a bound), two evaluations per
-  // parameter; the phase stops (NLopt forced stop) when they would overrun its budget. The
-  // points are independent, so those not yet evaluated run together on `settings->jobs`
-  // threads; they are then counted in the order of a one-at-a-time run, so the history and
-  // the result do not depend on the thread count.
+  // parameter (together, record_all); the phase stops (NLopt forced stop) when they would
+  // overrun its budget.
   void gradient(const double* u, unsigned n, double* grad) {
     const std::string value_phase = phase;
     phase += " gradient";
@@ -146,17 +167,8 @@ struct Run {
     }
     // Every point differs from u in one coordinate, so two of them coincide only where both
     // are u, which the value evaluation just before has put in the cache.
-    std::vector<std::size_t> todo;
-    for (std::size_t p = 0; p < points.size(); ++p)
-      if (!cache->find(points[p])) todo.push_back(p);
-    std::vector<std::optional<Evaluation>> ahead(points.size());
-    parallel_tasks(todo.size(), [&](std::size_t t) { ahead[todo[t]] = compute(points[todo[t]]); }, settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
-    auto fresh = [&](std::size_t p) { return ahead[p] ? &*ahead[p] : nullptr; };
-    for (unsigned i = 0; i < affordable; ++i) {
-      const double f_hi = record(points[2 * i], fresh(2 * i));
-      const double f_lo = record(points[2 * i + 1], fresh(2 * i + 1));
-      grad[i] = (f_hi - f_lo) / (hi[i] - lo[i]);
-    }
+    const std::vector<Evaluation> e = record_all(points);
+    for (unsigned i = 0; i < affordable; ++i) grad[i] = (e[2 * i].cost - e[2 * i + 1].cost) / (hi[i] - lo[i]);
     if (affordable < n) {
       std::fill(grad + affordable, grad + n, 0.0);
       out_of_budget = true;
@@ -198,18 +210,129 @@ nlopt_result run_phase(Run& run, const AlgorithmName& algorithm, std::vector<dou
   return r;
 }
 
+double sum_of_squares(const Evaluation& e) {
+  double s = 0;
+  for (double r : e.residuals) s += r * r;
+  return s;
+}
+
+// Levenberg-Marquardt in the scaled parameters u in [0, 1]^k: a forward-difference Jacobian
+// (backward at the upper bound, or where the forward point failed) at each accepted point, its k
+// points evaluated together; then
+// steps solving (JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr, projected onto the box, λ shrunk after a step that
+// lowers the sum of squares and grown after one that does not (or fails). Stops when a step
+// changes every parameter by less than x_tolerance (straight after a Jacobian: converged; after
+// rejected steps: no step that long lowers the sum), when the root sum of squares drops by less
+// than f_tolerance, or at the budget. Returns the stop reason; u is left
+// at the last accepted point, `accepted` its evaluation.
+std::string run_least_squares(Run& run, std::vector<double>& u, int max_evaluations, double max_time_s, Evaluation& accepted) {
+  const OptimizerSettings& settings = *run.settings;
+  run.phase = kLeastSquares;
+  const int end = run.result.evaluations + max_evaluations;
+  const std::size_t k = u.size();
+  auto out_of_time = [&] {
+    return max_time_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count() >= max_time_s;
+  };
+  accepted = run.record(run.physical(u.data()), nullptr, true);
+  if (!accepted.ok) throw ProcessError(std::string(kLeastSquares) + ": the start point failed: " + accepted.error);
+  if (accepted.residuals.empty()) throw InputError(std::string(kLeastSquares) + " needs an objective that gives residuals (this one gives none)");
+  const Eigen::Index m = static_cast<Eigen::Index>(accepted.residuals.size());
+  auto usable = [&](const Evaluation& e) { return e.ok && static_cast<Eigen::Index>(e.residuals.size()) == m; };
+  auto vec = [&](const Evaluation& e) { return Eigen::Map<const Eigen::VectorXd>(e.residuals.data(), m); };
+  double S = sum_of_squares(accepted);
+  double lambda = 1e-3;
+  Eigen::MatrixXd J(m, static_cast<Eigen::Index>(k));
+  while (true) {
+    if (out_of_time()) return "max_time_s reached";
+    if (run.result.evaluations + static_cast<int>(k) + 1 > end) return "max_evaluations reached";
+    const std::string value_phase = run.phase;
+    run.phase += " jacobian";
+    std::vector<std::vector<double>> points;
+    std::vector<double> h(k);
+    for (std::size_t i = 0; i < k; ++i) {
+      std::vector<double> at = u;
+      h[i] = u[i] + settings.gradient_step <= 1.0 ? settings.gradient_step : -settings.gradient_step;
+      at[i] += h[i];
+      points.push_back(run.physical(at.data()));
+    }
+    std::vector<Evaluation> column = run.record_all(points, true);
+    // A failed difference point is taken again on the other side; where that fails too (or the
+    // budget has no room for it), the parameter is left out of this iteration's steps.
+    std::vector<std::size_t> retry;
+    std::vector<std::vector<double>> other;
+    for (std::size_t i = 0; i < k; ++i)
+      if (!usable(column[i]) && u[i] - h[i] >= 0.0 && u[i] - h[i] <= 1.0 && run.result.evaluations + static_cast<int>(retry.size()) + 1 < end) {
+        retry.push_back(i);
+        h[i] = -h[i];
+        std::vector<double> at = u;
+        at[i] += h[i];
+        other.push_back(run.physical(at.data()));
+      }
+    const std::vector<Evaluation> again = run.record_all(other, true);
+    for (std::size_t r = 0; r < retry.size(); ++r) column[retry[r]] = again[r];
+    run.phase = value_phase;
+    for (std::size_t i = 0; i < k; ++i) {
+      const Eigen::Index c = static_cast<Eigen::Index>(i);
+      J.col(c) = usable(column[i]) ? Eigen::VectorXd((vec(column[i]) - vec(accepted)) / h[i]) : Eigen::VectorXd::Zero(m);
+    }
+    // Fewer residuals than parameters leave the rest of the k singular values at zero.
+    run.result.jacobian_singular_values.assign(k, 0.0);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+    for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) run.result.jacobian_singular_values[static_cast<std::size_t>(i)] = svd.singularValues()[i];
+    const Eigen::VectorXd weakest = svd.matrixV().col(svd.matrixV().cols() - 1);
+    run.result.weakest_direction.assign(weakest.data(), weakest.data() + weakest.size());
+
+    const Eigen::MatrixXd JtJ = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * vec(accepted);
+    const double floor = 1e-12 * std::max(1e-300, JtJ.diagonal().maxCoeff());
+    bool stepped = false;
+    int rejected = 0;
+    while (!stepped) {
+      if (out_of_time()) return "max_time_s reached";
+      if (run.result.evaluations >= end) return "max_evaluations reached";
+      if (lambda > 1e10) return "no step lowers the residuals";
+      Eigen::MatrixXd A = JtJ;
+      for (Eigen::Index i = 0; i < A.rows(); ++i) A(i, i) += lambda * std::max(JtJ(i, i), floor);
+      const Eigen::VectorXd delta = A.ldlt().solve(-g);
+      std::vector<double> next(k);
+      double largest = 0;
+      for (std::size_t i = 0; i < k; ++i) {
+        next[i] = std::clamp(u[i] + delta[static_cast<Eigen::Index>(i)], 0.0, 1.0);
+        largest = std::max(largest, std::abs(next[i] - u[i]));
+      }
+      if (!(largest >= settings.x_tolerance))
+        return rejected == 0 ? "step below x_tolerance" : "no step above x_tolerance lowers the residuals";
+      const Evaluation e = run.record(run.physical(next.data()), nullptr, true);
+      if (usable(e) && sum_of_squares(e) < S) {
+        const double drop = std::sqrt(S) - std::sqrt(sum_of_squares(e));
+        u = next;
+        accepted = e;
+        S = sum_of_squares(e);
+        lambda = std::max(lambda / 3, 1e-12);
+        stepped = true;
+        if (settings.f_tolerance > 0 && drop < settings.f_tolerance) return "cost change below f_tolerance";
+      } else {
+        lambda *= 4;
+        ++rejected;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> algorithm_names() {
   std::vector<std::string> out;
   for (const AlgorithmName& a : kAlgorithms) out.push_back(a.name);
+  out.push_back(kLeastSquares);
   return out;
 }
 
 void check_algorithm(const std::string& name, bool allow_none) {
-  if (find_algorithm(name) || (allow_none && name == "none")) return;
+  if (find_algorithm(name) || name == kLeastSquares || (allow_none && name == "none")) return;
   std::string list;
   for (const AlgorithmName& a : kAlgorithms) list += std::string(list.empty() ? "" : ", ") + a.name;
+  list += std::string(", ") + kLeastSquares;
   throw InputError("unknown optimisation algorithm '" + name + "' (choose " + list + (allow_none ? ", or none" : "") + ")");
 }
 
@@ -259,28 +382,40 @@ OptimizerResult minimize(const Objective& objective, const std::vector<double>& 
   std::vector<double> u(k);
   for (std::size_t i = 0; i < k; ++i) u[i] = std::clamp((x0[i] - lower[i]) / (upper[i] - lower[i]), 0.0, 1.0);
 
-  const AlgorithmName& main = *find_algorithm(settings.algorithm);
   auto remaining_time = [&] {
     if (settings.max_time_s <= 0) return 0.0;
     const double used = std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count();
     return std::max(1e-3, settings.max_time_s - used);
   };
-  nlopt_result r;
-  if (main.global) {
+  // A local phase from u with `budget` evaluations: the stop reason.
+  auto local = [&](const std::string& name, int budget) -> std::string {
+    if (name == kLeastSquares) {
+      Evaluation accepted;
+      const std::string why = run_least_squares(run, u, budget, settings.max_time_s, accepted);
+      run.result.x = accepted.x;
+      run.result.cost = accepted.cost;
+      return why;
+    }
+    const nlopt_result r = run_phase(run, *find_algorithm(name), u, budget, remaining_time());
+    if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED && r != NLOPT_FORCED_STOP) throw ProcessError("optimiser " + name + ": " + result_text(r));
+    return result_text(r);
+  };
+  const AlgorithmName* main = find_algorithm(settings.algorithm);
+  if (main && main->global) {
     const int budget = std::max(1, static_cast<int>(settings.global_fraction * settings.max_evaluations));
-    r = run_phase(run, main, u, budget, remaining_time());
+    const nlopt_result r = run_phase(run, *main, u, budget, remaining_time());
     const int left = settings.max_evaluations - run.result.evaluations;
     const bool out_of_time = r == NLOPT_MAXTIME_REACHED;
     if (settings.polish != "none" && left > 0 && !out_of_time && !run.result.x.empty()) {
       for (std::size_t i = 0; i < k; ++i) u[i] = (run.result.x[i] - lower[i]) / (upper[i] - lower[i]);
-      r = run_phase(run, *find_algorithm(settings.polish), u, left, remaining_time());
+      run.result.stop_reason = local(settings.polish, left);
+    } else {
+      if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED && r != NLOPT_FORCED_STOP) throw ProcessError("optimiser " + settings.algorithm + ": " + result_text(r));
+      run.result.stop_reason = result_text(r);
     }
   } else {
-    r = run_phase(run, main, u, settings.max_evaluations, remaining_time());
+    run.result.stop_reason = local(settings.algorithm, settings.max_evaluations);
   }
-  if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED && r != NLOPT_FORCED_STOP)
-    throw ProcessError("optimiser " + settings.algorithm + ": " + result_text(r));
-  run.result.stop_reason = result_text(r);
   run.result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count();
   return run.result;
 }

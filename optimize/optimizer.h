@@ -14,6 +14,8 @@ namespace arthro::optimize {
 /// Local, derivative-free: bobyqa, cobyla, neldermead, sbplx. Local, gradient-based with
 /// central-difference gradients (2 evaluations per parameter and gradient): slsqp, mma, lbfgs.
 /// Global (followed by a local polish from the best point): direct_l, crs2, isres.
+/// Least squares: levenberg_marquardt, on the objective's residual vector (Evaluation::residuals)
+/// with a forward-difference Jacobian (one evaluation per parameter), projected onto the box.
 struct OptimizerSettings {
   std::string algorithm = "bobyqa";
   std::string polish = "bobyqa";       ///< local method after a global one ("none": no polish)
@@ -39,6 +41,9 @@ struct Evaluation {
   std::vector<double> x;
   double cost = 0.0;
   std::map<std::string, double> terms;  ///< cost terms and measured outputs, by name
+  /// Residuals for least squares (levenberg_marquardt minimises their sum of squares); empty
+  /// when the objective gives none, and for evaluations replayed from a history file.
+  std::vector<double> residuals;
   bool ok = true;
   std::string error;                    ///< why it failed (ok == false)
   double time_s = 0.0;
@@ -68,9 +73,16 @@ struct OptimizerResult {
   int cached = 0, failed = 0;
   std::string stop_reason;     ///< NLopt's, in words
   double time_s = 0.0;
+  /// levenberg_marquardt: the singular values of the residuals' Jacobian at the point returned,
+  /// per full range of each parameter, largest first, and the right singular vector of the
+  /// smallest (the parameter combination, in fractions of each range, that the residuals see
+  /// least: a near-zero value means the objective does not identify it).
+  std::vector<double> jacobian_singular_values, weakest_direction;
 };
 
-/// Minimises `objective` over [lower, upper] from x0 (clamped into the bounds). `on_evaluation`
+/// Minimises `objective` over [lower, upper] from x0 (clamped into the bounds). levenberg_marquardt
+/// returns its last accepted point (the least sum of squared residuals found by its steps; its
+/// Jacobian's points are not candidates). `on_evaluation`
 /// sees every evaluation in order (for the history log). InputError for bad bounds or settings.
 OptimizerResult minimize(const Objective& objective, const std::vector<double>& x0, const std::vector<double>& lower,
                          const std::vector<double>& upper, const OptimizerSettings& settings, EvaluationCache& cache,

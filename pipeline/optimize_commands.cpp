@@ -156,6 +156,25 @@ struct OptimizationRun {
   std::vector<optimize::Evaluation> history;
 };
 
+// The history's evaluation of the point the optimiser returned (the least cost for the NLopt
+// methods, the last accepted step for levenberg_marquardt).
+std::vector<optimize::Evaluation>::const_iterator returned_evaluation(const OptimizationRun& run) {
+  return std::find_if(run.history.begin(), run.history.end(), [&](const optimize::Evaluation& e) { return e.x == run.result.x; });
+}
+
+// levenberg_marquardt's Jacobian at its end: its singular values (residual units per full range of
+// each free parameter) and the parameter combination the residuals see least; null for the
+// other methods.
+json identifiability_json(const optimize::OptimizerResult& result, const optimize::ImplantObjective& objective) {
+  if (result.jacobian_singular_values.empty()) return nullptr;
+  json values = json::array(), weakest = json::object();
+  for (double v : result.jacobian_singular_values) values.push_back(round_to(v, 6));
+  const auto params = objective.family().parameters();
+  for (std::size_t j = 0; j < result.weakest_direction.size(); ++j)
+    weakest[params[static_cast<std::size_t>(objective.free()[j])].name] = round_to(result.weakest_direction[j], 4);
+  return {{"jacobian_singular_values_per_range", values}, {"weakest_direction_fraction_of_range", weakest}};
+}
+
 OptimizationRun optimise(const optimize::ImplantObjective& objective, const optimize::OptimizerSettings& settings, const fs::path& history_file,
                          const std::string& hash, const std::vector<double>& x0, Progress& progress,
                          Verbosity verbosity) {
@@ -255,7 +274,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const std::vector<double> best = objective.values(run.result.x);
-  const auto best_eval = std::min_element(run.history.begin(), run.history.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
+  const auto best_eval = returned_evaluation(run);
   if (best_eval == run.history.end() || !best_eval->ok)
     throw ProcessError("optimize: no evaluation succeeded (" + std::to_string(run.result.failed) + " failed; see " + (out / "history.csv").string() + ")");
 
@@ -321,6 +340,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
                  {"cached_evaluations", run.result.cached},
                  {"failed_evaluations", run.result.failed},
                  {"stop_reason", run.result.stop_reason},
+                 {"identifiability", identifiability_json(run.result, objective)},
                  {"optimise_time_s", round_to(seconds, 3)},
                  {"median_evaluation_time_s", median_time},
                  {"evaluations_per_minute_per_core", fresh > 0 ? json(round_to(fresh / (seconds / 60.0) / cores, 3)) : json(nullptr)},
@@ -374,7 +394,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
   const OptimizationRun run = optimise(objective, config.optimizer, out / "history.csv", h.hex(), objective.start(), progress, verbosity);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::vector<double> recovered = objective.values(run.result.x);
-  const auto best_eval = std::min_element(run.history.begin(), run.history.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
+  const auto best_eval = returned_evaluation(run);
 
   // The objective's noise floor: the COR RMS of the truth itself, moved by a millionth of each
   // free parameter's range. The simulated motion is chaotic (contact): what the optimiser can
@@ -422,6 +442,7 @@ int run_optimize_recover(const RecoverOptions& o, Verbosity verbosity) {
                  {"cached_evaluations", run.result.cached},
                  {"failed_evaluations", run.result.failed},
                  {"stop_reason", run.result.stop_reason},
+                 {"identifiability", identifiability_json(run.result, objective)},
                  {"time_s", round_to(seconds, 3)},
                  {"noise_floor_cor_rms_mm", noise},
                  {"patient", measure_json(patient)},

@@ -184,14 +184,14 @@ std::string study_defaults_yaml() {
   y += "  seat_clearance_mm: " + n(o.seat_clearance_m * 1e3) + "           # forearm pushed off the implant to this clearance\n";
   y += "  max_seat_mm: " + n(o.max_seat_m * 1e3) + "                   # more than this: the evaluation fails\n";
   y += "optimize:\n";
-  y += "  algorithm: " + s.algorithm + "              # bobyqa cobyla neldermead sbplx (local); slsqp mma lbfgs (local, gradients by differences); direct_l crs2 isres (global)\n";
+  y += "  algorithm: " + s.algorithm + "              # bobyqa cobyla neldermead sbplx (local); slsqp mma lbfgs (local, gradients by differences); levenberg_marquardt (least squares on the cost terms' residuals); direct_l crs2 isres (global)\n";
   y += "  polish: " + s.polish + "                 # local method after a global one (none: no polish)\n";
   y += "  max_evaluations: " + std::to_string(s.max_evaluations) + "\n";
   y += "  max_time_s: " + n(s.max_time_s) + "                    # 0: no limit\n";
   y += "  x_tolerance: " + n(s.x_tolerance) + "               # fraction of each parameter's range\n";
   y += "  f_tolerance: " + n(s.f_tolerance) + "                   # cost change (0: off)\n";
   y += "  initial_step: " + n(s.initial_step) + "                # fraction of each parameter's range\n";
-  y += "  gradient_step: " + n(s.gradient_step) + "             # slsqp mma lbfgs: central-difference step, fraction of each parameter's range\n";
+  y += "  gradient_step: " + n(s.gradient_step) + "             # slsqp mma lbfgs: central-difference step (levenberg_marquardt: forward-difference Jacobian step), fraction of each parameter's range\n";
   y += "  global_fraction: " + n(s.global_fraction) + "             # share of the evaluations a global method may use\n";
   y += "  seed: " + std::to_string(s.seed) + "\n";
   y += "  failure_penalty: " + n(s.failure_penalty) + "            # cost of an evaluation that failed\n";

@@ -148,5 +148,58 @@ TEST(ImplantObjective, cost_terms_of_a_known_pair_of_measures) {
   EXPECT_NEAR(u.at("cost"), 2.0 * u.at("tracking_rms_mm"), 1e-12);
 }
 
+// The residual vector least squares works on: each block's squares sum to the square of its
+// weighted cost term, its length does not depend on the implanted joint's range, and it is zero
+// for the native itself.
+TEST(ImplantObjective, residual_blocks_square_to_their_weighted_terms) {
+  test::TempDir dir;
+  const sim::JointSpec spec = test::hinge_spec(dir);
+  JointMeasure native;
+  path(0, 120, [](double) { return Eigen::Vector3d(0.001, 0, 0); }, native.cor_flexion_rad, native.cor_A);
+  native.extension_rad = -5 * kDeg;
+  native.flexion_rad = 130 * kDeg;
+  native.slack_length_m.assign(spec.anatomy.tissues.size(), 0.05);
+  native.centre_A = Eigen::Vector3d(0.001, 0, 0);
+  native.tracks.push_back(flexing_track("ulna", 0, 120, native.centre_A, Eigen::Isometry3d::Identity(), &native.track_flexion_rad));
+  ObjectiveSettings settings;
+  settings.weights.cor_rms_per_mm = 2.0;
+  settings.weights.tracking_rms_per_mm = 0.5;
+  settings.weights.orientation_rms_per_deg = 0.25;
+  const auto& family = mesh::implant::family(settings.family);
+  const ImplantObjective objective(spec, mesh::implant::Placement{}, settings, Targets{native}, mesh::implant::default_values(family));
+  const std::vector<double> zero = objective.residuals(native);
+  for (double r : zero) EXPECT_NEAR(r, 0.0, 1e-9);
+
+  JointMeasure m = native;
+  for (auto& p : m.cor_A) p.y() += 0.0003;  // 0.3 mm off
+  Eigen::Isometry3d tilt = Eigen::Isometry3d::Identity();
+  tilt.translate(native.centre_A).rotate(Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitX())).translate(-native.centre_A);
+  m.tracks = {flexing_track("ulna", 0, 120, native.centre_A, tilt)};
+  m.flexion_rad = 126 * kDeg;  // 4 deg short
+  const std::vector<double> r = objective.residuals(m);
+  ASSERT_EQ(r.size(), zero.size());
+  // Grid: every cor_step (0.0873 rad, a hair over 5 deg) from 15 deg to 105 deg of the native's
+  // flexion: 18 points of 3 components.
+  const std::size_t n = 18 * 3;
+  ASSERT_EQ(r.size(), 3 * n + 2);  // COR, position, orientation, then ROM and penetration
+  auto squares = [&](std::size_t from, std::size_t count) {
+    double s = 0;
+    for (std::size_t i = from; i < from + count; ++i) s += r[i] * r[i];
+    return s;
+  };
+  const auto t = objective.terms(m);
+  EXPECT_NEAR(squares(0, n), std::pow(2.0 * t.at("cor_rms_mm"), 2), 1e-9);
+  EXPECT_NEAR(squares(n, n), std::pow(0.5 * t.at("tracking_rms_mm"), 2), 1e-9);
+  EXPECT_NEAR(squares(2 * n, n), std::pow(0.25 * 2.0, 2), 1e-9);  // the 2 deg tilt as a rotation vector
+  EXPECT_NEAR(r[3 * n], settings.weights.rom_deficit_per_deg * 4.0, 1e-9);
+  EXPECT_NEAR(r[3 * n + 1], 0.0, 1e-12);
+
+  // A shorter implanted sweep keeps the length: its curves are held at their ends.
+  JointMeasure shorter = m;
+  shorter.cor_flexion_rad.resize(41);  // to 80 deg
+  shorter.cor_A.resize(41);
+  EXPECT_EQ(objective.residuals(shorter).size(), r.size());
+}
+
 }  // namespace
 }  // namespace arthro::optimize

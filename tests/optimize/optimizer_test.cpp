@@ -13,6 +13,7 @@ namespace {
 Evaluation quadratic(const std::vector<double>& x) {
   Evaluation e;
   e.cost = (x[0] - 0.3) * (x[0] - 0.3) + 10 * (x[1] + 1.2) * (x[1] + 1.2);
+  e.residuals = {x[0] - 0.3, std::sqrt(10.0) * (x[1] + 1.2)};
   e.terms["a"] = x[0];
   return e;
 }
@@ -31,7 +32,8 @@ TEST_P(Algorithms, find_the_minimum_of_a_bounded_quadratic) {
   EXPECT_LE(r.evaluations, 3000);
 }
 
-INSTANTIATE_TEST_SUITE_P(Optimizer, Algorithms, ::testing::Values("bobyqa", "cobyla", "neldermead", "sbplx", "slsqp", "mma", "lbfgs", "direct_l", "crs2", "isres"));
+INSTANTIATE_TEST_SUITE_P(Optimizer, Algorithms, ::testing::Values("bobyqa", "cobyla", "neldermead", "sbplx", "slsqp", "mma", "lbfgs", "direct_l", "crs2", "isres",
+                                                               "levenberg_marquardt"));
 
 TEST(Optimizer, minimum_on_a_bound_is_found_there) {
   OptimizerSettings s;
@@ -178,6 +180,117 @@ TEST(Optimizer, parallel_gradients_give_the_history_of_a_sequential_run) {
     EXPECT_EQ(results[0].evaluations, results[1].evaluations) << algorithm;
     EXPECT_EQ(results[0].failed, results[1].failed) << algorithm;
   }
+}
+
+// Rosenbrock's valley as residuals (10 (y - x²), 1 - x): zero at (1, 1).
+Evaluation rosenbrock(const std::vector<double>& x) {
+  Evaluation e;
+  e.residuals = {10 * (x[1] - x[0] * x[0]), 1 - x[0]};
+  e.cost = e.residuals[0] * e.residuals[0] + e.residuals[1] * e.residuals[1];
+  return e;
+}
+
+TEST(Optimizer, levenberg_marquardt_solves_a_zero_residual_problem_in_few_evaluations) {
+  std::vector<std::string> rows[2];
+  OptimizerResult results[2];
+  for (const int jobs : {1, 3}) {
+    OptimizerSettings s;
+    s.algorithm = "levenberg_marquardt";
+    s.x_tolerance = 1e-10;
+    s.gradient_step = 1e-7;
+    s.max_evaluations = 200;
+    s.jobs = jobs;
+    EvaluationCache cache;
+    int jacobian = 0;
+    std::vector<std::string>& out = rows[jobs == 1 ? 0 : 1];
+    const OptimizerResult r = minimize(rosenbrock, {-1.5, 1.8}, {-2, -2}, {2, 2}, s, cache, [&](const Evaluation& e) {
+      jacobian += e.phase == "levenberg_marquardt jacobian";
+      out.push_back(EvaluationCache::key(e.x) + e.phase);
+    });
+    EXPECT_NEAR(r.x[0], 1.0, 1e-6) << r.stop_reason;
+    EXPECT_NEAR(r.x[1], 1.0, 1e-6) << r.stop_reason;
+    EXPECT_LT(r.evaluations, 120) << r.stop_reason;
+    EXPECT_EQ(jacobian % 2, 0);
+    EXPECT_GT(jacobian, 0);
+    // The Jacobian at (1, 1) per full range (4): [[-80, 40], [-4, 0]]·... two clear singular values.
+    ASSERT_EQ(r.jacobian_singular_values.size(), 2u);
+    EXPECT_GT(r.jacobian_singular_values[1], 1.0);
+    results[jobs == 1 ? 0 : 1] = r;
+  }
+  EXPECT_EQ(rows[0], rows[1]);  // the Jacobian's points run together, logged in order
+  EXPECT_EQ(results[0].x, results[1].x);
+}
+
+TEST(Optimizer, levenberg_marquardt_names_the_combination_the_residuals_cannot_see) {
+  // Only x + y is measured: the singular value of x - y is zero and its direction is reported.
+  auto sum_only = [](const std::vector<double>& x) {
+    Evaluation e;
+    e.residuals = {x[0] + x[1] - 1};
+    e.cost = std::abs(e.residuals[0]);
+    return e;
+  };
+  OptimizerSettings s;
+  s.algorithm = "levenberg_marquardt";
+  s.max_evaluations = 50;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(sum_only, {1.5, 1.5}, {-2, -2}, {2, 2}, s, cache);
+  EXPECT_NEAR(r.x[0] + r.x[1], 1.0, 1e-6) << r.stop_reason;
+  ASSERT_EQ(r.jacobian_singular_values.size(), 2u);
+  EXPECT_NEAR(r.jacobian_singular_values[0], 4 * std::sqrt(2.0), 1e-5);  // per full range of 4
+  EXPECT_NEAR(r.jacobian_singular_values[1], 0.0, 1e-9);
+  ASSERT_EQ(r.weakest_direction.size(), 2u);
+  EXPECT_NEAR(std::abs(r.weakest_direction[0] - r.weakest_direction[1]), std::sqrt(2.0), 1e-6);
+}
+
+TEST(Optimizer, levenberg_marquardt_takes_a_failed_difference_on_the_other_side) {
+  // Nothing beyond x = 0.3 can be evaluated, and the minimum lies on that edge: the forward
+  // differences there fail and are taken backwards, so the Jacobian keeps both columns.
+  auto edge = [](const std::vector<double>& x) {
+    if (x[0] > 0.3) throw ProcessError("no implant here");
+    return quadratic(x);
+  };
+  OptimizerSettings s;
+  s.algorithm = "levenberg_marquardt";
+  s.max_evaluations = 80;
+  EvaluationCache cache;
+  const OptimizerResult r = minimize(edge, {-1.0, 1.0}, {-2, -2}, {2, 2}, s, cache);
+  EXPECT_NEAR(r.x[0], 0.3, 1e-3) << r.stop_reason;
+  EXPECT_NEAR(r.x[1], -1.2, 1e-3) << r.stop_reason;
+  EXPECT_GT(r.failed, 0);
+  ASSERT_EQ(r.jacobian_singular_values.size(), 2u);
+  EXPECT_GT(r.jacobian_singular_values[1], 1.0);
+}
+
+TEST(Optimizer, levenberg_marquardt_recomputes_replayed_evaluations_without_residuals) {
+  // A history file keeps the terms, not the residuals: such cached points are evaluated again.
+  OptimizerSettings s;
+  s.algorithm = "levenberg_marquardt";
+  s.max_evaluations = 100;
+  int calls = 0;
+  auto counted = [&](const std::vector<double>& x) {
+    ++calls;
+    return quadratic(x);
+  };
+  EvaluationCache fresh;
+  const OptimizerResult a = minimize(counted, {1.0, 1.0}, {-2, -2}, {2, 2}, s, fresh);
+  EvaluationCache replayed;
+  Evaluation start = quadratic({1.0, 1.0});
+  start.x = {1.0, 1.0};
+  start.residuals.clear();
+  replayed.insert(start);
+  calls = 0;
+  const OptimizerResult b = minimize(counted, {1.0, 1.0}, {-2, -2}, {2, 2}, s, replayed);
+  EXPECT_EQ(b.x, a.x);
+  EXPECT_EQ(b.cached, 0);
+  EXPECT_EQ(calls, a.evaluations);
+  // An objective that gives no residuals at all cannot be solved so.
+  auto scalar = [](const std::vector<double>& x) {
+    Evaluation e = quadratic(x);
+    e.residuals.clear();
+    return e;
+  };
+  EvaluationCache cache;
+  EXPECT_THROW(minimize(scalar, {1.0, 1.0}, {-2, -2}, {2, 2}, s, cache), InputError);
 }
 
 TEST(Optimizer, bad_settings_are_refused) {

@@ -108,6 +108,35 @@ TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
 
+// Least squares on the residuals recovers a two-parameter truth from the defaults in a budget a
+// BOBYQA run needs many times over, and reports its Jacobian (the full six-parameter recovery is
+// bench/recover.sh).
+TEST(OptimizeCli, levenberg_marquardt_recovers_the_axis_position_and_reports_its_jacobian) {
+  TempDir dir;
+  ASSERT_EQ(run_command(std::string(ARTHRO_BINARY) + " implant defaults --family distal_humerus > " + (dir / "truth.yaml").string()).code, 0);
+  std::string truth = read_bytes(dir / "truth.yaml");
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"axis_offset_y_mm: {value: 0,", "axis_offset_y_mm: {value: 0.8,"},
+                                   {"axis_offset_z_mm: {value: 0,", "axis_offset_z_mm: {value: -0.6,"}}) {
+    ASSERT_NE(truth.find(key), std::string::npos);
+    truth.replace(truth.find(key), key.size(), value);
+  }
+  write_text(dir / "truth.yaml", truth);
+  write_text(dir / "study.yaml", "joint: " + sample_joint() +
+                                     "\nimplant:\n  start: defaults\n  bounds: {axis_offset_y_mm: [-2, 2], axis_offset_z_mm: [-2, 2]}\n"
+                                     "optimize:\n  algorithm: levenberg_marquardt\n  x_tolerance: 0.002\n");
+  const Result r = arthro("optimize recover --truth " + (dir / "truth.yaml").string() + " --config " + (dir / "study.yaml").string() + " --out " +
+                          (dir / "out").string() + " --max-evaluations 16 --free axis_offset_y_mm axis_offset_z_mm --json " + (dir / "r.json").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = read_json(dir / "r.json");
+  for (const auto& p : j["parameters"]) EXPECT_LT(std::abs(p["error"].get<double>()), 0.05) << p.dump();
+  EXPECT_LT(j["cor_rms_mm"].get<double>(), 0.02);
+  EXPECT_LE(j["evaluations"].get<int>(), 16);
+  const auto& values = j["identifiability"]["jacobian_singular_values_per_range"];
+  ASSERT_EQ(values.size(), 2u);
+  EXPECT_GT(values[1].get<double>(), 0.1);  // both offsets move the COR path
+  EXPECT_EQ(j["identifiability"]["weakest_direction_fraction_of_range"].size(), 2u);
+}
+
 TEST(SensitivityCli, shards_merged_equal_the_single_run) {
   TempDir dir;
   const fs::path study = write_study(dir);
