@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "common/units.h"
 #include "mesh/implant/family.h"
+#include "mesh/mesh_io.h"
 #include "mesh/normals.h"
 #include "optimize/implant_objective.h"
 #include "pipeline/implant_config.h"
@@ -104,6 +105,8 @@ int main(int argc, char** argv) {
   app.add_option("--cor-trim-deg", trim_deg, "flexion left out at each end of the shared range (default: the objective's)")->check(CLI::Range(0.0, 90.0));
   app.add_option("--min-overlap-deg", overlap_deg, "least shared flexion after trimming (default: the objective's)")->check(CLI::Range(0.0, 180.0));
   app.add_option("--cor-window-deg", window_deg, "rotation each helical axis spans (default: the objective's)")->check(CLI::Range(1.0, 90.0));
+  std::string meshes_dir;
+  app.add_option("--write-meshes", meshes_dir, "write both implanted bones (implanted_a.stl, implanted_b.stl, bone frame) to this folder before building the joints");
   app.add_option("--timeline", rows, "print this many rows of the two motions over time (0: none)")->check(CLI::NonNegativeNumber);
   try {
     app.parse(argc, argv);
@@ -141,6 +144,11 @@ int main(int argc, char** argv) {
     const auto bone = static_cast<std::size_t>(objective.bone_index());  // the implanted bone
     if (full) sa.anatomy.bones[bone].contact_faces = sb.anatomy.bones[bone].contact_faces = 0;
     std::printf("seat %.9f / %.9f mm\n", seat_a * 1e3, seat_b * 1e3);
+    if (!meshes_dir.empty()) {
+      std::filesystem::create_directories(meshes_dir);
+      mesh::write_mesh(std::filesystem::path(meshes_dir) / "implanted_a.stl", *sa.anatomy.bones[bone].mesh);
+      mesh::write_mesh(std::filesystem::path(meshes_dir) / "implanted_b.stl", *sb.anatomy.bones[bone].mesh);
+    }
 
     sim::Joint ja = sim::build_joint(sa, quiet);
     sim::Joint jb = sim::build_joint(sb, quiet);

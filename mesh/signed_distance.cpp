@@ -29,6 +29,13 @@ struct SignedDistance::Impl {
   Tree tree;
   Eigen::MatrixX3d face_normal, vertex_normal;
   std::map<std::pair<int, int>, Eigen::Vector3d> edge_normal;  // sum of the two faces' normals
+  // Features whose pseudo-normal a near-degenerate face (a sliver: height below kSliver of its
+  // longest edge, as corefinement leaves along its intersection curves) takes part in. A sliver
+  // can fold over at the scale of rounding, and the angle it carries at its flat corner then
+  // turns the pseudo-normal round: there the sign is taken from rays instead.
+  std::vector<char> fragile_face, fragile_vertex;
+  std::map<std::pair<int, int>, char> fragile_edge;
+  static constexpr double kSliver = 1e-3;
   Eigen::Vector3d lo, hi;
 
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> face_lo, face_hi;  // each face's axis-aligned bounds
@@ -70,14 +77,20 @@ struct SignedDistance::Impl {
     return sum;
   }
 
-  // The pseudo-normal of the feature of face f nearest to c: its vertex, its edge or itself.
-  Eigen::Vector3d pseudo_normal(Eigen::Index f, const Eigen::Vector3d& c) const {
+  // The pseudo-normal of the feature of face f nearest to c (its vertex, its edge or itself),
+  // and whether a sliver takes part in it.
+  struct FeatureNormal {
+    Eigen::Vector3d n;
+    bool fragile;
+  };
+  FeatureNormal pseudo_normal(Eigen::Index f, const Eigen::Vector3d& c) const {
+    const FeatureNormal face{face_normal.row(f).transpose(), fragile_face[static_cast<std::size_t>(f)] != 0};
     const Eigen::Vector3d a = corner(f, 0), b = corner(f, 1), d = corner(f, 2);
     // Barycentric coordinates of c in (a, b, d).
     const Eigen::Vector3d e0 = b - a, e1 = d - a, r = c - a;
     const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = r.dot(e0), d21 = r.dot(e1);
     const double den = d00 * d11 - d01 * d01;
-    if (!(den > 0)) return face_normal.row(f).transpose();
+    if (!(den > 0)) return {face.n, true};
     const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den, u = 1.0 - v - w;
     const double bary[3] = {u, v, w};
     constexpr double kTol = 1e-9;
@@ -91,24 +104,41 @@ struct SignedDistance::Impl {
       if (one < 0)
         for (int k = 0; k < 3; ++k)
           if (!on_edge[k]) one = k;
-      return vertex_normal.row(mesh.F(f, one)).transpose();
+      const auto vertex = mesh.F(f, one);
+      return {vertex_normal.row(vertex).transpose(), fragile_vertex[static_cast<std::size_t>(vertex)] != 0};
     }
     if (zero == 1)
       for (int k = 0; k < 3; ++k)
         if (on_edge[k]) {
           int i = mesh.F(f, (k + 1) % 3), j = mesh.F(f, (k + 2) % 3);
-          const auto it = edge_normal.find({std::min(i, j), std::max(i, j)});
-          if (it != edge_normal.end()) return it->second;
+          const std::pair<int, int> key{std::min(i, j), std::max(i, j)};
+          const auto it = edge_normal.find(key);
+          if (it != edge_normal.end()) return {it->second, fragile_edge.count(key) > 0};
         }
-    return face_normal.row(f).transpose();
+    return face;
+  }
+
+  // Inside by ray parity: the majority of three rays in fixed, generic directions (a ray that
+  // grazes an edge or a vertex may count it twice; two rays rarely both do).
+  bool inside_by_rays(const Eigen::Vector3d& p) const {
+    static const Kernel::Vector_3 kDirections[3] = {{0.5377, 0.8239, 0.1786}, {-0.6912, 0.2271, 0.6860}, {0.1583, -0.7436, 0.6495}};
+    int inside = 0;
+    for (const auto& direction : kDirections) inside += tree.number_of_intersected_primitives(Kernel::Ray_3(Point(p.x(), p.y(), p.z()), direction)) % 2;
+    return inside >= 2;
+  }
+
+  // The signed distance of p from its nearest surface point c on face f.
+  double signed_from(const Eigen::Vector3d& p, const Eigen::Vector3d& c, Eigen::Index f) const {
+    const double d = (p - c).norm();
+    const FeatureNormal n = pseudo_normal(f, c);
+    const bool inside = n.fragile ? inside_by_rays(p) : (p - c).dot(n.n) < 0;
+    return inside ? -d : d;
   }
 
   double distance(const Eigen::Vector3d& p) const {
     const auto [point, id] = tree.closest_point_and_primitive(Point(p.x(), p.y(), p.z()));
     const Eigen::Vector3d c(point.x(), point.y(), point.z());
-    const auto f = static_cast<Eigen::Index>(id - triangles.begin());
-    const double d = (p - c).norm();
-    return (p - c).dot(pseudo_normal(f, c)) < 0 ? -d : d;
+    return signed_from(p, c, static_cast<Eigen::Index>(id - triangles.begin()));
   }
 };
 
@@ -119,12 +149,23 @@ SignedDistance::SignedDistance(const TriMesh& mesh) : impl_(std::make_unique<Imp
   m.mesh = mesh;
   m.face_normal.setZero(mesh.num_faces(), 3);
   m.vertex_normal.setZero(mesh.num_vertices(), 3);
+  m.fragile_face.assign(static_cast<std::size_t>(mesh.num_faces()), 0);
+  m.fragile_vertex.assign(static_cast<std::size_t>(mesh.num_vertices()), 0);
   m.triangles.reserve(static_cast<std::size_t>(mesh.num_faces()));
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     Eigen::Vector3d p[3];
     for (int k = 0; k < 3; ++k) p[k] = m.corner(f, k);
     m.triangles.emplace_back(Point(p[0].x(), p[0].y(), p[0].z()), Point(p[1].x(), p[1].y(), p[1].z()), Point(p[2].x(), p[2].y(), p[2].z()));
     const Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
+    const double longest = std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm(), (p[0] - p[2]).squaredNorm()});
+    if (!(n.norm() > Impl::kSliver * longest)) {  // twice the area against the longest edge squared: height / longest edge
+      m.fragile_face[static_cast<std::size_t>(f)] = 1;
+      for (int k = 0; k < 3; ++k) {
+        const int i = mesh.F(f, k), j = mesh.F(f, (k + 1) % 3);
+        m.fragile_vertex[static_cast<std::size_t>(i)] = 1;
+        m.fragile_edge[{std::min(i, j), std::max(i, j)}] = 1;
+      }
+    }
     if (!(n.norm() > 0)) continue;  // a degenerate face adds no normal
     const Eigen::Vector3d unit = n.normalized();
     m.face_normal.row(f) = unit.transpose();
@@ -216,8 +257,7 @@ std::vector<double> SignedDistance::values_near(const Eigen::MatrixX3d& points) 
       const double squared = (p - x).squaredNorm();
       if (squared < best_squared) best_squared = squared, best = x, best_face = c.face;
     }
-    const double dist = (p - best).norm();
-    d[static_cast<std::size_t>(i)] = (p - best).dot(m.pseudo_normal(best_face, best)) < 0 ? -dist : dist;
+    d[static_cast<std::size_t>(i)] = m.signed_from(p, best, best_face);
   }
   return d;
 }

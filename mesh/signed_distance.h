@@ -13,8 +13,11 @@ namespace arthro::mesh {
 /// Distance [m] from a point to the surface of a closed, outward-oriented mesh: negative
 /// inside. The sign is that of (p - c) . n, with c the closest surface point and n the
 /// angle-weighted pseudo-normal of the feature c lies on (face, edge or vertex; Baerentzen &
-/// Aanaes 2005), which is exact for a closed 2-manifold and needs no ray casting. The value
-/// does not depend on how the mesh's vertices and faces are numbered. Queries are const and
+/// Aanaes 2005), which is exact for a closed 2-manifold in exact arithmetic. Where a sliver (a
+/// face whose height is below 1e-3 of its longest edge, as corefinement leaves) takes part in
+/// that feature, its normal can be turned round by a fold at the scale of rounding, and the sign
+/// is taken from the parity of three rays instead (majority). The value does not depend on how
+/// the mesh's vertices and faces are numbered. Queries are const and
 /// safe to make from several threads.
 class SignedDistance {
  public:

@@ -41,5 +41,25 @@ TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the
   }
 }
 
+// An implant the six-parameter least-squares recovery asked for (a Jacobian point): its union
+// with the bone leaves slivers along the intersection curve, and one of them, at the distal
+// articular surface, turned the pseudo-normal of its vertex round, so a radius shell sphere 27 mm
+// below the humerus read as 26.5 mm inside it and the evaluation failed ("interpenetrate at the
+// initial pose"). The sign at such features is taken from rays (mesh::SignedDistance).
+TEST(ImplantObjective, a_sliver_of_the_installed_implant_does_not_turn_the_forearm_inside_out) {
+  sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  spec.model = sim::JointModel::equilibrium;
+  ObjectiveSettings settings;
+  settings.free = {"capitellum_sagittal_radius_mm", "trochlear_sulcus_radius_mm", "axis_offset_y_mm", "axis_offset_z_mm", "axis_varus_valgus_deg", "axis_internal_external_deg"};
+  const std::vector<double> x = {12.335997890815914, 9.507118790913307, 1.011135612005659, -0.8221610657023692, 2.574826871426893, -1.218481877322505};
+  JointMeasure native;
+  native.slack_length_m.assign(spec.anatomy.tissues.size(), 0.05);
+  const auto& family = mesh::implant::family(settings.family);
+  const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+  const sim::JointSpec seated = objective.implanted_spec(objective.values(x));
+  Progress progress;
+  EXPECT_NO_THROW(sim::build_joint(seated, progress));
+}
+
 }  // namespace
 }  // namespace arthro::optimize

@@ -95,6 +95,59 @@ TEST(SignedDistance, sign_and_value_on_a_box) {
   EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
 }
 
+// A sliver folded over on a box's edge (as corefinement leaves along an intersection curve, at the
+// scale of rounding): the box's top-front edge split at its middle by a vertex m, joined to the
+// edge's ends by a cap triangle (a, c, m) whose angle at m is almost 180 deg, m pushed off the
+// edge by 1e-8 m so the cap's normal turns round. m's angle-weighted pseudo-normal then points
+// into the box, and a point far beyond the edge would read as inside; the rays do not.
+TEST(SignedDistance, a_folded_sliver_does_not_turn_the_sign_round) {
+  TriMesh m = mesh::box({0, 0, 0}, {0.01, 0.01, 0.01});
+  auto normal = [&](Eigen::Index f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)).transpose(), b = m.V.row(m.F(f, 1)).transpose(), c = m.V.row(m.F(f, 2)).transpose();
+    return Eigen::Vector3d((b - a).cross(c - a).normalized());
+  };
+  // A top-face triangle and the front-face triangle across their shared edge: the top one has
+  // it as c -> a, the other as a -> c.
+  Eigen::Index across = -1;
+  int a = -1, c = -1, x = -1;
+  for (Eigen::Index f = 0; f < m.num_faces() && across < 0; ++f) {
+    if (normal(f).z() < 0.99) continue;
+    for (Eigen::Index g = 0; g < m.num_faces() && across < 0; ++g) {
+      if (normal(g).y() > -0.99) continue;
+      for (int k = 0; k < 3 && across < 0; ++k)
+        for (int l = 0; l < 3; ++l)
+          if (m.F(f, k) == m.F(g, (l + 1) % 3) && m.F(f, (k + 1) % 3) == m.F(g, l)) {
+            across = g;
+            c = m.F(f, k), a = m.F(f, (k + 1) % 3), x = m.F(g, (l + 2) % 3);
+            break;
+          }
+    }
+  }
+  ASSERT_GE(across, 0);
+  const Eigen::Vector3d va = m.V.row(a).transpose(), vc = m.V.row(c).transpose();
+  for (const double sign : {1.0, -1.0}) {
+    TriMesh folded = m;
+    const Eigen::Vector3d mid = 0.5 * (va + vc) + sign * 1e-8 * Eigen::Vector3d(0, -1, -1);
+    folded.V.conservativeResize(m.num_vertices() + 1, 3);
+    folded.V.row(m.num_vertices()) = mid.transpose();
+    const int vm = static_cast<int>(m.num_vertices());
+    folded.F.row(across) << vm, c, x;
+    folded.F.conservativeResize(m.num_faces() + 2, 3);
+    folded.F.row(m.num_faces()) << a, vm, x;
+    folded.F.row(m.num_faces() + 1) << a, c, vm;  // the cap
+    // Beyond the edge, nearest to m: outside, about 5 mm away.
+    const Eigen::Vector3d p = mid + Eigen::Vector3d(0, -0.0035, 0.0035);
+    const mesh::SignedDistance sd(folded);
+    EXPECT_GT(sd(p), 0.0) << sign;
+    Eigen::MatrixX3d P(1, 3);
+    P.row(0) = p.transpose();
+    EXPECT_GT(sd.values_near(P)[0], 0.0) << sign;
+    // Points inside and outside elsewhere keep their signs.
+    EXPECT_LT(sd(Eigen::Vector3d(0.005, 0.001, 0.009)), 0.0);
+    EXPECT_GT(sd(Eigen::Vector3d(0.005, -0.001, 0.011)), 0.0);
+  }
+}
+
 // values_near (a cluster's faces searched directly: how a distance field fills a brick) gives
 // the values of the tree's queries, inside, outside and across edges, up to rounding.
 TEST(SignedDistance, clustered_queries_give_the_same_values) {
