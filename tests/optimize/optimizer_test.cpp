@@ -232,6 +232,7 @@ TEST(Optimizer, levenberg_marquardt_names_the_combination_the_residuals_cannot_s
   OptimizerSettings s;
   s.algorithm = "levenberg_marquardt";
   s.max_evaluations = 50;
+  s.x_tolerance = 1e-9;
   EvaluationCache cache;
   const OptimizerResult r = minimize(sum_only, {1.5, 1.5}, {-2, -2}, {2, 2}, s, cache);
   EXPECT_NEAR(r.x[0] + r.x[1], 1.0, 1e-6) << r.stop_reason;
