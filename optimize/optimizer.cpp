@@ -102,14 +102,18 @@ struct Run {
     return e;
   }
 
+  // The cached evaluation of x, if there is one the caller can use.
+  const Evaluation* reusable(const std::vector<double>& x, bool need_residuals) const {
+    const Evaluation* hit = cache->find(x);
+    return hit && need_residuals && hit->ok && hit->residuals.empty() ? nullptr : hit;
+  }
+
   // An evaluation counted, in the order the optimiser asked for it: from the cache when x was
   // evaluated before, else `fresh` (computed now or ahead). With `need_residuals`, a cached
   // evaluation without residuals (replayed from a history file) is computed again.
   Evaluation record(const std::vector<double>& x, const Evaluation* fresh, bool need_residuals = false) {
     Evaluation e;
-    const Evaluation* hit = cache->find(x);
-    if (hit && need_residuals && hit->ok && hit->residuals.empty()) hit = nullptr;
-    if (hit) {
+    if (const Evaluation* hit = reusable(x, need_residuals)) {
       e = *hit;
       e.cached = true;
       ++result.cached;
@@ -132,13 +136,12 @@ struct Run {
   // threads), then counted in order, as a one-at-a-time run would: the history and the result
   // do not depend on the thread count.
   std::vector<Evaluation> record_all(const std::vector<std::vector<double>>& points, bool need_residuals = false) {
-    std::vector<std::size_t> todo;
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      const Evaluation* hit = cache->find(points[p]);
-      if (!hit || (need_residuals && hit->ok && hit->residuals.empty())) todo.push_back(p);
-    }
+    std::vector<std::size_t> uncached;
+    for (std::size_t p = 0; p < points.size(); ++p)
+      if (!reusable(points[p], need_residuals)) uncached.push_back(p);
     std::vector<std::optional<Evaluation>> ahead(points.size());
-    parallel_tasks(todo.size(), [&](std::size_t t) { ahead[todo[t]] = compute(points[todo[t]]); }, settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
+    parallel_tasks(uncached.size(), [&](std::size_t t) { ahead[uncached[t]] = compute(points[uncached[t]]); },
+                   settings->jobs > 0 ? static_cast<unsigned>(settings->jobs) : 0U);
     std::vector<Evaluation> out;
     for (std::size_t p = 0; p < points.size(); ++p) out.push_back(record(points[p], ahead[p] ? &*ahead[p] : nullptr, need_residuals));
     return out;
@@ -247,13 +250,17 @@ std::string run_least_squares(Run& run, std::vector<double>& u, int max_evaluati
     if (run.result.evaluations + static_cast<int>(k) + 1 > end) return "max_evaluations reached";
     const std::string value_phase = run.phase;
     run.phase += " jacobian";
-    std::vector<std::vector<double>> points;
+    // u with parameter i moved by h[i], in the objective's units.
     std::vector<double> h(k);
-    for (std::size_t i = 0; i < k; ++i) {
+    auto moved = [&](std::size_t i) {
       std::vector<double> at = u;
-      h[i] = u[i] + settings.gradient_step <= 1.0 ? settings.gradient_step : -settings.gradient_step;
       at[i] += h[i];
-      points.push_back(run.physical(at.data()));
+      return run.physical(at.data());
+    };
+    std::vector<std::vector<double>> points;
+    for (std::size_t i = 0; i < k; ++i) {
+      h[i] = u[i] + settings.gradient_step <= 1.0 ? settings.gradient_step : -settings.gradient_step;
+      points.push_back(moved(i));
     }
     std::vector<Evaluation> column = run.record_all(points, true);
     // A failed difference point is taken again on the other side; where that fails too (or the
@@ -264,9 +271,7 @@ std::string run_least_squares(Run& run, std::vector<double>& u, int max_evaluati
       if (!usable(column[i]) && u[i] - h[i] >= 0.0 && u[i] - h[i] <= 1.0 && run.result.evaluations + static_cast<int>(retry.size()) + 1 < end) {
         retry.push_back(i);
         h[i] = -h[i];
-        std::vector<double> at = u;
-        at[i] += h[i];
-        other.push_back(run.physical(at.data()));
+        other.push_back(moved(i));
       }
     const std::vector<Evaluation> again = run.record_all(other, true);
     for (std::size_t r = 0; r < retry.size(); ++r) column[retry[r]] = again[r];

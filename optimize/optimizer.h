@@ -2,7 +2,8 @@
 // Bounded minimisation with NLopt (only optimizer.cpp includes nlopt.h), every
 // evaluation logged and cached by its parameter values so a restarted run replays the cached
 // ones and continues where it stopped. A failed evaluation gets a finite penalty and is logged;
-// it never ends the run.
+// it never ends the run — except levenberg_marquardt's start point, which leaves it no residuals
+// to step from (ProcessError).
 #include <cstdint>
 #include <functional>
 #include <map>
