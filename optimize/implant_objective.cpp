@@ -148,25 +148,52 @@ double cor_path_rms(const std::vector<double>& fa, const std::vector<Eigen::Vect
   return std::sqrt(sum / n);
 }
 
-TrackingRms tracking_rms(const JointMeasure& reference, const JointMeasure& other, double step_rad, double min_overlap_rad, double trim_rad) {
+namespace {
+
+// The tracked bones' differences at the flexion angles `at` (each within `reference`'s track): per
+// bone and angle, the position of the bone point that sits at the joint centre in `reference`'s
+// first tracked pose, `reference` minus `other` [m], and the turn from `reference`'s orientation to
+// `other`'s as a rotation vector and as an angle [rad]. `other` is held at the ends of its own
+// track.
+struct TrackDifferences {
+  std::vector<Eigen::Vector3d> position_m, turn_rad;
+  std::vector<double> angle_rad;
+};
+TrackDifferences track_differences(const JointMeasure& reference, const JointMeasure& other, const std::vector<double>& at) {
   const std::vector<double>& fa = reference.track_flexion_rad;
   const std::vector<double>& fb = other.track_flexion_rad;
-  const auto [lo, hi] = shared_flexion(fa, fb, min_overlap_rad, trim_rad, "bone tracks");
-  double position = 0, angle = 0;
-  int n = 0;
+  TrackDifferences out;
   for (const JointMeasure::Track& a : reference.tracks) {
     const auto b = std::find_if(other.tracks.begin(), other.tracks.end(), [&](const JointMeasure::Track& t) { return t.bone == a.bone; });
-    if (b == other.tracks.end()) throw ProcessError("the joint has no track of the bone '" + a.bone + "'");
+    if (b == other.tracks.end() || fb.empty()) throw ProcessError("the joint has no track of the bone '" + a.bone + "'");
     const Eigen::Vector3d p_B = a.X_AB.front().inverse() * reference.centre_A;
-    for (double f = lo; f <= hi + 1e-12; f += step_rad, ++n) {
+    for (const double f : at) {
       Eigen::Isometry3d Xa, Xb;
-      if (!sim::analysis::pose_at(fa, a.X_AB, std::min(f, hi), Xa) || !sim::analysis::pose_at(fb, b->X_AB, std::min(f, hi), Xb))
+      if (!sim::analysis::pose_at(fa, a.X_AB, f, Xa) || !sim::analysis::pose_at(fb, b->X_AB, std::clamp(f, fb.front(), fb.back()), Xb))
         throw ProcessError("bone track of '" + a.bone + "' without a pose at " + std::to_string(f / kDeg) + " deg");
-      position += (Xa * p_B - Xb * p_B).squaredNorm();
-      angle += std::pow(Eigen::AngleAxisd(Xa.linear().transpose() * Xb.linear()).angle(), 2);
+      out.position_m.push_back(Xa * p_B - Xb * p_B);
+      const Eigen::AngleAxisd turn(Xa.linear().transpose() * Xb.linear());
+      out.turn_rad.push_back(turn.axis() * turn.angle());
+      out.angle_rad.push_back(turn.angle());
     }
   }
-  if (n == 0) return {};
+  return out;
+}
+
+}  // namespace
+
+TrackingRms tracking_rms(const JointMeasure& reference, const JointMeasure& other, double step_rad, double min_overlap_rad, double trim_rad) {
+  const auto [lo, hi] = shared_flexion(reference.track_flexion_rad, other.track_flexion_rad, min_overlap_rad, trim_rad, "bone tracks");
+  std::vector<double> at;
+  for (double f = lo; f <= hi + 1e-12; f += step_rad) at.push_back(std::min(f, hi));
+  const TrackDifferences d = track_differences(reference, other, at);
+  if (d.position_m.empty()) return {};
+  double position = 0, angle = 0;
+  for (std::size_t i = 0; i < d.position_m.size(); ++i) {
+    position += d.position_m[i].squaredNorm();
+    angle += std::pow(d.angle_rad[i], 2);
+  }
+  const double n = static_cast<double>(d.position_m.size());
   return {std::sqrt(position / n), std::sqrt(angle / n)};
 }
 
@@ -371,7 +398,7 @@ std::map<std::string, double> ImplantObjective::terms(const JointMeasure& m) con
   return t;
 }
 
-std::vector<double> ImplantObjective::residuals(const JointMeasure& m) const {
+std::vector<double> ImplantObjective::residuals(const JointMeasure& m, const std::map<std::string, double>& t) const {
   const JointMeasure& n = targets_.native;
   const CostWeights& w = settings_.weights;
   std::vector<double> r;
@@ -397,25 +424,13 @@ std::vector<double> ImplantObjective::residuals(const JointMeasure& m) const {
   }
   if (w.tracking_rms_per_mm > 0 || w.orientation_rms_per_deg > 0) {
     if (n.tracks.empty()) throw ProcessError("the native measure has no bone tracks for the tracking terms");
-    std::vector<Eigen::Vector3d> dp, da;
-    for (const JointMeasure::Track& a : n.tracks) {
-      const auto b = std::find_if(m.tracks.begin(), m.tracks.end(), [&](const JointMeasure::Track& t) { return t.bone == a.bone; });
-      if (b == m.tracks.end() || m.track_flexion_rad.empty()) throw ProcessError("the joint has no track of the bone '" + a.bone + "'");
-      const Eigen::Vector3d p_B = a.X_AB.front().inverse() * n.centre_A;
-      for (double f : grid(n.track_flexion_rad, "bone track")) {
-        Eigen::Isometry3d Xa, Xb;
-        const double fb = std::clamp(f, m.track_flexion_rad.front(), m.track_flexion_rad.back());
-        if (!sim::analysis::pose_at(n.track_flexion_rad, a.X_AB, f, Xa) || !sim::analysis::pose_at(m.track_flexion_rad, b->X_AB, fb, Xb))
-          throw ProcessError("bone track of '" + a.bone + "' without a pose at " + std::to_string(f / kDeg) + " deg");
-        dp.push_back((Xa * p_B - Xb * p_B) * 1e3);
-        const Eigen::AngleAxisd turn(Xa.linear().transpose() * Xb.linear());
-        da.push_back(turn.axis() * turn.angle() / kDeg);
-      }
-    }
-    if (w.tracking_rms_per_mm > 0) block(w.tracking_rms_per_mm, dp);
-    if (w.orientation_rms_per_deg > 0) block(w.orientation_rms_per_deg, da);
+    const TrackDifferences d = track_differences(n, m, grid(n.track_flexion_rad, "bone track"));
+    std::vector<Eigen::Vector3d> mm, deg;
+    for (const Eigen::Vector3d& v : d.position_m) mm.push_back(v * 1e3);
+    for (const Eigen::Vector3d& v : d.turn_rad) deg.push_back(v / kDeg);
+    if (w.tracking_rms_per_mm > 0) block(w.tracking_rms_per_mm, mm);
+    if (w.orientation_rms_per_deg > 0) block(w.orientation_rms_per_deg, deg);
   }
-  const std::map<std::string, double> t = terms(m);
   if (w.rom_deficit_per_deg > 0) r.push_back(w.rom_deficit_per_deg * t.at("rom_deficit_deg"));
   if (w.laxity_per_deg > 0) r.push_back(w.laxity_per_deg * t.at("laxity_excess_deg"));
   if (w.penetration_per_mm > 0) r.push_back(w.penetration_per_mm * t.at("penetration_excess_mm"));
@@ -430,7 +445,7 @@ Evaluation ImplantObjective::operator()(const std::vector<double>& x) const {
   double seat = 0.0;
   const JointMeasure m = measure(v, &seat);
   e.terms = terms(m);
-  e.residuals = residuals(m);
+  e.residuals = residuals(m, e.terms);
   e.terms["seat_mm"] = seat * 1e3;
   e.cost = e.terms.at("cost");
   return e;

@@ -166,8 +166,8 @@ class ImplantObjective {
   /// components each, in mm; the orientation as the rotation vector between the two, in deg;
   /// the implanted joint's curves held at their ends beyond its own range, so the vector's
   /// length is fixed), then the ROM deficit, laxity excess and penetration excess. Zero weights
-  /// drop their blocks.
-  std::vector<double> residuals(const JointMeasure& m) const;
+  /// drop their blocks. `terms` are terms(m), whose excesses end the vector.
+  std::vector<double> residuals(const JointMeasure& m, const std::map<std::string, double>& terms) const;
   /// One evaluation of the free parameters x (throws when the implant or simulation fails; the
   /// optimiser penalises that).
   Evaluation operator()(const std::vector<double>& x) const;

@@ -167,7 +167,7 @@ TEST(ImplantObjective, residual_blocks_square_to_their_weighted_terms) {
   settings.weights.orientation_rms_per_deg = 0.25;
   const auto& family = mesh::implant::family(settings.family);
   const ImplantObjective objective(spec, mesh::implant::Placement{}, settings, Targets{native}, mesh::implant::default_values(family));
-  const std::vector<double> zero = objective.residuals(native);
+  const std::vector<double> zero = objective.residuals(native, objective.terms(native));
   for (double r : zero) EXPECT_NEAR(r, 0.0, 1e-9);
 
   JointMeasure m = native;
@@ -176,7 +176,7 @@ TEST(ImplantObjective, residual_blocks_square_to_their_weighted_terms) {
   tilt.translate(native.centre_A).rotate(Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitX())).translate(-native.centre_A);
   m.tracks = {flexing_track("ulna", 0, 120, native.centre_A, tilt)};
   m.flexion_rad = 126 * kDeg;  // 4 deg short
-  const std::vector<double> r = objective.residuals(m);
+  const std::vector<double> r = objective.residuals(m, objective.terms(m));
   ASSERT_EQ(r.size(), zero.size());
   // Grid: every cor_step (0.0873 rad, a hair over 5 deg) from 15 deg to 105 deg of the native's
   // flexion: 18 points of 3 components.
@@ -198,7 +198,7 @@ TEST(ImplantObjective, residual_blocks_square_to_their_weighted_terms) {
   JointMeasure shorter = m;
   shorter.cor_flexion_rad.resize(41);  // to 80 deg
   shorter.cor_A.resize(41);
-  EXPECT_EQ(objective.residuals(shorter).size(), r.size());
+  EXPECT_EQ(objective.residuals(shorter, objective.terms(shorter)).size(), r.size());
 }
 
 }  // namespace
