@@ -27,15 +27,18 @@ struct SignedDistance::Impl {
   TriMesh mesh;
   std::vector<Triangle> triangles;
   Tree tree;
-  Eigen::MatrixX3d face_normal, vertex_normal;
-  std::map<std::pair<int, int>, Eigen::Vector3d> edge_normal;  // sum of the two faces' normals
-  // Features whose pseudo-normal a near-degenerate face (a sliver: height below kSliver of its
-  // longest edge, as corefinement leaves along its intersection curves) takes part in. A sliver
-  // can fold over at the scale of rounding, and the angle it carries at its flat corner then
-  // turns the pseudo-normal round: there the sign is taken from rays instead.
-  std::vector<char> fragile_face, fragile_vertex;
-  std::map<std::pair<int, int>, char> fragile_edge;
+  // A feature's pseudo-normal, and whether a near-degenerate face (a sliver: height below kSliver
+  // of its longest edge, as corefinement leaves along its intersection curves) takes part in it.
+  // A sliver can fold over at the scale of rounding, and the angle it carries at its flat corner
+  // then turns the pseudo-normal round: there the sign is taken from rays instead.
+  struct FeatureNormal {
+    Eigen::Vector3d n;
+    bool fragile;
+  };
   static constexpr double kSliver = 1e-3;
+  Eigen::MatrixX3d face_normal, vertex_normal;
+  std::map<std::pair<int, int>, FeatureNormal> edge_normal;  // sum of the two faces' normals
+  std::vector<char> fragile_face, fragile_vertex;
   Eigen::Vector3d lo, hi;
 
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> face_lo, face_hi;  // each face's axis-aligned bounds
@@ -77,12 +80,7 @@ struct SignedDistance::Impl {
     return sum;
   }
 
-  // The pseudo-normal of the feature of face f nearest to c (its vertex, its edge or itself),
-  // and whether a sliver takes part in it.
-  struct FeatureNormal {
-    Eigen::Vector3d n;
-    bool fragile;
-  };
+  // The pseudo-normal of the feature of face f nearest to c: its vertex, its edge or itself.
   FeatureNormal pseudo_normal(Eigen::Index f, const Eigen::Vector3d& c) const {
     const FeatureNormal face{face_normal.row(f).transpose(), fragile_face[static_cast<std::size_t>(f)] != 0};
     const Eigen::Vector3d a = corner(f, 0), b = corner(f, 1), d = corner(f, 2);
@@ -111,9 +109,8 @@ struct SignedDistance::Impl {
       for (int k = 0; k < 3; ++k)
         if (on_edge[k]) {
           int i = mesh.F(f, (k + 1) % 3), j = mesh.F(f, (k + 2) % 3);
-          const std::pair<int, int> key{std::min(i, j), std::max(i, j)};
-          const auto it = edge_normal.find(key);
-          if (it != edge_normal.end()) return {it->second, fragile_edge.count(key) > 0};
+          const auto it = edge_normal.find({std::min(i, j), std::max(i, j)});
+          if (it != edge_normal.end()) return it->second;
         }
     return face;
   }
@@ -163,7 +160,7 @@ SignedDistance::SignedDistance(const TriMesh& mesh) : impl_(std::make_unique<Imp
       for (int k = 0; k < 3; ++k) {
         const int i = mesh.F(f, k), j = mesh.F(f, (k + 1) % 3);
         m.fragile_vertex[static_cast<std::size_t>(i)] = 1;
-        m.fragile_edge[{std::min(i, j), std::max(i, j)}] = 1;
+        m.edge_normal.try_emplace({std::min(i, j), std::max(i, j)}, Impl::FeatureNormal{Eigen::Vector3d::Zero(), false}).first->second.fragile = true;
       }
     }
     if (!(n.norm() > 0)) continue;  // a degenerate face adds no normal
@@ -174,8 +171,7 @@ SignedDistance::SignedDistance(const TriMesh& mesh) : impl_(std::make_unique<Imp
       const Eigen::Vector3d u = (p[(k + 1) % 3] - p[k]).normalized(), w = (p[(k + 2) % 3] - p[k]).normalized();
       m.vertex_normal.row(mesh.F(f, k)) += std::acos(std::clamp(u.dot(w), -1.0, 1.0)) * unit.transpose();
       const int i = mesh.F(f, k), j = mesh.F(f, (k + 1) % 3);
-      auto [it, fresh] = m.edge_normal.try_emplace({std::min(i, j), std::max(i, j)}, Eigen::Vector3d::Zero());
-      it->second += unit;
+      m.edge_normal.try_emplace({std::min(i, j), std::max(i, j)}, Impl::FeatureNormal{Eigen::Vector3d::Zero(), false}).first->second.n += unit;
     }
   }
   m.face_lo.resize(mesh.num_faces(), 3);
