@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include <Eigen/Dense>
+
 #include "common/error.h"
 #include "common/number_text.h"
 #include "common/random.h"
@@ -22,6 +24,7 @@ std::size_t points_per_group(const Design& d) {
     case SensitivityMethod::local: return 2;
     case SensitivityMethod::morris: return k + 1;
     case SensitivityMethod::sobol: return k + 2;
+    case SensitivityMethod::pce: return 1;
   }
   return 1;
 }
@@ -73,13 +76,101 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+// The expansion's multi-indices: every α in N^k with |α| ≤ degree, by total degree, then
+// lexicographically (so the constant comes first and the order depends on k and degree alone).
+std::vector<std::vector<int>> multi_indices(std::size_t k, int degree) {
+  std::vector<std::vector<int>> out;
+  std::vector<int> a(k, 0);
+  for (int total = 0; total <= degree; ++total) {
+    // Every composition of `total` into k parts, first part largest first.
+    auto fill = [&](auto&& self, std::size_t i, int left) -> void {
+      if (i + 1 == k) {
+        a[i] = left;
+        out.push_back(a);
+        return;
+      }
+      for (int v = left; v >= 0; --v) {
+        a[i] = v;
+        self(self, i + 1, left - v);
+      }
+    };
+    fill(fill, 0, total);
+  }
+  return out;
+}
+
+// Legendre polynomials orthonormal for the uniform measure on [−1, 1]: sqrt(2n + 1) P_n(u),
+// n = 0..degree.
+std::vector<double> legendre_orthonormal(double u, int degree) {
+  std::vector<double> p(static_cast<std::size_t>(degree) + 1);
+  p[0] = 1.0;
+  if (degree >= 1) p[1] = u;
+  for (int n = 1; n < degree; ++n) p[n + 1] = ((2.0 * n + 1.0) * u * p[n] - n * p[n - 1]) / (n + 1.0);
+  for (int n = 0; n <= degree; ++n) p[n] *= std::sqrt(2.0 * n + 1.0);
+  return p;
+}
+
+// The basis evaluated at the design's points `rows`: one row per point, one column per multi-index.
+Eigen::MatrixXd pce_basis(const Design& d, const std::vector<std::size_t>& rows, const std::vector<std::vector<int>>& alpha) {
+  const std::size_t k = d.factors.size();
+  const int degree = d.settings.degree;
+  Eigen::MatrixXd psi(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(alpha.size()));
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    std::vector<std::vector<double>> p(k);
+    for (std::size_t i = 0; i < k; ++i) {
+      const Factor& f = d.factors[i];
+      p[i] = legendre_orthonormal(2.0 * (d.points[rows[r]][i] - f.lower) / (f.upper - f.lower) - 1.0, degree);
+    }
+    for (std::size_t t = 0; t < alpha.size(); ++t) {
+      double v = 1.0;
+      for (std::size_t i = 0; i < k; ++i) v *= p[i][static_cast<std::size_t>(alpha[t][i])];
+      psi(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(t)) = v;
+    }
+  }
+  return psi;
+}
+
+// First-order and total indices of an orthonormal expansion: the share of its variance (the sum of
+// the non-constant squared coefficients) carried by the terms in factor i alone / with factor i.
+SobolSums pce_indices(const Eigen::VectorXd& c, const std::vector<std::vector<int>>& alpha) {
+  const std::size_t k = alpha.front().size();
+  SobolSums s{std::vector<double>(k, 0.0), std::vector<double>(k, 0.0)};
+  double variance = 0;
+  for (std::size_t t = 1; t < alpha.size(); ++t) {
+    const double c2 = c(static_cast<Eigen::Index>(t)) * c(static_cast<Eigen::Index>(t));
+    variance += c2;
+    int active = 0;
+    std::size_t only = 0;
+    for (std::size_t i = 0; i < k; ++i)
+      if (alpha[t][i] > 0) {
+        ++active;
+        only = i;
+        s.total[i] += c2;
+      }
+    if (active == 1) s.first[only] += c2;
+  }
+  for (std::size_t i = 0; i < k; ++i) {
+    s.first[i] = variance > 0 ? s.first[i] / variance : kNaN;
+    s.total[i] = variance > 0 ? s.total[i] / variance : kNaN;
+  }
+  return s;
+}
+
 }  // namespace
+
+std::size_t pce_terms(std::size_t k, int degree) {
+  // C(k + degree, degree), built up so that every partial product is an integer.
+  std::size_t c = 1;
+  for (int j = 1; j <= degree; ++j) c = c * (k + static_cast<std::size_t>(j)) / static_cast<std::size_t>(j);
+  return c;
+}
 
 SensitivityMethod parse_sensitivity_method(const std::string& name) {
   if (name == "local") return SensitivityMethod::local;
   if (name == "morris") return SensitivityMethod::morris;
   if (name == "sobol") return SensitivityMethod::sobol;
-  throw InputError("unknown sensitivity method '" + name + "' (choose local, morris or sobol)");
+  if (name == "pce") return SensitivityMethod::pce;
+  throw InputError("unknown sensitivity method '" + name + "' (choose local, morris, sobol or pce)");
 }
 
 std::string method_name(SensitivityMethod method) {
@@ -87,6 +178,7 @@ std::string method_name(SensitivityMethod method) {
     case SensitivityMethod::local: return "local";
     case SensitivityMethod::morris: return "morris";
     case SensitivityMethod::sobol: return "sobol";
+    case SensitivityMethod::pce: return "pce";
   }
   return "?";
 }
@@ -106,8 +198,21 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
     throw InputError("sensitivity: levels " + std::to_string(settings.levels) + " must be even and at least 2");
   if (!(settings.step_fraction > 0 && settings.step_fraction <= 0.5))
     throw InputError("sensitivity: step_fraction " + number_text(settings.step_fraction) + " must be in (0, 0.5]");
-  if (settings.method == SensitivityMethod::sobol && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
+  const bool indices = settings.method == SensitivityMethod::sobol || settings.method == SensitivityMethod::pce;
+  if (indices && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
     throw InputError("sensitivity: bootstrap must be >= 0 and confidence in (0, 1)");
+  if (settings.method == SensitivityMethod::pce) {
+    if (settings.degree < 1 || settings.degree > 12)
+      throw InputError("sensitivity: degree " + std::to_string(settings.degree) + " must be between 1 and 12");
+    const std::size_t terms = pce_terms(factors.size(), settings.degree);
+    if (terms > 20000)
+      throw InputError("sensitivity: degree " + std::to_string(settings.degree) + " in " + std::to_string(factors.size()) + " factors has " +
+                       std::to_string(terms) + " terms (at most 20000): lower the degree");
+    if (static_cast<std::size_t>(settings.samples) <= terms)
+      throw InputError("sensitivity: samples " + std::to_string(settings.samples) + " must exceed the expansion's " + std::to_string(terms) +
+                       " terms (degree " + std::to_string(settings.degree) + ", " + std::to_string(factors.size()) +
+                       " factors); two to three times the terms is usual");
+  }
 
   Design d;
   d.factors = factors;
@@ -166,11 +271,26 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
       }
       break;
     }
+    case SensitivityMethod::pce: {
+      // Latin hypercube: each factor's range cut into `samples` strata, one point in each, the
+      // strata paired across factors by independent random permutations.
+      const auto n = static_cast<std::size_t>(settings.samples);
+      std::vector<std::vector<double>> u(n, std::vector<double>(k));
+      for (std::size_t i = 0; i < k; ++i) {
+        std::vector<std::size_t> stratum(n);
+        std::iota(stratum.begin(), stratum.end(), 0);
+        for (std::size_t j = n; j > 1; --j) std::swap(stratum[j - 1], stratum[rng.below(j)]);
+        for (std::size_t j = 0; j < n; ++j) u[j][i] = (static_cast<double>(stratum[j]) + rng.uniform()) / static_cast<double>(n);
+      }
+      for (const auto& row : u) d.points.push_back(physical(row));
+      break;
+    }
   }
 
   std::string identity = "arthro sensitivity design 1\nmethod=" + method_name(settings.method) + "\nsamples=" +
                          std::to_string(settings.samples) + "\nlevels=" + std::to_string(settings.levels) + "\nstep_fraction=" +
                          number_text(settings.step_fraction) + "\nseed=" + std::to_string(settings.seed) + "\n";
+  if (settings.method == SensitivityMethod::pce) identity += "degree=" + std::to_string(settings.degree) + "\n";
   for (const Factor& f : factors)
     identity += f.name + "=" + number_text(f.lower) + "," + number_text(f.upper) + "," + number_text(f.nominal) + "\n";
   d.hash = sha256_hex(identity);
@@ -325,6 +445,90 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
           e.first_high = percentile(first_bs[i], 1.0 - tail);
           e.total_low = percentile(total_bs[i], tail);
           e.total_high = percentile(total_bs[i], 1.0 - tail);
+        }
+      }
+      break;
+    }
+    case SensitivityMethod::pce: {
+      std::vector<std::size_t> rows;
+      for (std::size_t p = 0; p < ev.y.size(); ++p)
+        if (ok[p]) rows.push_back(p);
+      const auto alpha = multi_indices(k, d.settings.degree);
+      const std::size_t terms = alpha.size();
+      r.terms = static_cast<int>(terms);
+      r.samples_used = static_cast<int>(rows.size());
+      if (rows.size() <= terms)
+        throw ProcessError("sensitivity: " + std::to_string(rows.size()) + " points without a failed evaluation for an expansion of " +
+                           std::to_string(terms) + " terms (each failure's reason is in the log; add samples or lower the degree)");
+      auto outputs_of = [&](const std::vector<std::size_t>& at) {
+        Eigen::MatrixXd y(static_cast<Eigen::Index>(at.size()), static_cast<Eigen::Index>(m));
+        for (std::size_t j = 0; j < at.size(); ++j)
+          for (std::size_t o = 0; o < m; ++o) y(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(o)) = ev.y[at[j]][o];
+        return y;
+      };
+      const Eigen::MatrixXd psi = pce_basis(d, rows, alpha);
+      const Eigen::MatrixXd y = outputs_of(rows);
+      const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(psi);
+      if (qr.rank() < static_cast<Eigen::Index>(terms))
+        throw ProcessError("sensitivity: the " + std::to_string(rows.size()) + " points do not determine the expansion's " + std::to_string(terms) +
+                           " terms (rank " + std::to_string(qr.rank()) + "): add samples or lower the degree");
+      const Eigen::MatrixXd c = qr.solve(y);
+      // Leave-one-out residuals of least squares in closed form: e_i / (1 − h_i), h_i the
+      // leverage of point i (the squared norm of its row of the thin Q).
+      const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(psi.rows(), psi.cols());
+      const Eigen::MatrixXd residual = y - psi * c;
+      r.loo_q2.assign(m, kNaN);
+      r.output_variance.assign(m, kNaN);
+      r.output_mean.assign(m, kNaN);
+      for (std::size_t o = 0; o < m; ++o) {
+        const auto oi = static_cast<Eigen::Index>(o);
+        r.output_mean[o] = c(0, oi);
+        r.output_variance[o] = c.col(oi).tail(c.rows() - 1).squaredNorm();
+        const double y_mean = y.col(oi).mean();
+        const double y_variance = (y.col(oi).array() - y_mean).square().mean();
+        double loo = 0;
+        bool defined = y_variance > 0;
+        for (Eigen::Index j = 0; j < psi.rows() && defined; ++j) {
+          const double h = q.row(j).squaredNorm();
+          if (!(h < 1.0 - 1e-10)) defined = false;
+          const double e = residual(j, oi) / (1.0 - h);
+          loo += e * e;
+        }
+        if (defined) r.loo_q2[o] = 1.0 - loo / static_cast<double>(psi.rows()) / y_variance;
+      }
+      Rng rng(d.settings.seed ^ 0x5b0b0075ull);
+      const double tail = (1.0 - d.settings.confidence) / 2.0;
+      std::vector<std::vector<std::vector<double>>> first_bs(m, std::vector<std::vector<double>>(k)), total_bs = first_bs;
+      std::vector<std::size_t> picked(rows.size()), resample(rows.size());
+      for (int b = 0; b < d.settings.bootstrap; ++b) {
+        for (std::size_t j = 0; j < rows.size(); ++j) picked[j] = rng.below(rows.size());
+        for (std::size_t j = 0; j < rows.size(); ++j) resample[j] = rows[picked[j]];
+        Eigen::MatrixXd psi_b(psi.rows(), psi.cols());
+        for (std::size_t j = 0; j < rows.size(); ++j) psi_b.row(static_cast<Eigen::Index>(j)) = psi.row(static_cast<Eigen::Index>(picked[j]));
+        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_b(psi_b);
+        if (qr_b.rank() < static_cast<Eigen::Index>(terms)) {
+          ++r.bootstrap_rank_deficient;
+          continue;
+        }
+        const Eigen::MatrixXd c_b = qr_b.solve(outputs_of(resample));
+        for (std::size_t o = 0; o < m; ++o) {
+          const SobolSums s = pce_indices(c_b.col(static_cast<Eigen::Index>(o)), alpha);
+          for (std::size_t i = 0; i < k; ++i) {
+            if (std::isfinite(s.first[i])) first_bs[o][i].push_back(s.first[i]);
+            if (std::isfinite(s.total[i])) total_bs[o][i].push_back(s.total[i]);
+          }
+        }
+      }
+      for (std::size_t o = 0; o < m; ++o) {
+        const SobolSums full = pce_indices(c.col(static_cast<Eigen::Index>(o)), alpha);
+        for (std::size_t i = 0; i < k; ++i) {
+          FactorEffect& e = effect(o, i);
+          e.first = full.first[i];
+          e.total = full.total[i];
+          e.first_low = percentile(first_bs[o][i], tail);
+          e.first_high = percentile(first_bs[o][i], 1.0 - tail);
+          e.total_low = percentile(total_bs[o][i], tail);
+          e.total_high = percentile(total_bs[o][i], 1.0 - tail);
         }
       }
       break;

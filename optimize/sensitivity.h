@@ -8,15 +8,20 @@
 //            (Morris 1991; μ* of Campolongo 2007), in output units per full factor range.
 //   sobol  — first-order and total indices from Saltelli's A, B, A_B^(i) design (Saltelli
 //            2010 first-order, Jansen 1999 total estimators), confidence intervals by bootstrap.
+//   pce    — the same indices from a polynomial chaos expansion (Legendre polynomials of total
+//            degree ≤ p, fitted by least squares on a Latin hypercube; Sudret 2008): exact for
+//            the surrogate, far fewer points than Saltelli's estimators on a smooth model; the
+//            surrogate's leave-one-out Q² says how far to trust them, and the intervals come
+//            from refitting on bootstrap resamples of the points.
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace arthro::optimize {
 
-enum class SensitivityMethod { local, morris, sobol };
+enum class SensitivityMethod { local, morris, sobol, pce };
 
-/// "local", "morris", "sobol"; InputError naming the choices otherwise.
+/// "local", "morris", "sobol", "pce"; InputError naming the choices otherwise.
 SensitivityMethod parse_sensitivity_method(const std::string& name);
 std::string method_name(SensitivityMethod method);
 
@@ -28,11 +33,12 @@ struct Factor {
 
 struct StudySettings {
   SensitivityMethod method = SensitivityMethod::sobol;
-  int samples = 256;          ///< sobol: base sample N (N·(k+2) points); morris: trajectories r (r·(k+1) points)
+  int samples = 256;          ///< sobol: base sample N (N·(k+2) points); morris: trajectories r (r·(k+1) points); pce: points
+  int degree = 3;             ///< pce: total degree of the expansion
   int levels = 4;             ///< morris grid levels p (even)
   double step_fraction = 0.01;  ///< local: finite-difference step as a fraction of the factor range
   std::uint64_t seed = 1;
-  int bootstrap = 1000;       ///< sobol: bootstrap resamples for the confidence intervals
+  int bootstrap = 1000;       ///< sobol, pce: bootstrap resamples for the confidence intervals
   double confidence = 0.95;
 };
 
@@ -47,7 +53,8 @@ struct Design {
 };
 
 /// InputError for an empty factor list, lower >= upper, a nominal outside the bounds (local), or
-/// settings out of range (samples < 2, odd or < 2 levels, step_fraction outside (0, 0.5]).
+/// settings out of range (samples < 2, odd or < 2 levels, step_fraction outside (0, 0.5]; pce:
+/// degree outside 1..12, or samples not above the expansion's number of terms).
 Design make_design(const std::vector<Factor>& factors, const StudySettings& settings);
 
 /// "i/N" (1-based i, as a job array numbers them); InputError naming the text otherwise.
@@ -75,7 +82,7 @@ struct FactorEffect {
   // morris
   double mu = 0.0, mu_star = 0.0, sigma = 0.0;
   int effects = 0;           ///< elementary effects used (trajectories without a failed point)
-  // sobol
+  // sobol, pce
   double first = 0.0, first_low = 0.0, first_high = 0.0;
   double total = 0.0, total_low = 0.0, total_high = 0.0;
 };
@@ -84,10 +91,18 @@ struct SensitivityResult {
   SensitivityMethod method = SensitivityMethod::sobol;
   std::vector<FactorEffect> effects;  ///< output-major: every factor of output 0, then output 1, ...
   std::vector<double> nominal_output; ///< local: y at the nominal point
-  std::vector<double> output_variance;///< sobol: variance of each output over A and B
+  std::vector<double> output_variance;///< sobol: variance of each output over A and B; pce: the expansion's variance
   int failed_points = 0;              ///< points whose evaluation failed (NaN)
-  int samples_used = 0;               ///< sobol: base rows without a failed point; morris: trajectories
+  int samples_used = 0;               ///< sobol: base rows without a failed point; morris: trajectories; pce: points fitted
+  // pce
+  int terms = 0;                      ///< polynomials in the expansion
+  std::vector<double> loo_q2;         ///< per output: 1 − (leave-one-out squared error / variance of the output)
+  std::vector<double> output_mean;    ///< per output: the expansion's mean (its constant term)
+  int bootstrap_rank_deficient = 0;   ///< resamples left out of the intervals: too few distinct points to fit
 };
+
+/// The number of polynomials of total degree ≤ degree in k variables: C(k + degree, degree).
+std::size_t pce_terms(std::size_t k, int degree);
 
 /// InputError when `evaluations` does not match the design (point count, ragged rows) and
 /// ProcessError when too few points succeeded to estimate anything.

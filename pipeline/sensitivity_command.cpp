@@ -64,6 +64,7 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
   const optimize::SensitivityResult r = optimize::analyse(d, ev);
   std::string csv = "output,factor";
   const bool local = r.method == optimize::SensitivityMethod::local, morris = r.method == optimize::SensitivityMethod::morris;
+  const bool pce = r.method == optimize::SensitivityMethod::pce;
   csv += local ? ",derivative,elasticity,range_effect\n" : morris ? ",mu,mu_star,sigma,effects\n" : ",first,first_low,first_high,total,total_low,total_high\n";
   json effects = json::array();
   auto num = [](double v) { return std::isfinite(v) ? number_text(v) : std::string("nan"); };
@@ -103,7 +104,7 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
       write_file_atomic(out / file, plot_svg(plot));
     } else {
       BarChart chart;
-      chart.title = (local ? "Local sensitivity (tornado): " : "Sobol indices: ") + outputs[o];
+      chart.title = (local ? "Local sensitivity (tornado): " : pce ? "Sobol indices (polynomial chaos): " : "Sobol indices: ") + outputs[o];
       chart.value_label = local ? outputs[o] + " change over each parameter's full range" : "index (95 % bootstrap interval)";
       std::vector<std::size_t> order(k);
       for (std::size_t i = 0; i < k; ++i) order[i] = i;
@@ -136,6 +137,16 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
   json report = {{"method", optimize::method_name(r.method)}, {"points", d.points.size()}, {"failed_points", r.failed_points},
                  {"samples_used", r.samples_used},              {"effects", effects}, {"plots", plots}};
   if (local) report["nominal_output"] = r.nominal_output;
+  if (pce) {
+    // How far to trust the indices: the surrogate's leave-one-out accuracy per output.
+    json per_output = json::object();
+    for (std::size_t o = 0; o < outputs.size(); ++o)
+      per_output[outputs[o]] = {{"loo_q2", j(r.loo_q2[o])}, {"mean", j(r.output_mean[o])}, {"variance", j(r.output_variance[o])}};
+    report["surrogate"] = {{"degree", d.settings.degree},
+                           {"terms", r.terms},
+                           {"bootstrap_resamples_rank_deficient", r.bootstrap_rank_deficient},
+                           {"outputs", per_output}};
+  }
   return report;
 }
 

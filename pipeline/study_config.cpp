@@ -143,6 +143,7 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
   }
   ss.samples = sens.integer("samples", ss.samples, 2, 1000000);
   ss.levels = sens.integer("levels", ss.levels, 2, 100);
+  ss.degree = sens.integer("degree", ss.degree, 1, 12);
   if (ss.levels % 2 != 0) sens.fail(sens.raw("levels"), "levels", "must be even");
   ss.step_fraction = sens.number("step_fraction", ss.step_fraction, 1e-6, 0.5);
   ss.seed = static_cast<std::uint64_t>(sens.integer("seed", static_cast<int>(ss.seed), 0, 2147483647));
@@ -151,6 +152,14 @@ StudyConfig parse_study(const YAML::Node& root, const std::string& text, const s
   o.measure_laxity = sens.boolean("laxity", false);
   c.factors = sens.names("factors");
   check_parameter_names(sens, "factors", c.factors, *family);
+  if (ss.method == optimize::SensitivityMethod::pce) {
+    const std::size_t k = !c.factors.empty() ? c.factors.size() : !o.free.empty() ? o.free.size() : family->parameters().size();
+    const std::size_t terms = optimize::pce_terms(k, ss.degree);
+    if (static_cast<std::size_t>(ss.samples) <= terms)
+      sens.fail(sens.raw("samples"), "samples",
+                std::to_string(ss.samples) + " runs cannot fit the " + std::to_string(terms) + " terms of degree " + std::to_string(ss.degree) + " in " +
+                    std::to_string(k) + " factors: give more than the terms (two to three times is usual) or lower 'degree'");
+  }
   const std::string nominal = sens.text("nominal", "");
   if (!nominal.empty()) c.nominal = (base / nominal).string();
   sens.done();
@@ -211,12 +220,13 @@ std::string study_defaults_yaml() {
   y += "  cor_window_deg: " + n(o.cor_window_rad / kDeg) + "               # rotation each helical axis spans\n";
   y += "  # rom_target_deg: [0, 140]      # an explicit ROM target instead of the native ROM\n";
   y += "sensitivity:\n";
-  y += "  method: " + optimize::method_name(ss.method) + "                  # local, morris, sobol\n";
-  y += "  samples: " + std::to_string(ss.samples) + "                     # sobol: base samples N (N(k+2) runs); morris: trajectories (r(k+1) runs)\n";
+  y += "  method: " + optimize::method_name(ss.method) + "                  # local, morris, sobol, pce (Sobol indices from a polynomial chaos surrogate)\n";
+  y += "  samples: " + std::to_string(ss.samples) + "                     # sobol: base samples N (N(k+2) runs); morris: trajectories (r(k+1) runs); pce: runs (more than the terms)\n";
   y += "  levels: " + std::to_string(ss.levels) + "                        # morris grid levels (even)\n";
+  y += "  degree: " + std::to_string(ss.degree) + "                        # pce: total degree (C(k + degree, degree) terms)\n";
   y += "  step_fraction: " + n(ss.step_fraction) + "             # local: finite-difference step, fraction of the range\n";
   y += "  seed: " + std::to_string(ss.seed) + "\n";
-  y += "  bootstrap: " + std::to_string(ss.bootstrap) + "                  # sobol confidence intervals\n";
+  y += "  bootstrap: " + std::to_string(ss.bootstrap) + "                  # sobol, pce confidence intervals\n";
   y += "  confidence: " + n(ss.confidence) + "\n";
   y += "  laxity: false                    # also measure laxity at 30 and 90 deg (runs the laxity protocol: 3 sweeps)\n";
   y += "  factors: []                      # parameters varied (empty: implant.free)\n";

@@ -156,6 +156,84 @@ TEST(Sensitivity, failed_points_drop_their_sobol_rows) {
   EXPECT_EQ(r.samples_used, 510);
 }
 
+// y = a·u1 + b·u1·u2 + c·u3² with u the factors mapped onto [−1, 1]: a polynomial of degree 2,
+// so an expansion of degree 2 is exact, and so are its indices. With Var(u) = 1/3,
+// Var(u1·u2) = 1/9 and Var(u²) = 4/45 (the three terms are uncorrelated):
+//   S1 = (a²/3) / V, S2 = 0, S3 = (4c²/45) / V; T1 = (a²/3 + b²/9) / V, T2 = (b²/9) / V, T3 = S3.
+TEST(Sensitivity, pce_indices_of_a_polynomial_are_exact) {
+  const double a = 1.5, b = 2.0, c = -1.0;
+  const std::vector<Factor> factors{{"u1", 2, 6, 0}, {"u2", -10, 0, 0}, {"u3", 0.5, 1.5, 0}};
+  StudySettings s;
+  s.method = SensitivityMethod::pce;
+  s.degree = 2;
+  s.samples = 25;
+  s.bootstrap = 50;
+  const Design d = make_design(factors, s);
+  ASSERT_EQ(d.points.size(), 25u);
+  auto unit = [&](const std::vector<double>& x, std::size_t i) { return 2 * (x[i] - factors[i].lower) / (factors[i].upper - factors[i].lower) - 1; };
+  const SensitivityResult r = analyse(d, evaluate(d, [&](const auto& x) {
+    const double u1 = unit(x, 0), u2 = unit(x, 1), u3 = unit(x, 2);
+    return std::vector<double>{a * u1 + b * u1 * u2 + c * u3 * u3};
+  }, {"y"}));
+  EXPECT_EQ(r.terms, 10);
+  const double v1 = a * a / 3, v12 = b * b / 9, v3 = c * c * 4 / 45, v = v1 + v12 + v3;
+  const double first[3] = {v1 / v, 0, v3 / v}, total[3] = {(v1 + v12) / v, v12 / v, v3 / v};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.effects[i].first, first[i], 1e-10) << "S1 of u" << i + 1;
+    EXPECT_NEAR(r.effects[i].total, total[i], 1e-10) << "ST of u" << i + 1;
+    // Every resample fits the polynomial exactly too: the intervals close on the value.
+    EXPECT_NEAR(r.effects[i].total_low, total[i], 1e-9);
+    EXPECT_NEAR(r.effects[i].total_high, total[i], 1e-9);
+  }
+  EXPECT_NEAR(r.output_variance[0], v, 1e-10);
+  EXPECT_NEAR(r.output_mean[0], c / 3, 1e-10);
+  EXPECT_NEAR(r.loo_q2[0], 1.0, 1e-10);
+}
+
+TEST(Sensitivity, pce_indices_of_ishigami_within_002_of_exact_from_600_points) {
+  StudySettings s;
+  s.method = SensitivityMethod::pce;
+  s.degree = 8;
+  s.samples = 600;
+  s.bootstrap = 20;
+  const Design d = make_design(ishigami_factors(), s);
+  const SensitivityResult r = analyse(d, evaluate(d, [](const auto& x) { return std::vector<double>{ishigami(x)}; }, {"y"}));
+  const ExactIndices exact = ishigami_indices();
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.effects[i].first, exact.first[i], 0.02) << "S1 of x" << i + 1;
+    EXPECT_NEAR(r.effects[i].total, exact.total[i], 0.02) << "ST of x" << i + 1;
+  }
+  EXPECT_GT(r.loo_q2[0], 0.99);
+  // A degree too low for the function says so in its leave-one-out accuracy.
+  s.degree = 2;
+  const Design low = make_design(ishigami_factors(), s);
+  const SensitivityResult rl = analyse(low, evaluate(low, [](const auto& x) { return std::vector<double>{ishigami(x)}; }, {"y"}));
+  EXPECT_LT(rl.loo_q2[0], 0.5);
+}
+
+TEST(Sensitivity, pce_design_is_a_latin_hypercube_and_failed_points_are_left_out) {
+  StudySettings s;
+  s.method = SensitivityMethod::pce;
+  s.degree = 2;
+  s.samples = 40;
+  s.bootstrap = 10;
+  const Design d = make_design(ishigami_factors(), s);
+  for (std::size_t i = 0; i < 3; ++i) {  // one point in each of the 40 strata of every factor
+    std::vector<int> count(40, 0);
+    for (const auto& x : d.points) ++count[static_cast<std::size_t>((x[i] + M_PI) / (2 * M_PI) * 40)];
+    for (int n : count) EXPECT_EQ(n, 1);
+  }
+  Evaluations ev = evaluate(d, [](const auto& x) { return std::vector<double>{x[0] + 2 * x[1]}; }, {"y"});
+  ev.y[5][0] = std::nan("");
+  const SensitivityResult r = analyse(d, ev);
+  EXPECT_EQ(r.failed_points, 1);
+  EXPECT_EQ(r.samples_used, 39);
+  EXPECT_NEAR(r.effects[1].first, 0.8, 1e-10);  // Var 1 : 4
+  // Fewer successful points than terms: nothing to estimate.
+  for (std::size_t p = 0; p < 31; ++p) ev.y[p][0] = std::nan("");
+  EXPECT_THROW(analyse(d, ev), ProcessError);
+}
+
 TEST(Sensitivity, bad_settings_are_refused) {
   StudySettings s;
   EXPECT_THROW(make_design({}, s), InputError);
@@ -167,6 +245,16 @@ TEST(Sensitivity, bad_settings_are_refused) {
   s.levels = 3;
   EXPECT_THROW(make_design({{"a", 0, 1, 0.5}}, s), InputError);
   EXPECT_THROW(parse_sensitivity_method("sobel"), InputError);
+  EXPECT_EQ(parse_sensitivity_method("pce"), SensitivityMethod::pce);
+  s.method = SensitivityMethod::pce;
+  s.degree = 3;
+  s.samples = 20;  // three factors of degree 3: 20 terms
+  EXPECT_EQ(pce_terms(3, 3), 20u);
+  EXPECT_THROW(make_design(ishigami_factors(), s), InputError);
+  s.samples = 21;
+  EXPECT_NO_THROW(make_design(ishigami_factors(), s));
+  s.degree = 0;
+  EXPECT_THROW(make_design(ishigami_factors(), s), InputError);
   EXPECT_THROW(parse_shard("0/3"), InputError);
   EXPECT_THROW(parse_shard("4/3"), InputError);
   EXPECT_THROW(parse_shard("2-3"), InputError);
