@@ -287,10 +287,11 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
     }
   }
 
+  // The points' identity. The expansion's degree, the bootstrap and the confidence belong to the
+  // analysis: the points are the same for any of them.
   std::string identity = "arthro sensitivity design 1\nmethod=" + method_name(settings.method) + "\nsamples=" +
                          std::to_string(settings.samples) + "\nlevels=" + std::to_string(settings.levels) + "\nstep_fraction=" +
                          number_text(settings.step_fraction) + "\nseed=" + std::to_string(settings.seed) + "\n";
-  if (settings.method == SensitivityMethod::pce) identity += "degree=" + std::to_string(settings.degree) + "\n";
   for (const Factor& f : factors)
     identity += f.name + "=" + number_text(f.lower) + "," + number_text(f.upper) + "," + number_text(f.nominal) + "\n";
   d.hash = sha256_hex(identity);

@@ -258,7 +258,7 @@ int main_cli(int argc, char** argv) {
   recover_cmd->add_option("--jobs", recover.jobs, "as optimize --jobs")->check(CLI::Range(0, 4096))->capture_default_str();
 
   SensitivityOptions sens;
-  auto* sensitivity_cmd = app.add_subcommand("sensitivity", "sensitivity of the implanted joint's kinematics to the implant parameters (local, Morris, Sobol)");
+  auto* sensitivity_cmd = app.add_subcommand("sensitivity", "sensitivity of the implanted joint's kinematics to the implant parameters (local, Morris, Sobol, Sobol by polynomial chaos)");
   sensitivity_cmd->add_option("STUDY", sens.config, "study config (YAML; its sensitivity section)");
   add_sharded_options(sensitivity_cmd, sens.out, sens.shard, sens.jobs, sens.json_path, "sensitivity.csv/json", "points");
   SensitivityMergeOptions merge;

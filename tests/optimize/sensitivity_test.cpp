@@ -223,6 +223,11 @@ TEST(Sensitivity, pce_design_is_a_latin_hypercube_and_failed_points_are_left_out
     for (const auto& x : d.points) ++count[static_cast<std::size_t>((x[i] + M_PI) / (2 * M_PI) * 40)];
     for (int n : count) EXPECT_EQ(n, 1);
   }
+  // The degree changes the analysis, not the points.
+  StudySettings other = s;
+  other.degree = 3;
+  EXPECT_EQ(make_design(ishigami_factors(), other).hash, d.hash);
+  EXPECT_EQ(make_design(ishigami_factors(), other).points, d.points);
   Evaluations ev = evaluate(d, [](const auto& x) { return std::vector<double>{x[0] + 2 * x[1]}; }, {"y"});
   ev.y[5][0] = std::nan("");
   const SensitivityResult r = analyse(d, ev);

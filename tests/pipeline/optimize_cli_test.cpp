@@ -184,6 +184,32 @@ TEST(SensitivityCli, killed_mid_study_leaves_only_complete_points_and_resumes_to
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
 
+// The polynomial chaos method end to end on the sample: one factor, degree 2 (3 terms), 4 points.
+TEST(SensitivityCli, polynomial_chaos_writes_indices_and_the_surrogates_accuracy) {
+  TempDir dir;
+  const fs::path study = dir / "study.yaml";
+  write_text(study, "joint: " + sample_joint() +
+                        "\nimplant:\n  start: defaults\n  free: [axis_offset_y_mm]\n  bounds: {axis_offset_y_mm: [-1, 1]}\n"
+                        "sensitivity:\n  method: pce\n  degree: 2\n  samples: 4\n  bootstrap: 20\n");
+  const Result r = arthro("sensitivity " + study.string() + " --jobs 2 -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto a = read_json(dir / "out" / "sensitivity.json")["analysis"];
+  EXPECT_EQ(a["method"], "pce");
+  EXPECT_EQ(a["surrogate"]["terms"], 3);
+  EXPECT_EQ(a["surrogate"]["degree"], 2);
+  ASSERT_TRUE(a["surrogate"]["outputs"].contains("cor_rms_mm")) << a.dump();
+  EXPECT_TRUE(a["surrogate"]["outputs"]["cor_rms_mm"].contains("loo_q2"));
+  // One factor holds all of every output's variance.
+  for (const auto& e : a["effects"]) {
+    if (e["total"].is_null()) continue;  // an output that did not vary
+    EXPECT_NEAR(e["first"].get<double>(), 1.0, 1e-9) << e.dump();
+    EXPECT_NEAR(e["total"].get<double>(), 1.0, 1e-9) << e.dump();
+  }
+  const std::string csv = read_bytes(dir / "out" / "sensitivity.csv");
+  EXPECT_EQ(csv.rfind("output,factor,first,first_low,first_high,total,total_low,total_high\n", 0), 0u) << csv;
+  EXPECT_TRUE(fs::exists(dir / "out" / "sensitivity_cor_rms_mm.svg"));
+}
+
 TEST(StudyConfigCli, unknown_key_wrong_value_and_unknown_parameter_exit_2_naming_file_and_line) {
   TempDir dir;
   const fs::path p = dir / "bad.yaml";

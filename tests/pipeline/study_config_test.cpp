@@ -54,5 +54,22 @@ TEST(StudyConfig, bounds_outside_the_family_or_reversed_are_refused) {
             std::string::npos);
 }
 
+TEST(StudyConfig, polynomial_chaos_needs_more_runs_than_terms) {
+  // Two free parameters of degree 3: C(5, 3) = 10 terms.
+  const std::string head = "joint: j.yaml\nimplant:\n  free: [axis_offset_y_mm, axis_offset_z_mm]\nsensitivity:\n  method: pce\n  degree: 3\n";
+  const StudyConfig c = parse_study_config(head + "  samples: 25\n", "s.yaml", "/");
+  EXPECT_EQ(c.sensitivity.method, optimize::SensitivityMethod::pce);
+  EXPECT_EQ(c.sensitivity.degree, 3);
+  const std::string few = message_of([&] { parse_study_config(head + "  samples: 10\n", "s.yaml", "/"); });
+  EXPECT_NE(few.find("s.yaml:line 7"), std::string::npos) << few;
+  EXPECT_NE(few.find("sensitivity.samples"), std::string::npos) << few;
+  EXPECT_NE(few.find("10 terms"), std::string::npos) << few;
+  const std::string zero = message_of([] {
+    parse_study_config("joint: j.yaml\nsensitivity:\n  method: pce\n  samples: 500\n  degree: 0\n", "s.yaml", "/");
+  });
+  EXPECT_NE(zero.find("sensitivity.degree"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("line 5"), std::string::npos) << zero;
+}
+
 }  // namespace
 }  // namespace arthro::pipeline
