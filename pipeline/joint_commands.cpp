@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -49,6 +51,79 @@ const MurrayRow* murray(const std::string& muscle) {
 
 double mm(double m) { return round_to(m * 1e3, 3); }
 double deg(double rad) { return round_to(rad / kDeg, 3); }
+
+// The physiological elbow's kinematics (issue 20's table; docs/kinematics.md): each quantity
+// the analysis measures on a passive sweep, its published value, the source work's (the
+// thesis' model), the target range, and whether the joint meets it. A quantity the run did not
+// measure has a null value and met; a quantity without a target range has a null met.
+struct ElbowTarget {
+  const char* quantity;
+  std::vector<const char*> key;  // path into the analyze report
+  const char* unit;
+  double low, high;              // the target range (NaN: no target)
+  const char* target, *published, *source_work;
+};
+json elbow_targets(const json& report) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const std::vector<ElbowTarget> rows = {
+      {"passive ROM, extension", {"rom_deg", "extension"}, "deg", -5, 5, "0 ± 5", "about 0 (normal 0–146)", ""},
+      {"passive ROM, flexion", {"rom_deg", "flexion"}, "deg", 135, 145, "140 ± 5", "about 146 (normal 0–146)", ""},
+      {"unloaded valgus-varus range", {"valgus_varus_range_deg"}, "deg", -inf, 10, "≤ 10", "", "9.5"},
+      {"carrying angle at extension", {"carrying_angle_deg"}, "deg", 5, 17, "5–17", "11.6 ± 3.2 men, 16.7 ± 2.6 women (Van Roy 2005)", ""},
+      {"COR path range (helical axes, sagittal)", {"cor_path_range_mm"}, "mm", -inf, 3, "≤ 3", "1.4–2.0 (Bottlang 2000)", "3.0"},
+      {"flexion axis translation", {"flexion_axis_translation_mm"}, "mm", nan, nan, "", "1.4–2.0 (Bottlang 2000)", ""},
+      {"flexion axis rotation", {"flexion_axis_rotation_deg"}, "deg", -inf, 6, "≤ 6", "2.6–5.7 (Bottlang 2000)", ""},
+      {"laxity at 90° under 7 N", {"laxity_deg", "load_7N", "at_90_deg"}, "deg", 1, 6, "1–6", "2.7 ± 1.5", "4.5"},
+  };
+  auto find = [&](const std::vector<const char*>& key) -> json {
+    const json* at = &report;
+    for (const char* k : key) {
+      if (!at->is_object() || !at->contains(k)) return nullptr;
+      at = &(*at)[k];
+    }
+    return at->is_number() ? *at : json(nullptr);
+  };
+  json out = json::array();
+  for (const auto& t : rows) {
+    const json v = find(t.key);
+    json met = nullptr;
+    if (v.is_number() && !std::isnan(t.low)) met = v.get<double>() >= t.low && v.get<double>() <= t.high;
+    auto given = [](const char* text) { return *text ? json(text) : json(nullptr); };
+    out.push_back({{"quantity", t.quantity}, {"value", v}, {"unit", t.unit}, {"target", given(t.target)}, {"published", given(t.published)},
+                   {"source_work", given(t.source_work)}, {"met", met}});
+  }
+  // The laxity envelope is widest below 40° of flexion (Bottlang 2000).
+  const json l30 = find({"laxity_deg", "load_7N", "at_30_deg"}), l90 = find({"laxity_deg", "load_7N", "at_90_deg"});
+  out.push_back({{"quantity", "laxity under 7 N at 30° minus at 90°"},
+                 {"value", l30.is_number() && l90.is_number() ? json(round_to(l30.get<double>() - l90.get<double>(), 3)) : json(nullptr)},
+                 {"unit", "deg"},
+                 {"target", "> 0"},
+                 {"published", "widest below 40° (Bottlang 2000)"},
+                 {"source_work", nullptr},
+                 {"met", l30.is_number() && l90.is_number() ? json(l30.get<double>() > l90.get<double>()) : json(nullptr)}});
+  // Moment-arm peaks (tendon excursion) inside Murray 2002's ranges, value and angle.
+  if (report.contains("moment_arms"))
+    for (const auto& [muscle, m] : report.at("moment_arms").items()) {
+      const MurrayRow* row = murray(muscle);
+      if (!row) continue;
+      std::ostringstream published;
+      published << row->lo_cm << " to " << row->hi_cm << " cm at " << row->angle_lo_deg << "–" << row->angle_hi_deg << "° (Murray 2002)";
+      json value = nullptr;
+      if (m.at("excursion_peak_cm").is_number()) {
+        std::ostringstream v;
+        v << m.at("excursion_peak_cm").get<double>() << " cm at " << m.at("excursion_peak_at_deg").get<double>() << "°";
+        value = v.str();
+      }
+      out.push_back({{"quantity", "moment-arm peak, " + muscle},
+                     {"value", value},
+                     {"unit", ""},
+                     {"target", "inside, value and angle"},
+                     {"published", published.str()},
+                     {"source_work", nullptr},
+                     {"met", m.contains("within_murray_range") ? m.at("within_murray_range") : json(nullptr)}});
+    }
+  return out;
+}
 
 std::vector<double> scaled(const std::vector<double>& v, double s) {
   std::vector<double> out;
@@ -354,6 +429,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
       plot_files.push_back(file);
     }
   report["plots"] = plot_files;
+  if (!r.reference_run.empty()) report["elbow_targets"] = elbow_targets(report);
   add_steps(report, progress);
   for (const auto& [file, svg] : svgs) write_file_atomic(file, svg);
   if (!o.json_path.empty()) write_json(o.json_path, report);
@@ -381,6 +457,10 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
         for (const auto& x : l.at_angles)
           std::printf("laxity %5.1f N at %3.0f deg  %8.3f deg (valgus %+.3f, varus %+.3f)\n", l.load_N, x.flexion_rad / kDeg, x.mean_rad / kDeg, x.valgus_rad / kDeg,
                       x.varus_rad / kDeg);
+      int met = 0, judged = 0;
+      for (const auto& t : report["elbow_targets"])
+        if (t["met"].is_boolean()) ++judged, met += t["met"].get<bool>();
+      std::printf("physiological elbow targets met: %d of %d (elbow_targets in the JSON report)\n", met, judged);
     }
   }
   return 0;

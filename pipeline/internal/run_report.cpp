@@ -239,6 +239,8 @@ json write_run_report(const RunReportInputs& in) {
   report["reconstruction"] = recon;
   report["native"] = kinematics(native);
   report["implanted"] = kinematics(implanted);
+  // The native joint against the physiological elbow's published ranges (arthro analyze's table).
+  report["native_targets"] = value_or_null(native, "elbow_targets");
 
   // Optimisation and the final implant.
   const std::string family_name = optimized.at("family");

@@ -106,6 +106,16 @@
     return [text(r[0]), num(['native'].concat(r[1]), r[2]), num(['implanted'].concat(r[1]), r[2])];
   })));
 
+  if (report.native_targets) {
+    // The native joint is the target every implant is optimised towards: how it compares with
+    // the published elbow (arthro analyze's elbow_targets).
+    kin.appendChild(el('h3', {}, ['Native joint against the physiological elbow (' + report.model + ' model)']));
+    kin.appendChild(table(['quantity', 'published', 'source work', 'target', 'native', 'met'], report.native_targets.map(function (t, i) {
+      var value = typeof t.value === 'number' ? num(['native_targets', i, 'value'], 2) : text(t.value);
+      return [text(t.quantity + (t.unit ? ' [' + t.unit + ']' : '')), text(t.published || null), text(t.source_work), text(t.target || null), value, text(t.met)];
+    })));
+  }
+
   var cn = view.curves.native, ci = view.curves.implanted;
   var vv = [];
   [['native', cn], ['implanted', ci]].forEach(function (pair) {

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "common/csv.h"
@@ -88,6 +89,18 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   EXPECT_TRUE(r["moment_arm_peak_cm"].contains("flexor"));
   for (const auto& plot : r["plots"]) EXPECT_TRUE(std::filesystem::exists(plot.get<std::string>())) << plot;
   EXPECT_GE(r["plots"].size(), 5u);
+  // The physiological elbow's table: the hinge is no elbow, and the table says where.
+  std::map<std::string, nlohmann::json> targets;
+  for (const auto& t : r["elbow_targets"]) targets[t["quantity"].get<std::string>()] = t;
+  const nlohmann::json carrying = targets["carrying angle at extension"];
+  EXPECT_EQ(carrying["value"], r["carrying_angle_deg"]);
+  EXPECT_EQ(carrying["met"], false);  // 5–17 deg
+  EXPECT_EQ(targets["COR path range (helical axes, sagittal)"]["met"], true);  // a hinge's axis does not move
+  EXPECT_EQ(targets["passive ROM, flexion"]["met"], false);  // the sweep turns back at 60 deg
+  EXPECT_TRUE(targets["laxity at 90° under 7 N"]["value"].is_null());  // loaded at 1 N only
+  EXPECT_TRUE(targets["laxity at 90° under 7 N"]["met"].is_null());
+  EXPECT_TRUE(targets["flexion axis translation"]["met"].is_null());  // published, no target
+  EXPECT_NE(ana.out.find("physiological elbow targets met: "), std::string::npos) << ana.out;
 }
 
 TEST(JointCli, equilibrium_model_is_one_flag_away_and_says_so_in_its_reports) {

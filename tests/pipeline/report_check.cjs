@@ -86,6 +86,21 @@ async function coverage(page, png, colour, tolerance) {
   summary.numbers_checked = cells.length;
   if (cells.length < 50) problems.push('only ' + cells.length + ' numbers on the page');
 
+  // The native joint against the physiological elbow: a row per quantity, met as report.json says.
+  if (Array.isArray(report.native_targets)) {
+    const rows = await page.$$eval('table tr', (trs) => trs.map((tr) => Array.from(tr.children).map((c) => c.textContent)));
+    for (const t of report.native_targets) {
+      const label = t.quantity + (t.unit ? ' [' + t.unit + ']' : '');
+      const row = rows.find((r) => r.length === 6 && r[0] === label);  // the first table has some of the same labels
+      const met = t.met === true ? 'yes' : t.met === false ? 'no' : '–';
+      if (!row) problems.push('elbow targets: no row for ' + label);
+      else if (row[5] !== met) problems.push('elbow targets: ' + label + ' shows met ' + row[5] + ', report.json has ' + met);
+    }
+    summary.elbow_targets = report.native_targets.length;
+  } else {
+    problems.push('report.json has no native_targets');
+  }
+
   // Charts: each rendered and not blank.
   const charts = await page.$$eval('.chart', (els) => els.map((e) => e.id));
   summary.charts = charts.length;
