@@ -264,6 +264,7 @@ json write_run_report(const RunReportInputs& in) {
     for (const auto& e : s.at("effects"))
       if (std::find(outputs.begin(), outputs.end(), e.at("output")) == outputs.end()) outputs.push_back(e.at("output"));
     report["sensitivity"] = {{"method", s.at("method")}, {"points", s.at("points")}, {"failed_points", s.at("failed_points")}, {"outputs", outputs}, {"effects", s.at("effects")}};
+    if (s.contains("surrogate")) report["sensitivity"]["surrogate"] = s.at("surrogate");
   } else {
     report["sensitivity"] = nullptr;
   }

@@ -179,18 +179,24 @@
       if (method === 'morris') {
         traces = [{ x: effects.map(function (p) { return p[0].mu_star; }), y: effects.map(function (p) { return p[0].sigma; }), text: effects.map(function (p) { return p[0].factor; }), mode: 'markers+text', textposition: 'top center', cliponaxis: false, type: 'scatter', name: output }];
         chart(sens, 'chart-sensitivity-' + k, traces, { title: { text: 'Morris μ*–σ: ' + output }, xaxis: { title: { text: 'μ* (per full range)' }, rangemode: 'tozero' }, yaxis: { title: { text: 'σ' }, rangemode: 'tozero' }, showlegend: false, margin: { l: 60, r: 120, t: 40, b: 50 } });
-      } else if (method === 'sobol') {
+      } else if (method === 'sobol' || method === 'pce') {
         traces = ['first', 'total'].map(function (kind) {
           return { type: 'bar', name: kind === 'first' ? 'first order' : 'total', x: effects.map(function (p) { return p[0].factor; }), y: effects.map(function (p) { return p[0][kind]; }),
             error_y: { type: 'data', symmetric: false, array: effects.map(function (p) { return p[0][kind + '_ci'][1] - p[0][kind]; }), arrayminus: effects.map(function (p) { return p[0][kind] - p[0][kind + '_ci'][0]; }) } };
         });
-        chart(sens, 'chart-sensitivity-' + k, traces, { title: { text: 'Sobol indices: ' + output }, barmode: 'group', yaxis: { title: { text: 'index' } } });
+        chart(sens, 'chart-sensitivity-' + k, traces, { title: { text: (method === 'pce' ? 'Sobol indices (polynomial chaos): ' : 'Sobol indices: ') + output }, barmode: 'group', yaxis: { title: { text: 'index' } } });
+        if (method === 'pce') {
+          // How far the surrogate's indices can be trusted: its leave-one-out accuracy.
+          var q2 = ['sensitivity', 'surrogate', 'outputs', output, 'loo_q2'], v = lookup(q2);
+          sens.appendChild(el('p', {}, ['Surrogate of degree ' + report.sensitivity.surrogate.degree + ', leave-one-out Q² ',
+            typeof v === 'number' ? el('span', { 'class': 'num', 'data-key': pointer(q2), 'data-decimals': '3' }, [v.toFixed(3)]) : '–', ' (1: predicts every point it was not fitted to).']));
+        }
       } else {
         effects.sort(function (a, b) { return Math.abs(a[0].range_effect) - Math.abs(b[0].range_effect); });
         traces = [{ type: 'bar', orientation: 'h', y: effects.map(function (p) { return p[0].factor; }), x: effects.map(function (p) { return p[0].range_effect; }), name: output }];
         chart(sens, 'chart-sensitivity-' + k, traces, { title: { text: 'Local sensitivity (tornado): ' + output }, xaxis: { title: { text: 'change over each parameter\u2019s full range' } }, margin: { l: 220, r: 20, t: 40, b: 50 } });
       }
-      var cols = method === 'morris' ? ['mu', 'mu_star', 'sigma'] : method === 'sobol' ? ['first', 'total'] : ['derivative', 'elasticity', 'range_effect'];
+      var cols = method === 'morris' ? ['mu', 'mu_star', 'sigma'] : method === 'sobol' || method === 'pce' ? ['first', 'total'] : ['derivative', 'elasticity', 'range_effect'];
       sens.appendChild(table(['factor'].concat(cols), effects.map(function (p) {
         return [text(p[0].factor)].concat(cols.map(function (c) { return num(['sensitivity', 'effects', p[1], c], 4); }));
       })));

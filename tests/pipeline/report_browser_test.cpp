@@ -17,25 +17,44 @@ namespace fs = std::filesystem;
 
 std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
 
-TEST(ReportBrowser, the_report_loads_offline_renders_plays_and_shows_report_json_numbers) {
-  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
+// The sample pipeline at a CI budget with the sensitivity study `sensitivity` (YAML), its report
+// opened and checked; returns the checker's summary.
+nlohmann::json check_sample_report(const std::string& sensitivity) {
   TempDir dir;
-  // The sample pipeline at a CI budget, with a local sensitivity study so its charts are there.
   write_text(dir / "p.yaml", "joint: " + sample("joint.yaml") + "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") +
                                  ", reference: " + sample("truth/humerus_truth.stl") +
                                  "}\nstages:\n  sensitivity: true\nimplant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
                                  "  bounds: {axis_offset_y_mm: [-2, 2], capitellum_sagittal_radius_mm: [10, 13]}\n  edge_mm: 1.5\n"
-                                 "optimize:\n  max_evaluations: 3\nsensitivity:\n  method: local\n  step_fraction: 0.1\nreport:\n  playback_frames: 20\n");
+                                 "optimize:\n  max_evaluations: 3\nsensitivity:\n" + sensitivity + "report:\n  playback_frames: 20\n");
   const auto run = test::run_arthro(ARTHRO_BINARY, "run " + (dir / "p.yaml").string() + " --out " + (dir / "out").string() + " -q");
-  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_EQ(run.code, 0) << run.out;
+  if (run.code != 0) return nullptr;
   const auto check = test::run_command("NODE_PATH=" ARTHRO_WEB_MODULES " node " + test::source_path("tests/pipeline/report_check.cjs").string() + " " +
                                        (dir / "out/report.html").string() + " " + (dir / "out/report.json").string() + " " + (dir / "shots").string());
   EXPECT_EQ(check.code, 0) << check.out;
   const auto start = check.out.find('{');
-  ASSERT_NE(start, std::string::npos) << check.out;
-  const auto summary = nlohmann::json::parse(check.out.substr(start));
+  EXPECT_NE(start, std::string::npos) << check.out;
+  if (start == std::string::npos) return nullptr;
+  return nlohmann::json::parse(check.out.substr(start));
+}
+
+TEST(ReportBrowser, the_report_loads_offline_renders_plays_and_shows_report_json_numbers) {
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
+  // A local sensitivity study so its charts are there.
+  const auto summary = check_sample_report("  method: local\n  step_fraction: 0.1\n");
+  ASSERT_TRUE(summary.is_object());
   EXPECT_GE(summary["numbers_checked"].get<int>(), 50);
   EXPECT_GE(summary["charts"].get<int>(), 6);  // valgus, laxity, COR, moment arms, history, sensitivity
+  EXPECT_EQ(summary["network_requests"], 0);
+  EXPECT_GE(summary["elbow_targets"].get<int>(), 9);
+}
+
+// Sobol indices from the polynomial chaos surrogate: index bars, and each output's Q² shown.
+TEST(ReportBrowser, a_polynomial_chaos_study_shows_its_indices_and_the_surrogates_accuracy) {
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
+  const auto summary = check_sample_report("  method: pce\n  degree: 1\n  samples: 4\n  bootstrap: 20\n");
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_GE(summary["charts"].get<int>(), 6);
   EXPECT_EQ(summary["network_requests"], 0);
 }
 

@@ -86,6 +86,13 @@ async function coverage(page, png, colour, tolerance) {
   summary.numbers_checked = cells.length;
   if (cells.length < 50) problems.push('only ' + cells.length + ' numbers on the page');
 
+  // A polynomial chaos study shows each output's leave-one-out Q² (checked as a number above).
+  if (report.sensitivity && report.sensitivity.method === 'pce') {
+    const shown = cells.filter(([key]) => key.endsWith('/loo_q2')).length;
+    const known = Object.values(report.sensitivity.surrogate.outputs).filter((o) => typeof o.loo_q2 === 'number').length;
+    if (shown !== known || known === 0) problems.push('sensitivity: ' + shown + ' surrogate Q² shown, report.json has ' + known);
+  }
+
   // The native joint against the physiological elbow: a row per quantity, met as report.json says.
   if (Array.isArray(report.native_targets)) {
     const rows = await page.$$eval('table tr', (trs) => trs.map((tr) => Array.from(tr.children).map((c) => c.textContent)));
