@@ -199,7 +199,7 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
   if (!(settings.step_fraction > 0 && settings.step_fraction <= 0.5))
     throw InputError("sensitivity: step_fraction " + number_text(settings.step_fraction) + " must be in (0, 0.5]");
   const bool indices = settings.method == SensitivityMethod::sobol || settings.method == SensitivityMethod::pce;
-  if (indices && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
+  if ((indices || settings.method == SensitivityMethod::morris) && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
     throw InputError("sensitivity: bootstrap must be >= 0 and confidence in (0, 1)");
   if (settings.method == SensitivityMethod::pce) {
     if (settings.degree < 1 || settings.degree > 12)
@@ -385,6 +385,10 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
         }
       }
       if (r.samples_used == 0) throw ProcessError("sensitivity: every Morris trajectory has a failed evaluation (each failure's reason is in the log; narrow the factors' ranges)");
+      // μ*'s interval: the mean absolute effect over resamples (with replacement) of the
+      // factor's effects, one per complete trajectory, so the trajectories stay independent.
+      Rng rng(d.settings.seed ^ 0x5b0b0075ull);
+      const double tail = (1.0 - d.settings.confidence) / 2.0;
       for (std::size_t o = 0; o < m; ++o)
         for (std::size_t i = 0; i < k; ++i) {
           FactorEffect& e = effect(o, i);
@@ -396,6 +400,14 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
           e.mu_star = v.empty() ? kNaN : abs_sum / static_cast<double>(v.size());
           for (double x : v) sq += (x - e.mu) * (x - e.mu);
           e.sigma = v.size() > 1 ? std::sqrt(sq / static_cast<double>(v.size() - 1)) : kNaN;
+          std::vector<double> resampled;
+          for (int b = 0; b < d.settings.bootstrap && !v.empty(); ++b) {
+            double sum = 0;
+            for (std::size_t j = 0; j < v.size(); ++j) sum += std::abs(v[rng.below(v.size())]);
+            resampled.push_back(sum / static_cast<double>(v.size()));
+          }
+          e.mu_star_low = percentile(resampled, tail);
+          e.mu_star_high = percentile(resampled, 1.0 - tail);
         }
       break;
     }

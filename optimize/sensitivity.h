@@ -5,7 +5,8 @@
 //   local  — central finite differences at the nominal point: derivatives, elasticities
 //            (dy/dx · x0/y0) and range-normalised effects (dy/dx · (upper − lower)).
 //   morris — elementary effects on r one-at-a-time trajectories over a p-level grid
-//            (Morris 1991; μ* of Campolongo 2007), in output units per full factor range.
+//            (Morris 1991; μ* of Campolongo 2007), in output units per full factor range; μ*'s
+//            interval from resampling the trajectories (how many are enough to rank by it).
 //   sobol  — first-order and total indices from Saltelli's A, B, A_B^(i) design (Saltelli
 //            2010 first-order, Jansen 1999 total estimators), confidence intervals by bootstrap.
 //   pce    — the same indices from a polynomial chaos expansion (Legendre polynomials of total
@@ -38,7 +39,7 @@ struct StudySettings {
   int levels = 4;             ///< morris grid levels p (even)
   double step_fraction = 0.01;  ///< local: finite-difference step as a fraction of the factor range
   std::uint64_t seed = 1;
-  int bootstrap = 1000;       ///< sobol, pce: bootstrap resamples for the confidence intervals
+  int bootstrap = 1000;       ///< bootstrap resamples for the confidence intervals (morris: of μ*)
   double confidence = 0.95;
 };
 
@@ -81,6 +82,7 @@ struct FactorEffect {
   double range_effect = 0.0; ///< derivative × (upper − lower)
   // morris
   double mu = 0.0, mu_star = 0.0, sigma = 0.0;
+  double mu_star_low = 0.0, mu_star_high = 0.0;  ///< bootstrap interval of μ* over the trajectories
   int effects = 0;           ///< elementary effects used (trajectories without a failed point)
   // sobol, pce
   double first = 0.0, first_low = 0.0, first_high = 0.0;

@@ -65,7 +65,7 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
   std::string csv = "output,factor";
   const bool local = r.method == optimize::SensitivityMethod::local, morris = r.method == optimize::SensitivityMethod::morris;
   const bool pce = r.method == optimize::SensitivityMethod::pce;
-  csv += local ? ",derivative,elasticity,range_effect\n" : morris ? ",mu,mu_star,sigma,effects\n" : ",first,first_low,first_high,total,total_low,total_high\n";
+  csv += local ? ",derivative,elasticity,range_effect\n" : morris ? ",mu,mu_star,mu_star_low,mu_star_high,sigma,effects\n" : ",first,first_low,first_high,total,total_low,total_high\n";
   json effects = json::array();
   auto num = [](double v) { return std::isfinite(v) ? number_text(v) : std::string("nan"); };
   auto j = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
@@ -76,8 +76,8 @@ json analyse_and_write(const fs::path& out, const optimize::Design& d, const std
       csv += "," + num(e.derivative) + "," + num(e.elasticity) + "," + num(e.range_effect);
       je.update({{"derivative", j(e.derivative)}, {"elasticity", j(e.elasticity)}, {"range_effect", j(e.range_effect)}});
     } else if (morris) {
-      csv += "," + num(e.mu) + "," + num(e.mu_star) + "," + num(e.sigma) + "," + std::to_string(e.effects);
-      je.update({{"mu", j(e.mu)}, {"mu_star", j(e.mu_star)}, {"sigma", j(e.sigma)}, {"effects", e.effects}});
+      csv += "," + num(e.mu) + "," + num(e.mu_star) + "," + num(e.mu_star_low) + "," + num(e.mu_star_high) + "," + num(e.sigma) + "," + std::to_string(e.effects);
+      je.update({{"mu", j(e.mu)}, {"mu_star", j(e.mu_star)}, {"mu_star_ci", {j(e.mu_star_low), j(e.mu_star_high)}}, {"sigma", j(e.sigma)}, {"effects", e.effects}});
     } else {
       csv += "," + num(e.first) + "," + num(e.first_low) + "," + num(e.first_high) + "," + num(e.total) + "," + num(e.total_low) + "," + num(e.total_high);
       je.update({{"first", j(e.first)}, {"first_ci", {j(e.first_low), j(e.first_high)}}, {"total", j(e.total)}, {"total_ci", {j(e.total_low), j(e.total_high)}}});

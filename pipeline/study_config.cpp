@@ -226,7 +226,7 @@ std::string study_defaults_yaml() {
   y += "  degree: " + std::to_string(ss.degree) + "                        # pce: total degree (C(k + degree, degree) terms)\n";
   y += "  step_fraction: " + n(ss.step_fraction) + "             # local: finite-difference step, fraction of the range\n";
   y += "  seed: " + std::to_string(ss.seed) + "\n";
-  y += "  bootstrap: " + std::to_string(ss.bootstrap) + "                  # sobol, pce confidence intervals\n";
+  y += "  bootstrap: " + std::to_string(ss.bootstrap) + "                  # confidence intervals (sobol, pce: of the indices; morris: of mu*)\n";
   y += "  confidence: " + n(ss.confidence) + "\n";
   y += "  laxity: false                    # also measure laxity at 30 and 90 deg (runs the laxity protocol: 3 sweeps)\n";
   y += "  factors: []                      # parameters varied (empty: implant.free)\n";

@@ -71,6 +71,29 @@ TEST(Sensitivity, morris_elementary_effects_of_a_linear_model_are_its_slopes_tim
   EXPECT_NEAR(r.effects[2].mu_star, 0, 1e-12);
   EXPECT_NEAR(r.effects[0].sigma, 0, 1e-9);
   EXPECT_EQ(r.effects[0].effects, 20);
+  // Every trajectory gives the same effect: μ*'s interval closes on it.
+  EXPECT_NEAR(r.effects[1].mu_star_low, 10, 1e-9);
+  EXPECT_NEAR(r.effects[1].mu_star_high, 10, 1e-9);
+}
+
+// μ*'s bootstrap interval holds μ* and narrows as 1 / sqrt(r): ten times the trajectories, about
+// a third of the width.
+TEST(Sensitivity, morris_mu_star_interval_narrows_with_the_trajectories) {
+  StudySettings s;
+  s.method = SensitivityMethod::morris;
+  s.bootstrap = 400;
+  const std::vector<Factor> f{{"a", 0, 1, 0.5}, {"b", 0, 1, 0.5}};
+  auto width = [&](int trajectories) {
+    s.samples = trajectories;
+    const Design d = make_design(f, s);
+    const SensitivityResult r = analyse(d, evaluate(d, [](const auto& x) { return std::vector<double>{x[0] * x[1] + std::sin(6 * x[0])}; }, {"y"}));
+    EXPECT_LE(r.effects[0].mu_star_low, r.effects[0].mu_star);
+    EXPECT_GE(r.effects[0].mu_star_high, r.effects[0].mu_star);
+    return r.effects[0].mu_star_high - r.effects[0].mu_star_low;
+  };
+  const double few = width(40), many = width(400);
+  EXPECT_GT(few, 0.0);
+  EXPECT_NEAR(many / few, 1 / std::sqrt(10.0), 0.15);
 }
 
 TEST(Sensitivity, morris_sigma_shows_interaction) {
