@@ -198,8 +198,7 @@ Design make_design(const std::vector<Factor>& factors, const StudySettings& sett
     throw InputError("sensitivity: levels " + std::to_string(settings.levels) + " must be even and at least 2");
   if (!(settings.step_fraction > 0 && settings.step_fraction <= 0.5))
     throw InputError("sensitivity: step_fraction " + number_text(settings.step_fraction) + " must be in (0, 0.5]");
-  const bool indices = settings.method == SensitivityMethod::sobol || settings.method == SensitivityMethod::pce;
-  if ((indices || settings.method == SensitivityMethod::morris) && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
+  if (settings.method != SensitivityMethod::local && (settings.bootstrap < 0 || !(settings.confidence > 0 && settings.confidence < 1)))
     throw InputError("sensitivity: bootstrap must be >= 0 and confidence in (0, 1)");
   if (settings.method == SensitivityMethod::pce) {
     if (settings.degree < 1 || settings.degree > 12)
