@@ -76,6 +76,17 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+// Factor i's indices from the whole sample and their percentile intervals from the bootstrap's.
+void set_indices(FactorEffect& e, const SobolSums& full, std::size_t i, const std::vector<double>& first_bs, const std::vector<double>& total_bs,
+                 double tail) {
+  e.first = full.first[i];
+  e.total = full.total[i];
+  e.first_low = percentile(first_bs, tail);
+  e.first_high = percentile(first_bs, 1.0 - tail);
+  e.total_low = percentile(total_bs, tail);
+  e.total_high = percentile(total_bs, 1.0 - tail);
+}
+
 // The expansion's multi-indices: every α in N^k with |α| ≤ degree, by total degree, then
 // lexicographically (so the constant comes first and the order depends on k and degree alone).
 std::vector<std::vector<int>> multi_indices(std::size_t k, int degree) {
@@ -449,15 +460,7 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
             if (std::isfinite(s.total[i])) total_bs[i].push_back(s.total[i]);
           }
         }
-        for (std::size_t i = 0; i < k; ++i) {
-          FactorEffect& e = effect(o, i);
-          e.first = full.first[i];
-          e.total = full.total[i];
-          e.first_low = percentile(first_bs[i], tail);
-          e.first_high = percentile(first_bs[i], 1.0 - tail);
-          e.total_low = percentile(total_bs[i], tail);
-          e.total_high = percentile(total_bs[i], 1.0 - tail);
-        }
+        for (std::size_t i = 0; i < k; ++i) set_indices(effect(o, i), full, i, first_bs[i], total_bs[i], tail);
       }
       break;
     }
@@ -533,15 +536,7 @@ SensitivityResult analyse(const Design& d, const Evaluations& ev) {
       }
       for (std::size_t o = 0; o < m; ++o) {
         const SobolSums full = pce_indices(c.col(static_cast<Eigen::Index>(o)), alpha);
-        for (std::size_t i = 0; i < k; ++i) {
-          FactorEffect& e = effect(o, i);
-          e.first = full.first[i];
-          e.total = full.total[i];
-          e.first_low = percentile(first_bs[o][i], tail);
-          e.first_high = percentile(first_bs[o][i], 1.0 - tail);
-          e.total_low = percentile(total_bs[o][i], tail);
-          e.total_high = percentile(total_bs[o][i], 1.0 - tail);
-        }
+        for (std::size_t i = 0; i < k; ++i) set_indices(effect(o, i), full, i, first_bs[o][i], total_bs[o][i], tail);
       }
       break;
     }
