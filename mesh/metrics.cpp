@@ -3,7 +3,6 @@
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Side_of_triangle_mesh.h>
 
 #include <algorithm>
@@ -14,6 +13,7 @@
 #include "common/random.h"
 #include "mesh/internal/area_sampler.h"
 #include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/self_intersections.h"
 
 namespace arthro::mesh {
 
@@ -57,8 +57,7 @@ MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections) {
 }
 
 std::int64_t count_self_intersections(const TriMesh& mesh) {
-  if (mesh.num_faces() == 0) return 0;
-  return internal::count_self_intersections(internal::to_surface_mesh(mesh));
+  return internal::count_self_intersections(mesh);
 }
 
 DistanceStats distance_stats(std::vector<double> d) {

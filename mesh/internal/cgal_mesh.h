@@ -23,8 +23,8 @@ SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertice
 /// Compact TriMesh of a Surface_mesh (removed elements skipped, indices renumbered).
 TriMesh to_tri_mesh(const SurfaceMesh& mesh);
 
-/// Face pairs that intersect other than by sharing a vertex or an edge; parallel (TBB). The
-/// pairs come in no fixed order, so only their number is exposed.
+/// Face pairs that intersect other than by sharing a vertex or an edge, plus one per degenerate
+/// face (self_intersections.cpp; exact, on all cores).
 std::int64_t count_self_intersections(const SurfaceMesh& mesh);
 
 /// Reseeds CGAL's thread-local default generator, which some algorithms (the surface mesher's
