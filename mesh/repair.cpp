@@ -20,10 +20,10 @@
 #include <numeric>
 #include <optional>
 #include <cstring>
-#include <unordered_map>
 
 #include "common/error.h"
 #include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/half_edges.h"
 #include "mesh/internal/hash.h"
 #include "mesh/topology.h"
 
@@ -48,33 +48,29 @@ std::size_t cycle_length(const SurfaceMesh& mesh, SurfaceMesh::Halfedge_index h)
 
 // Merges vertices closer than `tolerance` into the lowest-numbered one of their cluster (so the
 // result does not depend on hashing order) and returns how many were merged. Vertices are
-// bucketed in a grid of `tolerance` cells sorted by cell; each cell is compared with itself and
-// its 13 forward neighbours, so each close pair is seen once.
+// bucketed in a grid of cells four tolerances wide, sorted by cell; a vertex is compared with
+// the others of its cell and with those of the neighbouring cells whose faces it lies within
+// `tolerance` of (a close pair in two cells is always found that way, and most vertices need no
+// neighbour at all).
 std::int64_t merge_close_vertices(TriMesh& mesh, double tolerance) {
   const auto n = static_cast<std::size_t>(mesh.num_vertices());
   if (n == 0 || !(tolerance > 0)) return 0;
+  const double cell = 4 * tolerance;
   using Cell = std::array<std::int64_t, 3>;
   std::vector<std::pair<Cell, std::uint32_t>> bucket(n);
   for (std::size_t v = 0; v < n; ++v) {
     const auto i = static_cast<Eigen::Index>(v);
-    bucket[v] = {{static_cast<std::int64_t>(std::floor(mesh.V(i, 0) / tolerance)), static_cast<std::int64_t>(std::floor(mesh.V(i, 1) / tolerance)),
-                  static_cast<std::int64_t>(std::floor(mesh.V(i, 2) / tolerance))},
+    bucket[v] = {{static_cast<std::int64_t>(std::floor(mesh.V(i, 0) / cell)), static_cast<std::int64_t>(std::floor(mesh.V(i, 1) / cell)),
+                  static_cast<std::int64_t>(std::floor(mesh.V(i, 2) / cell))},
                  static_cast<std::uint32_t>(v)};
   }
   std::sort(bucket.begin(), bucket.end());
-  struct CellHash {
-    std::size_t operator()(const Cell& c) const {
-      return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
-    }
-  };
-  std::unordered_map<Cell, std::pair<std::size_t, std::size_t>, CellHash> range;  // cell -> [begin, end) in bucket
-  range.reserve(n);
-  for (std::size_t i = 0; i < n;) {
-    std::size_t j = i;
-    while (j < n && bucket[j].first == bucket[i].first) ++j;
-    range.emplace(bucket[i].first, std::make_pair(i, j));
-    i = j;
-  }
+  // Occupied cells in sorted order, each with its [begin, end) in `bucket`.
+  std::vector<Cell> cells;
+  std::vector<std::size_t> begin;
+  for (std::size_t i = 0; i < n; ++i)
+    if (i == 0 || bucket[i].first != bucket[i - 1].first) cells.push_back(bucket[i].first), begin.push_back(i);
+  begin.push_back(n);
   std::vector<std::size_t> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   const auto find = [&](std::size_t x) {
@@ -82,26 +78,36 @@ std::int64_t merge_close_vertices(TriMesh& mesh, double tolerance) {
     return x;
   };
   const double tol2 = tolerance * tolerance;
-  const auto close = [&](std::size_t v, std::size_t w) {
-    return (mesh.V.row(static_cast<Eigen::Index>(v)) - mesh.V.row(static_cast<Eigen::Index>(w))).squaredNorm() < tol2;
-  };
-  const auto unite = [&](std::size_t v, std::size_t w) {
+  const auto try_unite = [&](std::size_t v, std::size_t w) {
+    if ((mesh.V.row(static_cast<Eigen::Index>(v)) - mesh.V.row(static_cast<Eigen::Index>(w))).squaredNorm() >= tol2) return;
     const std::size_t a = find(v), b = find(w);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   };
-  // The 13 neighbours that come after a cell in lexicographic order.
-  static constexpr int kForward[13][3] = {{0, 0, 1}, {0, 1, -1}, {0, 1, 0}, {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
-                                          {1, 0, -1}, {1, 0, 0},  {1, 0, 1}, {1, 1, -1}, {1, 1, 0},  {1, 1, 1}};
-  for (const auto& [cell, span] : range) {
-    for (std::size_t i = span.first; i < span.second; ++i)
-      for (std::size_t j = i + 1; j < span.second; ++j)
-        if (close(bucket[i].second, bucket[j].second)) unite(bucket[i].second, bucket[j].second);
-    for (const auto& d : kForward) {
-      const auto it = range.find({cell[0] + d[0], cell[1] + d[1], cell[2] + d[2]});
-      if (it == range.end()) continue;
-      for (std::size_t i = span.first; i < span.second; ++i)
-        for (std::size_t j = it->second.first; j < it->second.second; ++j)
-          if (close(bucket[i].second, bucket[j].second)) unite(bucket[i].second, bucket[j].second);
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    for (std::size_t i = begin[c]; i < begin[c + 1]; ++i) {
+      const std::size_t v = bucket[i].second;
+      for (std::size_t j = i + 1; j < begin[c + 1]; ++j) try_unite(v, bucket[j].second);
+      // Per axis, the neighbouring cells within reach: -1 if near the low face, +1 if near the high one.
+      std::array<std::array<int, 2>, 3> reach{};
+      std::array<int, 3> count{};
+      for (int k = 0; k < 3; ++k) {
+        const double x = mesh.V(static_cast<Eigen::Index>(v), k);
+        const double lo = static_cast<double>(cells[c][k]) * cell;
+        count[k] = 1;
+        reach[k][0] = 0;
+        if (x - lo < tolerance) reach[k][count[k]++] = -1;
+        else if (lo + cell - x < tolerance) reach[k][count[k]++] = 1;
+      }
+      for (int a = 0; a < count[0]; ++a)
+        for (int b = 0; b < count[1]; ++b)
+          for (int d = 0; d < count[2]; ++d) {
+            if (a == 0 && b == 0 && d == 0) continue;
+            const Cell other{cells[c][0] + reach[0][a], cells[c][1] + reach[1][b], cells[c][2] + reach[2][d]};
+            const auto it = std::lower_bound(cells.begin(), cells.end(), other);
+            if (it == cells.end() || *it != other) continue;
+            const auto o = static_cast<std::size_t>(it - cells.begin());
+            for (std::size_t j = begin[o]; j < begin[o + 1]; ++j) try_unite(v, bucket[j].second);
+          }
     }
   }
   std::int64_t merged = 0;
@@ -171,18 +177,24 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
       for (const double v : p) h = internal::hash_mix(h, v);
     return h;
   };
-  std::unordered_map<std::uint64_t, bool> parity;
-  parity.reserve(static_cast<std::size_t>(before.num_faces()));
-  for (Eigen::Index f = 0; f < before.num_faces(); ++f) {
-    bool odd = false;
-    const std::uint64_t key = key_of(before, f, odd);
-    parity.emplace(key, odd);
-  }
+  // Both meshes' faces as (key, parity) sorted by key, then walked together. Of faces of
+  // `before` with the same key the first in face order counts (the stable sort keeps it first).
+  const auto keyed = [&](const TriMesh& m) {
+    std::vector<std::pair<std::uint64_t, bool>> keys(static_cast<std::size_t>(m.num_faces()));
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      bool odd = false;
+      const std::uint64_t key = key_of(m, f, odd);
+      keys[static_cast<std::size_t>(f)] = {key, odd};
+    }
+    std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    return keys;
+  };
+  const auto old_faces = keyed(before), new_faces = keyed(after);
   std::int64_t flipped = 0;
-  for (Eigen::Index f = 0; f < after.num_faces(); ++f) {
-    bool odd = false;
-    const auto it = parity.find(key_of(after, f, odd));
-    if (it != parity.end() && it->second != odd) ++flipped;
+  std::size_t i = 0;
+  for (const auto& [key, odd] : new_faces) {
+    while (i < old_faces.size() && old_faces[i].first < key) ++i;
+    if (i < old_faces.size() && old_faces[i].first == key && old_faces[i].second != odd) ++flipped;
   }
   return flipped;
 }
@@ -192,21 +204,9 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
 // it was, when an edge has more than two faces or a component cannot be oriented (Möbius): CGAL's
 // polygon-soup orientation handles those. Much faster than it on large, merely flipped meshes.
 bool orient_consistently(TriMesh& mesh) {
-  struct Half {
-    int lo, hi, face;
-    bool forward;
-    bool operator<(const Half& o) const { return lo != o.lo ? lo < o.lo : (hi != o.hi ? hi < o.hi : face < o.face); }
-  };
   const auto nf = static_cast<std::size_t>(mesh.num_faces());
-  std::vector<Half> halves;
-  halves.reserve(3 * nf);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      halves.push_back({std::min(a, b), std::max(a, b), static_cast<int>(f), a < b});
-    }
-  std::sort(halves.begin(), halves.end());
-  // Face adjacency in compressed rows; `opposite` says the two faces traverse the edge the same
+  const std::vector<internal::HalfEdge> halves = internal::sorted_half_edges(mesh);
+  // Face adjacency in compressed rows; `same_way` says the two faces traverse the edge the same
   // way, i.e. one of them must flip relative to the other.
   std::vector<std::size_t> offset(nf + 1, 0);
   std::vector<std::size_t> pairs;

@@ -1,4 +1,5 @@
 #include "mesh/topology.h"
+#include "mesh/internal/half_edges.h"
 
 #include <algorithm>
 #include <array>
@@ -6,27 +7,53 @@
 
 namespace arthro::mesh {
 
-namespace {
+namespace internal {
 
-struct HalfEdge {
-  int lo, hi;   // sorted endpoints
-  int face;
-  bool forward; // traversed lo -> hi by its face
-  bool operator<(const HalfEdge& o) const { return lo != o.lo ? lo < o.lo : (hi != o.hi ? hi < o.hi : face < o.face); }
-};
-
+// Sorted by (lo, hi, face) in linear time: counted out by `lo` in face order (so each bucket is
+// already in face order), then each bucket stably sorted by `hi`, which takes a few steps on a
+// mesh's few faces per vertex.
 std::vector<HalfEdge> sorted_half_edges(const TriMesh& mesh) {
-  std::vector<HalfEdge> edges;
-  edges.reserve(static_cast<std::size_t>(3 * mesh.num_faces()));
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      if (a == b) continue;
-      edges.push_back({std::min(a, b), std::max(a, b), static_cast<int>(f), a < b});
+  const auto nf = static_cast<std::size_t>(mesh.num_faces());
+  std::size_t nv = static_cast<std::size_t>(mesh.num_vertices());
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) nv = std::max(nv, static_cast<std::size_t>(mesh.F(static_cast<Eigen::Index>(f), k)) + 1);
+  std::vector<std::size_t> offset(nv + 1, 0);
+  const auto edge = [&](std::size_t f, int k, int& a, int& b) {
+    a = mesh.F(static_cast<Eigen::Index>(f), k);
+    b = mesh.F(static_cast<Eigen::Index>(f), (k + 1) % 3);
+    return a != b;
+  };
+  int a = 0, b = 0;
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      if (edge(f, k, a, b)) ++offset[static_cast<std::size_t>(std::min(a, b)) + 1];
+  std::partial_sum(offset.begin(), offset.end(), offset.begin());
+  std::vector<HalfEdge> edges(offset[nv]);
+  {
+    std::vector<std::size_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k)
+        if (edge(f, k, a, b)) edges[fill[static_cast<std::size_t>(std::min(a, b))]++] = {std::min(a, b), std::max(a, b), static_cast<int>(f), a < b};
+  }
+  const auto by_hi = [](const HalfEdge& x, const HalfEdge& y) { return x.hi < y.hi; };
+  for (std::size_t v = 0; v < nv; ++v) {
+    const auto first = edges.begin() + static_cast<std::ptrdiff_t>(offset[v]), last = edges.begin() + static_cast<std::ptrdiff_t>(offset[v + 1]);
+    if (last - first > 32) {
+      std::stable_sort(first, last, by_hi);
+      continue;
     }
-  std::sort(edges.begin(), edges.end());
+    for (auto i = first + 1; i < last; ++i)  // insertion sort: stable
+      for (auto j = i; j > first && by_hi(*j, *(j - 1)); --j) std::iter_swap(j, j - 1);
+  }
   return edges;
 }
+
+}  // namespace internal
+
+using internal::HalfEdge;
+using internal::sorted_half_edges;
+
+namespace {
 
 int find(std::vector<int>& parent, int x) {
   while (parent[static_cast<std::size_t>(x)] != x) {

@@ -48,33 +48,35 @@ V3 vec(const Point& p) { return {p.x(), p.y(), p.z()}; }
 constexpr double kTrust = 1e-12;
 
 // Whether every point of `pts` lies strictly on the positive side (`both_ways`: or every one
-// strictly on the negative side) of the plane through o with normal `normal`, the lengths of
-// whose factors multiply to `scale`.
-bool strictly_beyond(const V3& o, const V3& normal, double scale, std::initializer_list<V3> pts, bool both_ways) {
+// strictly on the negative side) of the plane through o with normal `normal`, the squared
+// lengths of whose factors multiply to `scale2` (compared squared: no square roots).
+bool strictly_beyond(const V3& o, const V3& normal, double scale2, std::initializer_list<V3> pts, bool both_ways) {
   int sign = 0;
   for (const V3& x : pts) {
     const V3 d = x - o;
-    const double v = normal.dot(d), margin = kTrust * scale * d.norm();
-    const int side = v > margin ? 1 : (v < -margin ? -1 : 0);
-    if (side == 0 || (sign != 0 && side != sign) || (!both_ways && side < 0)) return false;
+    const double v = normal.dot(d);
+    if (v * v <= kTrust * kTrust * scale2 * d.squaredNorm()) return false;
+    const int side = v > 0 ? 1 : -1;
+    if ((sign != 0 && side != sign) || (!both_ways && side < 0)) return false;
     sign = side;
   }
   return true;
 }
 
-// A face (t0, t1, t2) as its corners, its normal (t1 - t0) x (t2 - t0) and that normal's scale.
+// A face (t0, t1, t2) as its corners, its normal (t1 - t0) x (t2 - t0) and that normal's
+// squared scale.
 struct Tri {
   V3 t[3];
   V3 n;
-  double scale;
-  Tri(const V3& a, const V3& b, const V3& c) : t{a, b, c}, n((b - a).cross(c - a)), scale((b - a).norm() * (c - a).norm()) {}
-  // The plane through edge k (corner k to corner k + 1) perpendicular to the face: its outward
-  // normal (edge x n) and scale.
+  double scale2;
+  Tri(const V3& a, const V3& b, const V3& c) : t{a, b, c}, n((b - a).cross(c - a)), scale2((b - a).squaredNorm() * (c - a).squaredNorm()) {}
+  // The plane through edge k (corner k to corner k + 1) perpendicular to the face, with the
+  // outward normal edge x n.
   bool edge_plane_separates(int k, std::initializer_list<V3> pts) const {
     const V3 e = t[(k + 1) % 3] - t[k];
-    return strictly_beyond(t[k], e.cross(n), e.norm() * scale, pts, false);
+    return strictly_beyond(t[k], e.cross(n), e.squaredNorm() * scale2, pts, false);
   }
-  bool face_plane_separates(std::initializer_list<V3> pts) const { return strictly_beyond(t[0], n, scale, pts, true); }
+  bool face_plane_separates(std::initializer_list<V3> pts) const { return strictly_beyond(t[0], n, scale2, pts, true); }
 };
 
 // Whether faces a and b meet other than in the corners or the edge they share.
@@ -98,7 +100,8 @@ bool faces_intersect(const std::vector<Point>& p, const Face& a, const Face& b) 
     const Point& oa = p[a[3 - ia - ja]];
     const Point& ob = p[b[3 - ib - jb]];
     const V3 e = vec(e1) - vec(e0), da = vec(oa) - vec(e0), db = vec(ob) - vec(e0);
-    if (e.cross(da).dot(e.cross(db)) < -kTrust * e.squaredNorm() * da.norm() * db.norm()) return false;
+    const double fold = e.cross(da).dot(e.cross(db));
+    if (fold < 0 && fold * fold > kTrust * kTrust * e.squaredNorm() * e.squaredNorm() * da.squaredNorm() * db.squaredNorm()) return false;
     return CGAL::coplanar(e0, e1, oa, ob) && CGAL::coplanar_orientation(e0, e1, oa, ob) == CGAL::POSITIVE;
   }
   if (shared == 1) {
@@ -231,9 +234,10 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
   });
   // Each large face against the grid's faces in the cells its box covers (looked up one by one,
   // or all occupied cells scanned when that is fewer), then against the later large faces.
-  parallel_for(large.size(), [&](std::size_t begin, std::size_t end) {
+  // (Handed out 64 faces at a time: a few thousand large faces are too few for parallel_for.)
+  parallel_tasks((large.size() + 63) / 64, [&](std::size_t task) {
     std::int64_t local = 0;
-    for (std::size_t l = begin; l < end; ++l) {
+    for (std::size_t l = 64 * task; l < std::min(large.size(), 64 * task + 64); ++l) {
       const std::uint32_t fa = large[l];
       const auto& c = large_cells[l];
       const auto visit = [&](std::size_t r) {
