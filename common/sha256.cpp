@@ -3,6 +3,11 @@
 #include <cstring>
 #include <fstream>
 
+#if defined(__x86_64__)
+#include <cpuid.h>
+#include <immintrin.h>
+#endif
+
 #include "common/error.h"
 
 namespace arthro {
@@ -19,11 +24,67 @@ constexpr std::uint32_t kRound[64] = {
 
 constexpr std::uint32_t rotr(std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+#if defined(__x86_64__)
+bool cpu_has_sha() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+  const bool sha = (b >> 29) & 1;
+  if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+  return sha && ((c >> 19) & 1) && ((c >> 9) & 1);  // and SSE4.1, SSSE3
+}
+
+// One 64-byte block by the SHA extensions (sha256rnds2 does two rounds, sha256msg1/msg2 the
+// message schedule). The state is kept as the instructions want it: ABEF and CDGH.
+__attribute__((target("sha,sse4.1,ssse3"))) void sha_block(std::uint32_t* state, const std::uint8_t* p) {
+  const __m128i byte_swap = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
+  __m128i tmp = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(state)), 0xB1);  // CDAB
+  __m128i s1 = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(state + 4)), 0x1B);  // EFGH
+  __m128i s0 = _mm_alignr_epi8(tmp, s1, 8);   // ABEF
+  s1 = _mm_blend_epi16(s1, tmp, 0xF0);         // CDGH
+  const __m128i save0 = s0, save1 = s1;
+  __m128i m[4];
+  for (int g = 0; g < 16; ++g) {  // four rounds a step
+    if (g < 4) m[g] = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * g)), byte_swap);
+    __m128i msg = _mm_add_epi32(m[g % 4], _mm_loadu_si128(reinterpret_cast<const __m128i*>(kRound + 4 * g)));
+    s1 = _mm_sha256rnds2_epu32(s1, s0, msg);
+    if (g >= 3 && g < 15) {
+      __m128i& next = m[(g + 1) % 4];
+      next = _mm_sha256msg2_epu32(_mm_add_epi32(next, _mm_alignr_epi8(m[g % 4], m[(g + 3) % 4], 4)), m[g % 4]);
+    }
+    msg = _mm_shuffle_epi32(msg, 0x0E);
+    s0 = _mm_sha256rnds2_epu32(s0, s1, msg);
+    if (g >= 1 && g < 13) m[(g + 3) % 4] = _mm_sha256msg1_epu32(m[(g + 3) % 4], m[g % 4]);
+  }
+  s0 = _mm_add_epi32(s0, save0);
+  s1 = _mm_add_epi32(s1, save1);
+  tmp = _mm_shuffle_epi32(s0, 0x1B);       // FEBA
+  s1 = _mm_shuffle_epi32(s1, 0xB1);        // DCHG
+  s0 = _mm_blend_epi16(tmp, s1, 0xF0);     // DCBA
+  s1 = _mm_alignr_epi8(s1, tmp, 8);        // HGFE
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(state), s0);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(state + 4), s1);
+}
+#else
+bool cpu_has_sha() { return false; }
+#endif
+
 }  // namespace
 
-Sha256::Sha256() : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+Sha256::Sha256(bool portable)
+    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19}, hardware_(!portable && sha256_has_cpu_instructions()) {}
+
+bool sha256_has_cpu_instructions() {
+  static const bool has = cpu_has_sha();
+  return has;
+}
 
 void Sha256::block(const std::uint8_t* p) {
+#if defined(__x86_64__)
+  if (hardware_) {
+    sha_block(h_.data(), p);
+    return;
+  }
+#endif
   std::uint32_t w[64];
   for (int i = 0; i < 16; ++i)
     w[i] = (std::uint32_t{p[4 * i]} << 24) | (std::uint32_t{p[4 * i + 1]} << 16) | (std::uint32_t{p[4 * i + 2]} << 8) | p[4 * i + 3];
@@ -88,6 +149,12 @@ std::string Sha256::hex() {
 
 std::string sha256_hex(std::string_view bytes) {
   Sha256 h;
+  h.update(bytes);
+  return h.hex();
+}
+
+std::string sha256_hex_portable(std::string_view bytes) {
+  Sha256 h(true);
   h.update(bytes);
   return h.hex();
 }

@@ -8,7 +8,6 @@
 #include <iomanip>
 #include <map>
 #include <regex>
-#include <unordered_map>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -30,38 +29,53 @@ using internal::RawGeometry;
 
 namespace {
 
-// STL stores each triangle's corners; corners at bit-identical positions are one vertex.
-struct CornerKey {
-  std::array<double, 3> p;
-  bool operator==(const CornerKey& o) const { return std::memcmp(p.data(), o.p.data(), sizeof p) == 0; }
-};
-struct CornerHash {
-  std::size_t operator()(const CornerKey& k) const {
-    std::uint64_t h = internal::kHashSeed;
-    for (const double c : k.p) h = internal::hash_mix(h, c);
-    return static_cast<std::size_t>(h);
-  }
-};
-
+// STL stores each triangle's corners; corners at bit-identical positions are one vertex,
+// numbered in the order they first appear. Found through an open-addressing table of vertex
+// numbers (linear probing, kept at most half full): a million triangles' corners in a fraction of
+// the time a node-based map takes.
 class CornerMerger {
  public:
   explicit CornerMerger(RawGeometry& raw) : raw_(raw) {}
   /// Room for a closed mesh of `triangles` (about half as many distinct corners).
   void reserve(std::size_t triangles) {
-    index_.reserve(triangles / 2 + 16);
     raw_.positions.reserve(triangles / 2 + 16);
+    std::size_t capacity = 64;
+    while (capacity < triangles + 16) capacity *= 2;
+    if (capacity > slot_.size()) rehash(capacity);
   }
   std::int32_t add(const std::array<double, 3>& p) {
     std::array<double, 3> key = p;
     for (double& c : key) if (c == 0.0) c = 0.0;  // -0 and +0 are one position
-    auto [it, inserted] = index_.try_emplace(CornerKey{key}, static_cast<std::int32_t>(raw_.positions.size()));
-    if (inserted) raw_.positions.push_back(key);
-    return it->second;
+    if (2 * (raw_.positions.size() + 1) > slot_.size()) rehash(std::max<std::size_t>(64, 2 * slot_.size()));
+    const std::size_t mask = slot_.size() - 1;
+    for (std::size_t i = hash(key) & mask;; i = (i + 1) & mask) {
+      const std::int32_t v = slot_[i];
+      if (v < 0) {
+        slot_[i] = static_cast<std::int32_t>(raw_.positions.size());
+        raw_.positions.push_back(key);
+        return slot_[i];
+      }
+      if (std::memcmp(raw_.positions[static_cast<std::size_t>(v)].data(), key.data(), sizeof key) == 0) return v;
+    }
   }
 
  private:
+  static std::size_t hash(const std::array<double, 3>& k) {
+    std::uint64_t h = internal::kHashSeed;
+    for (const double c : k) h = internal::hash_mix(h, c);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+  void rehash(std::size_t capacity) {
+    slot_.assign(capacity, -1);
+    const std::size_t mask = capacity - 1;
+    for (std::size_t v = 0; v < raw_.positions.size(); ++v) {
+      std::size_t i = hash(raw_.positions[v]) & mask;
+      while (slot_[i] >= 0) i = (i + 1) & mask;
+      slot_[i] = static_cast<std::int32_t>(v);
+    }
+  }
   RawGeometry& raw_;
-  std::unordered_map<CornerKey, std::int32_t, CornerHash> index_;
+  std::vector<std::int32_t> slot_;
 };
 
 RawGeometry read_stl_binary(const std::string& bytes, const std::string& file) {
@@ -529,15 +543,22 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, const Me
       out.write(header, 80);
       const auto n = static_cast<std::uint32_t>(mesh.num_faces());
       out.write(reinterpret_cast<const char*>(&n), 4);
+      // 50-byte records (normal, three corners, no attribute bytes), written 20 000 at a time.
+      std::vector<char> chunk;
+      chunk.reserve(50 * 20000);
       for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
         float rec[12];
         const Eigen::Vector3d nrm = face_normal(mesh, f);
         for (int k = 0; k < 3; ++k) rec[k] = static_cast<float>(nrm[k]);
         for (int c = 0; c < 3; ++c)
           for (int k = 0; k < 3; ++k) rec[3 + 3 * c + k] = static_cast<float>(mesh.V(mesh.F(f, c), k) * inv);
-        out.write(reinterpret_cast<const char*>(rec), 48);
-        const std::uint16_t attribute_bytes = 0;
-        out.write(reinterpret_cast<const char*>(&attribute_bytes), 2);
+        const char* bytes = reinterpret_cast<const char*>(rec);
+        chunk.insert(chunk.end(), bytes, bytes + 48);
+        chunk.insert(chunk.end(), 2, '\0');
+        if (chunk.size() == 50 * 20000 || f + 1 == mesh.num_faces()) {
+          out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+          chunk.clear();
+        }
       }
     });
   } else if (ext == "stl") {

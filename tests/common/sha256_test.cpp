@@ -19,6 +19,20 @@ TEST(Sha256, MatchesNistVectors) {
   EXPECT_EQ(sha256_hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// Where the CPU has SHA instructions they process the blocks: the portable code must agree on
+// every length around the block boundaries and on a long random text.
+TEST(Sha256, CpuInstructionsAgreeWithThePortableCode) {
+  std::string text;
+  std::uint32_t x = 12345;
+  for (int i = 0; i < 70000; ++i) text += static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
+  for (std::size_t n : {0, 1, 55, 56, 63, 64, 65, 119, 127, 128, 129, 1000, 70000}) {
+    const std::string_view part = std::string_view(text).substr(0, n);
+    EXPECT_EQ(sha256_hex(part), sha256_hex_portable(part)) << n << " bytes";
+  }
+  EXPECT_EQ(sha256_hex_portable(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  if (!sha256_has_cpu_instructions()) GTEST_SKIP() << "this CPU has no SHA instructions: only the portable code ran";
+}
+
 TEST(Sha256, IncrementalEqualsOneShot) {
   std::string text;
   for (int i = 0; i < 300; ++i) text += static_cast<char>(i * 7);
