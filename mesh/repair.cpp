@@ -157,15 +157,16 @@ std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool 
   return {degenerate, duplicate};
 }
 
-// Faces of `after` that are faces of `before` (same three corner positions) with the opposite
-// orientation: what the repair's orientation steps flipped, whatever else they renumbered.
-std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
-  // A face is keyed by a 64-bit hash of its corners sorted lexicographically, with the parity of
-  // the sorting permutation. (A hash collision could only miscount this statistic.)
-  const auto key_of = [](const TriMesh& m, Eigen::Index f, bool& odd) {
+// Each face of `m` as a 64-bit hash of its corners sorted lexicographically, with the parity of
+// the sorting permutation; sorted by hash (stably: of equal hashes the first face comes first).
+// (A hash collision could only miscount the statistic below.)
+using FaceKeys = std::vector<std::pair<std::uint64_t, bool>>;
+FaceKeys face_keys(const TriMesh& m) {
+  FaceKeys keys(static_cast<std::size_t>(m.num_faces()));
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
     std::array<std::array<double, 3>, 3> c;
     for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = {m.V(m.F(f, k), 0), m.V(m.F(f, k), 1), m.V(m.F(f, k), 2)};
-    odd = false;
+    bool odd = false;
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < 2 - i; ++j)
         if (c[static_cast<std::size_t>(j + 1)] < c[static_cast<std::size_t>(j)]) {
@@ -175,26 +176,22 @@ std::int64_t count_flipped_faces(const TriMesh& before, const TriMesh& after) {
     std::uint64_t h = internal::kHashSeed;
     for (const auto& p : c)
       for (const double v : p) h = internal::hash_mix(h, v);
-    return h;
-  };
-  // Both meshes' faces as (key, parity) sorted by key, then walked together. Of faces of
-  // `before` with the same key the first in face order counts (the stable sort keeps it first).
-  const auto keyed = [&](const TriMesh& m) {
-    std::vector<std::pair<std::uint64_t, bool>> keys(static_cast<std::size_t>(m.num_faces()));
-    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-      bool odd = false;
-      const std::uint64_t key = key_of(m, f, odd);
-      keys[static_cast<std::size_t>(f)] = {key, odd};
-    }
-    std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    return keys;
-  };
-  const auto old_faces = keyed(before), new_faces = keyed(after);
+    keys[static_cast<std::size_t>(f)] = {h, odd};
+  }
+  std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return keys;
+}
+
+// Faces of `after` that were faces of the mesh `before` was keyed from (same three corner
+// positions) with the opposite orientation: what the repair's orientation steps flipped,
+// whatever else they renumbered.
+std::int64_t count_flipped_faces(const FaceKeys& before, const TriMesh& after) {
+  const FaceKeys now = face_keys(after);
   std::int64_t flipped = 0;
   std::size_t i = 0;
-  for (const auto& [key, odd] : new_faces) {
-    while (i < old_faces.size() && old_faces[i].first < key) ++i;
-    if (i < old_faces.size() && old_faces[i].first == key && old_faces[i].second != odd) ++flipped;
+  for (const auto& [key, odd] : now) {
+    while (i < before.size() && before[i].first < key) ++i;
+    if (i < before.size() && before[i].first == key && before[i].second != odd) ++flipped;
   }
   return flipped;
 }
@@ -367,10 +364,11 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   result.fixes["duplicate_faces_removed"] = duplicate;
 
   step.emplace(progress, "repair.orient_and_stitch");
+  const FaceKeys keys_before = face_keys(indexed);  // for the count of faces reoriented
   std::size_t split = 0;
-  TriMesh oriented = indexed;
-  orient_consistently(oriented);  // when it cannot, the polygon-soup path of to_surface_mesh does
-  SurfaceMesh mesh = internal::to_surface_mesh(oriented, &split);
+  orient_consistently(indexed);  // when it cannot, the polygon-soup path of to_surface_mesh does
+  SurfaceMesh mesh = internal::to_surface_mesh(indexed, &split);
+  indexed = TriMesh{};
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(split);
 
   if (config.stitch_borders && !CGAL::is_closed(mesh)) {
@@ -385,6 +383,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
     result.fixes["degenerate_faces_removed"] += static_cast<std::int64_t>(before) - static_cast<std::int64_t>(mesh.number_of_faces());
   }
   step.emplace(progress, "repair.components");
+  std::size_t components_left = 1;  // edge-connected components after this step
   {
     std::size_t removed = 0;
     if (config.keep_largest_component) {
@@ -401,6 +400,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
         const auto threshold = static_cast<std::size_t>(std::ceil(config.min_component_fraction * static_cast<double>(largest)));
         removed = PMP::keep_large_connected_components(mesh, std::max<std::size_t>(threshold, 1));
       }
+      components_left = components - removed;
     }
     mesh.collect_garbage();
     result.fixes["components_removed"] = static_cast<std::int64_t>(removed);
@@ -433,7 +433,8 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   }
 
   step.emplace(progress, "repair.debris");
-  if (config.remove_debris) {
+  // Filling holes joins no components, so one component left has no debris beside it.
+  if (config.remove_debris && components_left > 1) {
     const auto [components, faces] = remove_debris(mesh);
     result.fixes["debris_components_removed"] = components;
     result.fixes["debris_faces_removed"] = faces;
@@ -464,7 +465,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   if (CGAL::is_closed(mesh)) PMP::orient_to_bound_a_volume(mesh);
   result.holes_left_open = static_cast<std::int64_t>(border_cycles(mesh).size());
   result.mesh = internal::to_tri_mesh(mesh);
-  result.fixes["faces_reoriented"] = count_flipped_faces(indexed, result.mesh);
+  result.fixes["faces_reoriented"] = count_flipped_faces(keys_before, result.mesh);
   return result;
 }
 

@@ -26,8 +26,9 @@ namespace {
 
 using Face = std::array<std::uint32_t, 3>;
 
+// A face's bounding box in floats rounded outwards: half the memory of doubles, never smaller.
 struct Box {
-  std::array<double, 3> lo, hi;
+  std::array<float, 3> lo, hi;
 };
 
 bool boxes_overlap(const Box& a, const Box& b) {
@@ -150,8 +151,8 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
     const Point& b = points[faces[f][1]];
     const Point& c = points[faces[f][2]];
     for (int k = 0; k < 3; ++k) {
-      box[f].lo[k] = std::min({a[k], b[k], c[k]});
-      box[f].hi[k] = std::max({a[k], b[k], c[k]});
+      box[f].lo[k] = std::nextafter(static_cast<float>(std::min({a[k], b[k], c[k]})), -std::numeric_limits<float>::infinity());
+      box[f].hi[k] = std::nextafter(static_cast<float>(std::max({a[k], b[k], c[k]})), std::numeric_limits<float>::infinity());
     }
     if (CGAL::collinear(a, b, c)) {
       degenerate[f] = 1;
@@ -160,9 +161,9 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
     ++live;
     double extent = 0;
     for (int k = 0; k < 3; ++k) {
-      extent = std::max(extent, box[f].hi[k] - box[f].lo[k]);
-      lo[k] = std::min(lo[k], box[f].lo[k]);
-      hi[k] = std::max(hi[k], box[f].hi[k]);
+      extent = std::max(extent, static_cast<double>(box[f].hi[k] - box[f].lo[k]));
+      lo[k] = std::min(lo[k], static_cast<double>(box[f].lo[k]));
+      hi[k] = std::max(hi[k], static_cast<double>(box[f].hi[k]));
     }
     extent_sum += extent;
   }
