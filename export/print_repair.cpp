@@ -16,7 +16,7 @@ void bounding_box(const TriMesh& m, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
 
 }  // namespace
 
-PrintRepairReport repair_for_print(const TriMesh& input, const PrintRepairConfig& config, const ProcessProfile* profile, Progress& progress) {
+PrintRepairReport repair_for_print(TriMesh input, const PrintRepairConfig& config, const ProcessProfile* profile, Progress& progress) {
   PrintRepairReport report;
   report.input_faces = input.num_faces();
   report.input_vertices = input.num_vertices();
@@ -35,7 +35,7 @@ PrintRepairReport repair_for_print(const TriMesh& input, const PrintRepairConfig
   rc.remove_self_intersections = config.remove_self_intersections;
   rc.unite_overlapping_components = config.unite_overlapping_components;
   rc.remove_debris = config.remove_debris;
-  mesh::RepairResult repaired = mesh::repair_mesh(input, rc, progress);
+  mesh::RepairResult repaired = mesh::repair_mesh(std::move(input), rc, progress);
   // The repair counted the self-intersections on the final geometry (orienting changes none).
   const std::int64_t self_intersections = repaired.self_intersections_left;
   report.fixes = std::move(repaired.fixes);

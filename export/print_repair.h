@@ -50,6 +50,6 @@ struct PrintRepairReport {
 
 /// Repairs `mesh` [m] and checks the result (against `profile` when given). Never throws for a
 /// mesh it cannot make printable: the report says what remains. Deterministic.
-PrintRepairReport repair_for_print(const TriMesh& mesh, const PrintRepairConfig& config, const ProcessProfile* profile, Progress& progress);
+PrintRepairReport repair_for_print(TriMesh mesh, const PrintRepairConfig& config, const ProcessProfile* profile, Progress& progress);
 
 }  // namespace arthro::exporter

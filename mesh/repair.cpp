@@ -22,6 +22,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "common/parallel.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/half_edges.h"
 #include "mesh/internal/hash.h"
@@ -158,27 +159,35 @@ std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool 
 }
 
 // Each face of `m` as a 64-bit hash of its corners sorted lexicographically, with the parity of
-// the sorting permutation; sorted by hash (stably: of equal hashes the first face comes first).
-// (A hash collision could only miscount the statistic below.)
-using FaceKeys = std::vector<std::pair<std::uint64_t, bool>>;
+// the sorting permutation; sorted by hash, of equal hashes the first face first. (A hash
+// collision could only miscount the statistic below.)
+struct FaceKey {
+  std::uint64_t hash;
+  std::uint32_t face;
+  bool odd;
+};
+using FaceKeys = std::vector<FaceKey>;
 FaceKeys face_keys(const TriMesh& m) {
   FaceKeys keys(static_cast<std::size_t>(m.num_faces()));
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    std::array<std::array<double, 3>, 3> c;
-    for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = {m.V(m.F(f, k), 0), m.V(m.F(f, k), 1), m.V(m.F(f, k), 2)};
-    bool odd = false;
-    for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 2 - i; ++j)
-        if (c[static_cast<std::size_t>(j + 1)] < c[static_cast<std::size_t>(j)]) {
-          std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
-          odd = !odd;
-        }
-    std::uint64_t h = internal::kHashSeed;
-    for (const auto& p : c)
-      for (const double v : p) h = internal::hash_mix(h, v);
-    keys[static_cast<std::size_t>(f)] = {h, odd};
-  }
-  std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  parallel_for(keys.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const auto f = static_cast<Eigen::Index>(i);
+      std::array<std::array<double, 3>, 3> c;
+      for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = {m.V(m.F(f, k), 0), m.V(m.F(f, k), 1), m.V(m.F(f, k), 2)};
+      bool odd = false;
+      for (int a = 0; a < 2; ++a)
+        for (int j = 0; j < 2 - a; ++j)
+          if (c[static_cast<std::size_t>(j + 1)] < c[static_cast<std::size_t>(j)]) {
+            std::swap(c[static_cast<std::size_t>(j)], c[static_cast<std::size_t>(j + 1)]);
+            odd = !odd;
+          }
+      std::uint64_t h = internal::kHashSeed;
+      for (const auto& p : c)
+        for (const double v : p) h = internal::hash_mix(h, v);
+      keys[i] = {h, static_cast<std::uint32_t>(i), odd};
+    }
+  });
+  std::sort(keys.begin(), keys.end(), [](const FaceKey& a, const FaceKey& b) { return a.hash != b.hash ? a.hash < b.hash : a.face < b.face; });
   return keys;
 }
 
@@ -189,9 +198,9 @@ std::int64_t count_flipped_faces(const FaceKeys& before, const TriMesh& after) {
   const FaceKeys now = face_keys(after);
   std::int64_t flipped = 0;
   std::size_t i = 0;
-  for (const auto& [key, odd] : now) {
-    while (i < before.size() && before[i].first < key) ++i;
-    if (i < before.size() && before[i].first == key && before[i].second != odd) ++flipped;
+  for (const FaceKey& k : now) {
+    while (i < before.size() && before[i].hash < k.hash) ++i;
+    if (i < before.size() && before[i].hash == k.hash && before[i].odd != k.odd) ++flipped;
   }
   return flipped;
 }
@@ -347,7 +356,7 @@ std::pair<std::int64_t, std::int64_t> remove_debris(SurfaceMesh& mesh) {
 
 }  // namespace
 
-RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progress& progress) {
+RepairResult repair_mesh(TriMesh input, const RepairConfig& config, Progress& progress) {
   internal::seed_cgal_random();
   RepairResult result;
   for (const char* key : {"vertices_merged", "degenerate_faces_removed", "duplicate_faces_removed", "borders_stitched", "components_removed",
@@ -357,7 +366,7 @@ RepairResult repair_mesh(const TriMesh& input, const RepairConfig& config, Progr
   // One timed step per stage of the repair (timings_s of the reports).
   std::optional<ScopedStep> step;
   step.emplace(progress, "repair.merge");
-  TriMesh indexed = input;
+  TriMesh indexed = std::move(input);  // (taken by value: a caller that moves its mesh in saves a copy)
   result.fixes["vertices_merged"] = merge_close_vertices(indexed, config.merge_tolerance_m);
   const auto [repeated, duplicate] = remove_repeated_faces(indexed, config.remove_duplicate_faces);
   result.fixes["degenerate_faces_removed"] = repeated;

@@ -67,6 +67,6 @@ struct RepairResult {
 
 /// Repairs `mesh` as far as the config allows and counts each fix; never throws for a mesh it
 /// cannot fully repair (the result says what remains). Deterministic.
-RepairResult repair_mesh(const TriMesh& mesh, const RepairConfig& config, Progress& progress);
+RepairResult repair_mesh(TriMesh mesh, const RepairConfig& config, Progress& progress);
 
 }  // namespace arthro::mesh

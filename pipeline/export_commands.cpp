@@ -125,7 +125,7 @@ int run_repair(const RepairOptions& o, Verbosity verbosity) {
   config.unite_overlapping_components = !o.no_union;
   config.remove_debris = !o.keep_debris;
   config.shape_tolerance_rel = o.shape_tolerance;
-  const exporter::PrintRepairReport r = exporter::repair_for_print(input, config, profile ? &*profile : nullptr, progress);
+  const exporter::PrintRepairReport r = exporter::repair_for_print(std::move(input), config, profile ? &*profile : nullptr, progress);
   if (r.shape_changed)
     progress.warn("the repair changed the shape beyond " + std::to_string(o.shape_tolerance * 100) + " %: volume change " +
                   (std::isfinite(r.volume_change_rel) ? std::to_string(r.volume_change_rel * 100) + " %" : "undefined (open input)") +
