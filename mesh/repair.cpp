@@ -25,6 +25,7 @@
 #include "common/parallel.h"
 #include "mesh/internal/cgal_mesh.h"
 #include "mesh/internal/half_edges.h"
+#include "mesh/internal/self_intersections.h"
 #include "mesh/internal/hash.h"
 #include "mesh/topology.h"
 
@@ -158,15 +159,10 @@ std::pair<std::int64_t, std::int64_t> remove_repeated_faces(TriMesh& mesh, bool 
   return {degenerate, duplicate};
 }
 
-// Each face of `m` as a 64-bit hash of its corners sorted lexicographically, with the parity of
-// the sorting permutation; sorted by hash, of equal hashes the first face first. (A hash
-// collision could only miscount the statistic below.)
-struct FaceKey {
-  std::uint64_t hash;
-  std::uint32_t face;
-  bool odd;
-};
-using FaceKeys = std::vector<FaceKey>;
+// Each face of `m` as a 64-bit hash of its corners sorted lexicographically whose lowest bit is
+// replaced by the parity of the sorting permutation, sorted. (A hash collision could only
+// miscount the statistic below; faces on the same three corners were removed before.)
+using FaceKeys = std::vector<std::uint64_t>;
 FaceKeys face_keys(const TriMesh& m) {
   FaceKeys keys(static_cast<std::size_t>(m.num_faces()));
   parallel_for(keys.size(), [&](std::size_t begin, std::size_t end) {
@@ -184,10 +180,10 @@ FaceKeys face_keys(const TriMesh& m) {
       std::uint64_t h = internal::kHashSeed;
       for (const auto& p : c)
         for (const double v : p) h = internal::hash_mix(h, v);
-      keys[i] = {h, static_cast<std::uint32_t>(i), odd};
+      keys[i] = (h & ~std::uint64_t{1}) | (odd ? 1 : 0);
     }
   });
-  std::sort(keys.begin(), keys.end(), [](const FaceKey& a, const FaceKey& b) { return a.hash != b.hash ? a.hash < b.hash : a.face < b.face; });
+  std::sort(keys.begin(), keys.end());
   return keys;
 }
 
@@ -195,12 +191,12 @@ FaceKeys face_keys(const TriMesh& m) {
 // positions) with the opposite orientation: what the repair's orientation steps flipped,
 // whatever else they renumbered.
 std::int64_t count_flipped_faces(const FaceKeys& before, const TriMesh& after) {
-  const FaceKeys now = face_keys(after);
   std::int64_t flipped = 0;
   std::size_t i = 0;
-  for (const FaceKey& k : now) {
-    while (i < before.size() && before[i].hash < k.hash) ++i;
-    if (i < before.size() && before[i].hash == k.hash && before[i].odd != k.odd) ++flipped;
+  for (const std::uint64_t key : face_keys(after)) {
+    const std::uint64_t opposite = key ^ 1;
+    while (i < before.size() && before[i] < opposite) ++i;
+    if (i < before.size() && before[i] == opposite) ++flipped;
   }
   return flipped;
 }
@@ -450,30 +446,46 @@ RepairResult repair_mesh(TriMesh input, const RepairConfig& config, Progress& pr
   }
 
   step.emplace(progress, "repair.self_intersections");
-  // The count is taken once and again only after something changed: on a million faces it is
-  // the costliest step of a repair.
-  std::int64_t before = internal::count_self_intersections(mesh);
-  if (before > 0 && config.unite_overlapping_components && CGAL::is_closed(mesh)) {
-    result.fixes["components_united"] = unite_overlapping_components(mesh, progress);
-    if (result.fixes["components_united"] > 0) before = internal::count_self_intersections(mesh);
-  }
-  if (config.remove_self_intersections) {
-    if (before > 0) {
-      PMP::experimental::remove_self_intersections(mesh);
-      mesh.collect_garbage();
-      const std::int64_t after = internal::count_self_intersections(mesh);
-      result.fixes["self_intersections_removed"] = before - after;
-      result.self_intersections_left = after;
+  // From here on the mesh is a TriMesh and the Surface_mesh is freed (on a million faces it is
+  // most of the repair's memory); one is built again only when overlaps must be removed.
+  bool closed = CGAL::is_closed(mesh);
+  result.holes_left_open = closed ? 0 : static_cast<std::int64_t>(border_cycles(mesh).size());
+  result.mesh = internal::to_tri_mesh(mesh);
+  mesh = SurfaceMesh();
+  std::int64_t before = internal::count_self_intersections(result.mesh);
+  result.self_intersections_left = before;
+  const bool unite = before > 0 && config.unite_overlapping_components && closed;
+  const bool remove = before > 0 && config.remove_self_intersections;
+  if (unite || remove) {
+    SurfaceMesh work = internal::to_surface_mesh(result.mesh);
+    if (unite) {
+      result.fixes["components_united"] = unite_overlapping_components(work, progress);
+      if (result.fixes["components_united"] > 0) before = result.self_intersections_left = internal::count_self_intersections(work);
     }
-  } else {
-    result.self_intersections_left = before;
+    if (remove && before > 0) {
+      PMP::experimental::remove_self_intersections(work);
+      work.collect_garbage();
+      result.self_intersections_left = internal::count_self_intersections(work);
+      result.fixes["self_intersections_removed"] = before - result.self_intersections_left;
+    }
+    closed = CGAL::is_closed(work);
+    result.holes_left_open = closed ? 0 : static_cast<std::int64_t>(border_cycles(work).size());
+    result.mesh = internal::to_tri_mesh(work);
   }
 
   step.emplace(progress, "repair.outward");
-  // Each closed component bounds its volume from outside (nested shells as cavities).
-  if (CGAL::is_closed(mesh)) PMP::orient_to_bound_a_volume(mesh);
-  result.holes_left_open = static_cast<std::int64_t>(border_cycles(mesh).size());
-  result.mesh = internal::to_tri_mesh(mesh);
+  // Each closed component bounds its volume from outside (nested shells as cavities). One
+  // component (what the steps above leave in the common case) needs only its volume's sign;
+  // several go through CGAL, which finds which shell lies inside which.
+  if (closed) {
+    if (components_left == 1 && !unite && !remove) {
+      if (signed_volume(result.mesh) < 0) result.mesh.F.col(1).swap(result.mesh.F.col(2));
+    } else {
+      SurfaceMesh work = internal::to_surface_mesh(result.mesh);
+      PMP::orient_to_bound_a_volume(work);
+      result.mesh = internal::to_tri_mesh(work);
+    }
+  }
   result.fixes["faces_reoriented"] = count_flipped_faces(keys_before, result.mesh);
   return result;
 }

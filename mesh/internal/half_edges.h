@@ -8,10 +8,11 @@
 namespace arthro::mesh::internal {
 
 struct HalfEdge {
-  int lo, hi;    // sorted endpoints
-  int face;
-  bool forward;  // traversed lo -> hi by its face
+  int lo, hi;             // sorted endpoints
+  int face : 31;
+  unsigned forward : 1;   // traversed lo -> hi by its face
 };
+static_assert(sizeof(HalfEdge) == 12, "three words: a million faces' half-edges in 38 MB");
 
 /// Every edge of every face that joins two different vertices, sorted by (lo, hi, face): the
 /// faces of one edge are adjacent. Linear time.

@@ -80,8 +80,32 @@ struct Tri {
   bool face_plane_separates(std::initializer_list<V3> pts) const { return strictly_beyond(t[0], n, scale2, pts, true); }
 };
 
+// Corners and faces as the count reads them: from arrays of its own, or from a TriMesh in place
+// (no copy of a million-face mesh).
+struct ArrayGeometry {
+  std::vector<Point> points;
+  std::vector<Face> faces;
+  std::size_t num_faces() const { return faces.size(); }
+  const Point& point(std::uint32_t v) const { return points[v]; }
+  const Face& face(std::size_t f) const { return faces[f]; }
+};
+struct TriMeshGeometry {
+  const TriMesh& mesh;
+  std::size_t num_faces() const { return static_cast<std::size_t>(mesh.num_faces()); }
+  Point point(std::uint32_t v) const {
+    const auto i = static_cast<Eigen::Index>(v);
+    return Point(mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+  }
+  Face face(std::size_t f) const {
+    const auto i = static_cast<Eigen::Index>(f);
+    return {static_cast<std::uint32_t>(mesh.F(i, 0)), static_cast<std::uint32_t>(mesh.F(i, 1)), static_cast<std::uint32_t>(mesh.F(i, 2))};
+  }
+};
+
 // Whether faces a and b meet other than in the corners or the edge they share.
-bool faces_intersect(const std::vector<Point>& p, const Face& a, const Face& b) {
+template <class Geometry>
+bool faces_intersect(const Geometry& g, const Face& a, const Face& b) {
+  const auto p = [&](std::uint32_t v) { return g.point(v); };
   int shared = 0, ia = -1, ib = -1;  // ia, ib: a corner of a and of b that is shared
   int ja = -1, jb = -1;              // the second shared pair, if any
   for (int i = 0; i < 3; ++i)
@@ -96,10 +120,10 @@ bool faces_intersect(const std::vector<Point>& p, const Face& a, const Face& b) 
     // One edge in common: they overlap only if they fold onto each other, i.e. their opposite
     // corners are coplanar with the edge and on the same side of it. Both normals relative to
     // the edge pointing clearly apart rules that out (coplanar or not).
-    const Point& e0 = p[a[ia]];
-    const Point& e1 = p[a[ja]];
-    const Point& oa = p[a[3 - ia - ja]];
-    const Point& ob = p[b[3 - ib - jb]];
+    const Point e0 = p(a[ia]);
+    const Point e1 = p(a[ja]);
+    const Point oa = p(a[3 - ia - ja]);
+    const Point ob = p(b[3 - ib - jb]);
     const V3 e = vec(e1) - vec(e0), da = vec(oa) - vec(e0), db = vec(ob) - vec(e0);
     const double fold = e.cross(da).dot(e.cross(db));
     if (fold < 0 && fold * fold > kTrust * kTrust * e.squaredNorm() * e.squaredNorm() * da.squaredNorm() * db.squaredNorm()) return false;
@@ -107,11 +131,11 @@ bool faces_intersect(const std::vector<Point>& p, const Face& a, const Face& b) 
   }
   if (shared == 1) {
     // One corner s in common. Rotate both faces to start at s: a = (s, a1, a2), b = (s, b1, b2).
-    const Point& s = p[a[ia]];
-    const Point& a1 = p[a[(ia + 1) % 3]];
-    const Point& a2 = p[a[(ia + 2) % 3]];
-    const Point& b1 = p[b[(ib + 1) % 3]];
-    const Point& b2 = p[b[(ib + 2) % 3]];
+    const Point s = p(a[ia]);
+    const Point a1 = p(a[(ia + 1) % 3]);
+    const Point a2 = p(a[(ia + 2) % 3]);
+    const Point b1 = p(b[(ib + 1) % 3]);
+    const Point b2 = p(b[(ib + 2) % 3]);
     // Apart if b's other corners lie strictly beyond a plane through s that a lies on or behind
     // (every point of b but s is then beyond it): a's plane, or the planes through a's two edges
     // at s perpendicular to a; likewise the other way round.
@@ -125,19 +149,20 @@ bool faces_intersect(const std::vector<Point>& p, const Face& a, const Face& b) 
   }
   // No corner in common: apart if a face plane or a plane through an edge perpendicular to its
   // face has the other face strictly beyond it (for coplanar faces one of the six edges does).
-  const Tri ta(vec(p[a[0]]), vec(p[a[1]]), vec(p[a[2]])), tb(vec(p[b[0]]), vec(p[b[1]]), vec(p[b[2]]));
+  const Tri ta(vec(p(a[0])), vec(p(a[1])), vec(p(a[2]))), tb(vec(p(b[0])), vec(p(b[1])), vec(p(b[2])));
   const std::initializer_list<V3> pa{ta.t[0], ta.t[1], ta.t[2]}, pb{tb.t[0], tb.t[1], tb.t[2]};
   if (ta.face_plane_separates(pb) || tb.face_plane_separates(pa)) return false;
   for (int k = 0; k < 3; ++k)
     if (ta.edge_plane_separates(k, pb) || tb.edge_plane_separates(k, pa)) return false;
-  const Kernel::Triangle_3 ka(p[a[0]], p[a[1]], p[a[2]]), kb(p[b[0]], p[b[1]], p[b[2]]);
+  const Kernel::Triangle_3 ka(p(a[0]), p(a[1]), p(a[2])), kb(p(b[0]), p(b[1]), p(b[2]));
   return CGAL::do_intersect(ka, kb);
 }
 
 // Counts the intersecting pairs among faces whose corners are `points`. Degenerate faces
 // (collinear corners) count once each and take no further part, as in CGAL.
-std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Face>& faces) {
-  const std::size_t n = faces.size();
+template <class Geometry>
+std::int64_t count_pairs(const Geometry& g) {
+  const std::size_t n = g.num_faces();
   if (n == 0) return 0;
   std::vector<Box> box(n);
   std::vector<char> degenerate(n, 0);
@@ -147,9 +172,8 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
   hi.fill(-std::numeric_limits<double>::infinity());
   std::size_t live = 0;
   for (std::size_t f = 0; f < n; ++f) {
-    const Point& a = points[faces[f][0]];
-    const Point& b = points[faces[f][1]];
-    const Point& c = points[faces[f][2]];
+    const Face face = g.face(f);
+    const Point a = g.point(face[0]), b = g.point(face[1]), c = g.point(face[2]);
     for (int k = 0; k < 3; ++k) {
       box[f].lo[k] = std::nextafter(static_cast<float>(std::min({a[k], b[k], c[k]})), -std::numeric_limits<float>::infinity());
       box[f].hi[k] = std::nextafter(static_cast<float>(std::max({a[k], b[k], c[k]})), std::numeric_limits<float>::infinity());
@@ -228,7 +252,7 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
         const auto fa = static_cast<std::uint32_t>(entries[x]);
         for (std::size_t y = x + 1; y < run_start[r + 1]; ++y) {
           const auto fb = static_cast<std::uint32_t>(entries[y]);
-          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(points, faces[fa], faces[fb]);
+          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
         }
       }
     found += local;
@@ -244,7 +268,7 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
       const auto visit = [&](std::size_t r) {
         for (std::size_t x = run_start[r]; x < run_start[r + 1]; ++x) {
           const auto fb = static_cast<std::uint32_t>(entries[x]);
-          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(points, faces[fa], faces[fb]);
+          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
         }
       };
       const double covered = static_cast<double>(c[3] - c[0] + 1) * static_cast<double>(c[4] - c[1] + 1) * static_cast<double>(c[5] - c[2] + 1);
@@ -263,7 +287,7 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
         }
       }
       for (std::size_t m = l + 1; m < large.size(); ++m)
-        if (boxes_overlap(box[fa], box[large[m]])) local += faces_intersect(points, faces[fa], faces[large[m]]);
+        if (boxes_overlap(box[fa], box[large[m]])) local += faces_intersect(g, g.face(fa), g.face(large[m]));
     }
     found += local;
   });
@@ -273,28 +297,21 @@ std::int64_t count_pairs(const std::vector<Point>& points, const std::vector<Fac
 }  // namespace
 
 std::int64_t count_self_intersections(const SurfaceMesh& mesh) {
-  std::vector<Point> points(mesh.num_vertices());
-  for (auto v : mesh.vertices()) points[v.idx()] = mesh.point(v);
-  std::vector<Face> faces;
-  faces.reserve(mesh.number_of_faces());
+  ArrayGeometry g;
+  g.points.resize(mesh.num_vertices());
+  for (auto v : mesh.vertices()) g.points[v.idx()] = mesh.point(v);
+  g.faces.reserve(mesh.number_of_faces());
   for (auto f : mesh.faces()) {
     Face face{};
     int k = 0;
     for (auto v : CGAL::vertices_around_face(mesh.halfedge(f), mesh))
       if (k < 3) face[static_cast<std::size_t>(k++)] = static_cast<std::uint32_t>(v.idx());
-    faces.push_back(face);
+    g.faces.push_back(face);
   }
-  return count_pairs(points, faces);
+  return count_pairs(g);
 }
 
-std::int64_t count_self_intersections(const TriMesh& mesh) {
-  std::vector<Point> points(static_cast<std::size_t>(mesh.num_vertices()));
-  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) points[static_cast<std::size_t>(v)] = Point(mesh.V(v, 0), mesh.V(v, 1), mesh.V(v, 2));
-  std::vector<Face> faces(static_cast<std::size_t>(mesh.num_faces()));
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    faces[static_cast<std::size_t>(f)] = {static_cast<std::uint32_t>(mesh.F(f, 0)), static_cast<std::uint32_t>(mesh.F(f, 1)), static_cast<std::uint32_t>(mesh.F(f, 2))};
-  return count_pairs(points, faces);
-}
+std::int64_t count_self_intersections(const TriMesh& mesh) { return count_pairs(TriMeshGeometry{mesh}); }
 
 std::int64_t count_self_intersections_cgal(const TriMesh& mesh) {
   const SurfaceMesh sm = to_surface_mesh(mesh);
