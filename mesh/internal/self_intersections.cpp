@@ -219,10 +219,12 @@ std::int64_t count_pairs(const Geometry& g) {
   entries.reserve(4 * live);
   std::vector<std::uint32_t> large;
   std::vector<std::array<std::int64_t, 6>> large_cells;  // their cell ranges
+  std::vector<std::array<std::int32_t, 3>> low(n);          // each face's lowest cell
   for (std::size_t f = 0; f < n; ++f) {
     if (degenerate[f]) continue;
     std::array<std::int64_t, 3> c0{}, c1{};
     for (int k = 0; k < 3; ++k) c0[k] = cell_of(box[f].lo[k], k), c1[k] = cell_of(box[f].hi[k], k);
+    low[f] = {static_cast<std::int32_t>(c0[0]), static_cast<std::int32_t>(c0[1]), static_cast<std::int32_t>(c0[2])};
     if ((c1[0] - c0[0] + 1) * (c1[1] - c0[1] + 1) * (c1[2] - c0[2] + 1) > 512) {
       large.push_back(static_cast<std::uint32_t>(f));
       large_cells.push_back({c0[0], c0[1], c0[2], c1[0], c1[1], c1[2]});
@@ -241,8 +243,10 @@ std::int64_t count_pairs(const Geometry& g) {
   for (std::size_t e = 0; e < entries.size(); ++e)
     if (e == 0 || entries[e] >> 32 != entries[e - 1] >> 32) run_start.push_back(e), run_key.push_back(entries[e] >> 32);
   run_start.push_back(entries.size());
-  const auto counted_here = [&](const Box& a, const Box& b, std::uint64_t key) {
-    return key_of(cell_of(std::max(a.lo[0], b.lo[0]), 0), cell_of(std::max(a.lo[1], b.lo[1]), 1), cell_of(std::max(a.lo[2], b.lo[2]), 2)) == key;
+  // (The cell of the overlap's lowest corner is the larger of the two faces' lowest cells per
+  // axis: cell_of does not decrease.)
+  const auto counted_here = [&](std::uint32_t a, std::uint32_t b, std::uint64_t key) {
+    return key_of(std::max(low[a][0], low[b][0]), std::max(low[a][1], low[b][1]), std::max(low[a][2], low[b][2])) == key;
   };
   std::atomic<std::int64_t> found{0};
   parallel_for(run_key.size(), [&](std::size_t begin, std::size_t end) {
@@ -252,13 +256,14 @@ std::int64_t count_pairs(const Geometry& g) {
         const auto fa = static_cast<std::uint32_t>(entries[x]);
         for (std::size_t y = x + 1; y < run_start[r + 1]; ++y) {
           const auto fb = static_cast<std::uint32_t>(entries[y]);
-          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
+          if (boxes_overlap(box[fa], box[fb]) && counted_here(fa, fb, run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
         }
       }
     found += local;
   });
-  // Each large face against the grid's faces in the cells its box covers (looked up one by one,
-  // or all occupied cells scanned when that is fewer), then against the later large faces.
+  // Each large face against the grid's faces in the cells its box covers, then against the later
+  // large faces. The covered cells are found row by row (a row of cells along x has consecutive
+  // keys: one search, then a walk), or all occupied cells are scanned when that is fewer.
   // (Handed out 64 faces at a time: a few thousand large faces are too few for parallel_for.)
   parallel_tasks((large.size() + 63) / 64, [&](std::size_t task) {
     std::int64_t local = 0;
@@ -268,17 +273,17 @@ std::int64_t count_pairs(const Geometry& g) {
       const auto visit = [&](std::size_t r) {
         for (std::size_t x = run_start[r]; x < run_start[r + 1]; ++x) {
           const auto fb = static_cast<std::uint32_t>(entries[x]);
-          if (boxes_overlap(box[fa], box[fb]) && counted_here(box[fa], box[fb], run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
+          if (boxes_overlap(box[fa], box[fb]) && counted_here(fa, fb, run_key[r])) local += faces_intersect(g, g.face(fa), g.face(fb));
         }
       };
-      const double covered = static_cast<double>(c[3] - c[0] + 1) * static_cast<double>(c[4] - c[1] + 1) * static_cast<double>(c[5] - c[2] + 1);
-      if (covered < static_cast<double>(run_key.size())) {
+      const double rows = static_cast<double>(c[4] - c[1] + 1) * static_cast<double>(c[5] - c[2] + 1);
+      if (rows < static_cast<double>(run_key.size())) {
         for (std::int64_t k = c[2]; k <= c[5]; ++k)
-          for (std::int64_t j = c[1]; j <= c[4]; ++j)
-            for (std::int64_t i = c[0]; i <= c[3]; ++i) {
-              const auto it = std::lower_bound(run_key.begin(), run_key.end(), key_of(i, j, k));
-              if (it != run_key.end() && *it == key_of(i, j, k)) visit(static_cast<std::size_t>(it - run_key.begin()));
-            }
+          for (std::int64_t j = c[1]; j <= c[4]; ++j) {
+            const std::uint64_t last = key_of(c[3], j, k);
+            for (auto it = std::lower_bound(run_key.begin(), run_key.end(), key_of(c[0], j, k)); it != run_key.end() && *it <= last; ++it)
+              visit(static_cast<std::size_t>(it - run_key.begin()));
+          }
       } else {
         for (std::size_t r = 0; r < run_key.size(); ++r) {
           const auto key = static_cast<std::int64_t>(run_key[r]);
