@@ -32,7 +32,7 @@ MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections) {
     m.bbox_min_m = mesh.V.colwise().minCoeff().transpose();
     m.bbox_max_m = mesh.V.colwise().maxCoeff().transpose();
   }
-  double min_angle = 3.14159265358979323846, max_aspect = 0, sum_aspect = 0;
+  double max_cos = -1.0, max_aspect = 0, sum_aspect = 0;  // the smallest angle has the largest cosine
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     const Eigen::Vector3d p[3] = {mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)), mesh.V.row(mesh.F(f, 2))};
     double e[3];
@@ -41,7 +41,7 @@ MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections) {
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
       const double denom = u.norm() * w.norm();
-      if (denom > 0) min_angle = std::min(min_angle, std::acos(std::clamp(u.dot(w) / denom, -1.0, 1.0)));
+      if (denom > 0) max_cos = std::max(max_cos, std::clamp(u.dot(w) / denom, -1.0, 1.0));
     }
     const double s = 0.5 * (e[0] + e[1] + e[2]);
     const double inradius = s > 0 ? area / s : 0;
@@ -49,7 +49,7 @@ MeshMetrics mesh_metrics(const TriMesh& mesh, bool with_self_intersections) {
     max_aspect = std::max(max_aspect, aspect);
     sum_aspect += std::min(aspect, 1e6);
   }
-  m.min_angle_rad = mesh.num_faces() > 0 ? min_angle : 0.0;
+  m.min_angle_rad = mesh.num_faces() > 0 ? std::acos(max_cos) : 0.0;
   m.max_aspect_ratio = max_aspect;
   m.mean_aspect_ratio = mesh.num_faces() > 0 ? sum_aspect / static_cast<double>(mesh.num_faces()) : 0.0;
   if (with_self_intersections) m.self_intersections = count_self_intersections(mesh);
