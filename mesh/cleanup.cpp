@@ -46,9 +46,13 @@ Neighbours nearest_neighbours(const Eigen::MatrixX3d& points, int k, int width) 
   const auto n = static_cast<std::size_t>(points.rows());
   out.id.assign(n * static_cast<std::size_t>(width), std::numeric_limits<std::uint32_t>::max());
   out.mean_distance.assign(n, 0.0);
+  // Queried in the order of a space-filling curve, so consecutive searches walk the same part of
+  // the tree (each point's answer is its own: the order changes no result).
+  const std::vector<std::uint32_t> order = internal::spatial_order(points);
   parallel_for(n, [&](std::size_t begin, std::size_t end) {
     std::vector<std::pair<std::size_t, double>> found;
-    for (std::size_t i = begin; i < end; ++i) {
+    for (std::size_t q = begin; q < end; ++q) {
+      const std::size_t i = order[q];
       index.nearest(points.row(static_cast<Eigen::Index>(i)).transpose(), width + 1, found);
       double sum = 0;
       int m = 0, w = 0;

@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "common/parallel.h"
 #include "common/random.h"
 #include "mesh/internal/area_sampler.h"
 #include "mesh/internal/cgal_mesh.h"
+#include "mesh/internal/knn.h"
 #include "mesh/internal/self_intersections.h"
 
 namespace arthro::mesh {
@@ -79,10 +81,16 @@ std::vector<double> point_to_mesh_distances(const Eigen::MatrixX3d& points, cons
   Tree tree(faces(sm).first, faces(sm).second, sm);
   tree.accelerate_distance_queries();
   std::vector<double> d(static_cast<std::size_t>(points.rows()));
+  // Queried along a space-filling curve, each search starting from the previous one's closest
+  // point (a hint bounds the search; the answer is the same closest point).
+  const std::vector<std::uint32_t> order = internal::spatial_order(points);
   parallel_for(d.size(), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
-      const auto r = static_cast<Eigen::Index>(i);
-      d[i] = std::sqrt(tree.squared_distance(Point(points(r, 0), points(r, 1), points(r, 2))));
+    std::optional<Point> hint;
+    for (std::size_t q = begin; q < end; ++q) {
+      const auto r = static_cast<Eigen::Index>(order[q]);
+      const Point p(points(r, 0), points(r, 1), points(r, 2));
+      hint = hint ? tree.closest_point(p, *hint) : tree.closest_point(p);
+      d[order[q]] = std::sqrt(CGAL::squared_distance(p, *hint));
     }
   });
   return d;

@@ -1,5 +1,6 @@
 #pragma once
 // k-nearest-neighbour queries on a point set (CGAL's kd-tree behind a plain interface).
+#include <cstdint>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -23,5 +24,9 @@ class KnnIndex {
   struct Tree;
   std::unique_ptr<Tree> tree_;
 };
+
+/// The rows of `points` in Morton (Z-curve) order of a 1024^3 grid over their bounding box, ties
+/// by row: nearby points come together, for queries that reuse what the previous one touched.
+std::vector<std::uint32_t> spatial_order(const Eigen::MatrixX3d& points);
 
 }  // namespace arthro::mesh::internal
