@@ -1,10 +1,11 @@
 // The self-intersection proof of a triangle mesh: every pair of faces that meets other than by
 // sharing a vertex or an edge, with exact (filtered) predicates, so "0" is a proof and not a
 // sample. The broad phase is a uniform grid of our own over the faces' bounding boxes, walked on
-// all cores; the narrow phase decides the pairs that share a corner by one or two orientation
-// tests before falling back to CGAL's exact triangle and segment intersection tests. It counts
-// the same pairs as CGAL's Polygon_mesh_processing::self_intersections (kept as the reference
-// the tests compare with) at a fraction of its time and memory on large meshes.
+// all cores; the narrow phase first tries floating-point plane tests whose margin makes a
+// "separated" answer exact, and leaves the rest to CGAL's exact predicates and triangle and
+// segment intersection tests. It counts the same pairs as CGAL's
+// Polygon_mesh_processing::self_intersections (kept as the reference the tests compare with) at
+// a fraction of its time and memory on large meshes.
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 
 #include <algorithm>
