@@ -1,8 +1,8 @@
 find_package(CGAL 5.5 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(ZLIB REQUIRED)
-# TBB: CGAL's parallel self-intersection test (the costliest check of a repair), and only that
-# (internal/self_intersections.cpp).
+# TBB: CGAL's parallel self-intersection test, the reference the tests compare our own count
+# with (internal/self_intersections.cpp), and only that.
 find_package(TBB REQUIRED)
 
 # The CGAL translation units are the slow ones to compile: one per algorithm family, and
