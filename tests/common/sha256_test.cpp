@@ -19,9 +19,17 @@ TEST(Sha256, MatchesNistVectors) {
   EXPECT_EQ(sha256_hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
-// Where the CPU has SHA instructions they process the blocks: the portable code must agree on
-// every length around the block boundaries and on a long random text.
+// The portable code on its own, whatever the CPU (Sha256 uses the SHA instructions where it can).
+TEST(Sha256, PortableCodeMatchesNistVectors) {
+  EXPECT_EQ(sha256_hex_portable("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex_portable(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+// Where the CPU has SHA instructions they process the blocks: they must agree with the portable
+// code on every length around the block boundaries and on a long random text. Without them both
+// sides would be the portable code, so the comparison is skipped rather than passed.
 TEST(Sha256, CpuInstructionsAgreeWithThePortableCode) {
+  if (!sha256_has_cpu_instructions()) GTEST_SKIP() << "this CPU has no SHA instructions to compare with the portable code";
   std::string text;
   std::uint32_t x = 12345;
   for (int i = 0; i < 70000; ++i) text += static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
@@ -29,8 +37,6 @@ TEST(Sha256, CpuInstructionsAgreeWithThePortableCode) {
     const std::string_view part = std::string_view(text).substr(0, n);
     EXPECT_EQ(sha256_hex(part), sha256_hex_portable(part)) << n << " bytes";
   }
-  EXPECT_EQ(sha256_hex_portable(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
-  if (!sha256_has_cpu_instructions()) GTEST_SKIP() << "this CPU has no SHA instructions: only the portable code ran";
 }
 
 TEST(Sha256, IncrementalEqualsOneShot) {
