@@ -8,6 +8,7 @@
 #include <functional>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "common/error.h"
@@ -878,8 +879,11 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     for (std::size_t i = 0; i < r.size(); ++i) out[static_cast<Eigen::Index>(i)] = v[r[i]];
     return out;
   };
+  // The evaluation at the accepted trial when the line search already took its derivatives.
+  std::optional<JointEnergy::Evaluation> known;
   for (int it = 0;; ++it) {
-    JointEnergy::Evaluation ev = energy.evaluate(q, in, true);
+    JointEnergy::Evaluation ev = known ? std::move(*known) : energy.evaluate(q, in, true);
+    known.reset();
     Eigen::VectorXd g(m);
     Eigen::MatrixXd H(m, m);
     for (int a = 0; a < m; ++a) {
@@ -985,8 +989,10 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     bool accepted = e1 <= ev.energy_J + 1e-4 * slope;
     if (!accepted && std::abs(e1 - ev.energy_J) <= 1e-11 * (std::abs(ev.energy_J) + 1.0)) {
       double f2 = 0, m2 = 0;
-      residuals(energy.evaluate(trial, in, true).gradient, f2, m2);
+      JointEnergy::Evaluation at_trial = energy.evaluate(trial, in, true);
+      residuals(at_trial.gradient, f2, m2);
       accepted = worst(f2, m2) < worst(force, moment);
+      if (accepted) known = std::move(at_trial);
     }
     for (double t = 0.5; !accepted && t > 1e-12; t *= 0.5) {
       trial = moved(t);
