@@ -842,7 +842,7 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
   for (int i = 0; i < n; ++i)
     if (free[static_cast<std::size_t>(i)]) idx.push_back(i);
   const int m = static_cast<int>(idx.size());
-  SolveResult out{q0, {}};
+  SolveResult out{q0, {}, {}};
   Eigen::VectorXd& q = out.q;
   const int n_pose = energy.pose_size();
   auto rotation = [&](int i) { return i < n_pose && i % 6 < 3; };
@@ -963,7 +963,29 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
       throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
     }
-    if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) return out;
+    if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) {
+      // The servo's spring, 1/2 k (q_0 - target)^2, is the only term that depends on its target:
+      // H dq/d(target) = k e_0 at the solution.
+      const bool servo = !std::isnan(in.servo_target_rad) && in.servo_stiffness_Nm_per_rad > 0 &&
+                         std::abs(q[0] - in.servo_target_rad) * in.servo_stiffness_Nm_per_rad <= in.servo_max_torque_Nm;
+      // Flat modes (eigenvalues below 1e-12 of the largest: 5.5e-22 for the ideal hinge's spool
+      // sliding along its groove, against 3e-8 and more on the sample elbow) are left out: along
+      // a flat valley the tangent is rounding over a vanishing eigenvalue, and a start far along
+      // it would settle elsewhere on the valley.
+      if (servo && chain_at.empty() && m > 0 && idx[0] == 0 && smallest > 0) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
+        const Eigen::VectorXd& lambda = eig.eigenvalues();
+        const Eigen::VectorXd along = in.servo_stiffness_Nm_per_rad * eig.eigenvectors().row(0).transpose();  // V^T k e_0
+        Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
+        for (Eigen::Index k = 0; k < lambda.size(); ++k)
+          if (lambda[k] > 1e-12 * lambda[lambda.size() - 1]) x += eig.eigenvectors().col(k) * (along[k] / lambda[k]);
+        if (eig.info() == Eigen::Success && x.allFinite()) {
+          out.tangent = Eigen::VectorXd::Zero(n);
+          for (int k = 0; k < m; ++k) out.tangent[idx[static_cast<std::size_t>(k)]] = x[k];
+        }
+      }
+      return out;
+    }
     if (it >= settings.max_iterations) {
       std::ostringstream msg;
       msg << "equilibrium " << where << " not found in " << it << " Newton iterations: residual force " << force << " N, moment " << moment
@@ -1043,6 +1065,9 @@ class Sweeper {
       }
       previous_ = q_;
       last_target_ = target;
+      tangent_target_ = target;
+    } else {
+      tangent_target_ = kNaN;
     }
     check_reduced(time);
     if (record) keep(in, time, torque, target, last_);
@@ -1067,10 +1092,24 @@ class Sweeper {
   }
 
  private:
-  // Continuation's predictor: the distal bone's parameters extrapolated along the secant of
-  // the poses at the last two targets (the other bones follow it, being relative to it), and
-  // the wrapping chains' nodes along theirs.
+  // Continuation's predictor: along the tangent at the last target's pose when the solve gave
+  // one and the move is no more than twice the target's in every angle and 20 mm per rad of it
+  // in every position (a soft mode, where the Hessian's smallest eigenvalue is near zero, can
+  // make the tangent long: starting far along it, Newton would settle elsewhere on a flat
+  // valley); else the distal bone's
+  // parameters extrapolated along the secant of the poses at the last two targets (the other
+  // bones follow it, being relative to it), and the wrapping chains' nodes along theirs.
   void predict(double target) {
+    if (tangent_.size() == q_.size() && tangent_target_ == last_target_) {
+      const Eigen::VectorXd move = (target - last_target_) * tangent_;
+      bool within = move.allFinite();
+      const double turn = std::abs(target - last_target_);
+      for (int i = 0; i < energy_.pose_size() && within; ++i) within = std::abs(move[i]) <= (i % 6 < 3 ? 2.0 : 20.0) * turn;
+      if (within) {
+        q_ = previous_ + move;
+        return;
+      }
+    }
     if (std::isnan(held_target_) || std::isnan(last_target_) || last_target_ == held_target_) return;
     const double ratio = (target - last_target_) / (last_target_ - held_target_);
     if (!(ratio > 0 && ratio <= 2)) return;
@@ -1102,6 +1141,9 @@ class Sweeper {
     SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
     q_ = energy_.recentre(r.q);
     last_ = r.report;
+    // (Taken at r.q; the recentred parameters differ from those by the bones' small rotation
+    // vectors, which is what a predictor can afford.)
+    tangent_ = std::move(r.tangent);
   }
   void keep(const EnergyInputs& in, double time, double torque, double target, const RunSolve& solve) {
     run_.recording.frames.push_back(energy_.state(q_, in, time));
@@ -1132,6 +1174,8 @@ class Sweeper {
   RunSolve last_;
   Eigen::VectorXd previous_, held_;  // the poses at the last two servo targets
   double last_target_ = kNaN, held_target_ = kNaN;
+  Eigen::VectorXd tangent_;          // the last solve's tangent (empty: none) ...
+  double tangent_target_ = kNaN;     // ... at the pose for this servo target
 };
 
 // Settle at the initial flexion, then the passive sweep: up to max at the protocol's speed, hold,

@@ -91,9 +91,14 @@ class JointEnergy {
 /// others stay where they are. Converged when every free bone's residual force and moment are
 /// below the settings' tolerances; throws ProcessError naming `where` and the residual when it is
 /// not within max_iterations.
+/// With the flexion servo acting (and not at its torque limit), no wrapping chains and the
+/// Hessian positive definite at the solution, `tangent` is the continuation's tangent there:
+/// dq/d(servo target), H^-1 times the servo's stiffness on the flexion parameter (per rad of
+/// target, zero for the parameters held); empty otherwise.
 struct SolveResult {
   Eigen::VectorXd q;
   RunSolve report;
+  Eigen::VectorXd tangent;
 };
 SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& q, const std::vector<bool>& free, const EnergyInputs& inputs,
                               const EquilibriumSettings& settings, const std::string& where);
