@@ -1093,12 +1093,11 @@ class Sweeper {
 
  private:
   // Continuation's predictor: along the tangent at the last target's pose when the solve gave
-  // one and the move is no more than twice the target's in every angle and 20 mm per rad of it
-  // in every position (a soft mode, where the Hessian's smallest eigenvalue is near zero, can
-  // make the tangent long: starting far along it, Newton would settle elsewhere on a flat
-  // valley); else the distal bone's
-  // parameters extrapolated along the secant of the poses at the last two targets (the other
-  // bones follow it, being relative to it), and the wrapping chains' nodes along theirs.
+  // one (solve_equilibrium) and the move is no more than twice the target's change in every
+  // angle and 20 mm per rad of it in every position (a long tangent means a soft mode, where a
+  // start far out would only cost iterations). Else the distal bone's parameters extrapolated
+  // along the secant of the poses at the last two targets (the other bones follow it, being
+  // relative to it), and the wrapping chains' nodes along theirs.
   void predict(double target) {
     if (tangent_.size() == q_.size() && tangent_target_ == last_target_) {
       const Eigen::VectorXd move = (target - last_target_) * tangent_;

@@ -374,6 +374,32 @@ TEST(EquilibriumHinge, a_wrapping_muscle_rests_on_the_spool_through_the_sweep) {
 }
 
 
+TEST(EquilibriumHinge, the_solves_tangent_is_the_slope_of_the_solved_poses) {
+  // dq/d(target) from the Hessian against central differences of poses solved at targets
+  // +-1e-4 rad around 30 deg (each from the pose at 30 deg).
+  test::TempDir dir;
+  Progress progress;
+  const Joint joint = build_joint(equilibrium_hinge_spec(dir), progress);
+  JointEnergy energy(joint);
+  const Eigen::VectorXd start = energy.initial();
+  const std::vector<bool> free(static_cast<std::size_t>(energy.size()), true);
+  EnergyInputs in;
+  in.servo_stiffness_Nm_per_rad = joint.spec.passive.servo.stiffness_Nm_per_rad;
+  in.servo_max_torque_Nm = joint.spec.passive.servo.max_torque_Nm;
+  auto solved = [&](double target, const Eigen::VectorXd& from) {
+    in.servo_target_rad = target;
+    return solve_equilibrium(energy, from, free, in, joint.spec.equilibrium, "in the tangent test");
+  };
+  const SolveResult at = solved(30 * kDeg, start);
+  ASSERT_EQ(at.tangent.size(), at.q.size()) << "the servo acts and the hinge is stable: a tangent is expected";
+  const double h = 1e-4;
+  const Eigen::VectorXd slope = (solved(30 * kDeg + h, at.q).q - solved(30 * kDeg - h, at.q).q) / (2 * h);
+  EXPECT_GT(at.tangent[0], 0.5);  // the flexion follows its target, less the spring's give
+  EXPECT_LT(at.tangent[0], 1.01);
+  // Within what the solver's tolerance leaves of a difference over 2e-4 rad.
+  for (Eigen::Index i = 0; i < slope.size(); ++i) EXPECT_NEAR(at.tangent[i], slope[i], 1e-3 + 1e-3 * std::abs(slope[i])) << "parameter " << i;
+}
+
 TEST(EquilibriumHinge, axis_stays_fixed_and_valgus_varus_stays_zero) {
   test::TempDir dir;
   Progress progress;
