@@ -897,6 +897,11 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     // Chains have soft modes (a node sliding along a slack chain), so there the step is kept
     // within 0.1 rad and 1 mm by a shift mu of the whole matrix (Levenberg), not by scaling.
     double smallest = 0;
+    // The bones' stiffness S (the Hessian itself without chains) by its eigenvalues, ascending,
+    // and eigenvectors, as the undamped Newton step found them: the continuation's tangent
+    // below uses them again.
+    Eigen::VectorXd stiff_lambda;
+    Eigen::MatrixXd stiff_V;
     Eigen::VectorXd step = Eigen::VectorXd::Zero(m);
     const Eigen::VectorXd gq = part(g, pose_at);
     const Eigen::MatrixXd Hqq = sub(H, pose_at, pose_at);
@@ -931,9 +936,13 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
       if (!pose_at.empty()) {
         const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(chains.empty() ? S : Eigen::MatrixXd(0.5 * (S + S.transpose())));
         const Eigen::VectorXd lambda = eig.eigenvalues();
-        if (mu == 0.0) smallest = lambda[0];
         const double big = std::max(1e-12, lambda.cwiseAbs().maxCoeff());
         const Eigen::MatrixXd& V = eig.eigenvectors();
+        if (mu == 0.0) {
+          smallest = lambda[0];
+          stiff_lambda = lambda;
+          stiff_V = V;
+        }
         const Eigen::VectorXd rv = V.transpose() * r;
         for (Eigen::Index k = 0; k < lambda.size(); ++k) dq -= V.col(k) * rv[k] / std::max(std::abs(lambda[k]), 1e-9 * big);
       } else if (mu == 0.0) {
@@ -972,14 +981,13 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
       // sliding along its groove, against 3e-8 and more on the sample elbow) are left out: along
       // a flat valley the tangent is rounding over a vanishing eigenvalue, and a start far along
       // it would settle elsewhere on the valley.
+      // (Without chains every free parameter is a bone's, in order: S is H.)
       if (servo && chain_at.empty() && m > 0 && idx[0] == 0 && smallest > 0) {
-        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
-        const Eigen::VectorXd& lambda = eig.eigenvalues();
-        const Eigen::VectorXd along = in.servo_stiffness_Nm_per_rad * eig.eigenvectors().row(0).transpose();  // V^T k e_0
+        const Eigen::VectorXd along = in.servo_stiffness_Nm_per_rad * stiff_V.row(0).transpose();  // V^T k e_0
         Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
-        for (Eigen::Index k = 0; k < lambda.size(); ++k)
-          if (lambda[k] > 1e-12 * lambda[lambda.size() - 1]) x += eig.eigenvectors().col(k) * (along[k] / lambda[k]);
-        if (eig.info() == Eigen::Success && x.allFinite()) {
+        for (Eigen::Index k = 0; k < stiff_lambda.size(); ++k)
+          if (stiff_lambda[k] > 1e-12 * stiff_lambda[stiff_lambda.size() - 1]) x += stiff_V.col(k) * (along[k] / stiff_lambda[k]);
+        if (x.allFinite()) {
           out.tangent = Eigen::VectorXd::Zero(n);
           for (int k = 0; k < m; ++k) out.tangent[idx[static_cast<std::size_t>(k)]] = x[k];
         }
@@ -1065,9 +1073,6 @@ class Sweeper {
       }
       previous_ = q_;
       last_target_ = target;
-      tangent_target_ = target;
-    } else {
-      tangent_target_ = kNaN;
     }
     check_reduced(time);
     if (record) keep(in, time, torque, target, last_);
@@ -1099,7 +1104,8 @@ class Sweeper {
   // along the secant of the poses at the last two targets (the other bones follow it, being
   // relative to it), and the wrapping chains' nodes along theirs.
   void predict(double target) {
-    if (tangent_.size() == q_.size() && tangent_target_ == last_target_) {
+    // (A tangent is only there when the last solve had the servo acting: at last_target_.)
+    if (tangent_.size() == q_.size()) {
       const Eigen::VectorXd move = (target - last_target_) * tangent_;
       bool within = move.allFinite();
       const double turn = std::abs(target - last_target_);
@@ -1173,8 +1179,7 @@ class Sweeper {
   RunSolve last_;
   Eigen::VectorXd previous_, held_;  // the poses at the last two servo targets
   double last_target_ = kNaN, held_target_ = kNaN;
-  Eigen::VectorXd tangent_;          // the last solve's tangent (empty: none) ...
-  double tangent_target_ = kNaN;     // ... at the pose for this servo target
+  Eigen::VectorXd tangent_;          // the last solve's tangent (empty: none)
 };
 
 // Settle at the initial flexion, then the passive sweep: up to max at the protocol's speed, hold,
