@@ -94,11 +94,8 @@ TEST(OptimizeCli, recover_reports_truth_recovered_and_error_and_resumes_from_its
   // rows of the uninterrupted one, and the resumed run ends with the same history and result.
   std::string cut = cmd;
   cut.replace(cut.find((dir / "out").string()), (dir / "out").string().size(), (dir / "cut").string());
-  // (Killed once the first evaluation is logged, below the hash and header lines: not after a
-  // fixed time, which a faster build outlives.)
-  const std::string log = (dir / "cut" / "history.csv").string();
-  const auto killed = run_command("(" + std::string(ARTHRO_BINARY) + " " + cut + " -q & pid=$!; for i in $(seq 1200); do if [ -f " + log + " ] && [ $(wc -l < " + log +
-                                  ") -ge 3 ]; then break; fi; sleep 0.05; done; kill -9 $pid; wait $pid)");
+  // (Killed once the first evaluation is logged, below the hash and header lines.)
+  const auto killed = run_killed_when(std::string(ARTHRO_BINARY) + " " + cut + " -q", has_lines((dir / "cut" / "history.csv").string(), 3));
   EXPECT_NE(killed.code, 0);
   if (fs::exists(dir / "cut" / "history.csv")) {
     const std::string partial = read_bytes(dir / "cut" / "history.csv");
@@ -170,11 +167,10 @@ TEST(SensitivityCli, killed_mid_study_leaves_only_complete_points_and_resumes_to
                         "  factors: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n");
   const std::string args = " sensitivity " + study.string() + " --jobs 1 -q --out ";
   ASSERT_EQ(arthro(args + (dir / "whole").string()).code, 0);
-  // kill -9 part-way through: as soon as the first point is complete (not after a fixed time,
-  // which a faster build outlives); the checks hold wherever it lands.
-  const std::string points = (dir / "cut" / "points").string();
-  const auto killed = run_command("(" + std::string(ARTHRO_BINARY) + args + (dir / "cut").string() + " & pid=$!; for i in $(seq 1200); do ls " + points +
-                                  " 2>/dev/null | grep -v '[.]tmp[.]' | grep -q . && break; sleep 0.05; done; kill -9 $pid; wait $pid)");
+  // kill -9 part-way through: as soon as the first point is complete; the checks hold wherever
+  // it lands.
+  const auto killed = run_killed_when(std::string(ARTHRO_BINARY) + args + (dir / "cut").string(),
+                                      "ls " + (dir / "cut" / "points").string() + " 2>/dev/null | grep -v '[.]tmp[.]' | grep -q .");
   EXPECT_NE(killed.code, 0);
   EXPECT_FALSE(fs::exists(dir / "cut" / "sensitivity.csv"));  // written only at the end
   std::error_code ec;

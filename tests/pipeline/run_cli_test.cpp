@@ -142,8 +142,7 @@ TEST(RunCli, killed_in_the_optimisation_it_leaves_complete_stages_and_resumes_to
   // kill -9 once the optimisation has logged an evaluation.
   const std::string cmd = std::string(ARTHRO_BINARY) + " run " + (dir / "p.yaml").string() + " --out " + (dir / "cut").string() + " -q";
   const fs::path history = dir / "cut" / "04-optimize" / "history.csv";
-  run_command("(" + cmd + " & pid=$!; for i in $(seq 600); do if [ -f " + history.string() +
-                    " ] && [ $(wc -l < " + history.string() + ") -ge 4 ]; then break; fi; sleep 0.1; done; kill -9 $pid; wait $pid)");
+  run_killed_when(cmd, has_lines(history.string(), 4));
   ASSERT_TRUE(fs::exists(history));
   EXPECT_EQ(read_json(dir / "cut" / "04-optimize" / "stage.json")["status"], "running");
   EXPECT_FALSE(fs::exists(dir / "cut" / "report.html"));

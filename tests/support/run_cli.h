@@ -17,6 +17,14 @@ CliResult run_arthro(const std::string& binary, const std::string& args);
 /// together.
 CliResult run_command(const std::string& command);
 
+/// `command` started in the background and killed with SIGKILL as soon as the shell test
+/// `ready` holds (polled every 50 ms, for at most 60 s), not after a fixed time a faster build
+/// would outlive. The result is the killed command's (a nonzero code when the kill landed).
+CliResult run_killed_when(const std::string& command, const std::string& ready);
+
+/// A shell test for run_killed_when: `file` exists and has at least `lines` lines.
+std::string has_lines(const std::string& file, int lines);
+
 #ifdef ARTHRO_BINARY
 /// `arthro ARGS` with the binary of this test target.
 inline CliResult arthro(const std::string& args) { return run_arthro(ARTHRO_BINARY, args); }
