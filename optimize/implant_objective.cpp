@@ -238,6 +238,9 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
     sim::BoneSpec& other = native_.anatomy.bones[b];
     other.mesh = surfaces[b].surface;
     other.contact_mesh = surfaces[b].contact;
+    // ... and their signed distances and distance fields, with the bricks any evaluation has
+    // computed, kept for the next (on every thread).
+    other.derived = std::make_shared<const sim::BoneDerived>(surfaces[b], native_.model);
   }
   // The moving bones' vertices within 40 mm of the joint centre, for seating.
   const Eigen::Isometry3d X_WP = bs.X_WB;

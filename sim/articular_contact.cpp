@@ -81,6 +81,15 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     if (!(band[b] > 0)) continue;
     if (!joint.surface_B[b]) throw InputError("bones." + spec.anatomy.bones[b].name + ": no surface mesh for contact");
     const double spacing = spec.equilibrium.field_spacing_m;
+    // The band leaves every stencil that reaches a far brick above the contact thickness: its
+    // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
+    const double field_band = band[b] + 6.0 * spacing + 1e-4;
+    // A bone built many times hands in its field, kept (with its bricks) from build to build.
+    const BoneSpec& bs = spec.anatomy.bones[b];
+    if (bs.derived && bs.derived->surfaces().surface == joint.surface_B[b]) {
+      fields_[b] = bs.derived->field(spacing, field_band);
+      continue;
+    }
     // The builder's signed distance to the contact mesh, when that is the whole surface.
     std::shared_ptr<const mesh::SignedDistance> sd;
     const TriMesh& surface = *joint.surface_B[b];
@@ -88,9 +97,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
       sd = joint.contact_distance_B[b];
     else
       sd = std::make_shared<const mesh::SignedDistance>(surface);
-    // The band leaves every stencil that reaches a far brick above the contact thickness: its
-    // nodes are at most 3 sqrt(3) spacing apart and the distance is 1-Lipschitz (5.2 spacing).
-    fields_[b] = std::make_unique<DistanceField>(std::move(sd), spacing, band[b] + 6.0 * spacing + 1e-4);
+    fields_[b] = std::make_shared<const DistanceField>(std::move(sd), spacing, field_band);
   }
   reset_memo();
 }
@@ -129,9 +136,7 @@ ArticularContact ArticularContact::copy() const {
   out.samples_ = samples_;
   out.pairs_ = pairs_;
   out.bulks_ = bulks_;
-  out.fields_.resize(fields_.size());
-  for (std::size_t b = 0; b < fields_.size(); ++b)
-    if (fields_[b]) out.fields_[b] = fields_[b]->fresh();
+  out.fields_ = fields_;  // thread-safe: shared, with the bricks computed so far
   out.reset_memo();
   return out;
 }

@@ -84,14 +84,14 @@ class ArticularContact {
   bool cannot_touch(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y) const;
   void remember(std::size_t pair, std::size_t sample, const Eigen::Vector3d& y, double value) const;
 
-  /// The same contact with fresh field caches over the same signed distances (DistanceField is
-  /// not thread-safe: one copy per thread or engine).
+  /// The same contact with its own memory of which samples cannot touch (one copy per thread or
+  /// engine), over the same fields (thread-safe, shared with their bricks).
   ArticularContact copy() const;
 
  private:
   ArticularContact() = default;
   std::vector<std::vector<ContactSample>> samples_;   // per bone
-  std::vector<std::unique_ptr<DistanceField>> fields_;  // per bone
+  std::vector<std::shared_ptr<const DistanceField>> fields_;  // per bone
   std::vector<ContactPair> pairs_;
   std::vector<ContactBulk> bulks_;
   struct Seen {

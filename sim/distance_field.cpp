@@ -43,12 +43,18 @@ DistanceField::DistanceField(std::shared_ptr<const mesh::SignedDistance> surface
   }
   const double total = static_cast<double>(bricks_[0]) * bricks_[1] * bricks_[2];
   if (total > 5e7) throw InputError("distance field: " + std::to_string(total) + " bricks at spacing " + std::to_string(spacing_m * 1e3) + " mm: use a coarser spacing");
-  cache_.resize(static_cast<std::size_t>(total));
+  cache_size_ = static_cast<std::size_t>(total);
+  cache_ = std::make_unique<std::atomic<const Brick*>[]>(cache_size_);
+  for (std::size_t i = 0; i < cache_size_; ++i) cache_[i].store(nullptr, std::memory_order_relaxed);
+}
+
+DistanceField::~DistanceField() {
+  for (std::size_t i = 0; i < cache_size_; ++i) delete cache_[i].load(std::memory_order_relaxed);
 }
 
 const DistanceField::Brick& DistanceField::brick(int bi, int bj, int bk) const {
-  auto& slot = cache_[static_cast<std::size_t>((static_cast<long>(bk) * bricks_[1] + bj) * bricks_[0] + bi)];
-  if (slot) return *slot;
+  std::atomic<const Brick*>& slot = cache_[static_cast<std::size_t>((static_cast<long>(bk) * bricks_[1] + bj) * bricks_[0] + bi)];
+  if (const Brick* known = slot.load(std::memory_order_acquire)) return *known;
   auto b = std::make_unique<Brick>();
   const Eigen::Vector3d origin = lo_ + spacing_ * kBrick * Eigen::Vector3d(bi, bj, bk);
   const Eigen::Vector3d centre = origin + Eigen::Vector3d::Constant(0.5 * spacing_ * (kBrick - 1));
@@ -64,10 +70,12 @@ const DistanceField::Brick& DistanceField::brick(int bi, int bj, int bk) const {
       for (int j = 0; j < kBrick; ++j)
         for (int i = 0; i < kBrick; ++i) points.row(n++) = (origin + spacing_ * Eigen::Vector3d(i, j, k)).transpose();
     b->nodes = surface_->values_near(points);
-    ++computed_;
   }
-  slot = std::move(b);
-  return *slot;
+  // Another thread may have stored the same brick meanwhile: keep the first, drop this one.
+  const Brick* expected = nullptr;
+  if (!slot.compare_exchange_strong(expected, b.get(), std::memory_order_acq_rel, std::memory_order_acquire)) return *expected;
+  if (!b->far) computed_.fetch_add(1, std::memory_order_relaxed);
+  return *b.release();
 }
 
 double DistanceField::lower_bound(const Eigen::Vector3d& p) const {

@@ -4,6 +4,8 @@
 // energy is evaluated on it: twice continuously differentiable in the query point, so the
 // energy is smooth in the bones' poses, and independent of the mesh's numbering.
 #include <Eigen/Core>
+#include <atomic>
+#include <cstddef>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -21,8 +23,13 @@ namespace arthro::sim {
 /// stencil's diameter): a band that much above the contact thickness keeps contact exact. Queries closer to the surface than that are exact B-spline values.
 ///
 /// Accuracy: the B-spline approximates a smooth distance to O(spacing^2 x curvature): 8 um
-/// for a 10 mm radius at 0.5 mm spacing. Not thread-safe (the brick cache is filled by
-/// queries): one field per thread.
+/// for a 10 mm radius at 0.5 mm spacing.
+///
+/// Thread-safe: threads may query one field at once. A brick is a pure function of the
+/// surface, the spacing and its place, so when two threads compute the same brick one copy is
+/// kept and the other dropped, and every query returns the same value whichever thread, order
+/// or earlier query filled the cache. A field can so be shared by the copies of a contact
+/// (one per thread) and by every joint built from the same bone (the optimiser's evaluations).
 class DistanceField {
  public:
   /// `surface` is the bone's closed surface in its body frame; InputError for a spacing or band
@@ -49,12 +56,14 @@ class DistanceField {
   /// weighted mean of node differences over one spacing, at most 1 for a distance.
   static constexpr double kLipschitz = 1.7320508075688772;
 
-  /// The same field with an empty cache (for another thread).
-  std::unique_ptr<DistanceField> fresh() const { return std::make_unique<DistanceField>(surface_, spacing_, band_); }
-
   double spacing_m() const { return spacing_; }
   double band_m() const { return band_; }
-  int bricks_computed() const { return computed_; }
+  /// Bricks whose nodes were computed and kept (far bricks not counted).
+  int bricks_computed() const { return computed_.load(std::memory_order_relaxed); }
+
+  ~DistanceField();
+  DistanceField(const DistanceField&) = delete;
+  DistanceField& operator=(const DistanceField&) = delete;
 
  private:
   static constexpr int kBrick = 4;
@@ -69,8 +78,11 @@ class DistanceField {
   double spacing_ = 0.0, band_ = 0.0;
   Eigen::Vector3d lo_ = Eigen::Vector3d::Zero();
   Eigen::Vector3i nodes_ = Eigen::Vector3i::Zero(), bricks_ = Eigen::Vector3i::Zero();
-  mutable std::vector<std::unique_ptr<Brick>> cache_;
-  mutable int computed_ = 0;
+  // Per brick: null until a query needs it, then the brick, owned by the field (deleted in the
+  // destructor); set once by compare-and-swap.
+  mutable std::unique_ptr<std::atomic<const Brick*>[]> cache_;
+  std::size_t cache_size_ = 0;
+  mutable std::atomic<int> computed_{0};
 };
 
 }  // namespace arthro::sim

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/error.h"
 #include "mesh/decimate.h"
@@ -15,6 +17,7 @@
 #include "mesh/topology.h"
 #include "sim/articular_contact.h"
 #include "sim/cartilage.h"
+#include "sim/distance_field.h"
 
 namespace arthro::sim {
 
@@ -53,6 +56,7 @@ const Eigen::Vector3d& landmark(const BoneSpec& bone, const std::string& name, c
 }  // namespace
 
 BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
+  if (bs.derived && bs.derived->describes(bs, model)) return bs.derived->surfaces();
   BoneSurfaces out;
   // The equilibrium model reads the bones in canonical order, so its poses do not depend on
   // how a file numbers its vertices and faces (the dynamic model keeps the file's order: its
@@ -77,6 +81,48 @@ BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
     out.contact = std::make_shared<const TriMesh>(mesh::decimate(*out.surface, dc, quiet).mesh);
   }
   return out;
+}
+
+struct BoneDerived::Cache {
+  std::mutex mutex;
+  std::shared_ptr<const mesh::SignedDistance> surface, contact;
+  struct Field {
+    double spacing_m, band_m;
+    std::shared_ptr<const DistanceField> field;
+  };
+  std::vector<Field> fields;
+};
+
+BoneDerived::BoneDerived(BoneSurfaces surfaces, JointModel model) : surfaces_(std::move(surfaces)), model_(model), cache_(std::make_unique<Cache>()) {
+  if (!surfaces_.surface || !surfaces_.contact) throw std::logic_error("BoneDerived: a bone's surface and contact mesh are both needed");
+}
+
+BoneDerived::~BoneDerived() = default;
+
+bool BoneDerived::describes(const BoneSpec& bone, JointModel model) const {
+  return model == model_ && bone.mesh == surfaces_.surface && bone.contact_mesh == surfaces_.contact;
+}
+
+std::shared_ptr<const mesh::SignedDistance> BoneDerived::surface_distance() const {
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  if (!cache_->surface) cache_->surface = std::make_shared<const mesh::SignedDistance>(*surfaces_.surface);
+  return cache_->surface;
+}
+
+std::shared_ptr<const mesh::SignedDistance> BoneDerived::contact_distance() const {
+  if (surfaces_.contact == surfaces_.surface) return surface_distance();
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  if (!cache_->contact) cache_->contact = std::make_shared<const mesh::SignedDistance>(*surfaces_.contact);
+  return cache_->contact;
+}
+
+std::shared_ptr<const DistanceField> BoneDerived::field(double spacing_m, double band_m) const {
+  const std::shared_ptr<const mesh::SignedDistance> distance = surface_distance();
+  std::lock_guard<std::mutex> lock(cache_->mutex);
+  for (const Cache::Field& f : cache_->fields)
+    if (f.spacing_m == spacing_m && f.band_m == band_m) return f.field;
+  cache_->fields.push_back({spacing_m, band_m, std::make_shared<const DistanceField>(distance, spacing_m, band_m)});
+  return cache_->fields.back().field;
 }
 
 namespace {
@@ -455,6 +501,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       joint.contact_faces.push_back(static_cast<int>(surfaces.contact->num_faces()));
       joint.surface_B.push_back(surfaces.surface);
       joint.contact_B.push_back(surfaces.contact);
+      joint.contact_distance_B.push_back(bs.derived && bs.derived->describes(bs, spec.model) ? bs.derived->contact_distance() : nullptr);
       contact_meshes.push_back(*surfaces.contact);
       model.bodies.push_back(std::move(body));
       step.update(static_cast<double>(i + 1) / spec.anatomy.bones.size());
@@ -468,6 +515,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     joint.contact_faces.push_back(0);
     joint.surface_B.emplace_back();
     joint.contact_B.emplace_back();
+    joint.contact_distance_B.emplace_back();
     contact_meshes.emplace_back();
   }
   set_frames(joint);

@@ -94,6 +94,9 @@ struct ArticularSurface {
   double edge_m = 1.0e-3;      ///< the surface's mesh edge length
 };
 
+class BoneDerived;
+class DistanceField;
+
 struct BoneSpec {
   std::string name;
   std::filesystem::path mesh_file;       ///< a closed surface mesh, body frame
@@ -104,6 +107,10 @@ struct BoneSpec {
   /// caller that builds the same bone many times (the optimiser) decimates it once
   /// (bone_surfaces below) and hands the result in.
   std::shared_ptr<const TriMesh> contact_mesh;
+  /// When set, with `mesh` and `contact_mesh` the surfaces it was made from: their signed
+  /// distances and distance fields, built once and shared by every joint built from this bone
+  /// (BoneDerived below).
+  std::shared_ptr<const BoneDerived> derived;
   LengthUnit units = LengthUnit::mm;
   bool fixed = false;
   double density_kg_per_m3 = 1900.0;     ///< cortical/cancellous average
@@ -325,8 +332,9 @@ struct Joint {
   /// the contact mesh decimated from it [m], body frame. The equilibrium model's distance
   /// fields come from the surface, its contact samples from the contact mesh.
   std::vector<std::shared_ptr<const TriMesh>> surface_B, contact_B;
-  /// Per bone: signed distance to its contact mesh (body frame), where the interpenetration
-  /// check needed it (null elsewhere); the equilibrium model reuses it.
+  /// Per bone: signed distance to its contact mesh (body frame), where the spec handed it in
+  /// (BoneSpec::derived) or the interpenetration check needed it (null elsewhere); the
+  /// equilibrium model reuses it.
   std::vector<std::shared_ptr<const mesh::SignedDistance>> contact_distance_B;
   std::vector<int> shell_spheres;              ///< per bone (0 for fixed)
   /// Per bone: its shell against its cartilage surface over the articular region (empty, 0
@@ -349,6 +357,32 @@ struct BoneSurfaces {
   std::shared_ptr<const TriMesh> surface, contact;
 };
 BoneSurfaces bone_surfaces(const BoneSpec& bone, JointModel model);
+
+/// What a bone's surfaces give a model, for a caller that builds the same bone many times (the
+/// optimiser, for the bones an implant does not change): the surfaces as bone_surfaces made
+/// them for `model`, the signed distances to both, and the surface's distance fields, each made
+/// on first request (a field at the spacing and band a contact asks for) and then kept. Handed
+/// in as BoneSpec::derived with mesh = surface and contact_mesh = contact; a build for another
+/// model, or with other meshes, ignores it. Thread-safe.
+class BoneDerived {
+ public:
+  BoneDerived(BoneSurfaces surfaces, JointModel model);
+  ~BoneDerived();
+  const BoneSurfaces& surfaces() const { return surfaces_; }
+  JointModel model() const { return model_; }
+  /// Whether it stands for `bone`'s surfaces when a `model` joint is built.
+  bool describes(const BoneSpec& bone, JointModel model) const;
+  std::shared_ptr<const mesh::SignedDistance> surface_distance() const;
+  /// The surface's when the contact mesh is the surface.
+  std::shared_ptr<const mesh::SignedDistance> contact_distance() const;
+  std::shared_ptr<const DistanceField> field(double spacing_m, double band_m) const;
+
+ private:
+  BoneSurfaces surfaces_;
+  JointModel model_;
+  struct Cache;
+  std::unique_ptr<Cache> cache_;
+};
 
 /// The frame in which an implant family (and an ArticularSurface) sits on the proximal bone:
 /// origin at the joint centre (roles.centre_P), x lateral (from the medial to the lateral

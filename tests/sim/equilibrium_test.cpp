@@ -484,6 +484,43 @@ TEST(EquilibriumHinge, same_spec_gives_identical_recordings) {
   }
 }
 
+// A bone handed in with its derived data (as the optimiser hands in the bones an implant does
+// not change): every joint built from it shares one distance field, bricks and all, and solves
+// exactly as a joint that builds its own.
+TEST(EquilibriumHinge, joints_built_from_a_derived_bone_share_its_field_and_solve_the_same) {
+  test::TempDir dir;
+  JointSpec plain = equilibrium_hinge_spec(dir);
+  plain.passive.max_flexion_rad = 20 * kDeg;
+  JointSpec derived = plain;
+  BoneSpec& groove = derived.anatomy.bones[0];
+  ASSERT_TRUE(groove.fixed);
+  const BoneSurfaces surfaces = bone_surfaces(groove, derived.model);
+  groove.mesh = surfaces.surface;
+  groove.contact_mesh = surfaces.contact;
+  groove.derived = std::make_shared<const BoneDerived>(surfaces, derived.model);
+  Progress progress;
+  const Joint first = build_joint(derived, progress), second = build_joint(derived, progress);
+  const ArticularContact a(first), b(second);
+  ASSERT_NE(a.field(0), nullptr);
+  EXPECT_EQ(a.field(0), b.field(0));
+  EXPECT_EQ(first.contact_distance_B[0], groove.derived->contact_distance());
+  EXPECT_NE(ArticularContact(build_joint(plain, progress)).field(0), a.field(0));
+
+  const std::vector<sim::Run> own = run_protocol(build_joint(plain, progress), Protocol::flexion_passive, progress);
+  for (const Joint* joint : {&first, &second}) {
+    const std::vector<sim::Run> shared = run_protocol(*joint, Protocol::flexion_passive, progress);
+    ASSERT_EQ(shared[0].recording.frames.size(), own[0].recording.frames.size());
+    for (std::size_t f = 0; f < own[0].recording.frames.size(); ++f)
+      EXPECT_EQ(shared[0].recording.frames[f].bodies[1].X_WB.matrix(), own[0].recording.frames[f].bodies[1].X_WB.matrix());
+  }
+  EXPECT_GT(a.field(0)->bricks_computed(), 0);
+
+  // Built for the other model, the bone is read afresh.
+  JointSpec dynamic = derived;
+  dynamic.model = JointModel::dynamic;
+  EXPECT_NE(bone_surfaces(dynamic.anatomy.bones[0], dynamic.model).surface, surfaces.surface);
+}
+
 TEST(EquilibriumHinge, a_varus_valgus_load_tilts_the_spool_both_ways) {
   // Gravity holds the spool in its groove and two collateral bands along its axis keep it from
   // sliding out: a 1 N side load 250 mm out tilts it, in opposite directions for valgus and varus.

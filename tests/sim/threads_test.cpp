@@ -4,6 +4,7 @@
 // (ARTHRO_TSAN_TESTS, run by .ci/run), which reports any data race between the threads.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <string>
 #include <thread>
@@ -11,6 +12,7 @@
 
 #include "common/progress.h"
 #include "mesh/shapes.h"
+#include "sim/distance_field.h"
 #include "sim/joint.h"
 #include "sim/protocol.h"
 #include "sim/validation.h"
@@ -67,7 +69,7 @@ TEST(Threads, scenes_run_side_by_side_give_what_they_give_alone) {
 
 // One joint whose dynamic model meets bone through the elastic foundation (a force field with
 // lazily filled distance bricks), run by several threads at once: each world steps its own
-// clone of the field, so the runs do not touch each other's caches.
+// clone of the force field, and the clones share the distance fields and their bricks.
 TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_gives_alone) {
   JointSpec spec;
   spec.name = "hinge";
@@ -107,6 +109,34 @@ TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_
   for (std::size_t i = 0; i < together.size(); ++i) threads.emplace_back([&, i] { together[i] = last_pose(); });
   for (std::thread& t : threads) t.join();
   for (const Eigen::Matrix4d& m : together) EXPECT_EQ(m, alone);
+}
+
+// One distance field filled by several threads at once, each walking the same points from
+// another start (so they race for the same bricks): every value is the one a field of its own
+// gives, and each brick is kept once.
+TEST(Threads, one_distance_field_filled_by_several_threads_gives_what_it_gives_alone) {
+  const auto surface = std::make_shared<const mesh::SignedDistance>(mesh::sphere(0.01, 4));
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 400; ++i) {
+    const double t = 0.1 * i, z = std::cos(0.37 * i);
+    points.push_back((0.01 + 0.003 * std::sin(1.3 * i)) * Eigen::Vector3d(std::sqrt(1 - z * z) * std::cos(t), std::sqrt(1 - z * z) * std::sin(t), z));
+  }
+  const DistanceField own(surface, 0.0005, 0.004);
+  std::vector<double> alone;
+  for (const Eigen::Vector3d& p : points) alone.push_back(own.at(p).value);
+  const DistanceField shared(surface, 0.0005, 0.004);
+  std::vector<std::vector<double>> together(4, std::vector<double>(points.size()));
+  std::vector<std::thread> threads;
+  for (std::size_t k = 0; k < together.size(); ++k)
+    threads.emplace_back([&, k] {
+      for (std::size_t n = 0; n < points.size(); ++n) {
+        const std::size_t i = (n + k * points.size() / together.size()) % points.size();
+        together[k][i] = shared.at(points[i]).value;
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::vector<double>& values : together) EXPECT_EQ(values, alone);
+  EXPECT_EQ(shared.bricks_computed(), own.bricks_computed());
 }
 
 }  // namespace
