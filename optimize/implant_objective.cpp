@@ -295,6 +295,12 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   sim::BoneSpec& bs = spec.anatomy.bones[static_cast<std::size_t>(bone_)];
   mesh::implant::Installation inst = mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
   bs.mesh = std::make_shared<const TriMesh>(inst.bone);
+  // The implanted bone's surfaces as the joint's build makes them, and one search tree for the
+  // seat below, the interpenetration check and the contact's distance field.
+  const sim::BoneSurfaces surfaces = sim::bone_surfaces(bs, spec.model);
+  bs.mesh = surfaces.surface;
+  bs.contact_mesh = surfaces.contact;
+  bs.derived = std::make_shared<const sim::BoneDerived>(surfaces, spec.model);
   for (std::size_t t = 0; t < spec.anatomy.tissues.size(); ++t) spec.anatomy.tissues[t].slack_length_m = targets_.native.slack_length_m[t];
 
   // Seat the forearm: where the implant overlaps the moving bones, push them out together,
@@ -306,7 +312,7 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   const Eigen::Vector3d axis = placement_.A_BI.col(0).normalized(), on_axis = placement_.p_BI;
   Eigen::Vector3d shift = Eigen::Vector3d::Zero(), best_shift = shift;
   double best_deepest = std::numeric_limits<double>::infinity();
-  const mesh::SignedDistance implanted(inst.bone);  // one search tree for every push
+  const mesh::SignedDistance& implanted = *bs.derived->surface_distance();
   // A point's distance at the shift it was last measured at bounds it now (the distance is
   // 1-Lipschitz): a point that cannot be within the clearance is not measured again.
   const auto n_points = static_cast<std::size_t>(moving_points_P_.rows());
