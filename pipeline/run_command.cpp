@@ -142,7 +142,9 @@ Plan make_plan(const RunOptions& o) {
   p.key["joint"] = key_of(jparts);
   p.inputs["joint"] = jin;
   // The native joint is measured at the study's laxity load (and the implanted one at the same).
-  p.key["native"] = key_of({"native", p.key["joint"], number_text(c.study.objective.laxity_load_N)});
+  std::vector<std::string> nparts{"native", p.key["joint"], number_text(c.study.objective.laxity_load_N)};
+  if (c.both_models) nparts.push_back("both models");
+  p.key["native"] = key_of(nparts);
 
   json oin = json::object();
   std::vector<std::string> oparts{"optimize", p.key["joint"], c.sections.at("implant"), c.sections.at("optimize"), c.sections.at("cost")};
@@ -201,16 +203,21 @@ json stage_reconstruct(const Plan& p, const fs::path& dir, Verbosity v) {
 // The joint (its scanned bones' meshes replaced) through a protocol into DIR/NAME, with a
 // summary NAME.json beside it.
 void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, const std::string& name, const std::vector<std::string>& extra_sets,
-              Verbosity v) {
+              Verbosity v, sim::JointModel model) {
   SimulateOptions s;
   s.spec = p.config.study.joint.string();
   s.protocol = protocol;
   s.out_dir = (dir / name).string();
   s.sets = p.sets;
   s.sets.insert(s.sets.end(), extra_sets.begin(), extra_sets.end());
-  s.model = sim::joint_model_name(p.config.study.model);
+  s.model = sim::joint_model_name(model);
   s.json_path = (dir / (name + ".json")).string();
   run_simulate(s, v);
+}
+
+void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, const std::string& name, const std::vector<std::string>& extra_sets,
+              Verbosity v) {
+  simulate(p, protocol, dir, name, extra_sets, v, p.config.study.model);
 }
 
 json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
@@ -225,13 +232,28 @@ json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
 json stage_native(const Plan& p, const fs::path& dir, Verbosity v) {
   // The laxity protocol: its unloaded run is the passive sweep, its loaded ones the laxity, at
   // the study's load (the implanted joint is measured at the same one).
-  simulate(p, "laxity", dir, "recording", {"protocols.laxity.loads_N=[" + number_text(p.config.study.objective.laxity_load_N) + "]"}, v);
+  const std::vector<std::string> load = {"protocols.laxity.loads_N=[" + number_text(p.config.study.objective.laxity_load_N) + "]"};
+  simulate(p, "laxity", dir, "recording", load, v);
   AnalyzeOptions a;
   a.dir = (dir / "recording").string();
   a.json_path = (dir / "analysis.json").string();
   a.plots_dir = dir.string();
   run_analyze(a, v);
-  return {{"recording", "recording"}, {"analysis", "analysis.json"}};
+  json out = {{"recording", "recording"}, {"analysis", "analysis.json"}};
+  if (p.config.both_models) {
+    // The same protocol with the other model, for the report's side-by-side table (its plots
+    // stay out: the report draws the study model's).
+    const sim::JointModel other = p.config.study.model == sim::JointModel::equilibrium ? sim::JointModel::dynamic : sim::JointModel::equilibrium;
+    const std::string name = sim::joint_model_name(other);
+    simulate(p, "laxity", dir, "recording_" + name, load, v, other);
+    AnalyzeOptions b;
+    b.dir = (dir / ("recording_" + name)).string();
+    b.json_path = (dir / ("analysis_" + name + ".json")).string();
+    b.no_plots = true;
+    run_analyze(b, v);
+    out["beside"] = {{"model", name}, {"recording", "recording_" + name}, {"analysis", "analysis_" + name + ".json"}};
+  }
+  return out;
 }
 
 StudyConfig study_of(const Plan& p) {

@@ -49,6 +49,7 @@ PipelineConfig parse(const YAML::Node& root, const std::string& text, const std:
   {
     Reader stages = top.child("stages");
     c.sensitivity = stages.boolean("sensitivity", c.sensitivity);
+    c.both_models = stages.boolean("both_models", c.both_models);
     stages.done();
   }
   {
@@ -100,6 +101,7 @@ std::string pipeline_defaults_yaml() {
   y += "  bones: []                        # [{bone: NAME, scan: FILE, units: mm, reference: FILE, target_faces: N}]: bones rebuilt from scans (their mesh replaces the joint spec's; reference: the true surface, for the accuracy)\n";
   y += "stages:\n";
   y += "  sensitivity: false               # run the sensitivity stage (the study's sensitivity section)\n";
+  y += "  both_models: false               # the native joint simulated with the other joint model too, shown beside the study's model in the report\n";
   y += "export:\n";
   y += "  profile: " + c.profile.name + "           # process profile the printable implant is checked against\n";
   y += "  min_wall_mm: 0                   # override the profile's minimum wall (0: the profile's)\n";

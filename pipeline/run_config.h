@@ -28,6 +28,9 @@ struct PipelineConfig {
   std::filesystem::path reconstruct_config;  ///< empty: the defaults (`arthro config defaults`)
   std::vector<ScanInput> scans;
   bool sensitivity = false;                  ///< run the sensitivity stage
+  /// The native stage also simulates the native joint with the other joint model, and the
+  /// report shows the two models' numbers side by side.
+  bool both_models = false;
   ProfileOptions profile{"ebm_ti6al4v"};     ///< the printable export's process check
   std::vector<std::string> formats{"stl", "3mf"};
   int playback_frames = 90;                  ///< frames of each motion in the report's 3D view

@@ -241,6 +241,15 @@ json write_run_report(const RunReportInputs& in) {
   report["implanted"] = kinematics(implanted);
   // The native joint against the physiological elbow's published ranges (arthro analyze's table).
   report["native_targets"] = value_or_null(native, "elbow_targets");
+  // ... and, when the native stage ran the other joint model too, that model's beside it.
+  report["native_targets_beside"] = nullptr;
+  if (in.stages.contains("native") && in.stages["native"].is_object()) {
+    const json outputs = in.stages["native"].value("outputs", json::object());
+    if (outputs.contains("beside")) {
+      const json other = load_json(native_dir / outputs["beside"].at("analysis").get<std::string>());
+      report["native_targets_beside"] = {{"model", outputs["beside"].at("model")}, {"targets", value_or_null(other, "elbow_targets")}};
+    }
+  }
 
   // Optimisation and the final implant.
   const std::string family_name = optimized.at("family");

@@ -109,10 +109,23 @@
   if (report.native_targets) {
     // The native joint is the target every implant is optimised towards: how it compares with
     // the published elbow (arthro analyze's elbow_targets).
-    kin.appendChild(el('h3', {}, ['Native joint against the physiological elbow (' + report.model + ' model)']));
-    kin.appendChild(table(['quantity', 'published', 'source work', 'target', 'native', 'met'], report.native_targets.map(function (t, i) {
+    // With the other joint model's numbers beside the study model's when the run made them
+    // (stages.both_models), matched by quantity.
+    var beside = report.native_targets_beside && Array.isArray(report.native_targets_beside.targets) ? report.native_targets_beside : null;
+    var title = 'Native joint against the physiological elbow (' + report.model + ' model' + (beside ? '; ' + beside.model + ' model beside it' : '') + ')';
+    kin.appendChild(el('h3', {}, [title]));
+    var head = ['quantity', 'published', 'source work', 'target', 'native, ' + report.model, 'met'];
+    if (beside) head = head.concat(['native, ' + beside.model, 'met']);
+    kin.appendChild(table(head, report.native_targets.map(function (t, i) {
       var value = typeof t.value === 'number' ? num(['native_targets', i, 'value'], 2) : text(t.value);
-      return [text(t.quantity + (t.unit ? ' [' + t.unit + ']' : '')), text(t.published || null), text(t.source_work), text(t.target || null), value, text(t.met)];
+      var row = [text(t.quantity + (t.unit ? ' [' + t.unit + ']' : '')), text(t.published || null), text(t.source_work), text(t.target || null), value, text(t.met)];
+      if (beside) {
+        var j = beside.targets.findIndex(function (o) { return o.quantity === t.quantity; });
+        var o = j >= 0 ? beside.targets[j] : null;
+        row.push(o && typeof o.value === 'number' ? num(['native_targets_beside', 'targets', j, 'value'], 2) : text(o ? o.value : null));
+        row.push(text(o ? o.met : null));
+      }
+      return row;
     })));
   }
 

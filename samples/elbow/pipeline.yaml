@@ -10,6 +10,7 @@ scans:
     - {bone: radius, scan: scans/radius_scan.xyz, units: mm, reference: truth/radius_truth.stl}
 stages:
   sensitivity: true
+  both_models: true        # the native joint in the dynamic model too, beside the equilibrium one in the report
 implant:
   family: distal_humerus
   start: fit

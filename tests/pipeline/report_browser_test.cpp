@@ -17,13 +17,13 @@ namespace fs = std::filesystem;
 
 std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
 
-// The sample pipeline at a CI budget with the sensitivity study `sensitivity` (YAML), its report
-// opened and checked; returns the checker's summary.
-nlohmann::json check_sample_report(const std::string& sensitivity) {
+// The sample pipeline at a CI budget with the sensitivity study `sensitivity` (YAML) and more
+// `stages` keys, its report opened and checked; returns the checker's summary.
+nlohmann::json check_sample_report(const std::string& sensitivity, const std::string& stages = "") {
   TempDir dir;
   write_text(dir / "p.yaml", "joint: " + sample("joint.yaml") + "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") +
                                  ", reference: " + sample("truth/humerus_truth.stl") +
-                                 "}\nstages:\n  sensitivity: true\nimplant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
+                                 "}\nstages:\n  sensitivity: true\n" + stages + "implant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
                                  "  bounds: {axis_offset_y_mm: [-2, 2], capitellum_sagittal_radius_mm: [10, 13]}\n  edge_mm: 1.5\n"
                                  "optimize:\n  max_evaluations: 3\nsensitivity:\n" + sensitivity + "report:\n  playback_frames: 20\n");
   const auto run = test::run_arthro(ARTHRO_BINARY, "run " + (dir / "p.yaml").string() + " --out " + (dir / "out").string() + " -q");
@@ -40,13 +40,14 @@ nlohmann::json check_sample_report(const std::string& sensitivity) {
 
 TEST(ReportBrowser, the_report_loads_offline_renders_plays_and_shows_report_json_numbers) {
   ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
-  // A local sensitivity study so its charts are there.
-  const auto summary = check_sample_report("  method: local\n  step_fraction: 0.1\n");
+  // A local sensitivity study so its charts are there; both joint models in the elbow table.
+  const auto summary = check_sample_report("  method: local\n  step_fraction: 0.1\n", "  both_models: true\n");
   ASSERT_TRUE(summary.is_object());
   EXPECT_GE(summary["numbers_checked"].get<int>(), 50);
   EXPECT_GE(summary["charts"].get<int>(), 6);  // valgus, laxity, COR, moment arms, history, sensitivity
   EXPECT_EQ(summary["network_requests"], 0);
   EXPECT_GE(summary["elbow_targets"].get<int>(), 9);
+  EXPECT_EQ(summary["elbow_targets_beside"], summary["elbow_targets"]);
 }
 
 // Sobol indices from the polynomial chaos surrogate: index bars, and each output's Q² shown.

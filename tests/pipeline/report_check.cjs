@@ -96,14 +96,28 @@ async function coverage(page, png, colour, tolerance) {
   // The native joint against the physiological elbow: a row per quantity, met as report.json says.
   if (Array.isArray(report.native_targets)) {
     const rows = await page.$$eval('table tr', (trs) => trs.map((tr) => Array.from(tr.children).map((c) => c.textContent)));
+    // With the other model beside it (stages.both_models) the table has two more columns.
+    const beside = report.native_targets_beside && Array.isArray(report.native_targets_beside.targets) ? report.native_targets_beside.targets : null;
+    const columns = beside ? 8 : 6;
+    const shown = (m) => (m === true ? 'yes' : m === false ? 'no' : '–');
+    let besideRows = 0;
     for (const t of report.native_targets) {
       const label = t.quantity + (t.unit ? ' [' + t.unit + ']' : '');
-      const row = rows.find((r) => r.length === 6 && r[0] === label);  // the first table has some of the same labels
-      const met = t.met === true ? 'yes' : t.met === false ? 'no' : '–';
-      if (!row) problems.push('elbow targets: no row for ' + label);
-      else if (row[5] !== met) problems.push('elbow targets: ' + label + ' shows met ' + row[5] + ', report.json has ' + met);
+      const row = rows.find((r) => r.length === columns && r[0] === label);  // the first table has some of the same labels
+      if (!row) {
+        problems.push('elbow targets: no row of ' + columns + ' columns for ' + label);
+        continue;
+      }
+      if (row[5] !== shown(t.met)) problems.push('elbow targets: ' + label + ' shows met ' + row[5] + ', report.json has ' + shown(t.met));
+      if (beside) {
+        const o = beside.find((x) => x.quantity === t.quantity);
+        if (!o) problems.push('elbow targets: ' + label + ' has no value of the model beside');
+        else if (row[7] !== shown(o.met)) problems.push('elbow targets: ' + label + ' shows met ' + row[7] + ' beside, report.json has ' + shown(o.met));
+        else besideRows++;
+      }
     }
     summary.elbow_targets = report.native_targets.length;
+    summary.elbow_targets_beside = besideRows;
   } else {
     problems.push('report.json has no native_targets');
   }

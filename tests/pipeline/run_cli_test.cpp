@@ -71,6 +71,8 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   EXPECT_TRUE(report["native"]["laxity_deg"].contains("load_7N"));
   EXPECT_TRUE(report["implanted"]["laxity_deg"].contains("load_7N"));
   const std::string report_bytes = read_bytes(out / "report.json"), implant = read_bytes(out / "06-export/implant.stl");
+  const std::string native_plot = read_bytes(out / "03-native/analyze.valgus_varus.svg");
+  EXPECT_NE(native_plot, "");
 
   // The same config again: everything from the cache, the same bytes.
   const Result again = arthro(run(dir, "p.yaml"));
@@ -103,6 +105,26 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   EXPECT_EQ(s["optimize"], "cached");
   EXPECT_EQ(s["export"], "ran");
   EXPECT_EQ(read_bytes(out / "06-export/implant.stl"), implant);
+
+  // Both models: the native stage reruns with the dynamic model beside the study's equilibrium
+  // one, the optimisation stays cached, and the report carries the dynamic model's table.
+  EXPECT_TRUE(report["native_targets_beside"].is_null());
+  write_text(dir / "p.yaml", pipeline_yaml(4, "stages:\n  both_models: true\n"));
+  const Result both = arthro(run(dir, "p.yaml"));
+  ASSERT_EQ(both.code, 0) << both.out;
+  s = statuses(dir / "run.json");
+  for (const char* stage : {"reconstruct", "joint", "optimize"}) EXPECT_EQ(s[stage], "cached") << stage;
+  for (const char* stage : {"native", "report"}) EXPECT_EQ(s[stage], "ran") << stage;
+  EXPECT_TRUE(fs::exists(out / "03-native/analysis_dynamic.json"));
+  EXPECT_EQ(read_bytes(out / "03-native/analyze.valgus_varus.svg"), native_plot);  // the study model's plots, not the dynamic one's
+  const json beside = read_json(out / "report.json");
+  EXPECT_EQ(beside["model"], "equilibrium");
+  EXPECT_EQ(beside["native_targets"], report["native_targets"]);  // the study model's table as before
+  ASSERT_TRUE(beside["native_targets_beside"].is_object());
+  EXPECT_EQ(beside["native_targets_beside"]["model"], "dynamic");
+  ASSERT_EQ(beside["native_targets_beside"]["targets"].size(), report["native_targets"].size());
+  EXPECT_EQ(beside["native_targets_beside"]["targets"], read_json(out / "03-native/analysis_dynamic.json")["elbow_targets"]);
+  EXPECT_NE(beside["native_targets_beside"]["targets"], beside["native_targets"]);
 }
 
 TEST(RunCli, a_failed_stage_stops_the_run_keeps_earlier_stages_and_the_next_run_resumes_from_it) {
@@ -173,6 +195,7 @@ TEST(RunCli, config_errors_exit_2_name_the_key_and_write_nothing) {
   check(replaced(pipeline_yaml(), "playback_frames: 20", "playback_frames: 1"), "playback_frames");
   check(pipeline_yaml() + "report:\n  playback_frames: 30\n", "appears twice");
   check(pipeline_yaml() + "stages:\n  sensitivity: maybe\n", "sensitivity");
+  check(pipeline_yaml() + "stages:\n  both_models: perhaps\n", "both_models");
   check(replaced(pipeline_yaml(), "edge_mm: 1.5", "edge_m: 1.5"), "did you mean 'implant.edge_mm'");  // the unit is in the key
   check(replaced(pipeline_yaml(), "max_evaluations: 4", "max_evaluations: -4"), "max_evaluations");
   check(replaced(pipeline_yaml(), "bone: humerus", "bone: femur"), "'femur' is not a bone");
