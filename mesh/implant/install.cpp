@@ -43,7 +43,7 @@ Installation install(const TriMesh& bone_B, const std::string& bone_name, const 
   out.implant = place(family.make(values, options), placement);
   const TriMesh cut = place(family.resection(values, options), placement);
   const TriMesh resected = boolean(bone_B, cut, BooleanOp::difference, "resecting " + bone_name + " for the " + family.name() + " implant");
-  out.bone = boolean(resected, out.implant, BooleanOp::union_, "joining the " + family.name() + " implant to " + bone_name);
+  out.bone = canonical_order(boolean(resected, out.implant, BooleanOp::union_, "joining the " + family.name() + " implant to " + bone_name));
   out.implant_volume_m3 = signed_volume(out.implant);
   out.resected_volume_m3 = signed_volume(bone_B) - signed_volume(resected);
   return out;

@@ -33,13 +33,16 @@ Placement placement_from_axes(const Eigen::Vector3d& origin_B, const Eigen::Vect
 TriMesh place(const TriMesh& mesh_I, const Placement& placement);
 
 struct Installation {
-  TriMesh bone;                ///< implanted bone, frame B: closed, outward oriented
+  TriMesh bone;                ///< implanted bone, frame B: closed, outward oriented, in canonical order
   TriMesh implant;             ///< the implant, frame B
   double resected_volume_m3 = 0.0;  ///< bone removed
   double implant_volume_m3 = 0.0;
 };
 
 /// Resects `bone_B` with the family's resection solid and unites the implant with the rest.
+/// The implanted bone comes in canonical order (mesh::canonical_order): corefinement numbers its
+/// new vertices in an order that follows memory addresses, so without it two installs of the
+/// same implant in one process could differ in their numbering.
 /// ProcessError when the bone is not a closed solid or the booleans fail, naming `bone_name`.
 Installation install(const TriMesh& bone_B, const std::string& bone_name, const Family& family, const std::vector<double>& values,
                      const Placement& placement, const MakeOptions& options = {});
