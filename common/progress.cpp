@@ -2,6 +2,9 @@
 
 #include <fstream>
 #include <sstream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace arthro {
 
@@ -22,6 +25,12 @@ double peak_memory_mb() {
 void reset_peak_memory() {
   std::ofstream clear("/proc/self/clear_refs");
   if (clear) clear << "5";
+}
+
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 ScopedStep::ScopedStep(Progress& progress, std::string name)

@@ -65,5 +65,11 @@ double peak_memory_mb();
 /// elsewhere, where the reading is then the process peak). This also resets what getrusage and
 /// GNU time report as the process's maximum RSS: take the largest step's peak instead.
 void reset_peak_memory();
+/// Hands the allocator's free memory back to the system (glibc's malloc_trim; a no-op
+/// elsewhere). After a step frees large buffers, glibc keeps much of that memory resident for
+/// reuse, and a next step whose buffers do not fit the freed holes adds its own on top: call
+/// it between such steps so the process holds what it uses. Costs a walk of the heap (about a
+/// millisecond per 100 MB).
+void release_free_memory();
 
 }  // namespace arthro

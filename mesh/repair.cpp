@@ -372,8 +372,8 @@ RepairResult repair_mesh(TriMesh input, const RepairConfig& config, Progress& pr
   const FaceKeys keys_before = face_keys(indexed);  // for the count of faces reoriented
   std::size_t split = 0;
   orient_consistently(indexed);  // when it cannot, the polygon-soup path of to_surface_mesh does
-  SurfaceMesh mesh = internal::to_surface_mesh(indexed, &split);
-  indexed = TriMesh{};
+  release_free_memory();         // the merge's and orientation's tables, before the Surface_mesh
+  SurfaceMesh mesh = internal::to_surface_mesh(std::move(indexed), &split);
   result.fixes["non_manifold_vertices_split"] += static_cast<std::int64_t>(split);
 
   if (config.stitch_borders && !CGAL::is_closed(mesh)) {

@@ -8,39 +8,60 @@ namespace arthro::mesh::internal {
 
 namespace PMP = CGAL::Polygon_mesh_processing;
 
-SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertices) {
+namespace {
+
+// The Surface_mesh of the faces F over the vertices V; `release` (null, or V itself) is freed
+// once the points are in, and V is not read after that.
+SurfaceMesh surface_mesh_of(const Eigen::MatrixX3d& V, const Eigen::MatrixX3i& F, Eigen::MatrixX3d* release, std::size_t* duplicated_vertices) {
   if (duplicated_vertices) *duplicated_vertices = 0;
+  const auto nv = static_cast<std::size_t>(V.rows());
   SurfaceMesh out;
-  out.reserve(static_cast<SurfaceMesh::size_type>(mesh.num_vertices()), static_cast<SurfaceMesh::size_type>(3 * mesh.num_faces() / 2),
-              static_cast<SurfaceMesh::size_type>(mesh.num_faces()));
-  std::vector<SurfaceMesh::Vertex_index> vertex(static_cast<std::size_t>(mesh.num_vertices()));
-  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v)
-    vertex[static_cast<std::size_t>(v)] = out.add_vertex(Point(mesh.V(v, 0), mesh.V(v, 1), mesh.V(v, 2)));
+  out.reserve(static_cast<SurfaceMesh::size_type>(nv), static_cast<SurfaceMesh::size_type>(3 * F.rows() / 2), static_cast<SurfaceMesh::size_type>(F.rows()));
+  std::vector<SurfaceMesh::Vertex_index> vertex(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const auto r = static_cast<Eigen::Index>(v);
+    vertex[v] = out.add_vertex(Point(V(r, 0), V(r, 1), V(r, 2)));
+  }
+  if (release) *release = Eigen::MatrixX3d();
   bool direct = true;
-  for (Eigen::Index f = 0; f < mesh.num_faces() && direct; ++f) {
-    const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+  for (Eigen::Index f = 0; f < F.rows() && direct; ++f) {
+    const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
     if (a == b || b == c || a == c) { direct = false; break; }
     direct = out.add_face(vertex[static_cast<std::size_t>(a)], vertex[static_cast<std::size_t>(b)], vertex[static_cast<std::size_t>(c)]) !=
              SurfaceMesh::null_face();
   }
   if (direct) return out;
 
-  // Not a valid polygon mesh as given: orient it as a soup, duplicating vertices where needed.
-  std::vector<Point> points(static_cast<std::size_t>(mesh.num_vertices()));
-  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) points[static_cast<std::size_t>(v)] = Point(mesh.V(v, 0), mesh.V(v, 1), mesh.V(v, 2));
+  // Not a valid polygon mesh as given: orient it as a soup, duplicating vertices where needed
+  // (the points from the vertices added above: the same values).
+  std::vector<Point> points(nv);
+  for (std::size_t v = 0; v < nv; ++v) points[v] = out.point(vertex[v]);
   std::vector<std::vector<std::size_t>> polygons;
-  polygons.reserve(static_cast<std::size_t>(mesh.num_faces()));
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    const std::size_t a = static_cast<std::size_t>(mesh.F(f, 0)), b = static_cast<std::size_t>(mesh.F(f, 1)), c = static_cast<std::size_t>(mesh.F(f, 2));
+  polygons.reserve(static_cast<std::size_t>(F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const std::size_t a = static_cast<std::size_t>(F(f, 0)), b = static_cast<std::size_t>(F(f, 1)), c = static_cast<std::size_t>(F(f, 2));
     if (a == b || b == c || a == c) continue;  // a degenerate index triple has no surface
     polygons.push_back({a, b, c});
   }
+  out = SurfaceMesh();
   const std::size_t before = points.size();
   PMP::orient_polygon_soup(points, polygons);
   if (duplicated_vertices) *duplicated_vertices = points.size() - before;
   SurfaceMesh soup;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, soup);
   return soup;
+}
+
+}  // namespace
+
+SurfaceMesh to_surface_mesh(const TriMesh& mesh, std::size_t* duplicated_vertices) {
+  return surface_mesh_of(mesh.V, mesh.F, nullptr, duplicated_vertices);
+}
+
+SurfaceMesh to_surface_mesh(TriMesh&& mesh, std::size_t* duplicated_vertices) {
+  SurfaceMesh out = surface_mesh_of(mesh.V, mesh.F, &mesh.V, duplicated_vertices);
+  mesh = TriMesh{};
+  return out;
 }
 
 void seed_cgal_random(unsigned seed) { CGAL::get_default_random() = CGAL::Random(seed); }
