@@ -41,7 +41,6 @@ PrintRepairReport repair_for_print(TriMesh input, const PrintRepairConfig& confi
   report.fixes = std::move(repaired.fixes);
   report.mesh = std::move(repaired.mesh);
 
-  release_free_memory();  // the repair's Surface_meshes and tables, before the checks build their own
   {
     auto step = progress.step("verify");
     report.check = check_printable(report.mesh, profile, 20, self_intersections);
