@@ -86,7 +86,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     const double field_band = band[b] + 6.0 * spacing + 1e-4;
     // A bone built many times hands in its field, kept (with its bricks) from build to build.
     const BoneSpec& bs = spec.anatomy.bones[b];
-    if (bs.derived && bs.derived->surfaces().surface == joint.surface_B[b]) {
+    if (bs.derived && bs.derived->describes(bs, spec.model)) {
       fields_[b] = bs.derived->field(spacing, field_band);
       continue;
     }

@@ -369,7 +369,6 @@ class BoneDerived {
   BoneDerived(BoneSurfaces surfaces, JointModel model);
   ~BoneDerived();
   const BoneSurfaces& surfaces() const { return surfaces_; }
-  JointModel model() const { return model_; }
   /// Whether it stands for `bone`'s surfaces when a `model` joint is built.
   bool describes(const BoneSpec& bone, JointModel model) const;
   std::shared_ptr<const mesh::SignedDistance> surface_distance() const;
