@@ -200,8 +200,8 @@ json stage_reconstruct(const Plan& p, const fs::path& dir, Verbosity v) {
   return {{"bones", bones}};
 }
 
-// The joint (its scanned bones' meshes replaced) through a protocol into DIR/NAME, with a
-// summary NAME.json beside it.
+// The joint (its scanned bones' meshes replaced) through a protocol with `model` into DIR/NAME,
+// with a summary NAME.json beside it.
 void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, const std::string& name, const std::vector<std::string>& extra_sets,
               Verbosity v, sim::JointModel model) {
   SimulateOptions s;
@@ -215,13 +215,8 @@ void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, c
   run_simulate(s, v);
 }
 
-void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, const std::string& name, const std::vector<std::string>& extra_sets,
-              Verbosity v) {
-  simulate(p, protocol, dir, name, extra_sets, v, p.config.study.model);
-}
-
 json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
-  simulate(p, "settle", dir, "settle", {}, v);
+  simulate(p, "settle", dir, "settle", {}, v, p.config.study.model);
   const sim::JointSpec spec = load_joint_spec(p.config.study.joint, p.sets);
   json bones = json::object();
   for (const auto& b : spec.anatomy.bones) bones[b.name] = {{"mesh", b.mesh_file.string()}, {"sha256", sha256_file(b.mesh_file)}};
@@ -233,7 +228,7 @@ json stage_native(const Plan& p, const fs::path& dir, Verbosity v) {
   // The laxity protocol: its unloaded run is the passive sweep, its loaded ones the laxity, at
   // the study's load (the implanted joint is measured at the same one).
   const std::vector<std::string> load = {"protocols.laxity.loads_N=[" + number_text(p.config.study.objective.laxity_load_N) + "]"};
-  simulate(p, "laxity", dir, "recording", load, v);
+  simulate(p, "laxity", dir, "recording", load, v, p.config.study.model);
   AnalyzeOptions a;
   a.dir = (dir / "recording").string();
   a.json_path = (dir / "analysis.json").string();
