@@ -16,6 +16,7 @@ add_library(arthro_mesh
   signed_distance.cpp
   point_cloud_io.cpp
   reconstruct.cpp
+  register.cpp
   remesh.cpp
   repair.cpp
   scan_sim.cpp

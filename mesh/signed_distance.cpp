@@ -193,6 +193,11 @@ SignedDistance::~SignedDistance() = default;
 
 double SignedDistance::operator()(const Eigen::Vector3d& p) const { return impl_->distance(p); }
 
+SignedDistance::Nearest SignedDistance::nearest(const Eigen::Vector3d& p) const {
+  const auto [q, id] = impl_->tree.closest_point_and_primitive(Point(p.x(), p.y(), p.z()));
+  return {Eigen::Vector3d(q.x(), q.y(), q.z()), static_cast<Eigen::Index>(id - impl_->triangles.begin())};
+}
+
 std::vector<double> SignedDistance::values(const Eigen::MatrixX3d& points) const {
   std::vector<double> d(static_cast<std::size_t>(points.rows()));
   parallel_for(d.size(), [&](std::size_t begin, std::size_t end) {

@@ -35,6 +35,12 @@ class SignedDistance {
   /// those bounds are searched directly. Equal to operator() up to rounding (the nearest point
   /// is constructed by other arithmetic than the tree's). Single-threaded.
   std::vector<double> values_near(const Eigen::MatrixX3d& points) const;
+  /// The surface point nearest p [m] and the face it lies on (its row of the mesh's F).
+  struct Nearest {
+    Eigen::Vector3d point;
+    Eigen::Index face;
+  };
+  Nearest nearest(const Eigen::Vector3d& p) const;
   /// The mesh's axis-aligned bounds [m].
   Eigen::Vector3d lower() const;
   Eigen::Vector3d upper() const;

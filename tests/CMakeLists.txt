@@ -43,6 +43,7 @@ arthro_test(mesh_tests LINK arthro_mesh SOURCES
   mesh/install_test.cpp
   mesh/metrics_test.cpp
   mesh/reconstruct_test.cpp
+  mesh/register_test.cpp
   mesh/remesh_test.cpp
   mesh/repair_test.cpp
   mesh/scan_sim_test.cpp
