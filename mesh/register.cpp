@@ -48,6 +48,7 @@ Samples samples_of(const TriMesh& m, int max) {
 // Pairs for one fit: the stage's input point x (what the stage maps), its target y, a weight.
 struct Rows {
   std::vector<Eigen::Vector3d> x, y;
+  std::vector<Eigen::Vector3d> n;  // the surface's unit normal at the pair (the point-to-plane fits)
   std::vector<double> w;
   double weight_sum() const {
     double s = 0.0;
@@ -55,6 +56,13 @@ struct Rows {
     return s;
   }
 };
+
+Eigen::Vector3d face_normal(const Eigen::MatrixX3d& V, const Eigen::MatrixX3i& F, Eigen::Index f) {
+  const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double len = n.norm();
+  return len > 0.0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+}
 
 // The closest-point pairs of both directions for the current map: template sample i (input
 // X_in[i], now at X_now[i]) to its nearest patient surface point; each patient sample to its
@@ -66,13 +74,16 @@ double correspond(const TriMesh& tmpl, const Eigen::MatrixX3d& X_in, const Eigen
   rows.x.assign(nt + np, Eigen::Vector3d::Zero());
   rows.y.assign(nt + np, Eigen::Vector3d::Zero());
   rows.w.assign(nt + np, 0.0);
+  rows.n.assign(nt + np, Eigen::Vector3d::Zero());
   std::vector<double> d2(nt + np, 0.0);
   parallel_for(nt, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const Eigen::Index v = ts.vertex[i];
       const Eigen::Vector3d now = X_now.row(v).transpose();
       rows.x[i] = X_in.row(v).transpose();
-      rows.y[i] = patient_surface.nearest(now).point;
+      const SignedDistance::Nearest q = patient_surface.nearest(now);
+      rows.y[i] = q.point;
+      rows.n[i] = face_normal(patient.V, patient.F, q.face);
       rows.w[i] = ts.weight[i];
       d2[i] = (rows.y[i] - now).squaredNorm();
     }
@@ -97,6 +108,7 @@ double correspond(const TriMesh& tmpl, const Eigen::MatrixX3d& X_in, const Eigen
         const double t = 1.0 - u - v;
         rows.x[nt + j] = t * X_in.row(tmpl.F(q.face, 0)).transpose() + v * X_in.row(tmpl.F(q.face, 1)).transpose() + u * X_in.row(tmpl.F(q.face, 2)).transpose();
         rows.y[nt + j] = p;
+        rows.n[nt + j] = face_normal(X_now, tmpl.F, q.face);
         rows.w[nt + j] = ps.weight[j];
         d2[nt + j] = (p - q.point).squaredNorm();
       }
@@ -145,43 +157,47 @@ Similarity fit_similarity(const Rows& rows, double fixed_scale = 0.0) {
   return out;
 }
 
-// The weighted least-squares affine map taking the rows' x to their y.
-void fit_affine(const Rows& rows, Eigen::Matrix3d& A, Eigen::Vector3d& t) {
-  Eigen::Matrix4d N = Eigen::Matrix4d::Zero();
-  Eigen::Matrix<double, 4, 3> B = Eigen::Matrix<double, 4, 3>::Zero();
-  for (std::size_t r = 0; r < rows.w.size(); ++r) {
-    Eigen::Vector4d h;
-    h << rows.x[r], 1.0;
-    N += rows.w[r] * h * h.transpose();
-    B += rows.w[r] * h * rows.y[r].transpose();
-  }
-  const Eigen::Matrix<double, 4, 3> M = N.ldlt().solve(B);
-  A = M.topRows<3>().transpose();
-  t = M.row(3).transpose();
-}
-
-Eigen::Matrix<double, 6, 1> monomials(const Eigen::Vector3d& u) {
-  Eigen::Matrix<double, 6, 1> m;
-  m << u.x() * u.x(), u.y() * u.y(), u.z() * u.z(), u.x() * u.y(), u.y() * u.z(), u.z() * u.x();
+// The monomials of degree 2 (x^2, y^2, z^2, xy, yz, zx) and, for degree 3, of degree 3 too.
+Eigen::VectorXd monomials(const Eigen::Vector3d& u, int degree) {
+  Eigen::VectorXd m(degree >= 3 ? 16 : (degree == 2 ? 6 : 0));
+  if (degree < 2) return m;
+  const double x = u.x(), y = u.y(), z = u.z();
+  m.head<6>() << x * x, y * y, z * z, x * y, y * z, z * x;
+  if (degree >= 3) m.tail<10>() << x * x * x, y * y * y, z * z * z, x * x * y, x * x * z, y * y * x, y * y * z, z * z * x, z * z * y, x * y * z;
   return m;
 }
 
-// The weighted least-squares quadratic map taking the rows' x to their y (affine part and the
-// degree-2 terms of (x - centre) / size together).
-void fit_quadratic(const Rows& rows, Registration& reg) {
-  using Vec10 = Eigen::Matrix<double, 10, 1>;
-  Eigen::Matrix<double, 10, 10> N = Eigen::Matrix<double, 10, 10>::Zero();
-  Eigen::Matrix<double, 10, 3> B = Eigen::Matrix<double, 10, 3>::Zero();
+// The weighted least-squares polynomial map (affine, and for `degree` 2 or 3 the higher terms of
+// (x - centre) / size) taking the rows' x to their y: point to plane (the distance along the
+// surface's normal, which lets the surfaces slide into place in a few iterations where point
+// to point creeps), with a point-to-point term of weight kPointWeight that keeps the sliding
+// directions determined.
+void fit_polynomial(const Rows& rows, Registration& reg, int degree) {
+  constexpr double kPointWeight = 0.01;
+  const int higher = static_cast<int>(monomials(Eigen::Vector3d::Zero(), degree).size()), m = 4 + higher;
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(3 * m, 3 * m);
+  Eigen::VectorXd B = Eigen::VectorXd::Zero(3 * m);
+  Eigen::VectorXd h(m), a(3 * m);
   for (std::size_t r = 0; r < rows.w.size(); ++r) {
-    Vec10 h;
-    h << rows.x[r], 1.0, monomials((rows.x[r] - reg.quadratic_centre) / reg.quadratic_size);
-    N += rows.w[r] * h * h.transpose();
-    B += rows.w[r] * h * rows.y[r].transpose();
+    h.head<3>() = rows.x[r];
+    h[3] = 1.0;
+    if (higher > 0) h.tail(higher) = monomials((rows.x[r] - reg.quadratic_centre) / reg.quadratic_size, degree);
+    // f(x) = Theta h with Theta 3 x m, unknowns column by column: n . f(x) = (h kron n) . vec(Theta).
+    for (int c = 0; c < m; ++c) a.segment<3>(3 * c) = h[c] * rows.n[r];
+    N.selfadjointView<Eigen::Lower>().rankUpdate(a, rows.w[r]);
+    B += rows.w[r] * rows.n[r].dot(rows.y[r]) * a;
+    for (int k = 0; k < 3; ++k) {
+      a.setZero();
+      for (int c = 0; c < m; ++c) a[3 * c + k] = h[c];
+      N.selfadjointView<Eigen::Lower>().rankUpdate(a, kPointWeight * rows.w[r]);
+      B += kPointWeight * rows.w[r] * rows.y[r][k] * a;
+    }
   }
-  const Eigen::Matrix<double, 10, 3> M = N.ldlt().solve(B);
-  reg.linear = M.topRows<3>().transpose();
-  reg.offset = M.row(3).transpose();
-  reg.quadratic = M.bottomRows<6>().transpose();
+  const Eigen::VectorXd theta = N.selfadjointView<Eigen::Lower>().ldlt().solve(B);
+  for (int c = 0; c < 3; ++c) reg.linear.col(c) = theta.segment<3>(3 * c);
+  reg.offset = theta.segment<3>(9);
+  reg.quadratic.resize(3, higher);
+  for (int c = 0; c < higher; ++c) reg.quadratic.col(c) = theta.segment<3>(12 + 3 * c);
 }
 
 // Control points of a field of width `width`: the samples' inputs thinned to about half a
@@ -380,7 +396,8 @@ Eigen::Vector3d DeformationStage::apply(const Eigen::Vector3d& x) const {
 }
 
 Eigen::Vector3d Registration::polynomial(const Eigen::Vector3d& x) const {
-  return linear * x + offset + quadratic * monomials((x - quadratic_centre) / quadratic_size);
+  if (quadratic.cols() == 0) return linear * x + offset;
+  return linear * x + offset + quadratic * monomials((x - quadratic_centre) / quadratic_size, quadratic.cols() == 16 ? 3 : 2);
 }
 
 Eigen::Vector3d Registration::operator()(const Eigen::Vector3d& x) const {
@@ -399,11 +416,17 @@ Eigen::Isometry3d Registration::rigid() const {
 double Registration::p95_m() const { return std::max(template_to_patient.p95_m, patient_to_template.p95_m); }
 double Registration::max_m() const { return std::max(template_to_patient.max_m, patient_to_template.max_m); }
 
-double similarity_rms(const TriMesh& from, const TriMesh& to, const RegistrationOptions& options) {
-  check_mesh(from, "template");
-  check_mesh(to, "patient");
-  const SignedDistance to_surface(to);
-  return fit_similarity_stage(from, to, to_surface, samples_of(from, options.max_samples), samples_of(to, options.max_samples), options).rms;
+Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to) {
+  if (from.size() != to.size() || from.size() < 3) throw InputError("fit_rigid: needs at least three pairs of points, got " + std::to_string(std::min(from.size(), to.size())));
+  Rows rows;
+  rows.x = from;
+  rows.y = to;
+  rows.w.assign(from.size(), 1.0);
+  const Similarity s = fit_similarity(rows, 1.0);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = s.R;
+  X.translation() = s.t;
+  return X;
 }
 
 Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
@@ -429,7 +452,7 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
     const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
     if (std::abs(last - rms) <= o.tolerance * rms) break;
     last = rms;
-    fit_affine(rows, reg.linear, reg.offset);
+    fit_polynomial(rows, reg, 1);
   }
   reg.axis_scales = Eigen::JacobiSVD<Eigen::Matrix3d>(reg.linear).singularValues();
 
@@ -438,12 +461,12 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
   reg.quadratic_centre = 0.5 * (lo + hi);
   reg.quadratic_size = 0.5 * (hi - lo).norm();
   last = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < o.quadratic_iterations; ++it, ++reg.iterations) {
+  for (int it = 0; o.polynomial_degree >= 2 && it < o.quadratic_iterations; ++it, ++reg.iterations) {
     const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); });
     const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
     if (std::abs(last - rms) <= o.tolerance * rms) break;
     last = rms;
-    fit_quadratic(rows, reg);
+    fit_polynomial(rows, reg, o.polynomial_degree);
   }
 
   // The field, coarse to fine: each stage maps the previous stages' output.

@@ -25,6 +25,7 @@ struct RegistrationOptions {
   int similarity_iterations = 40;
   int affine_iterations = 30;
   int quadratic_iterations = 30;  ///< 0: no quadratic stage
+  int polynomial_degree = 3;      ///< of the stage after the affine one: 2 (a bend, a taper) or 3 (an S too); 1: none
   /// The deformation field's Gaussian widths, coarse to fine, as fractions of the template's
   /// bounding-box diagonal; empty: no deformation (the affine map only).
   std::vector<double> widths = {0.16, 0.08, 0.04};
@@ -58,7 +59,7 @@ struct Registration {
   /// (the six monomials of degree 2: x^2, y^2, z^2, xy, yz, zx), then the field.
   Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  Eigen::Matrix<double, 3, 6> quadratic = Eigen::Matrix<double, 3, 6>::Zero();
+  Eigen::Matrix<double, 3, Eigen::Dynamic> quadratic;  ///< 3 x 6 (degree 2), 3 x 16 (degree 3) or empty
   Eigen::Vector3d quadratic_centre = Eigen::Vector3d::Zero();
   double quadratic_size = 1.0;
   std::vector<DeformationStage> field;
@@ -86,8 +87,8 @@ struct Registration {
 /// InputError for a mesh with fewer than 4 vertices or no volume (flat).
 Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& options = {});
 
-/// The RMS closest-point distance of a similarity fit of `from` onto `to` (the start and the
-/// similarity stage only): cheap, to compare a template with its mirror image.
-double similarity_rms(const TriMesh& from, const TriMesh& to, const RegistrationOptions& options = {});
+/// The rigid motion that takes `from` onto `to` (paired points) in the least-squares sense
+/// (Kabsch / Umeyama without scale). InputError for fewer than three pairs.
+Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to);
 
 }  // namespace arthro::mesh

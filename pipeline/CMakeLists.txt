@@ -13,6 +13,7 @@ add_library(arthro_pipeline
   internal/point_study.cpp
   internal/run_report.cpp
   internal/study.cpp
+  joint_adapt.cpp
   joint_commands.cpp
   joint_config.cpp
   optimize_commands.cpp

@@ -27,6 +27,7 @@
 #include "pipeline/sweep_command.h"
 #include "pipeline/study_config.h"
 #include "pipeline/imaging_commands.h"
+#include "pipeline/joint_adapt.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/mesh_commands.h"
 #include "pipeline/report.h"
@@ -238,6 +239,20 @@ int main_cli(int argc, char** argv) {
   implant_fit->add_option("--region-mm", ifit.region_mm, "bone vertices this close to the default implant's surface are fitted")->capture_default_str();
   implant_fit->add_option("--json", ifit.json_path, "write the report as JSON to FILE (- for stdout)");
 
+  AdaptOptions adapt;
+  auto* joint_cmd = app.add_subcommand("joint", "joint specs");
+  joint_cmd->require_subcommand(1);
+  auto* adapt_cmd = joint_cmd->add_subcommand("adapt", "carry a template joint spec onto a new patient's bones: register each bone, carry landmarks, attachments and regions, seat the forearm on its articular surfaces");
+  adapt_cmd->add_option("TEMPLATE", adapt.template_spec, "the template joint spec (YAML), e.g. samples/elbow/joint.yaml")->required();
+  adapt_cmd->add_option("--bone", adapt.bones, "NAME=MESH: the patient's mesh of each template bone (closed; any position and orientation)")->required();
+  adapt_cmd->add_option("--out", adapt.out, "the patient's joint spec; its bone meshes are written beside it as OUT_STEM.BONE.stl")->required();
+  adapt_cmd->add_option("--json", adapt.json_path, "also write the report as JSON to FILE (- for stdout): residuals, scales, every carried point");
+  adapt_cmd->add_option("--units", adapt.units, "units of the patient's meshes")->check(CLI::IsMember(unit_names()))->capture_default_str();
+  adapt_cmd->add_option("--side", adapt.side, "the patient's arm (default: the side that fits better; the template is mirrored for the other)")->check(CLI::IsMember({"left", "right"}));
+  adapt_cmd->add_option("--max-p95-mm", adapt.max_p95_mm, "a bone whose registration leaves a 95th-percentile distance above this fails (exit 1)")->capture_default_str();
+  adapt_cmd->add_option("--max-distance-mm", adapt.max_distance_mm, "... or a largest distance above this")->capture_default_str();
+  adapt_cmd->add_option("--faces", adapt.faces, "both surfaces decimated to at most this many faces for the registration")->capture_default_str();
+
   OptimizeOptions opt;
   auto* optimize_cmd = app.add_subcommand("optimize", "optimise implant parameters so the implanted joint's COR path and ROM match the native joint's");
   optimize_cmd->add_option("STUDY", opt.config, "study config (YAML; `arthro config defaults --study` prints every key)");
@@ -347,6 +362,7 @@ int main_cli(int argc, char** argv) {
     if (*implant_make) return run_implant_make(imake, g.verbosity());
     if (*export_batch) return run_export_batch(batch, g.verbosity());
     if (*implant_fit) return run_implant_fit(ifit, g.verbosity());
+    if (*adapt_cmd) return run_joint_adapt(adapt, g.verbosity());
     if (*recover_cmd) return run_optimize_recover(recover, g.verbosity());
     if (*optimize_cmd) {
       if (opt.config.empty() || opt.out.empty()) throw InputError("optimize: give STUDY and --out (or the recover subcommand)");

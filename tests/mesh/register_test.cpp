@@ -35,15 +35,17 @@ std::vector<Eigen::Vector3d> humerus_points() {
           Eigen::Vector3d(4.5, -289.0, -12.3) * kMm,  Eigen::Vector3d(22.8, -175.4, -6.3) * kMm};  // joint centre, biceps origin
 }
 
-// A patient: the template scaled 0.85-1.2 per axis, bent, then turned and moved.
+// A patient: the template scaled 0.85-1.2 per axis, bent in two planes, then turned and moved.
 struct Deformation {
   Eigen::Vector3d scale{0.85, 1.2, 1.05};
   double bend_per_m = 0.35;  // anterior shift b (y - y0)^2: about 8 mm over the humerus' 300 mm
+  double twist_m = 0.004;    // a medio-lateral S of 4 mm
   Eigen::Isometry3d motion = Eigen::Translation3d(0.12, -0.05, 0.03) * Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized());
   Eigen::Vector3d operator()(const Eigen::Vector3d& x) const {
     Eigen::Vector3d y = scale.asDiagonal() * x;
     const double dy = x.y() + 0.15;
     y.x() += bend_per_m * dy * dy;
+    y.z() += twist_m * std::sin(M_PI * dy / 0.3);  // a bend no polynomial of degree 2 makes
     return motion * y;
   }
   TriMesh apply(const TriMesh& m) const {
