@@ -34,7 +34,7 @@ struct RegistrationOptions {
   double smoothness = 0.001;
   int max_samples = 1500;  ///< per surface, for the fit (the residuals use every vertex)
   /// A stage stops when its RMS distance changes by less than this fraction in one iteration.
-  double tolerance = 1e-5;
+  double tolerance = 1e-3;
 };
 
 /// Distances [m] of one surface's vertices to the other surface.

@@ -67,6 +67,7 @@ arthro_test(pipeline_tests LINK arthro_pipeline SOURCES
   pipeline/elbow_sample_test.cpp
   pipeline/export_cli_test.cpp
   pipeline/implant_objective_sample_test.cpp
+  pipeline/joint_adapt_test.cpp
   pipeline/joint_cli_test.cpp
   pipeline/joint_config_test.cpp
   pipeline/optimize_cli_test.cpp
