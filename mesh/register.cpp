@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <unordered_map>
 
@@ -383,6 +384,26 @@ SurfaceResiduals residuals(const Eigen::MatrixX3d& points, const SignedDistance&
   return r;
 }
 
+// The smallest determinant of the map's Jacobian (central differences of step h) over the points.
+double min_jacobian(const Eigen::MatrixX3d& points, const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& map, double h) {
+  std::vector<double> dets(static_cast<std::size_t>(points.rows()), 1.0);
+  parallel_for(dets.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3d x = points.row(static_cast<Eigen::Index>(i)).transpose();
+      Eigen::Matrix3d J;
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
+        J.col(k) = (map(x + e) - map(x - e)) / (2.0 * h);
+      }
+      dets[i] = J.determinant();
+    }
+  });
+  return dets.empty() ? 1.0 : *std::min_element(dets.begin(), dets.end());
+}
+
+// A field stage may shrink the surface locally, not nearly crush or fold it.
+constexpr double kMinStageJacobian = 0.2;
+
 }  // namespace
 
 Eigen::Vector3d DeformationStage::apply(const Eigen::Vector3d& x) const {
@@ -460,53 +481,62 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
   const Eigen::Vector3d lo = from.V.colwise().minCoeff().transpose(), hi = from.V.colwise().maxCoeff().transpose();
   reg.quadratic_centre = 0.5 * (lo + hi);
   reg.quadratic_size = 0.5 * (hi - lo).norm();
-  last = std::numeric_limits<double>::infinity();
-  for (int it = 0; o.polynomial_degree >= 2 && it < o.quadratic_iterations; ++it, ++reg.iterations) {
-    const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); });
-    const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
-    if (std::abs(last - rms) <= o.tolerance * rms) break;
-    last = rms;
-    fit_polynomial(rows, reg, o.polynomial_degree);
+  // A degree that folds the surface (the map's Jacobian determinant below 0.2 of the affine
+  // map's somewhere on it) is replaced by the next lower one.
+  const Eigen::Matrix3d affine_linear = reg.linear;
+  const Eigen::Vector3d affine_offset = reg.offset;
+  for (int degree = o.polynomial_degree; degree >= 2; --degree) {
+    reg.linear = affine_linear;
+    reg.offset = affine_offset;
+    reg.quadratic.resize(3, 0);
+    last = std::numeric_limits<double>::infinity();
+    for (int it = 0; it < o.quadratic_iterations; ++it, ++reg.iterations) {
+      const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); });
+      const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
+      if (std::abs(last - rms) <= o.tolerance * rms) break;
+      last = rms;
+      fit_polynomial(rows, reg, degree);
+    }
+    const double h = 1e-6 * (hi - lo).norm();
+    if (min_jacobian(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); }, h) >= kMinStageJacobian * affine_linear.determinant()) break;
+    reg.linear = affine_linear;  // none folds: the affine map alone
+    reg.offset = affine_offset;
+    reg.quadratic.resize(3, 0);
   }
+  reg.polynomial_degree = reg.quadratic.cols() == 16 ? 3 : (reg.quadratic.cols() == 6 ? 2 : 1);
 
   // The field, coarse to fine: each stage maps the previous stages' output.
   const double diagonal = (hi - lo).norm() * std::cbrt(std::abs(reg.linear.determinant()));
   Eigen::MatrixX3d input = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); });
   for (double fraction : o.widths) {
-    DeformationStage stage;
-    stage.width_m = fraction * diagonal;
-    stage.centres = controls_of(input, ts, stage.width_m);
-    stage.weights.assign(stage.centres.size(), Eigen::Vector3d::Zero());
-    last = std::numeric_limits<double>::infinity();
-    for (int it = 0; it < o.field_iterations; ++it, ++reg.iterations) {
-      const Eigen::MatrixX3d now = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
-      const double rms = correspond(from, input, now, ts, to, to_surface, ps, true, rows);
-      if (std::abs(last - rms) <= o.tolerance * rms) break;
-      last = rms;
-      fit_field(rows, stage, o.smoothness);
+    // A stage that folds the surface (its Jacobian's determinant near or below zero somewhere)
+    // is fitted again ten times smoother, up to three times; then it is left out.
+    for (double smoothness = o.smoothness, tries = 0; tries < 4; smoothness *= 10.0, ++tries) {
+      DeformationStage stage;
+      stage.width_m = fraction * diagonal;
+      stage.smoothness = smoothness;
+      stage.centres = controls_of(input, ts, stage.width_m);
+      stage.weights.assign(stage.centres.size(), Eigen::Vector3d::Zero());
+      last = std::numeric_limits<double>::infinity();
+      for (int it = 0; it < o.field_iterations; ++it, ++reg.iterations) {
+        const Eigen::MatrixX3d now = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
+        const double rms = correspond(from, input, now, ts, to, to_surface, ps, true, rows);
+        if (std::abs(last - rms) <= o.tolerance * rms) break;
+        last = rms;
+        fit_field(rows, stage, smoothness);
+      }
+      if (min_jacobian(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); }, 1e-3 * stage.width_m) < kMinStageJacobian) continue;
+      input = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
+      reg.field.push_back(std::move(stage));
+      break;
     }
-    input = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
-    reg.field.push_back(std::move(stage));
   }
 
   // How well it fits, over every vertex of both surfaces, and whether the field folds.
   const TriMesh carried{input, from.F};
   reg.template_to_patient = residuals(carried.V, to_surface);
   reg.patient_to_template = residuals(to.V, SignedDistance(carried));
-  const double h = 1e-6 * (hi - lo).norm(), det_affine = reg.linear.determinant();
-  std::vector<double> dets(static_cast<std::size_t>(from.num_vertices()));
-  parallel_for(dets.size(), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
-      const Eigen::Vector3d x = from.V.row(static_cast<Eigen::Index>(i)).transpose();
-      Eigen::Matrix3d J;
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
-        J.col(k) = (reg(x + e) - reg(x - e)) / (2.0 * h);
-      }
-      dets[i] = J.determinant() / det_affine;
-    }
-  });
-  reg.min_jacobian = dets.empty() ? 1.0 : *std::min_element(dets.begin(), dets.end());
+  reg.min_jacobian = min_jacobian(from.V, reg, 1e-6 * (hi - lo).norm()) / reg.linear.determinant();
   return reg;
 }
 

@@ -30,7 +30,9 @@ struct RegistrationOptions {
   /// bounding-box diagonal; empty: no deformation (the affine map only).
   std::vector<double> widths = {0.16, 0.08, 0.04};
   int field_iterations = 12;  ///< per width
-  /// Weight of the field's norm against the closest-point fit (per unit of sample weight).
+  /// Weight of the field's norm against the closest-point fit (per unit of sample weight). A
+  /// stage whose Jacobian's determinant drops below 0.2 somewhere on the surface is fitted again
+  /// ten times smoother, up to three times, and then left out.
   double smoothness = 0.001;
   int max_samples = 1500;  ///< per surface, for the fit (the residuals use every vertex)
   /// A stage stops when its RMS distance changes by less than this fraction in one iteration.
@@ -45,6 +47,7 @@ struct SurfaceResiduals {
 /// One stage of the deformation field: x + sum_k w_k exp(-|x - c_k|^2 / (2 width^2)).
 struct DeformationStage {
   double width_m = 0.0;
+  double smoothness = 0.0;  ///< what it was fitted with (RegistrationOptions::smoothness, or 10^k times it where that folded)
   std::vector<Eigen::Vector3d> centres, weights;
   Eigen::Vector3d apply(const Eigen::Vector3d& x) const;
 };
@@ -60,6 +63,7 @@ struct Registration {
   Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   Eigen::Matrix<double, 3, Eigen::Dynamic> quadratic;  ///< 3 x 6 (degree 2), 3 x 16 (degree 3) or empty
+  int polynomial_degree = 1;  ///< of the stage kept (a degree that folds the surface gives way to the next lower)
   Eigen::Vector3d quadratic_centre = Eigen::Vector3d::Zero();
   double quadratic_size = 1.0;
   std::vector<DeformationStage> field;

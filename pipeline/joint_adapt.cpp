@@ -93,7 +93,9 @@ struct Bone {
   double volume_ratio = 1.0;
   json points = json::array();  // every point carried on it, for the report
   std::unique_ptr<mesh::SignedDistance> template_surface;  // of tmpl, for how far a point is off the bone
-  double seat_rms_m = 0.0;
+  TriMesh body;                 // the patient's mesh in its new body frame [m]
+  double seat_rms_m = 0.0;      // the carried points from the partners' carries, after seating
+  double seat_start_gap_rms_m = 0.0, seat_gap_rms_m = 0.0;  // the articular gaps from the template's, before and after
   std::string seated_on;
   int seat_points = 0;
 };
@@ -123,41 +125,106 @@ struct Carrier {
   }
 };
 
-// Fits the moving bone's pose on the bones placed before it: its articular vertices (template,
-// at the template's pose) carried by its own registration onto the same world points carried by
-// the placed bone nearest each (its surface within `reach`).
+// Places a moving bone on the bones placed before it. Its vertices within `reach` of them at the
+// template's pose (of a fixed bone: its articular region's only) are carried by its own
+// registration and by the nearest placed bone's; the pose that brings the first onto the second
+// starts a Gauss-Newton fit that gives each vertex the distance to its partner's surface it had
+// in the template.
 void seat(Bone& b, const std::vector<Bone*>& placed, bool mirror_arm) {
   constexpr double reach = 5e-3;
-  std::vector<std::unique_ptr<mesh::SignedDistance>> surfaces;
-  for (const Bone* q : placed) surfaces.push_back(std::make_unique<mesh::SignedDistance>(q->tmpl));
-  std::vector<Eigen::Vector3d> from, to;
+  std::vector<std::unique_ptr<mesh::SignedDistance>> template_surfaces, patient_surfaces;
+  for (const Bone* q : placed) {
+    template_surfaces.push_back(std::make_unique<mesh::SignedDistance>(q->tmpl));
+    patient_surfaces.push_back(std::make_unique<mesh::SignedDistance>(q->body));
+  }
+  const mesh::SignedDistance own(b.body);
+  struct Pair {
+    Eigen::Vector3d from, to;  // the carried point (patient body frame, on its surface) and where the partner's carry puts it (world)
+    std::size_t partner;
+    double gap;  // its distance to the partner's surface at the template's pose
+  };
+  std::vector<Pair> pairs;
   std::map<std::string, int> used;
   for (Eigen::Index v = 0; v < b.tmpl.num_vertices(); ++v) {
     const Eigen::Vector3d p = b.tmpl.V.row(v).transpose();  // mirrored body frame when the arm is
     const Eigen::Vector3d p_spec = mirror_arm ? Eigen::Vector3d(mirror() * p) : p;
-    if (!b.spec->articular.spheres.empty() && !b.spec->articular.contains(p_spec)) continue;
+    const bool articular = b.spec->articular.spheres.empty() || b.spec->articular.contains(p_spec);
     const Eigen::Vector3d w = b.X_WB_template * p;
-    double nearest = reach;
+    double nearest = reach, gap = 0.0;
     int partner = -1;
     for (std::size_t i = 0; i < placed.size(); ++i) {
-      const double d = std::abs((*surfaces[i])(placed[i]->X_WB_template.inverse() * w));
-      if (d < nearest) nearest = d, partner = static_cast<int>(i);
+      // On a fixed bone only the articular region seats; against another forearm bone every
+      // vertex does (the radius meets the ulna at both ends: the radial notch and the
+      // distal radioulnar joint, which hold its long axis).
+      if (placed[i]->spec->fixed && !articular) continue;
+      const double d = (*template_surfaces[i])(placed[i]->X_WB_template.inverse() * w);
+      if (std::abs(d) < nearest) nearest = std::abs(d), partner = static_cast<int>(i), gap = d;
     }
     if (partner < 0) continue;
     const Bone& q = *placed[static_cast<std::size_t>(partner)];
-    from.push_back(b.input_from_body.inverse() * b.reg(p));
-    to.push_back(q.X_WB * (q.input_from_body.inverse() * q.reg(q.X_WB_template.inverse() * w)));
+    pairs.push_back({own.nearest(b.input_from_body.inverse() * b.reg(p)).point,
+                     q.X_WB * (q.input_from_body.inverse() * q.reg(q.X_WB_template.inverse() * w)), static_cast<std::size_t>(partner), gap});
     ++used[q.spec->name];
   }
-  if (from.size() < 10)
-    throw ProcessError("bone '" + b.spec->name + "': only " + std::to_string(from.size()) +
+  if (pairs.size() < 10)
+    throw ProcessError("bone '" + b.spec->name + "': only " + std::to_string(pairs.size()) +
                        " of its articular vertices are within 5 mm of the bones placed before it at the template's pose: it cannot be seated on them");
-  b.X_WB = mesh::fit_rigid(from, to);
+  // Start: the rigid fit of the carried points onto the partners' carries of the same points.
+  std::vector<Eigen::Vector3d> from, to;
+  for (const Pair& pr : pairs) from.push_back(pr.from), to.push_back(pr.to);
+  Eigen::Isometry3d X = mesh::fit_rigid(from, to);
+  // Then the articular surfaces: each point as far from its partner's surface as it was in the
+  // template (Gauss-Newton on the pose), the point fit kept with a small weight for the
+  // directions the surfaces leave free (turning about the flexion axis).
+  constexpr double kPointWeight = 0.01;
+  auto gaps = [&](const Eigen::Isometry3d& pose, std::vector<double>* r, std::vector<Eigen::Vector3d>* normal) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const Bone& q = *placed[pairs[i].partner];
+      const Eigen::Vector3d local = q.X_WB.inverse() * (pose * pairs[i].from);
+      const double d = (*patient_surfaces[pairs[i].partner])(local);
+      const Eigen::Vector3d off = local - patient_surfaces[pairs[i].partner]->nearest(local).point;
+      if (r) (*r)[i] = d - pairs[i].gap;
+      if (normal) (*normal)[i] = q.X_WB.linear() * (off.norm() > 0.0 ? Eigen::Vector3d((d < 0 ? -1.0 : 1.0) * off / off.norm()) : Eigen::Vector3d::Zero());
+      sum += (d - pairs[i].gap) * (d - pairs[i].gap);
+    }
+    return std::sqrt(sum / static_cast<double>(pairs.size()));
+  };
+  std::vector<double> r(pairs.size());
+  std::vector<Eigen::Vector3d> n(pairs.size());
+  b.seat_start_gap_rms_m = gaps(X, nullptr, nullptr);
+  for (int it = 0; it < 30; ++it) {
+    gaps(X, &r, &n);
+    Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+    for (const Pair& pr : pairs) pivot += X * pr.from;
+    pivot /= static_cast<double>(pairs.size());
+    Eigen::Matrix<double, 6, 6> N = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const Eigen::Vector3d y = X * pairs[i].from, arm = y - pivot;
+      Eigen::Matrix<double, 6, 1> J;
+      J << arm.cross(n[i]), n[i];
+      N += J * J.transpose();
+      g += J * r[i];
+      Eigen::Matrix<double, 3, 6> Jp;
+      Jp << -(Eigen::Matrix3d() << 0, -arm.z(), arm.y(), arm.z(), 0, -arm.x(), -arm.y(), arm.x(), 0).finished(), Eigen::Matrix3d::Identity();
+      N += kPointWeight * Jp.transpose() * Jp;
+      g += kPointWeight * Jp.transpose() * (y - pairs[i].to);
+    }
+    const Eigen::Matrix<double, 6, 1> step = -N.ldlt().solve(g);
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    if (step.head<3>().norm() > 0) D.linear() = Eigen::AngleAxisd(step.head<3>().norm(), step.head<3>().normalized()).toRotationMatrix();
+    D.translation() = pivot - D.linear() * pivot + step.tail<3>();
+    X = D * X;
+    if (step.tail<3>().norm() < 1e-9 && step.head<3>().norm() < 1e-7) break;
+  }
+  b.X_WB = X;
+  b.seat_gap_rms_m = gaps(X, nullptr, nullptr);
   double sum = 0.0;
-  for (std::size_t i = 0; i < from.size(); ++i) sum += (b.X_WB * from[i] - to[i]).squaredNorm();
-  b.seat_rms_m = std::sqrt(sum / static_cast<double>(from.size()));
-  b.seat_points = static_cast<int>(from.size());
-  for (const auto& [name, n] : used) b.seated_on += (b.seated_on.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
+  for (const Pair& pr : pairs) sum += (X * pr.from - pr.to).squaredNorm();
+  b.seat_rms_m = std::sqrt(sum / static_cast<double>(pairs.size()));
+  b.seat_points = static_cast<int>(pairs.size());
+  for (const auto& [name, count] : used) b.seated_on += (b.seated_on.empty() ? "" : ", ") + name + " (" + std::to_string(count) + ")";
 }
 
 json residuals_json(const mesh::SurfaceResiduals& r) {
@@ -172,7 +239,16 @@ json isometry_json(const Eigen::Isometry3d& X) {
 
 void set_pose(YAML::Node bone, const Eigen::Isometry3d& X) {
   bone["position_mm"] = yaml_mm(X.translation());
-  const Eigen::Vector3d a = X.linear().eulerAngles(0, 1, 2);  // body-fixed X-Y-Z, as the spec reads them
+  // Body-fixed X-Y-Z, as the spec reads them: of the two triples that give the rotation, the one
+  // nearer zero (Eigen returns the first angle in [0, pi]).
+  Eigen::Vector3d a = X.linear().eulerAngles(0, 1, 2);
+  const Eigen::Vector3d other(a.x() - M_PI, M_PI - a.y(), a.z() + M_PI);
+  auto wrap = [](Eigen::Vector3d v) {
+    for (int k = 0; k < 3; ++k) v[k] = std::remainder(v[k], 2.0 * M_PI);
+    return v;
+  };
+  if (wrap(other).cwiseAbs().maxCoeff() < wrap(a).cwiseAbs().maxCoeff()) a = wrap(other);
+  else a = wrap(a);
   YAML::Node r(YAML::NodeType::Sequence);
   for (int k = 0; k < 3; ++k) r.push_back(number_text(a[k] * 180.0 / M_PI, "%.5f"));
   r.SetStyle(YAML::EmitterStyle::Flow);
@@ -275,6 +351,9 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     b.X_WB_template = mirror_arm ? mirrored(b.spec->X_WB) : b.spec->X_WB;
     b.reg = mesh::register_surface(fit_tmpl[i], fit_patient[i]);
     b.input_from_body = b.reg.rigid();
+    b.body = b.patient;
+    const Eigen::Isometry3d body_from_input = b.input_from_body.inverse();
+    for (Eigen::Index v = 0; v < b.body.num_vertices(); ++v) b.body.V.row(v) = (body_from_input * b.patient.V.row(v).transpose()).transpose();
     b.scale = std::cbrt(std::abs(b.reg.linear.determinant()));
     b.volume_ratio = std::abs(mesh::signed_volume(b.patient) / mesh::signed_volume(b.tmpl));
     const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0;
@@ -322,6 +401,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
         seat(b, placed, mirror_arm);
         placed.push_back(&b);
         bones_json[b.spec->name]["seat"] = {{"on", b.seated_on}, {"points", b.seat_points}, {"rms_mm", round_to(b.seat_rms_m / kMm, 4)},
+                                            {"gap_rms_mm", {{"carried", round_to(b.seat_start_gap_rms_m / kMm, 4)}, {"seated", round_to(b.seat_gap_rms_m / kMm, 4)}}},
                                             {"position_mm", mm3(b.X_WB.translation())}};
       }
   }
@@ -339,10 +419,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
       Bone& b = carrier.bone(bn["name"].as<std::string>(), o.template_spec);
       const std::string at = "bones." + b.spec->name;
       const std::string file = stem + "." + b.spec->name + ".stl";
-      TriMesh body = b.patient;
-      const Eigen::Isometry3d body_from_input = b.input_from_body.inverse();
-      for (Eigen::Index v = 0; v < body.num_vertices(); ++v) body.V.row(v) = (body_from_input * body.V.row(v).transpose()).transpose();
-      meshes.emplace_back(out_path.parent_path() / file, std::move(body));
+      meshes.emplace_back(out_path.parent_path() / file, b.body);
       bn["mesh"] = file;
       bn.remove("units");
       if (!b.spec->fixed || mirror_arm) set_pose(bn, b.X_WB);
@@ -427,7 +504,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     for (const Bone& b : bones)
       std::fprintf(stderr, "%s: scale %.3f, residuals mean %.3f / p95 %.3f / max %.3f mm, %zu points carried%s\n", b.spec->name.c_str(), b.scale,
                    b.reg.template_to_patient.mean_m / kMm, b.reg.p95_m() / kMm, b.reg.max_m() / kMm, b.points.size(),
-                   b.spec->fixed ? "" : (", seated on " + b.seated_on + " (RMS " + number_text(b.seat_rms_m / kMm, "%.3f") + " mm)").c_str());
+                   b.spec->fixed ? "" : (", seated on " + b.seated_on + ": gaps " + number_text(b.seat_gap_rms_m / kMm, "%.3f") + " mm RMS from the template's").c_str());
     std::fprintf(stderr, "%s arm%s: %s\n", patient_side.c_str(), mirror_arm ? " (template mirrored)" : "", o.out.c_str());
   }
   return 0;
