@@ -189,6 +189,28 @@ TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec) {
   }
 }
 
+// Another model's bones (samples/patient2: not a deformed copy of the sample): every bone fits
+// within the default bounds (the radius only once the registration's cubic stage, which folds
+// it, gives way to the quadratic), and the equilibrium model's passive sweep runs on the
+// adapted joint without a guard trip.
+TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
+  TempDir dir;
+  std::string bones;
+  for (const char* name : kBones) bones += std::string(" --bone ") + name + "=" + source_path(std::string("samples/patient2/truth/") + name + "_truth.stl").string();
+  const Result r = arthro("joint adapt " + sample_file("joint.yaml") + bones + " --out " + (dir / "patient2.yaml").string() + " --json " + (dir / "adapt.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json report = read_json(dir / "adapt.json");
+  EXPECT_EQ(report["side"]["patient"], "right");
+  for (const char* name : kBones) {
+    SCOPED_TRACE(name);
+    EXPECT_TRUE(report["bones"][name]["fits"].get<bool>());
+    EXPECT_GT(report["bones"][name]["min_jacobian"].get<double>(), 0.2);
+  }
+  EXPECT_LT(report["bones"]["ulna"]["seat"]["gap_rms_mm"]["seated"].get<double>(), report["bones"]["ulna"]["seat"]["gap_rms_mm"]["carried"].get<double>());
+  const Result sim = arthro("simulate " + (dir / "patient2.yaml").string() + " --model equilibrium --out " + (dir / "rec").string() + " -q");
+  EXPECT_EQ(sim.code, 0) << sim.out;
+}
+
 // Bad inputs: a clear error, the exit code of DESIGN.md, and no file written.
 TEST(JointAdapt, bad_inputs_fail_clearly_and_write_nothing) {
   TempDir dir;
