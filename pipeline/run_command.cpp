@@ -17,6 +17,7 @@
 #include "pipeline/implant_commands.h"
 #include "pipeline/implant_config.h"
 #include "pipeline/internal/report_json.h"
+#include "pipeline/joint_adapt.h"
 #include "pipeline/joint_commands.h"
 #include "pipeline/joint_config.h"
 #include "pipeline/mesh_commands.h"
@@ -57,6 +58,10 @@ struct Plan {
   fs::path config_file, out;
   sim::JointSpec spec;                 ///< the native spec as written
   std::vector<std::string> sets;       ///< its scanned bones' meshes replaced by the reconstructed ones
+  /// With scans.adapt: the spec as written (the template); config.study.joint is then the spec
+  /// the joint stage adapts onto the reconstructed bones (02-joint/patient.yaml), and `sets` is
+  /// empty.
+  fs::path template_joint;
   std::map<std::string, std::string> key;
   std::map<std::string, json> inputs;  ///< per stage: file -> sha256
 };
@@ -137,6 +142,13 @@ Plan make_plan(const RunOptions& o) {
       jin[b.articular_surface.file.string()] = sha256_file(b.articular_surface.file);
       jparts.push_back(jin[b.articular_surface.file.string()]);
     }
+  if (c.adapt) {
+    std::string missing;
+    for (const auto& b : p.spec.anatomy.bones)
+      if (std::none_of(c.scans.begin(), c.scans.end(), [&](const ScanInput& s) { return s.bone == b.name; })) missing += (missing.empty() ? "" : ", ") + b.name;
+    if (!missing.empty()) throw InputError(c.file, "key scans.adapt", "adapting the joint onto another patient needs every bone of " + c.study.joint.string() + " scanned; not scanned: " + missing);
+    jparts.push_back("adapt");
+  }
   // The reconstructed meshes enter through the reconstruction's key, not their path: a run
   // folder moved elsewhere keeps its cache.
   p.key["joint"] = key_of(jparts);
@@ -170,6 +182,11 @@ Plan make_plan(const RunOptions& o) {
   p.key["export"] = key_of({"export", p.key["optimize"], c.sections.at("export")});
   p.key["report"] = key_of({"report", p.key["reconstruct"], p.key["native"], p.key["optimize"], c.sensitivity ? p.key["sensitivity"] : "off",
                             p.key["export"], c.sections.at("report")});
+  if (p.config.adapt) {
+    p.template_joint = p.config.study.joint;
+    p.config.study.joint = fs::absolute(p.out) / "02-joint" / "patient.yaml";
+    p.sets.clear();
+  }
   return p;
 }
 
@@ -216,12 +233,26 @@ void simulate(const Plan& p, const std::string& protocol, const fs::path& dir, c
 }
 
 json stage_joint(const Plan& p, const fs::path& dir, Verbosity v) {
+  json outputs = json::object();
+  if (!p.template_joint.empty()) {
+    // Another patient's bones: the template carried onto them, written where the plan reads it.
+    AdaptOptions a;
+    a.template_spec = p.template_joint.string();
+    for (const ScanInput& s : p.config.scans) a.bones.push_back(s.bone + "=" + (stage_dir(p, "reconstruct") / (s.bone + ".stl")).string());
+    a.out = p.config.study.joint.string();
+    a.json_path = (dir / "adapt.json").string();
+    run_joint_adapt(a, v);
+    outputs["adapt"] = "adapt.json";
+    outputs["patient_spec"] = "patient.yaml";
+  }
   simulate(p, "settle", dir, "settle", {}, v, p.config.study.model);
   const sim::JointSpec spec = load_joint_spec(p.config.study.joint, p.sets);
   json bones = json::object();
   for (const auto& b : spec.anatomy.bones) bones[b.name] = {{"mesh", b.mesh_file.string()}, {"sha256", sha256_file(b.mesh_file)}};
   write_json((dir / "joint.json").string(), {{"spec", p.config.study.joint.string()}, {"sets", p.sets}, {"bones", bones}});
-  return {{"joint", "joint.json"}, {"settle", "settle"}};
+  outputs["joint"] = "joint.json";
+  outputs["settle"] = "settle";
+  return outputs;
 }
 
 json stage_native(const Plan& p, const fs::path& dir, Verbosity v) {

@@ -22,6 +22,7 @@ void read_scans(Reader top, PipelineConfig& c, const std::filesystem::path& base
   Reader scans = top.child("scans");
   const std::string config = scans.text("config", "");
   if (!config.empty()) c.reconstruct_config = base / config;
+  c.adapt = scans.boolean("adapt", c.adapt);
   for (const YAML::Node& item : scans.list("bones")) {
     Reader b(item, c.file, "scans.bones");
     ScanInput in;
@@ -99,6 +100,7 @@ std::string pipeline_defaults_yaml() {
   y += "scans:\n";
   y += "  config: \"\"                       # reconstruct config file (arthro config defaults); empty: the defaults\n";
   y += "  bones: []                        # [{bone: NAME, scan: FILE, units: mm, reference: FILE, target_faces: N}]: bones rebuilt from scans (their mesh replaces the joint spec's; reference: the true surface, for the accuracy)\n";
+  y += "  adapt: false                     # the scans are another patient's: the joint spec is carried onto the rebuilt bones (arthro joint adapt; every bone scanned) instead of keeping its landmarks under new meshes\n";
   y += "stages:\n";
   y += "  sensitivity: false               # run the sensitivity stage (the study's sensitivity section)\n";
   y += "  both_models: false               # the native joint simulated with the other joint model too, shown beside the study's model in the report\n";

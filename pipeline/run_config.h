@@ -27,6 +27,9 @@ struct PipelineConfig {
   StudyConfig study;
   std::filesystem::path reconstruct_config;  ///< empty: the defaults (`arthro config defaults`)
   std::vector<ScanInput> scans;
+  /// The scans are another patient's: the joint spec is adapted onto the reconstructed bones
+  /// (arthro joint adapt) instead of having its meshes replaced under the spec's landmarks.
+  bool adapt = false;
   bool sensitivity = false;                  ///< run the sensitivity stage
   /// The native stage also simulates the native joint with the other joint model, and the
   /// report shows the two models' numbers side by side.

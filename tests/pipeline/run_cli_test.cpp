@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pipeline/joint_config.h"
 #include "support/cli_test.h"
 
 namespace arthro::test {
@@ -125,6 +126,46 @@ TEST(RunCli, runs_every_stage_then_reuses_them_and_reruns_only_what_a_change_tou
   ASSERT_EQ(beside["native_targets_beside"]["targets"].size(), report["native_targets"].size());
   EXPECT_EQ(beside["native_targets_beside"]["targets"], read_json(out / "03-native/analysis_dynamic.json")["elbow_targets"]);
   EXPECT_NE(beside["native_targets_beside"]["targets"], beside["native_targets"]);
+}
+
+// scans.adapt: the joint spec carried onto the reconstructed bones (arthro joint adapt) instead
+// of the meshes swapped under its landmarks. The sample's own three scans, so the adapted joint
+// must come back as the sample's: the forearm where the spec has it, every stage on the adapted
+// spec.
+TEST(RunCli, scans_of_another_patient_adapt_the_joint_and_every_stage_runs_on_it) {
+  TempDir dir;
+  std::string scans = "scans:\n  adapt: true\n  bones:\n";
+  for (const char* bone : {"humerus", "ulna", "radius"})
+    scans += "    - {bone: " + std::string(bone) + ", scan: " + sample_file("scans/" + std::string(bone) + "_scan.xyz") + "}\n";
+  std::string config = pipeline_yaml(3);
+  config.replace(config.find("scans:"), config.find("implant:") - config.find("scans:"), scans);
+  write_text(dir / "p.yaml", config);
+  const Result r = arthro(run(dir, "p.yaml"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto s = statuses(dir / "run.json");
+  for (const char* stage : {"reconstruct", "joint", "native", "optimize", "export", "report"}) EXPECT_EQ(s[stage], "ran") << stage;
+  const fs::path joint = dir / "out" / "02-joint";
+  EXPECT_EQ(read_json(joint / "stage.json")["outputs"]["patient_spec"], "patient.yaml");
+  const json adapt = read_json(joint / "adapt.json");
+  for (const char* bone : {"humerus", "ulna", "radius"}) {
+    SCOPED_TRACE(bone);
+    EXPECT_LT(adapt["bones"][bone]["residuals_mm"]["template_to_patient"]["p95"].get<double>(), 0.3);
+    EXPECT_NEAR(adapt["bones"][bone]["scale"].get<double>(), 1.0, 0.01);
+  }
+  const sim::JointSpec sample = pipeline::load_joint_spec(sample_file("joint.yaml")), adapted = pipeline::load_joint_spec(joint / "patient.yaml");
+  for (std::size_t i = 0; i < sample.anatomy.bones.size(); ++i) {
+    SCOPED_TRACE(sample.anatomy.bones[i].name);
+    EXPECT_LT((sample.anatomy.bones[i].X_WB.translation() - adapted.anatomy.bones[i].X_WB.translation()).norm(), 0.2e-3);
+    EXPECT_EQ(adapted.anatomy.bones[i].mesh_file, joint / ("patient." + sample.anatomy.bones[i].name + ".stl"));
+  }
+  EXPECT_EQ(read_json(joint / "joint.json")["spec"], (joint / "patient.yaml").string());
+
+  // Adapting needs every bone scanned.
+  write_text(dir / "q.yaml", replaced(pipeline_yaml(), "scans:\n", "scans:\n  adapt: true\n"));
+  const Result partial = arthro(run(dir, "q.yaml", "", "out2"));
+  EXPECT_EQ(partial.code, 2) << partial.out;
+  EXPECT_NE(partial.out.find("not scanned: ulna, radius"), std::string::npos) << partial.out;
+  EXPECT_FALSE(fs::exists(dir / "out2"));
 }
 
 TEST(RunCli, a_failed_stage_stops_the_run_keeps_earlier_stages_and_the_next_run_resumes_from_it) {
