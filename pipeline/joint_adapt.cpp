@@ -92,7 +92,7 @@ struct Bone {
   double scale = 1.0;           // the affine map's mean scale
   double volume_ratio = 1.0;
   json points = json::array();  // every point carried on it, for the report
-  std::unique_ptr<mesh::SignedDistance> template_surface;  // of tmpl, for how far a point is off the bone
+  std::unique_ptr<mesh::SignedDistance> template_surface, patient_surface;  // of tmpl and body, for how far a point is off the bone
   TriMesh body;                 // the patient's mesh in its new body frame [m]
   double seat_rms_m = 0.0;      // the carried points from the partners' carries, after seating
   double seat_start_gap_rms_m = 0.0, seat_gap_rms_m = 0.0;  // the articular gaps from the template's, before and after
@@ -115,9 +115,11 @@ struct Carrier {
     const Eigen::Vector3d carried = b.input_from_body.inverse() * b.reg(q);
     const Eigen::Vector3d similar = b.reg.scale * (b.reg.rotation * q) + b.reg.translation;
     if (!b.template_surface) b.template_surface = std::make_unique<mesh::SignedDistance>(b.tmpl);
+    if (!b.patient_surface) b.patient_surface = std::make_unique<mesh::SignedDistance>(b.body);
     b.points.push_back({{"key", key},
                         {"template_mm", mm3(p)},
                         {"off_surface_mm", round_to((*b.template_surface)(q) / kMm, 3)},
+                        {"patient_off_surface_mm", round_to((*b.patient_surface)(carried) / kMm, 3)},
                         {"patient_mm", mm3(carried)},
                         {"moved_mm", round_to((carried - q).norm() / kMm, 4)},
                         {"deformation_mm", round_to((b.reg(q) - similar).norm() / kMm, 4)}});

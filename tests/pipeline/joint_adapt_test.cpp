@@ -137,6 +137,23 @@ TEST(JointAdapt, a_deformed_sample_gets_its_points_within_a_millimetre_and_simul
     const Eigen::Vector3d truth = humerus_from_scan * patient.deform(bone_spec(bone).X_WB * bone_spec(bone).landmarks_B.at(landmark));
     EXPECT_LT((there - truth).norm(), 1.0 * kMm);  // seated by the gaps the template had, which the deformation scales
   }
+  // The articular regions on the right surface: the template's articular vertices, where the
+  // deformation took them, fall in the adapted spec's regions.
+  for (const sim::BoneSpec& b : adapted.anatomy.bones) {
+    if (b.articular.spheres.empty()) continue;
+    SCOPED_TRACE(b.name);
+    const Eigen::Isometry3d body_from_scan = frame(report["bones"][b.name]["body_frame_in_input"]).inverse();
+    const TriMesh& m = template_mesh(b.name);
+    int inside = 0, total = 0;
+    for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+      const Eigen::Vector3d p = m.V.row(v).transpose();
+      if (!bone_spec(b.name).articular.contains(p)) continue;
+      ++total;
+      inside += b.articular.contains(body_from_scan * patient.truth(bone_spec(b.name), p));
+    }
+    ASSERT_GT(total, 50);
+    EXPECT_GT(static_cast<double>(inside) / total, 0.9) << inside << " of " << total;
+  }
   const Result sim = arthro("simulate " + (dir / "patient.yaml").string() + " --model equilibrium --out " + (dir / "rec").string() + " -q");
   EXPECT_EQ(sim.code, 0) << sim.out;
 }
