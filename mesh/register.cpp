@@ -201,10 +201,9 @@ void fit_polynomial(const Rows& rows, Registration& reg, int degree) {
   for (int c = 0; c < higher; ++c) reg.quadratic.col(c) = theta.segment<3>(12 + 3 * c);
 }
 
-// Control points of a field of width `width`: the samples' inputs thinned to about half a
-// width apart (the first in spatial order of each cell of that size).
-std::vector<Eigen::Vector3d> controls_of(const Eigen::MatrixX3d& X_in, const Samples& ts, double width) {
-  const double cell = 0.5 * width;
+// Control points of a field: the samples' inputs thinned to one per cell of the given size (the
+// first in spatial order).
+std::vector<Eigen::Vector3d> controls_in_cells(const Eigen::MatrixX3d& X_in, const Samples& ts, double cell) {
   struct Key {
     long long i, j, k;
     bool operator==(const Key& o) const { return i == o.i && j == o.j && k == o.k; }
@@ -221,6 +220,15 @@ std::vector<Eigen::Vector3d> controls_of(const Eigen::MatrixX3d& X_in, const Sam
     if (taken.emplace(key, 0).second) c.push_back(x);
   }
   return c;
+}
+
+// At most `max_controls` of them: the cells grown where half a width would give more (the
+// field's fit costs the square of their number).
+std::vector<Eigen::Vector3d> controls_of(const Eigen::MatrixX3d& X_in, const Samples& ts, double width, int max_controls) {
+  for (double cell = 0.5 * width;; cell *= 1.2) {
+    std::vector<Eigen::Vector3d> c = controls_in_cells(X_in, ts, cell);
+    if (static_cast<int>(c.size()) <= max_controls) return c;
+  }
 }
 
 // The field stage's weights for the rows: argmin sum w |x + Phi W - y|^2 + lambda tr(W' G W).
@@ -515,7 +523,7 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
       DeformationStage stage;
       stage.width_m = fraction * diagonal;
       stage.smoothness = smoothness;
-      stage.centres = controls_of(input, ts, stage.width_m);
+      stage.centres = controls_of(input, ts, stage.width_m, o.max_controls);
       stage.weights.assign(stage.centres.size(), Eigen::Vector3d::Zero());
       last = std::numeric_limits<double>::infinity();
       for (int it = 0; it < o.field_iterations; ++it, ++reg.iterations) {

@@ -28,8 +28,11 @@ struct RegistrationOptions {
   int polynomial_degree = 3;      ///< of the stage after the affine one: 2 (a bend, a taper) or 3 (an S too); 1: none
   /// The deformation field's Gaussian widths, coarse to fine, as fractions of the template's
   /// bounding-box diagonal; empty: no deformation (the affine map only).
-  std::vector<double> widths = {0.16, 0.08, 0.04};
+  std::vector<double> widths = {0.16, 0.08, 0.04, 0.028};
   int field_iterations = 12;  ///< per width
+  /// Control points per width: about half a width apart, at most this many (more apart where
+  /// that would give more).
+  int max_controls = 500;
   /// Weight of the field's norm against the closest-point fit (per unit of sample weight). A
   /// stage whose Jacobian's determinant drops below 0.2 somewhere on the surface is fitted again
   /// ten times smoother, up to three times, and then left out.
