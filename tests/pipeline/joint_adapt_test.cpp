@@ -175,13 +175,13 @@ TEST(JointAdapt, a_left_arm_gets_the_template_mirrored) {
 }
 
 // The scans turned and moved as a whole give the same spec: registration does not depend on
-// the scanner's frame.
-TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec) {
+// the scanner's frame. And the same scans again give the same bytes.
+TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec_and_the_same_one_the_same_bytes) {
   TempDir dir;
   Patient patient, moved;
   moved.extra = Eigen::Translation3d(0.5, -0.2, 0.1) * Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.2, 1.0, -0.4).normalized());
   std::map<std::string, nlohmann::json> reports;
-  for (const auto& [name, p] : std::vector<std::pair<std::string, Patient>>{{"a", patient}, {"b", moved}}) {
+  for (const auto& [name, p] : std::vector<std::pair<std::string, Patient>>{{"a", patient}, {"b", moved}, {"again", patient}}) {
     fs::create_directories(dir / name);
     const Result r = arthro("joint adapt " + sample_file("joint.yaml") + write_patient(dir / name, p) + " --faces 2000 -q --out " +
                             (dir / name / "patient.yaml").string() + " --json " + (dir / name / "adapt.json").string());
@@ -198,6 +198,12 @@ TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec) {
   for (std::size_t i = 0; i < a.anatomy.tissues.size(); ++i) {
     EXPECT_LT((a.anatomy.tissues[i].origin.p_B - b.anatomy.tissues[i].origin.p_B).norm(), 0.01 * kMm) << a.anatomy.tissues[i].name;
     EXPECT_LT((a.anatomy.tissues[i].insertion.p_B - b.anatomy.tissues[i].insertion.p_B).norm(), 0.01 * kMm) << a.anatomy.tissues[i].name;
+  }
+  // The same inputs give the same bytes.
+  for (const std::string file : {"patient.yaml", "patient.humerus.stl", "patient.ulna.stl", "patient.radius.stl"}) {
+    const std::string a_bytes = read_bytes(dir / "a" / file);
+    EXPECT_FALSE(a_bytes.empty()) << file;
+    EXPECT_EQ(a_bytes, read_bytes(dir / "again" / file)) << file;
   }
   // The body frames in the scans differ by the motion.
   for (const char* name : kBones) {
