@@ -306,7 +306,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     }
   }
 
-  // Which side: as asked, or the one whose similarity fits the patient's bones better.
+  // Which side: as asked, or the one whose affine fit leaves the patient's bones nearer.
   const std::string template_side = spec.anatomy.roles.side == sim::analysis::Side::left ? "left" : "right";
   json side_report = {{"template", template_side}};
   std::vector<TriMesh> fit_tmpl(bones.size()), fit_patient(bones.size());
