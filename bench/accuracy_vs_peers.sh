@@ -6,13 +6,17 @@
 # one run. Each output against its ground-truth surface
 # (arthro metrics, 200 000 samples): mean, p99 and largest (Hausdorff) distance, whether it is a
 # closed 2-manifold, and the wall time of one run.
-# Default scans: the sample's three (samples/elbow/scans, truths in samples/elbow/truth).
-# Usage: bench/accuracy_vs_peers.sh [BUILD_DIR] [FACES]   (prints a Markdown table)
+# Default scans: the sample's three (samples/elbow/scans, truths in samples/elbow/truth). With
+# PATIENT (a folder with truth/BONE_truth.stl, e.g. samples/patient2) its truths are scanned
+# here as the sample's were (arthro scan-sim: 30 000 points, sigma 0.05 mm, 1 % outliers, three
+# 3 mm holes, seed 2026) unless it has scans/BONE_scan.xyz.
+# Usage: bench/accuracy_vs_peers.sh [BUILD_DIR] [FACES] [PATIENT]   (prints a Markdown table)
 # Needs Debian's meshlab, xvfb and python3-open3d (installed here when missing; root).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build}
 faces=${2:-7000}
+patient=${3:-$here/samples/elbow}
 arthro=$build/pipeline/arthro
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -29,8 +33,12 @@ sed "s/FACES/$faces/" "$here/bench/meshlab_decimate.mlx" > "$work/decimate.mlx"
 echo "| bone | tool | faces | closed 2-manifold | mean mm | p99 mm | Hausdorff mm | wall s |"
 echo "|---|---|---|---|---|---|---|---|"
 for bone in humerus ulna radius; do
-  scan=$here/samples/elbow/scans/${bone}_scan.xyz
-  truth=$here/samples/elbow/truth/${bone}_truth.stl
+  scan=$patient/scans/${bone}_scan.xyz
+  truth=$patient/truth/${bone}_truth.stl
+  if [[ ! -f $scan ]]; then
+    scan=$work/${bone}_scan.xyz
+    "$arthro" scan-sim "$truth" --out "$scan" --points 30000 --noise-mm 0.05 --outliers 0.01 --holes 3 --hole-radius-mm 1.5 --seed 2026 -q
+  fi
   # MeshLab writes its cache beside its input: a copy in the work folder.
   cp "$scan" "$work/scan.xyz"
   for tool in arthro open3d meshlab; do
