@@ -158,9 +158,14 @@ Similarity fit_similarity(const Rows& rows, double fixed_scale = 0.0) {
   return out;
 }
 
+// How many monomials of degree 2 to `degree` there are in three variables (0, 6 or 16), and
+// the degree whose count that is.
+int monomial_count(int degree) { return degree >= 3 ? 16 : (degree == 2 ? 6 : 0); }
+int degree_of(Eigen::Index monomials) { return monomials == 16 ? 3 : (monomials == 6 ? 2 : 1); }
+
 // The monomials of degree 2 (x^2, y^2, z^2, xy, yz, zx) and, for degree 3, of degree 3 too.
 Eigen::VectorXd monomials(const Eigen::Vector3d& u, int degree) {
-  Eigen::VectorXd m(degree >= 3 ? 16 : (degree == 2 ? 6 : 0));
+  Eigen::VectorXd m(monomial_count(degree));
   if (degree < 2) return m;
   const double x = u.x(), y = u.y(), z = u.z();
   m.head<6>() << x * x, y * y, z * z, x * y, y * z, z * x;
@@ -175,7 +180,7 @@ Eigen::VectorXd monomials(const Eigen::Vector3d& u, int degree) {
 // directions determined.
 void fit_polynomial(const Rows& rows, Registration& reg, int degree) {
   constexpr double kPointWeight = 0.01;
-  const int higher = static_cast<int>(monomials(Eigen::Vector3d::Zero(), degree).size()), m = 4 + higher;
+  const int higher = monomial_count(degree), m = 4 + higher;
   Eigen::MatrixXd N = Eigen::MatrixXd::Zero(3 * m, 3 * m);
   Eigen::VectorXd B = Eigen::VectorXd::Zero(3 * m);
   Eigen::VectorXd h(m), a(3 * m);
@@ -313,6 +318,32 @@ Eigen::MatrixX3d mapped(const Eigen::MatrixX3d& X, const std::function<Eigen::Ve
   return Y;
 }
 
+// What every stage after the starts repeats: pair the surfaces (both ways) as `map` carries
+// the stage's input positions of the template's vertices, fit the stage to the pairs, until the
+// RMS distance changes by less than the tolerance or `max` iterations. Returns the last RMS
+// distance (of the pairs the last fit was not made from, when it stopped on the tolerance).
+struct Stages {
+  const TriMesh& from;
+  const TriMesh& to;
+  const SignedDistance& to_surface;
+  const Samples &ts, &ps;
+  double tolerance;
+  int& iterations;
+  Rows rows;
+
+  template <class Map, class Fit>
+  double run(const Eigen::MatrixX3d& input, int max, const Map& map, const Fit& fit) {
+    double last = std::numeric_limits<double>::infinity(), rms = last;
+    for (int it = 0; it < max; ++it, ++iterations) {
+      rms = correspond(from, input, mapped(input, map), ts, to, to_surface, ps, true, rows);
+      if (std::abs(last - rms) <= tolerance * rms) break;
+      last = rms;
+      fit(rows);
+    }
+    return rms;
+  }
+};
+
 // The start and the similarity stage; returns the weighted RMS distance at its end.
 struct SimilarityFit {
   Similarity sim;
@@ -355,15 +386,9 @@ SimilarityFit fit_similarity_stage(const TriMesh& from, const TriMesh& to, const
       }
     }
   // The similarity stage from the best start, both directions, scale free.
-  double last = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < o.similarity_iterations; ++it, ++iterations) {
-    const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return best.sim.apply(x); });
-    const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
-    best.rms = rms;
-    if (std::abs(last - rms) <= o.tolerance * rms) break;
-    last = rms;
-    best.sim = fit_similarity(rows);
-  }
+  Stages stages{from, to, to_surface, ts, ps, o.tolerance, iterations, {}};
+  best.rms = stages.run(from.V, o.similarity_iterations, [&](const Eigen::Vector3d& x) { return best.sim.apply(x); },
+                        [&](const Rows& pairs) { best.sim = fit_similarity(pairs); });
   best.iterations = iterations;
   return best;
 }
@@ -426,8 +451,10 @@ Eigen::Vector3d DeformationStage::apply(const Eigen::Vector3d& x) const {
 
 Eigen::Vector3d Registration::polynomial(const Eigen::Vector3d& x) const {
   if (quadratic.cols() == 0) return linear * x + offset;
-  return linear * x + offset + quadratic * monomials((x - quadratic_centre) / quadratic_size, quadratic.cols() == 16 ? 3 : 2);
+  return linear * x + offset + quadratic * monomials((x - quadratic_centre) / quadratic_size, polynomial_degree());
 }
+
+int Registration::polynomial_degree() const { return degree_of(quadratic.cols()); }
 
 Eigen::Vector3d Registration::operator()(const Eigen::Vector3d& x) const {
   Eigen::Vector3d y = polynomial(x);
@@ -474,15 +501,9 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
   reg.offset = start.sim.t;
 
   // The affine stage.
-  Rows rows;
-  double last = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < o.affine_iterations; ++it, ++reg.iterations) {
-    const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.linear * x + reg.offset; });
-    const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
-    if (std::abs(last - rms) <= o.tolerance * rms) break;
-    last = rms;
-    fit_polynomial(rows, reg, 1);
-  }
+  Stages stages{from, to, to_surface, ts, ps, o.tolerance, reg.iterations, {}};
+  stages.run(from.V, o.affine_iterations, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); },
+             [&](const Rows& pairs) { fit_polynomial(pairs, reg, 1); });
   reg.axis_scales = Eigen::JacobiSVD<Eigen::Matrix3d>(reg.linear).singularValues();
 
   // The quadratic stage, in coordinates centred on the template and scaled by its size.
@@ -497,21 +518,14 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
     reg.linear = affine_linear;
     reg.offset = affine_offset;
     reg.quadratic.resize(3, 0);
-    last = std::numeric_limits<double>::infinity();
-    for (int it = 0; it < o.quadratic_iterations; ++it, ++reg.iterations) {
-      const Eigen::MatrixX3d now = mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); });
-      const double rms = correspond(from, from.V, now, ts, to, to_surface, ps, true, rows);
-      if (std::abs(last - rms) <= o.tolerance * rms) break;
-      last = rms;
-      fit_polynomial(rows, reg, degree);
-    }
+    stages.run(from.V, o.quadratic_iterations, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); },
+               [&](const Rows& pairs) { fit_polynomial(pairs, reg, degree); });
     const double h = 1e-6 * (hi - lo).norm();
     if (min_jacobian(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); }, h) >= kMinStageJacobian * affine_linear.determinant()) break;
     reg.linear = affine_linear;  // none folds: the affine map alone
     reg.offset = affine_offset;
     reg.quadratic.resize(3, 0);
   }
-  reg.polynomial_degree = reg.quadratic.cols() == 16 ? 3 : (reg.quadratic.cols() == 6 ? 2 : 1);
 
   // The field, coarse to fine: each stage maps the previous stages' output.
   const double diagonal = (hi - lo).norm() * std::cbrt(std::abs(reg.linear.determinant()));
@@ -525,14 +539,8 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
       stage.smoothness = smoothness;
       stage.centres = controls_of(input, ts, stage.width_m, o.max_controls);
       stage.weights.assign(stage.centres.size(), Eigen::Vector3d::Zero());
-      last = std::numeric_limits<double>::infinity();
-      for (int it = 0; it < o.field_iterations; ++it, ++reg.iterations) {
-        const Eigen::MatrixX3d now = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
-        const double rms = correspond(from, input, now, ts, to, to_surface, ps, true, rows);
-        if (std::abs(last - rms) <= o.tolerance * rms) break;
-        last = rms;
-        fit_field(rows, stage, smoothness);
-      }
+      stages.run(input, o.field_iterations, [&](const Eigen::Vector3d& x) { return stage.apply(x); },
+                 [&](const Rows& pairs) { fit_field(pairs, stage, smoothness); });
       if (min_jacobian(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); }, 1e-3 * stage.width_m) < kMinStageJacobian) continue;
       input = mapped(input, [&](const Eigen::Vector3d& x) { return stage.apply(x); });
       reg.field.push_back(std::move(stage));

@@ -66,7 +66,6 @@ struct Registration {
   Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   Eigen::Matrix<double, 3, Eigen::Dynamic> quadratic;  ///< 3 x 6 (degree 2), 3 x 16 (degree 3) or empty
-  int polynomial_degree = 1;  ///< of the stage kept (a degree that folds the surface gives way to the next lower)
   Eigen::Vector3d quadratic_centre = Eigen::Vector3d::Zero();
   double quadratic_size = 1.0;
   std::vector<DeformationStage> field;
@@ -83,6 +82,9 @@ struct Registration {
   Eigen::Vector3d operator()(const Eigen::Vector3d& x) const;
   /// The same by the affine and quadratic stages alone (the field's input).
   Eigen::Vector3d polynomial(const Eigen::Vector3d& x) const;
+  /// The degree of the polynomial stage kept, from `quadratic`'s columns (a degree that folds the
+  /// surface gives way to the next lower; 1: the affine map alone).
+  int polynomial_degree() const;
   /// The rigid part of the similarity stage: patient frame <- template-aligned frame.
   Eigen::Isometry3d rigid() const;
   /// The larger of the two directions' p95 and max.
