@@ -132,10 +132,13 @@ struct SignedDistance::Impl {
     return inside ? -d : d;
   }
 
-  double distance(const Eigen::Vector3d& p) const {
+  double distance(const Eigen::Vector3d& p, Eigen::Vector3d* nearest = nullptr, Eigen::Index* face = nullptr) const {
     const auto [point, id] = tree.closest_point_and_primitive(Point(p.x(), p.y(), p.z()));
     const Eigen::Vector3d c(point.x(), point.y(), point.z());
-    return signed_from(p, c, static_cast<Eigen::Index>(id - triangles.begin()));
+    const auto f = static_cast<Eigen::Index>(id - triangles.begin());
+    if (nearest) *nearest = c;
+    if (face) *face = f;
+    return signed_from(p, c, f);
   }
 };
 
@@ -192,6 +195,8 @@ SignedDistance::SignedDistance(const TriMesh& mesh) : impl_(std::make_unique<Imp
 SignedDistance::~SignedDistance() = default;
 
 double SignedDistance::operator()(const Eigen::Vector3d& p) const { return impl_->distance(p); }
+
+double SignedDistance::operator()(const Eigen::Vector3d& p, Nearest& nearest) const { return impl_->distance(p, &nearest.point, &nearest.face); }
 
 SignedDistance::Nearest SignedDistance::nearest(const Eigen::Vector3d& p) const {
   const auto [q, id] = impl_->tree.closest_point_and_primitive(Point(p.x(), p.y(), p.z()));

@@ -27,7 +27,15 @@ class SignedDistance {
   SignedDistance(const SignedDistance&) = delete;
   SignedDistance& operator=(const SignedDistance&) = delete;
 
+  /// The surface point nearest p [m] and the face it lies on (its row of the mesh's F).
+  struct Nearest {
+    Eigen::Vector3d point;
+    Eigen::Index face;
+  };
+
   double operator()(const Eigen::Vector3d& p) const;
+  /// The same, and in `nearest` the surface point the distance is to (one search for both).
+  double operator()(const Eigen::Vector3d& p, Nearest& nearest) const;
   /// One value per row of `points` (#P by 3 [m]), computed on all cores.
   std::vector<double> values(const Eigen::MatrixX3d& points) const;
   /// The same values for a compact cluster of points (a brick of a distance field's grid): one
@@ -35,11 +43,7 @@ class SignedDistance {
   /// those bounds are searched directly. Equal to operator() up to rounding (the nearest point
   /// is constructed by other arithmetic than the tree's). Single-threaded.
   std::vector<double> values_near(const Eigen::MatrixX3d& points) const;
-  /// The surface point nearest p [m] and the face it lies on (its row of the mesh's F).
-  struct Nearest {
-    Eigen::Vector3d point;
-    Eigen::Index face;
-  };
+  /// The surface point nearest p, without the sign's work.
   Nearest nearest(const Eigen::Vector3d& p) const;
   /// The mesh's axis-aligned bounds [m].
   Eigen::Vector3d lower() const;

@@ -184,8 +184,9 @@ void seat(Bone& b, const std::vector<Bone*>& placed, bool mirror_arm) {
     for (std::size_t i = 0; i < pairs.size(); ++i) {
       const Bone& q = *placed[pairs[i].partner];
       const Eigen::Vector3d local = q.X_WB.inverse() * (pose * pairs[i].from);
-      const double d = (*patient_surfaces[pairs[i].partner])(local);
-      const Eigen::Vector3d off = local - patient_surfaces[pairs[i].partner]->nearest(local).point;
+      mesh::SignedDistance::Nearest on{};
+      const double d = (*patient_surfaces[pairs[i].partner])(local, on);
+      const Eigen::Vector3d off = local - on.point;
       if (r) (*r)[i] = d - pairs[i].gap;
       if (normal) (*normal)[i] = q.X_WB.linear() * (off.norm() > 0.0 ? Eigen::Vector3d((d < 0 ? -1.0 : 1.0) * off / off.norm()) : Eigen::Vector3d::Zero());
       sum += (d - pairs[i].gap) * (d - pairs[i].gap);

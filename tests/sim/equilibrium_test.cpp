@@ -93,6 +93,15 @@ TEST(SignedDistance, sign_and_value_on_a_box) {
   EXPECT_NEAR(sd({-0.001, -0.001, -0.001}), std::sqrt(3.0) * 0.001, 1e-12);
   EXPECT_NEAR(sd({-0.001, -0.001, 0.015}), std::sqrt(2.0) * 0.001, 1e-12);
   EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
+  // The nearest point and face with the value, and on their own: one search or two, the same.
+  for (const Eigen::Vector3d p : {Eigen::Vector3d(0.005, 0.01, 0.015), Eigen::Vector3d(0.015, 0.01, 0.015), Eigen::Vector3d(-0.001, -0.001, -0.001)}) {
+    mesh::SignedDistance::Nearest with{};
+    EXPECT_EQ(sd(p, with), sd(p));
+    const mesh::SignedDistance::Nearest alone = sd.nearest(p);
+    EXPECT_EQ(with.point, alone.point);
+    EXPECT_EQ(with.face, alone.face);
+    EXPECT_NEAR((p - with.point).norm(), std::abs(sd(p)), 1e-15);
+  }
 }
 
 // A sliver folded over on a box's edge (as corefinement leaves along an intersection curve, at the
