@@ -10,9 +10,11 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/number_text.h"
 #include "common/units.h"
 #include "common/version.h"
 #include "mesh/decimate.h"
+#include "mesh/implant/install.h"
 #include "mesh/mesh_io.h"
 #include "mesh/register.h"
 #include "mesh/signed_distance.h"
@@ -41,12 +43,12 @@ Eigen::Isometry3d mirrored(const Eigen::Isometry3d& X) {
   return Y;
 }
 
-TriMesh mirrored(const TriMesh& m) {
-  TriMesh out = m;
-  out.V = m.V * mirror();
-  out.F.col(1) = m.F.col(2);  // keep the faces turned outwards
-  out.F.col(2) = m.F.col(1);
-  return out;
+// A mesh moved (or mirrored) into another frame, its faces kept turned outwards.
+TriMesh moved(const TriMesh& m, const Eigen::Matrix3d& A, const Eigen::Vector3d& p = Eigen::Vector3d::Zero()) {
+  mesh::implant::Placement to;
+  to.A_BI = A;
+  to.p_BI = p;
+  return mesh::implant::place(m, to);
 }
 
 TriMesh at_most(const TriMesh& m, int faces) {
@@ -59,22 +61,19 @@ TriMesh at_most(const TriMesh& m, int faces) {
 
 json mm3(const Eigen::Vector3d& p_m) { return {round_to(p_m.x() / kMm, 4), round_to(p_m.y() / kMm, 4), round_to(p_m.z() / kMm, 4)}; }
 
+// A number with a fixed count of decimals (the spec's millimetres to the micrometre).
+std::string fixed_text(double v, int decimals) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.*f", decimals, v);
+  return text;
+}
+
 // A YAML flow sequence of three numbers in mm, written to the micrometre.
 YAML::Node yaml_mm(const Eigen::Vector3d& p_m) {
   YAML::Node n(YAML::NodeType::Sequence);
-  for (int k = 0; k < 3; ++k) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3f", p_m[k] / kMm);
-    n.push_back(std::string(text));
-  }
+  for (int k = 0; k < 3; ++k) n.push_back(fixed_text(p_m[k] / kMm, 3));
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
-}
-
-std::string number_text(double v, const char* format = "%.6g") {
-  char text[32];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
 }
 
 Eigen::Vector3d yaml_vec(const YAML::Node& n) { return Eigen::Vector3d(n[0].as<double>(), n[1].as<double>(), n[2].as<double>()) * kMm; }
@@ -253,7 +252,7 @@ void set_pose(YAML::Node bone, const Eigen::Isometry3d& X) {
   if (wrap(other).cwiseAbs().maxCoeff() < wrap(a).cwiseAbs().maxCoeff()) a = wrap(other);
   else a = wrap(a);
   YAML::Node r(YAML::NodeType::Sequence);
-  for (int k = 0; k < 3; ++k) r.push_back(number_text(a[k] * 180.0 / M_PI, "%.5f"));
+  for (int k = 0; k < 3; ++k) r.push_back(fixed_text(a[k] * 180.0 / M_PI, 5));
   r.SetStyle(YAML::EmitterStyle::Flow);
   bone["rotation_deg"] = r;
 }
@@ -330,7 +329,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     double as_is = 0.0, flipped = 0.0;
     for (std::size_t i = 0; i < bones.size(); ++i) {
       as_is += mean(mesh::register_surface(fit_tmpl[i], fit_patient[i], affine));
-      flipped += mean(mesh::register_surface(mirrored(fit_tmpl[i]), fit_patient[i], affine));
+      flipped += mean(mesh::register_surface(moved(fit_tmpl[i], mirror()), fit_patient[i], affine));
     }
     mirror_arm = flipped < as_is;
     side_report["decided_by"] = "fit";
@@ -348,15 +347,14 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     Bone& b = bones[i];
     auto step = progress.step("register " + b.spec->name);
     if (mirror_arm) {
-      b.tmpl = mirrored(b.tmpl);
-      fit_tmpl[i] = mirrored(fit_tmpl[i]);
+      b.tmpl = moved(b.tmpl, mirror());
+      fit_tmpl[i] = moved(fit_tmpl[i], mirror());
     }
     b.X_WB_template = mirror_arm ? mirrored(b.spec->X_WB) : b.spec->X_WB;
     b.reg = mesh::register_surface(fit_tmpl[i], fit_patient[i]);
     b.input_from_body = b.reg.rigid();
-    b.body = b.patient;
     const Eigen::Isometry3d body_from_input = b.input_from_body.inverse();
-    for (Eigen::Index v = 0; v < b.body.num_vertices(); ++v) b.body.V.row(v) = (body_from_input * b.patient.V.row(v).transpose()).transpose();
+    b.body = moved(b.patient, body_from_input.linear(), body_from_input.translation());
     b.scale = std::cbrt(std::abs(b.reg.linear.determinant()));
     b.volume_ratio = std::abs(mesh::signed_volume(b.patient) / mesh::signed_volume(b.tmpl));
     const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0;
@@ -375,8 +373,8 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
                                 {"body_frame_in_input", isometry_json(b.input_from_body)},
                                 {"fits", fits}};
     if (!fits)
-      failures += (failures.empty() ? "" : "; ") + b.spec->name + " (" + b.input + "): p95 " + number_text(b.reg.p95_m() / kMm, "%.3f") + " mm (bound " +
-                  number_text(o.max_p95_mm) + "), largest " + number_text(b.reg.max_m() / kMm, "%.3f") + " mm (bound " + number_text(o.max_distance_mm) +
+      failures += (failures.empty() ? "" : "; ") + b.spec->name + " (" + b.input + "): p95 " + fixed_text(b.reg.p95_m() / kMm, 3) + " mm (bound " +
+                  number_text(o.max_p95_mm) + "), largest " + fixed_text(b.reg.max_m() / kMm, 3) + " mm (bound " + number_text(o.max_distance_mm) +
                   ")" + (b.reg.min_jacobian > 0.0 ? "" : ", and the deformation folds the surface over");
   }
   report["bones"] = bones_json;
@@ -426,7 +424,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
       bn["mesh"] = file;
       bn.remove("units");
       if (!b.spec->fixed || mirror_arm) set_pose(bn, b.X_WB);
-      if (bn["mass_kg"]) bn["mass_kg"] = number_text(bn["mass_kg"].as<double>() * b.volume_ratio, "%.4f");
+      if (bn["mass_kg"]) bn["mass_kg"] = fixed_text(bn["mass_kg"].as<double>() * b.volume_ratio, 4);
       if (bn["landmarks_mm"]) {
         std::vector<std::string> names;
         for (const auto& lm : bn["landmarks_mm"]) names.push_back(lm.first.as<std::string>());
@@ -438,7 +436,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
           int k = 0;
           for (YAML::Node region : bn[key]) {
             region["centre_mm"] = yaml_mm(carrier.carry(b, yaml_vec(region["centre_mm"]), at + "." + key + "[" + std::to_string(k++) + "]"));
-            region["radius_mm"] = number_text(region["radius_mm"].as<double>() * b.scale, "%.3f");
+            region["radius_mm"] = fixed_text(region["radius_mm"].as<double>() * b.scale, 3);
           }
         }
     }
@@ -465,7 +463,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
             for (YAML::Node v : t["via"]) point(v, at + ".via[" + std::to_string(k++) + "]", nullptr, nullptr);
           }
           if (t["slack_length_mm"])  // scaled with the straight distance between the attachments at the initial pose
-            t["slack_length_mm"] = number_text(t["slack_length_mm"].as<double>() * (b1 - a1).norm() / (b0 - a0).norm(), "%.3f");
+            t["slack_length_mm"] = fixed_text(t["slack_length_mm"].as<double>() * (b1 - a1).norm() / (b0 - a0).norm(), 3);
         }
     if (root["bulk"])
       for (YAML::Node c : root["bulk"]) {
@@ -475,7 +473,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
           const Eigen::Vector3d in_P = proximal.spec->X_WB.inverse() * w;
           c[key] = yaml_mm(proximal.X_WB * carrier.carry(proximal, in_P, at + "." + key));
         }
-        c["radius_mm"] = number_text(c["radius_mm"].as<double>() * proximal.scale, "%.3f");
+        c["radius_mm"] = fixed_text(c["radius_mm"].as<double>() * proximal.scale, 3);
       }
     for (Bone& b : bones) bones_json[b.spec->name]["points"] = b.points;
   }
@@ -507,7 +505,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     for (const Bone& b : bones)
       std::fprintf(stderr, "%s: scale %.3f, residuals mean %.3f / p95 %.3f / max %.3f mm, %zu points carried%s\n", b.spec->name.c_str(), b.scale,
                    b.reg.template_to_patient.mean_m / kMm, b.reg.p95_m() / kMm, b.reg.max_m() / kMm, b.points.size(),
-                   b.spec->fixed ? "" : (", seated on " + b.seated_on + ": gaps " + number_text(b.seat_gap_rms_m / kMm, "%.3f") + " mm RMS from the template's").c_str());
+                   b.spec->fixed ? "" : (", seated on " + b.seated_on + ": gaps " + fixed_text(b.seat_gap_rms_m / kMm, 3) + " mm RMS from the template's").c_str());
     std::fprintf(stderr, "%s arm%s: %s\n", patient_side.c_str(), mirror_arm ? " (template mirrored)" : "", o.out.c_str());
   }
   return 0;
