@@ -105,13 +105,21 @@ double worst_surface_point(const nlohmann::json& report, const Patient& patient,
   return worst;
 }
 
+// `arthro joint adapt` of the sample's spec onto `bones` (--bone arguments), the patient's spec
+// written to `spec` and the report beside it as adapt.json; the report read back, or null (and
+// the test failed) when the command did not exit 0.
+nlohmann::json adapt(const std::string& bones, const fs::path& spec, const std::string& flags = " --faces 2000") {
+  const fs::path report = spec.parent_path() / "adapt.json";
+  const Result r = arthro("joint adapt " + sample_file("joint.yaml") + bones + flags + " --out " + spec.string() + " --json " + report.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  return r.code == 0 ? read_json(report) : nlohmann::json();
+}
+
 TEST(JointAdapt, a_deformed_sample_gets_its_points_within_a_millimetre_and_simulates) {
   TempDir dir;
   const Patient patient;
-  const Result r = arthro("joint adapt " + sample_file("joint.yaml") + write_patient(dir.path(), patient) + " --faces 2000 --out " + (dir / "patient.yaml").string() +
-                          " --json " + (dir / "adapt.json").string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json report = read_json(dir / "adapt.json");
+  const nlohmann::json report = adapt(write_patient(dir.path(), patient), dir / "patient.yaml");
+  ASSERT_TRUE(report.is_object());
   EXPECT_EQ(report["side"]["patient"], "right");
   EXPECT_FALSE(report["side"]["mirrored"].get<bool>());
   std::string which;
@@ -162,10 +170,8 @@ TEST(JointAdapt, a_left_arm_gets_the_template_mirrored) {
   TempDir dir;
   Patient patient;
   patient.left = true;
-  const Result r = arthro("joint adapt " + sample_file("joint.yaml") + write_patient(dir.path(), patient) + " --faces 2000 --out " + (dir / "left.yaml").string() +
-                          " --json " + (dir / "adapt.json").string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json report = read_json(dir / "adapt.json");
+  const nlohmann::json report = adapt(write_patient(dir.path(), patient), dir / "left.yaml");
+  ASSERT_TRUE(report.is_object());
   EXPECT_EQ(report["side"]["patient"], "left");
   EXPECT_TRUE(report["side"]["mirrored"].get<bool>());
   EXPECT_EQ(pipeline::load_joint_spec(dir / "left.yaml").anatomy.roles.side, sim::analysis::Side::left);
@@ -183,10 +189,8 @@ TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec_and_the_same_one
   std::map<std::string, nlohmann::json> reports;
   for (const auto& [name, p] : std::vector<std::pair<std::string, Patient>>{{"a", patient}, {"b", moved}, {"again", patient}}) {
     fs::create_directories(dir / name);
-    const Result r = arthro("joint adapt " + sample_file("joint.yaml") + write_patient(dir / name, p) + " --faces 2000 -q --out " +
-                            (dir / name / "patient.yaml").string() + " --json " + (dir / name / "adapt.json").string());
-    ASSERT_EQ(r.code, 0) << r.out;
-    reports[name] = read_json(dir / name / "adapt.json");
+    reports[name] = adapt(write_patient(dir / name, p), dir / name / "patient.yaml", " --faces 2000 -q");
+    ASSERT_TRUE(reports[name].is_object());
   }
   const sim::JointSpec a = pipeline::load_joint_spec(dir / "a" / "patient.yaml"), b = pipeline::load_joint_spec(dir / "b" / "patient.yaml");
   for (std::size_t i = 0; i < a.anatomy.bones.size(); ++i) {
@@ -220,9 +224,8 @@ TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
   TempDir dir;
   std::string bones;
   for (const char* name : kBones) bones += std::string(" --bone ") + name + "=" + source_path(std::string("samples/patient2/truth/") + name + "_truth.stl").string();
-  const Result r = arthro("joint adapt " + sample_file("joint.yaml") + bones + " --out " + (dir / "patient2.yaml").string() + " --json " + (dir / "adapt.json").string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json report = read_json(dir / "adapt.json");
+  const nlohmann::json report = adapt(bones, dir / "patient2.yaml", "");
+  ASSERT_TRUE(report.is_object());
   EXPECT_EQ(report["side"]["patient"], "right");
   for (const char* name : kBones) {
     SCOPED_TRACE(name);
