@@ -4,12 +4,12 @@
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "imaging/internal/image_io.h"
 
 namespace arthro::imaging {
 
@@ -84,10 +84,7 @@ Calibration calibrate_camera(const std::vector<std::string>& images, const Board
   }
   for (std::size_t i = 0; i < images.size(); ++i) {
     const std::string& path = images[i];
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such image file");
-    const cv::Mat grey = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (grey.empty()) throw InputError(path, "", "not a readable image");
+    const cv::Mat grey = internal::read_image(path, internal::Pixels::grey);
     if (size.area() == 0) size = grey.size();
     if (grey.size() != size) {
       std::ostringstream msg;

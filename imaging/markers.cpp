@@ -4,24 +4,18 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/units.h"
+#include "imaging/internal/image_io.h"
 
 namespace arthro::imaging {
 
 namespace {
 
-cv::Mat read_image(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such image file");
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-  if (img.empty()) throw InputError(path, "", "not a readable image (PNG, JPEG, TIFF, BMP ...)");
-  return img;
-}
+cv::Mat read_image(const std::string& path) { return internal::read_image(path, internal::Pixels::colour); }
 
 // Membership of each pixel in the marker colour, 0-255 (hard threshold, then used as weights).
 cv::Mat colour_mask(const cv::Mat& bgr, const MarkerConfig& c) {
@@ -120,11 +114,7 @@ void write_annotated(const std::string& path, const std::string& out_path, const
   }
   for (std::size_t i = 0; i < triangle.size(); ++i)
     cv::putText(img, std::to_string(i + 1), pt(triangle[i]) + cv::Point(12, -12), cv::FONT_HERSHEY_SIMPLEX, 0.6 * thick, cv::Scalar(255, 255, 0), thick);
-  std::vector<uchar> bytes;
-  std::string ext = std::filesystem::path(out_path).extension().string();
-  if (ext.empty()) ext = ".png";
-  if (!cv::imencode(ext, img, bytes)) throw InputError(out_path, "", "cannot encode an image with this extension (use .png or .jpg)");
-  write_file_atomic(out_path, std::string(bytes.begin(), bytes.end()));
+  write_file_atomic(out_path, internal::encode_image(img, out_path));
 }
 
 }  // namespace arthro::imaging

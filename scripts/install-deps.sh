@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config
-  libeigen3-dev libcgal-dev libbullet-dev libbullet-extras-dev libopencv-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev
+  libeigen3-dev libcgal-dev libbullet-dev libbullet-extras-dev libopencv-dev libpng-dev libjpeg-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev
   libassimp-dev
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -122,6 +122,10 @@ endif()
 arthro_test(imaging_tests LINK arthro_imaging SOURCES
   imaging/camera_test.cpp
   imaging/goniometer_test.cpp
+  imaging/image_io_test.cpp
   imaging/markers_test.cpp
   imaging/triangle_test.cpp)
 add_dependencies(imaging_tests arthro)
+# image_io_test compares the reader with OpenCV's own (imgcodecs, which the tests link).
+target_link_libraries(imaging_tests PRIVATE ${OpenCV_LIBS})
+target_include_directories(imaging_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
