@@ -89,5 +89,11 @@ set_source_files_properties(web_assets.cpp PROPERTIES
   OBJECT_DEPENDS "${plotly_js};${plotly_licence};${web_src}/report.js;${web_src}/report.css"
   COMPILE_DEFINITIONS "ARTHRO_PLOTLY_JS=\"${plotly_js}\";ARTHRO_PLOTLY_LICENCE=\"${plotly_licence}\";ARTHRO_REPORT_JS=\"${web_src}/report.js\";ARTHRO_REPORT_CSS=\"${web_src}/report.css\";ARTHRO_WEB_HASH=\"${web_hash}\"")
 
-add_executable(arthro main.cpp)
-target_link_libraries(arthro PRIVATE arthro_pipeline)
+# The program is arthro-core; `arthro` is a launcher that starts it with glibc's huge-page
+# tunable set (launcher.cpp says why). Both go in the same folder.
+add_executable(arthro_core main.cpp)
+set_target_properties(arthro_core PROPERTIES OUTPUT_NAME arthro-core)
+target_link_libraries(arthro_core PRIVATE arthro_pipeline)
+add_executable(arthro launcher.cpp)
+target_link_options(arthro PRIVATE -Wl,--as-needed)  # the C library only
+add_dependencies(arthro arthro_core)

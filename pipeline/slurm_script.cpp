@@ -1,6 +1,7 @@
 #include "pipeline/slurm_script.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <regex>
 
@@ -51,7 +52,9 @@ int run_sweep_slurm(const SlurmOptions& o, Verbosity verbosity) {
   const auto& family = mesh::implant::family(study.objective.family);
   if (!o.table.empty()) read_parameter_table(o.table, family, mesh::implant::default_values(family));
   std::string arthro = o.arthro;
-  if (arthro.empty()) arthro = fs::read_symlink("/proc/self/exe").string();
+  // This program, by the launcher it was started through (launcher.cpp) when it was.
+  const char* launcher = std::getenv("ARTHRO_LAUNCHER");
+  if (arthro.empty()) arthro = launcher != nullptr && *launcher != '\0' ? std::string(launcher) : fs::read_symlink("/proc/self/exe").string();
   if (!fs::exists(arthro)) throw InputError("--arthro: " + arthro + " does not exist");
   std::error_code ec;
   if (fs::exists(o.out, ec) && !fs::is_directory(o.out, ec)) throw InputError(o.out, "", "--out exists and is not a folder");

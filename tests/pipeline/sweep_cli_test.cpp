@@ -72,6 +72,9 @@ TEST(SweepCli, slurm_writes_an_array_a_merge_and_a_submit_script) {
   for (const char* line : {"#SBATCH --array=1-5", "#SBATCH --time=1-00:00:00", "#SBATCH --partition=long", "#SBATCH --mem=4000M", "--shard \"$SLURM_ARRAY_TASK_ID/5\""})
     EXPECT_NE(array.find(line), std::string::npos) << line << "\n" << array;
   EXPECT_NE(merge.find(" sweep merge "), std::string::npos) << merge;
+  // The jobs run arthro as it was started here: through its launcher, not arthro-core itself.
+  EXPECT_NE(array.find(ARTHRO_BINARY), std::string::npos) << array;
+  EXPECT_EQ(array.find("arthro-core"), std::string::npos) << array;
   EXPECT_NE(read_bytes(dir / "c/submit.sh").find("--dependency=afterany:"), std::string::npos);
   // Without a table: the study's sensitivity study, in shards.
   ASSERT_EQ(arthro("sweep slurm " + (dir / "study.yaml").string() + " --out " + (dir / "s").string() + " --shards 2 -q").code, 0);
