@@ -116,6 +116,30 @@ json history_rows(const fs::path& file) {
   return rows;
 }
 
+// What `arthro joint adapt` did in the joint stage (scans.adapt), from its adapt.json: the side,
+// and per bone the fit (scale, residuals both ways, the smallest Jacobian), the seat on the bones
+// placed before it, and the carried point that ended farthest off the patient's bone.
+json adaptation(const json& a) {
+  json bones = json::object();
+  for (const auto& [name, b] : a.at("bones").items()) {
+    json worst = nullptr;
+    for (const auto& p : b.value("points", json::array())) {
+      const double off = std::abs(p.at("patient_off_surface_mm").get<double>());
+      if (worst.is_null() || off > worst["patient_off_surface_mm"].get<double>()) worst = {{"key", p.at("key")}, {"patient_off_surface_mm", off}};
+    }
+    const json seat = value_or_null(b, "seat");
+    bones[name] = {{"scale", b.at("scale")},
+                   {"volume_ratio", b.at("volume_ratio")},
+                   {"residuals_mm", b.at("residuals_mm")},
+                   {"min_jacobian", b.at("min_jacobian")},
+                   {"seated_on", seat.is_object() ? seat.at("on") : json(nullptr)},
+                   {"seat_gap_rms_mm", seat.is_object() ? seat.at("gap_rms_mm") : json(nullptr)},
+                   {"points", b.value("points", json::array()).size()},
+                   {"worst_point", worst}};
+  }
+  return {{"template", a.at("template")}, {"side", a.at("side")}, {"bounds_mm", a.at("bounds_mm")}, {"bones", bones}};
+}
+
 json flat_mesh(const TriMesh& mesh) {
   json V = json::array(), F = json::array();
   for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v)
@@ -237,6 +261,10 @@ json write_run_report(const RunReportInputs& in) {
     recon[s.bone] = entry;
   }
   report["reconstruction"] = recon;
+  // The joint spec carried onto this patient's bones, when the run adapted it.
+  report["adaptation"] = nullptr;
+  if (in.stages.contains("joint") && in.stages["joint"].is_object() && in.stages["joint"].value("outputs", json::object()).contains("adapt"))
+    report["adaptation"] = adaptation(load_json(out / "02-joint" / in.stages["joint"]["outputs"]["adapt"].get<std::string>()));
   report["native"] = kinematics(native);
   report["implanted"] = kinematics(implanted);
   // The native joint against the physiological elbow's published ranges (arthro analyze's table).

@@ -85,6 +85,25 @@
     })));
   }
 
+  // --- the joint spec adapted onto this patient (scans.adapt) ---------------------------
+  if (report.adaptation) {
+    var ad = report.adaptation;
+    var adapted = section('adaptation', 'Joint spec adapted to this patient',
+      'The template ' + ad.template + ' (a ' + ad.side.template + ' arm' + (ad.side.mirrored ? ', mirrored' : '') + ') registered onto the reconstructed bones of a ' +
+      ad.side.patient + ' arm (side by ' + ad.side.decided_by + '); landmarks, articular regions and tissue attachments carried through each bone\'s map. ' +
+      'Distances in mm, both ways between the deformed template and the patient\'s bone; seat: the RMS difference of the articular gaps from the template\'s, as carried and after seating.');
+    adapted.appendChild(table(['bone', 'scale', 'volume ratio', 'template→patient mean', 'p95', 'max', 'patient→template mean', 'p95', 'max', 'smallest Jacobian', 'seated on', 'gap carried', 'gap seated', 'points carried', 'farthest off the bone', 'that point'],
+      Object.keys(ad.bones).map(function (b) {
+        var r = ['adaptation', 'bones', b], w = ad.bones[b].worst_point;
+        return [text(b), num(r.concat(['scale']), 4), num(r.concat(['volume_ratio']), 3),
+          num(r.concat(['residuals_mm', 'template_to_patient', 'mean']), 3), num(r.concat(['residuals_mm', 'template_to_patient', 'p95']), 3), num(r.concat(['residuals_mm', 'template_to_patient', 'max']), 3),
+          num(r.concat(['residuals_mm', 'patient_to_template', 'mean']), 3), num(r.concat(['residuals_mm', 'patient_to_template', 'p95']), 3), num(r.concat(['residuals_mm', 'patient_to_template', 'max']), 3),
+          num(r.concat(['min_jacobian']), 3), text(ad.bones[b].seated_on),
+          num(r.concat(['seat_gap_rms_mm', 'carried']), 3), num(r.concat(['seat_gap_rms_mm', 'seated']), 3), num(r.concat(['points']), 0),
+          num(r.concat(['worst_point', 'patient_off_surface_mm']), 3), text(w ? w.key : null)];
+      })));
+  }
+
   // --- kinematics -----------------------------------------------------------------------
   var kin = section('kinematics', 'Native vs implanted kinematics', 'Passive flexion sweep of the native joint and of the joint with the optimised implant; laxity from the loaded sweeps at 30° and 90° of flexion.');
   var rows = [

@@ -18,12 +18,16 @@ namespace fs = std::filesystem;
 std::string sample(const std::string& file) { return test::source_path("samples/elbow/" + file).string(); }
 
 // The sample pipeline at a CI budget with the sensitivity study `sensitivity` (YAML) and more
-// `stages` keys, its report opened and checked; returns the checker's summary.
-nlohmann::json check_sample_report(const std::string& sensitivity, const std::string& stages = "") {
+// `stages` keys, its report opened and checked; returns the checker's summary. With `adapt`
+// all three bones are scanned and the joint spec is adapted onto them (scans.adapt).
+nlohmann::json check_sample_report(const std::string& sensitivity, const std::string& stages = "", bool adapt = false) {
   TempDir dir;
-  write_text(dir / "p.yaml", "joint: " + sample("joint.yaml") + "\nscans:\n  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") +
-                                 ", reference: " + sample("truth/humerus_truth.stl") +
-                                 "}\nstages:\n  sensitivity: true\n" + stages + "implant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
+  std::string scans = "scans:\n" + std::string(adapt ? "  adapt: true\n" : "") + "  bones:\n    - {bone: humerus, scan: " + sample("scans/humerus_scan.xyz") +
+                      ", reference: " + sample("truth/humerus_truth.stl") + "}\n";
+  if (adapt)
+    for (const char* bone : {"ulna", "radius"}) scans += "    - {bone: " + std::string(bone) + ", scan: " + sample("scans/" + std::string(bone) + "_scan.xyz") + "}\n";
+  write_text(dir / "p.yaml", "joint: " + sample("joint.yaml") + "\n" + scans +
+                                 "stages:\n  sensitivity: true\n" + stages + "implant:\n  free: [axis_offset_y_mm, capitellum_sagittal_radius_mm]\n"
                                  "  bounds: {axis_offset_y_mm: [-2, 2], capitellum_sagittal_radius_mm: [10, 13]}\n  edge_mm: 1.5\n"
                                  "optimize:\n  max_evaluations: 3\nsensitivity:\n" + sensitivity + "report:\n  playback_frames: 20\n");
   const auto run = test::run_arthro(ARTHRO_BINARY, "run " + (dir / "p.yaml").string() + " --out " + (dir / "out").string() + " -q");
@@ -51,12 +55,14 @@ TEST(ReportBrowser, the_report_loads_offline_renders_plays_and_shows_report_json
 }
 
 // Sobol indices from the polynomial chaos surrogate: index bars, and each output's Q² shown.
-TEST(ReportBrowser, a_polynomial_chaos_study_shows_its_indices_and_the_surrogates_accuracy) {
+TEST(ReportBrowser, a_polynomial_chaos_study_and_an_adapted_joint_show_their_indices_surrogates_and_fit) {
   ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed for this test: scripts/install-deps.sh installs it";
-  const auto summary = check_sample_report("  method: pce\n  degree: 1\n  samples: 4\n  bootstrap: 20\n");
+  // And a joint spec adapted onto the patient's three scanned bones: its section shows each bone.
+  const auto summary = check_sample_report("  method: pce\n  degree: 1\n  samples: 4\n  bootstrap: 20\n", "", true);
   ASSERT_TRUE(summary.is_object());
   EXPECT_GE(summary["charts"].get<int>(), 6);
   EXPECT_EQ(summary["network_requests"], 0);
+  EXPECT_EQ(summary["adaptation_rows"], 3);
 }
 
 }  // namespace

@@ -123,6 +123,14 @@ async function coverage(page, png, colour, tolerance) {
   }
 
   // Charts: each rendered and not blank.
+  // A run that adapted the joint spec to its patient shows a row per bone of the adaptation.
+  if (report.adaptation) {
+    const rows = await page.$$eval('#adaptation tbody tr', (trs) => trs.map((tr) => tr.children[0].textContent));
+    const bones = Object.keys(report.adaptation.bones);
+    if (JSON.stringify(rows) !== JSON.stringify(bones)) problems.push('adaptation: rows ' + JSON.stringify(rows) + ', report.json has ' + JSON.stringify(bones));
+    summary.adaptation_rows = rows.length;
+  }
+
   const charts = await page.$$eval('.chart', (els) => els.map((e) => e.id));
   summary.charts = charts.length;
   for (const id of charts) {

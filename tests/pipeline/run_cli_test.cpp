@@ -159,6 +159,22 @@ TEST(RunCli, scans_of_another_patient_adapt_the_joint_and_every_stage_runs_on_it
     EXPECT_EQ(adapted.anatomy.bones[i].mesh_file, joint / ("patient." + sample.anatomy.bones[i].name + ".stl"));
   }
   EXPECT_EQ(read_json(joint / "joint.json")["spec"], (joint / "patient.yaml").string());
+  // The report carries the adaptation: per bone the fit as adapt.json has it, and the carried
+  // point farthest off the patient's bone.
+  const json report = read_json(dir / "out" / "report.json");
+  ASSERT_TRUE(report["adaptation"].is_object()) << report.dump();
+  EXPECT_EQ(report["adaptation"]["side"], adapt["side"]);
+  for (const char* bone : {"humerus", "ulna", "radius"}) {
+    SCOPED_TRACE(bone);
+    const json& b = report["adaptation"]["bones"][bone];
+    EXPECT_EQ(b["residuals_mm"], adapt["bones"][bone]["residuals_mm"]);
+    EXPECT_EQ(b["points"], adapt["bones"][bone]["points"].size());
+    double worst = 0;
+    for (const auto& p : adapt["bones"][bone]["points"]) worst = std::max(worst, std::abs(p["patient_off_surface_mm"].get<double>()));
+    EXPECT_DOUBLE_EQ(b["worst_point"]["patient_off_surface_mm"].get<double>(), worst);
+  }
+  EXPECT_TRUE(report["adaptation"]["bones"]["humerus"]["seated_on"].is_null());
+  EXPECT_TRUE(report["adaptation"]["bones"]["ulna"]["seated_on"].is_string());
 
   // Adapting needs every bone scanned.
   write_text(dir / "q.yaml", replaced(pipeline_yaml(), "scans:\n", "scans:\n  adapt: true\n"));
