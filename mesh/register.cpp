@@ -485,7 +485,7 @@ Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3d>& from, const std:
   return X;
 }
 
-Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
+Registration register_affine(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
   check_mesh(from, "template");
   check_mesh(to, "patient");
   const SignedDistance to_surface(to);
@@ -505,6 +505,21 @@ Registration register_surface(const TriMesh& from, const TriMesh& to, const Regi
   stages.run(from.V, o.affine_iterations, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); },
              [&](const Rows& pairs) { fit_polynomial(pairs, reg, 1); });
   reg.axis_scales = Eigen::JacobiSVD<Eigen::Matrix3d>(reg.linear).singularValues();
+  const TriMesh carried{mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); }), from.F};
+  reg.template_to_patient = residuals(carried.V, to_surface);
+  reg.patient_to_template = residuals(to.V, SignedDistance(carried));
+  return reg;
+}
+
+Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
+  return refine_registration(from, to, register_affine(from, to, o), o);
+}
+
+Registration refine_registration(const TriMesh& from, const TriMesh& to, Registration affine, const RegistrationOptions& o) {
+  Registration reg = std::move(affine);
+  const SignedDistance to_surface(to);
+  const Samples ts = samples_of(from, o.max_samples), ps = samples_of(to, o.max_samples);
+  Stages stages{from, to, to_surface, ts, ps, o.tolerance, reg.iterations, {}};
 
   // The quadratic stage, in coordinates centred on the template and scaled by its size.
   const Eigen::Vector3d lo = from.V.colwise().minCoeff().transpose(), hi = from.V.colwise().maxCoeff().transpose();

@@ -93,8 +93,17 @@ struct Registration {
 };
 
 /// `from` (the template) carried onto `to` (the patient's). Both closed triangle meshes [m].
-/// InputError for a mesh with fewer than 4 vertices or no volume (flat).
+/// InputError for a mesh with fewer than 4 vertices or no volume (flat). The same as
+/// refine_registration(from, to, register_affine(from, to, options), options).
 Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& options = {});
+
+/// The start, the similarity and the affine stage alone, with the affine map's residuals (what is
+/// left once size and proportions are taken out: shape). InputError as register_surface.
+Registration register_affine(const TriMesh& from, const TriMesh& to, const RegistrationOptions& options = {});
+
+/// `affine` (register_affine of the same two surfaces with the same options) carried on through
+/// the polynomial stage and the deformation field, with the whole map's residuals.
+Registration refine_registration(const TriMesh& from, const TriMesh& to, Registration affine, const RegistrationOptions& options = {});
 
 /// The rigid motion that takes `from` onto `to` (paired points) in the least-squares sense
 /// (Kabsch / Umeyama without scale). InputError for fewer than three pairs.

@@ -11,6 +11,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/number_text.h"
+#include "common/parallel.h"
 #include "common/units.h"
 #include "common/version.h"
 #include "mesh/decimate.h"
@@ -314,7 +315,11 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     fit_tmpl[i] = at_most(bones[i].tmpl, o.faces);
     fit_patient[i] = at_most(bones[i].patient, o.faces);
   }
+  // Each bone's registration starts with its affine stage. When the side is to be decided, that
+  // stage runs for both sides (of every bone at once, on all cores) and the chosen side's is
+  // carried on below rather than fitted again.
   bool mirror_arm = false;
+  std::vector<mesh::Registration> affine;
   if (!o.side.empty()) {
     mirror_arm = o.side != template_side;
     side_report["decided_by"] = "--side";
@@ -322,16 +327,19 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     auto step = progress.step("side");
     // The affine fit's mean distance both ways: what is left once size and proportions are
     // taken out is shape, and a mirror image's shape is the other side's.
-    mesh::RegistrationOptions affine;
-    affine.quadratic_iterations = 0;
-    affine.widths.clear();
+    std::vector<mesh::Registration> fit(2 * bones.size());
+    parallel_tasks(fit.size(), [&](std::size_t k) {
+      const std::size_t i = k / 2;
+      fit[k] = k % 2 == 0 ? mesh::register_affine(fit_tmpl[i], fit_patient[i]) : mesh::register_affine(moved(fit_tmpl[i], mirror()), fit_patient[i]);
+    });
     auto mean = [](const mesh::Registration& r) { return 0.5 * (r.template_to_patient.mean_m + r.patient_to_template.mean_m); };
     double as_is = 0.0, flipped = 0.0;
     for (std::size_t i = 0; i < bones.size(); ++i) {
-      as_is += mean(mesh::register_surface(fit_tmpl[i], fit_patient[i], affine));
-      flipped += mean(mesh::register_surface(moved(fit_tmpl[i], mirror()), fit_patient[i], affine));
+      as_is += mean(fit[2 * i]);
+      flipped += mean(fit[2 * i + 1]);
     }
     mirror_arm = flipped < as_is;
+    for (std::size_t i = 0; i < bones.size(); ++i) affine.push_back(std::move(fit[2 * i + (mirror_arm ? 1 : 0)]));
     side_report["decided_by"] = "fit";
     side_report["affine_mean_distance_mm"] = {{"as_is", round_to(as_is / static_cast<double>(bones.size()) / kMm, 4)},
                                               {"mirrored", round_to(flipped / static_cast<double>(bones.size()) / kMm, 4)}};
@@ -343,15 +351,22 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
   json report = {{"command", "joint adapt"}, {"arthro_version", kVersion}, {"template", o.template_spec}, {"side", side_report}};
   json bones_json = json::object();
   std::string failures;
+  {
+    // The bones' registrations, one per core (each is deterministic on its own).
+    auto step = progress.step("register");
+    for (std::size_t i = 0; i < bones.size(); ++i)
+      if (mirror_arm) {
+        bones[i].tmpl = moved(bones[i].tmpl, mirror());
+        fit_tmpl[i] = moved(fit_tmpl[i], mirror());
+      }
+    parallel_tasks(bones.size(), [&](std::size_t i) {
+      bones[i].reg = affine.empty() ? mesh::register_surface(fit_tmpl[i], fit_patient[i])
+                                    : mesh::refine_registration(fit_tmpl[i], fit_patient[i], std::move(affine[i]));
+    });
+  }
   for (std::size_t i = 0; i < bones.size(); ++i) {
     Bone& b = bones[i];
-    auto step = progress.step("register " + b.spec->name);
-    if (mirror_arm) {
-      b.tmpl = moved(b.tmpl, mirror());
-      fit_tmpl[i] = moved(fit_tmpl[i], mirror());
-    }
     b.X_WB_template = mirror_arm ? mirrored(b.spec->X_WB) : b.spec->X_WB;
-    b.reg = mesh::register_surface(fit_tmpl[i], fit_patient[i]);
     b.input_from_body = b.reg.rigid();
     const Eigen::Isometry3d body_from_input = b.input_from_body.inverse();
     b.body = moved(b.patient, body_from_input.linear(), body_from_input.translation());

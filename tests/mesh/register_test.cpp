@@ -65,6 +65,14 @@ TEST(Register, a_deformed_humerus_carries_the_landmarks_within_a_millimetre) {
   double worst = 0.0;
   for (const Eigen::Vector3d& p : humerus_points()) worst = std::max(worst, (reg(p) - truth(p)).norm());
   EXPECT_LT(worst, 1.0 * kMm);
+  // The same map in two steps (joint adapt decides the side on the affine stage, then carries
+  // the chosen side's on): the affine stage alone leaves the bend, its refinement is the map.
+  const Registration affine = register_affine(humerus(), patient);
+  EXPECT_GT(affine.template_to_patient.mean_m, 2 * reg.template_to_patient.mean_m);
+  EXPECT_TRUE(affine.field.empty());
+  const Registration refined = refine_registration(humerus(), patient, affine);
+  for (const Eigen::Vector3d& p : humerus_points()) EXPECT_EQ(refined(p), reg(p));
+  EXPECT_EQ(refined.iterations, reg.iterations);
   std::cout << "similarity rms " << reg.similarity_rms_m / kMm << " mm, residual mean " << reg.template_to_patient.mean_m / kMm << " p95 "
             << reg.p95_m() / kMm << " max " << reg.max_m() / kMm << " mm; worst landmark " << worst / kMm << " mm; iterations " << reg.iterations
             << "; scales " << reg.axis_scales.transpose() << "\n";
