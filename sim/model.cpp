@@ -290,6 +290,9 @@ ShellFidelity shell_fidelity(const Eigen::MatrixX3d& points, const Eigen::Matrix
           for (Eigen::Index c : it->second) {
             // The line p + t n meets the sphere where |d - t n| = r, d = centre - p: the far root.
             const Eigen::Vector3d d = centres.row(c).transpose() - p;
+            // The cells are hashed: a far cell can share a neighbour's key. Only spheres within
+            // a diameter count (a far one, across the bone, made a valley of its depth).
+            if (d.squaredNorm() > cell * cell) continue;
             const double along = d.dot(n), lateral2 = d.squaredNorm() - along * along;
             if (lateral2 > radius_m * radius_m) continue;
             height = std::max(height, along + std::sqrt(radius_m * radius_m - lateral2));

@@ -137,6 +137,21 @@ TEST(IdealHinge, a_joint_pulled_apart_ends_in_a_dislocation_error) {
   }
 }
 
+// A sphere 23 cm away is not over a point, whatever cell it hashes to: these two cells shared the
+// grid's hash key, and a point with no sphere near it read as a 23 cm valley (the second
+// patient's ulna reported one of 24 mm).
+TEST(ShellFidelity, a_far_sphere_in_a_cell_with_the_same_hash_is_not_over_the_point) {
+  const double r = 0.0015, cell = 2 * r;
+  const Eigen::Vector3d p = cell * Eigen::Vector3d(-39.5, -0.5, 39.5), c = cell * Eigen::Vector3d(-39.5, 1.5, -38.5);
+  Eigen::MatrixX3d points(1, 3), normals(1, 3), centres(1, 3);
+  points.row(0) = p.transpose();
+  normals.row(0) = (p - c).normalized().transpose();  // the far sphere right on the normal line
+  centres.row(0) = c.transpose();
+  const ShellFidelity f = shell_fidelity(points, normals, centres, r, r);
+  EXPECT_EQ(f.uncovered_fraction, 1.0);
+  EXPECT_EQ(f.deepest_valley_m, 0.0);
+}
+
 // Spheres of radius r on a square grid of spacing s in the plane z = 0 standing for a layer r
 // thick: exact over a centre, a valley of r - sqrt(r^2 - s^2 / 2) at a cell's centre, and
 // points no sphere lies over once s / sqrt(2) exceeds r.
