@@ -65,17 +65,34 @@ TEST(Register, a_deformed_humerus_carries_the_landmarks_within_a_millimetre) {
   double worst = 0.0;
   for (const Eigen::Vector3d& p : humerus_points()) worst = std::max(worst, (reg(p) - truth(p)).norm());
   EXPECT_LT(worst, 1.0 * kMm);
-  // The same map in two steps (joint adapt decides the side on the affine stage, then carries
-  // the chosen side's on): the affine stage alone leaves the bend, its refinement is the map.
-  const Registration affine = register_affine(humerus(), patient);
-  EXPECT_GT(affine.template_to_patient.mean_m, 2 * reg.template_to_patient.mean_m);
-  EXPECT_TRUE(affine.field.empty());
-  const Registration refined = refine_registration(humerus(), patient, affine);
-  for (const Eigen::Vector3d& p : humerus_points()) EXPECT_EQ(refined(p), reg(p));
-  EXPECT_EQ(refined.iterations, reg.iterations);
   std::cout << "similarity rms " << reg.similarity_rms_m / kMm << " mm, residual mean " << reg.template_to_patient.mean_m / kMm << " p95 "
             << reg.p95_m() / kMm << " max " << reg.max_m() / kMm << " mm; worst landmark " << worst / kMm << " mm; iterations " << reg.iterations
             << "; scales " << reg.axis_scales.transpose() << "\n";
+}
+
+// The same map in two steps (joint adapt decides the side on the affine stage, then carries the
+// chosen side's on): the affine stage alone leaves the bend, its refinement is the whole map. On a
+// coarser humerus and fewer samples than the default, to be quick under the sanitizers.
+TEST(Register, the_affine_stage_refined_is_the_whole_registration) {
+  TriMesh coarse;
+  {
+    DecimateConfig c;
+    c.target_faces = 800;
+    Progress progress;
+    coarse = decimate(humerus(), c, progress).mesh;
+  }
+  const Deformation truth;
+  const TriMesh patient = truth.apply(coarse);
+  RegistrationOptions o;
+  o.max_samples = 400;
+  o.widths = {0.16, 0.08};
+  const Registration whole = register_surface(coarse, patient, o), affine = register_affine(coarse, patient, o);
+  EXPECT_GT(affine.template_to_patient.mean_m, 2 * whole.template_to_patient.mean_m);
+  EXPECT_TRUE(affine.field.empty());
+  const Registration refined = refine_registration(coarse, patient, affine, o);
+  for (const Eigen::Vector3d& p : humerus_points()) EXPECT_EQ(refined(p), whole(p));
+  EXPECT_EQ(refined.iterations, whole.iterations);
+  EXPECT_EQ(refined.template_to_patient.p95_m, whole.template_to_patient.p95_m);
 }
 
 // The registration does not depend on the patient's frame: the same patient turned and moved
