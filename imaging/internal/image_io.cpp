@@ -7,8 +7,6 @@
 #include <jpeglib.h>
 #include <jerror.h>
 
-#include <algorithm>
-#include <cctype>
 #include <csetjmp>
 #include <cstdint>
 #include <cstring>
@@ -16,6 +14,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/file_name.h"
 #include "common/read_file.h"
 
 namespace arthro::imaging::internal {
@@ -283,12 +282,6 @@ std::string encode_jpeg(const cv::Mat& bgr, const std::string& file) {
   return std::string(reinterpret_cast<const char*>(e.buffer), e.size);
 }
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
 }  // namespace
 
 cv::Mat read_image(const std::string& path, Pixels pixels) {
@@ -305,9 +298,9 @@ cv::Mat read_image(const std::string& path, Pixels pixels) {
 std::string encode_image(const cv::Mat& bgr, const std::string& path) {
   if (bgr.type() != CV_8UC3) throw ProcessError(path + ": only 8-bit BGR images are written");
   const std::string ext = lower_extension(path);
-  if (ext == ".png" || ext.empty()) return encode_png(bgr, path);
-  if (ext == ".jpg" || ext == ".jpeg") return encode_jpeg(bgr, path);
-  throw InputError(path, "", "cannot write an image as '" + ext + "' (use .png or .jpg)");
+  if (ext == "png" || ext.empty()) return encode_png(bgr, path);
+  if (ext == "jpg" || ext == "jpeg") return encode_jpeg(bgr, path);
+  throw InputError(path, "", "cannot write an image as '." + ext + "' (use .png or .jpg)");
 }
 
 }  // namespace arthro::imaging::internal
