@@ -485,12 +485,19 @@ Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3d>& from, const std:
   return X;
 }
 
-Registration register_affine(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
-  check_mesh(from, "template");
-  check_mesh(to, "patient");
-  const SignedDistance to_surface(to);
-  const Samples ts = samples_of(from, o.max_samples), ps = samples_of(to, o.max_samples);
-  const SimilarityFit start = fit_similarity_stage(from, to, to_surface, ts, ps, o);
+namespace {
+
+// What every stage reads: the patient's surface and both surfaces' samples.
+struct Surfaces {
+  SignedDistance to_surface;
+  Samples ts, ps;
+  Surfaces(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o)
+      : to_surface(to), ts(samples_of(from, o.max_samples)), ps(samples_of(to, o.max_samples)) {}
+};
+
+// The start, the similarity stage and the affine stage (no residuals).
+Registration affine_stages(const TriMesh& from, const TriMesh& to, const Surfaces& s, const RegistrationOptions& o) {
+  const SimilarityFit start = fit_similarity_stage(from, to, s.to_surface, s.ts, s.ps, o);
   Registration reg;
   reg.rotation = start.sim.R;
   reg.scale = start.sim.s;
@@ -499,26 +506,46 @@ Registration register_affine(const TriMesh& from, const TriMesh& to, const Regis
   reg.iterations = start.iterations;
   reg.linear = start.sim.s * start.sim.R;
   reg.offset = start.sim.t;
-
-  // The affine stage.
-  Stages stages{from, to, to_surface, ts, ps, o.tolerance, reg.iterations, {}};
+  Stages stages{from, to, s.to_surface, s.ts, s.ps, o.tolerance, reg.iterations, {}};
   stages.run(from.V, o.affine_iterations, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); },
              [&](const Rows& pairs) { fit_polynomial(pairs, reg, 1); });
   reg.axis_scales = Eigen::JacobiSVD<Eigen::Matrix3d>(reg.linear).singularValues();
+  return reg;
+}
+
+Registration refined_stages(const TriMesh& from, const TriMesh& to, const Surfaces& s, Registration affine, const RegistrationOptions& o);
+
+}  // namespace
+
+Registration register_affine(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
+  check_mesh(from, "template");
+  check_mesh(to, "patient");
+  const Surfaces s(from, to, o);
+  Registration reg = affine_stages(from, to, s, o);
   const TriMesh carried{mapped(from.V, [&](const Eigen::Vector3d& x) { return reg.polynomial(x); }), from.F};
-  reg.template_to_patient = residuals(carried.V, to_surface);
+  reg.template_to_patient = residuals(carried.V, s.to_surface);
   reg.patient_to_template = residuals(to.V, SignedDistance(carried));
   return reg;
 }
 
 Registration register_surface(const TriMesh& from, const TriMesh& to, const RegistrationOptions& o) {
-  return refine_registration(from, to, register_affine(from, to, o), o);
+  check_mesh(from, "template");
+  check_mesh(to, "patient");
+  const Surfaces s(from, to, o);
+  return refined_stages(from, to, s, affine_stages(from, to, s, o), o);
 }
 
 Registration refine_registration(const TriMesh& from, const TriMesh& to, Registration affine, const RegistrationOptions& o) {
+  return refined_stages(from, to, Surfaces(from, to, o), std::move(affine), o);
+}
+
+namespace {
+
+// The polynomial stage and the field after `affine`, and the whole map's residuals.
+Registration refined_stages(const TriMesh& from, const TriMesh& to, const Surfaces& s, Registration affine, const RegistrationOptions& o) {
   Registration reg = std::move(affine);
-  const SignedDistance to_surface(to);
-  const Samples ts = samples_of(from, o.max_samples), ps = samples_of(to, o.max_samples);
+  const SignedDistance& to_surface = s.to_surface;
+  const Samples &ts = s.ts, &ps = s.ps;
   Stages stages{from, to, to_surface, ts, ps, o.tolerance, reg.iterations, {}};
 
   // The quadratic stage, in coordinates centred on the template and scaled by its size.
@@ -570,5 +597,7 @@ Registration refine_registration(const TriMesh& from, const TriMesh& to, Registr
   reg.min_jacobian = min_jacobian(from.V, reg, 1e-6 * (hi - lo).norm()) / reg.linear.determinant();
   return reg;
 }
+
+}  // namespace
 
 }  // namespace arthro::mesh
