@@ -63,9 +63,11 @@ class Runner {
       if constexpr (!std::is_same_v<Target, std::nullptr_t>) {
         goal = target(static_cast<double>(i - 1) * dt);
         const FlexionReading f = flexion_of(joint_, world_.state().bodies);
-        torque = std::clamp(servo.stiffness_Nm_per_rad * (goal - f.angle) - servo.damping_Nms_per_rad * f.rate, -servo.max_torque_Nm, servo.max_torque_Nm);
-        const Eigen::Vector3d z_W = (world_.state().bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.X_PA).linear().col(2);
-        world_.apply_wrench(joint_.distal, torque * z_W, Eigen::Vector3d::Zero());
+        const Eigen::Vector3d axis_W = servo_axis();
+        const auto& bodies = world_.state().bodies;
+        const double rate = (bodies[static_cast<std::size_t>(joint_.distal)].w_W - bodies[static_cast<std::size_t>(joint_.proximal)].w_W).dot(axis_W);
+        torque = std::clamp(servo.stiffness_Nm_per_rad * (goal - f.angle) - servo.damping_Nms_per_rad * rate, -servo.max_torque_Nm, servo.max_torque_Nm);
+        world_.apply_wrench(joint_.distal, torque * axis_W, Eigen::Vector3d::Zero());
         hold_pronation();
       }
       world_.step();
@@ -77,17 +79,56 @@ class Runner {
 
   double flexion() const { return flexion_of(joint_, world_.state().bodies).angle; }
 
-  // The examiner's hand: holds pronation-supination at zero (the starting angle) with a torque
-  // from outside (the hand is not part of the model), on the radius only.
+  // The servo's torque direction (world, per N m of servo moment): the moment that does work on
+  // the flexion angle alone, not on the valgus or the internal rotation of the joint angles
+  // (flexion about the proximal Z, valgus about the floating axis, internal rotation about the
+  // forearm's Y; sim/analysis). It is the dual of Z in that basis: Z less its part along the
+  // forearm axis, over 1 - (Z.Y)^2. So its moment is the equilibrium model's servo force
+  // k (target - flexion), and a forearm in valgus is not twisted about its own axis (a torque
+  // about Z itself would twist it by its projection Z.Y).
+  Eigen::Vector3d servo_axis() const {
+    const auto& bodies = world_.state().bodies;
+    const Eigen::Vector3d z_W = (bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.X_PA).linear().col(2);
+    const Eigen::Vector3d y_W = (bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.X_DF).linear().col(1);
+    const double c = z_W.dot(y_W);
+    return (z_W - c * y_W) / (1.0 - c * c);
+  }
+
+  // The examiner's hand: holds pronation-supination at zero (the starting angle) between the
+  // radius and the ulna. Its spring acts on the radial styloid's turn about the forearm axis
+  // (the analysis' pronation angle): a force at the styloid along the angle's gradient there on
+  // the radius, and the opposite force on the ulna at the same point. These are the forces of the
+  // equilibrium model's 1/2 k pronation^2, which depends on the styloid's position in the forearm
+  // frame only, so both models hold the forearm alike. Its damper is a torque about the forearm
+  // axis on the radius alone, against its turn relative to the ulna (the hand takes the energy
+  // out; zero at rest). Applied to the ulna as well, or on the styloid's turn, the damper makes
+  // the explicit step unstable: the ulna's inertia about its own axis is about 2e-5 kg m^2.
   void hold_pronation() {
     const PronationHold& h = joint_.spec.passive.pronation;
     if (joint_.radius < 0 || !(h.stiffness_Nm_per_rad > 0 || h.damping_Nms_per_rad > 0)) return;
     const auto& bodies = world_.state().bodies;
-    const FlexionReading p = pronation_of(joint_, bodies);
-    const double torque = std::clamp(-h.stiffness_Nm_per_rad * p.angle - h.damping_Nms_per_rad * p.rate, -h.max_torque_Nm, h.max_torque_Nm);
+    const auto d = static_cast<std::size_t>(joint_.distal), r = static_cast<std::size_t>(joint_.radius);
+    const Eigen::Isometry3d X_WF = bodies[d].X_WB * joint_.X_DF;
+    const Eigen::Vector3d p_W = bodies[r].X_WB * joint_.p_R_radial_styloid;
+    const Eigen::Vector3d ref_F = joint_.X_DF.inverse() * joint_.p_D_radial_styloid;
+    const double angle = analysis::pronation_angle(X_WF, p_W, ref_F, joint_.spec.anatomy.roles.side);
+    // d(angle)/d(the styloid's position), world frame: the angle is the styloid's turn about the
+    // forearm's Y from where it started.
+    const Eigen::Vector3d n = X_WF.inverse() * p_W;
+    const double a = ref_F.z() * n.x() - ref_F.x() * n.z(), b = ref_F.x() * n.x() + ref_F.z() * n.z();
     const double sign = joint_.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
-    const Eigen::Vector3d y_W = (bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.X_DF).linear().col(1);
-    world_.apply_wrench(joint_.radius, sign * torque * y_W, Eigen::Vector3d::Zero());
+    const Eigen::Vector3d y_W = sign * X_WF.linear().col(1);
+    const double rate = (bodies[r].w_W - bodies[d].w_W).dot(y_W);
+    const double spring = std::clamp(-h.stiffness_Nm_per_rad * angle, -h.max_torque_Nm, h.max_torque_Nm);
+    const double damper = std::clamp(-h.damping_Nms_per_rad * rate, -h.max_torque_Nm, h.max_torque_Nm);
+    Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
+    if (a * a + b * b > 0.0)  // (the styloid on the forearm axis has no turn to hold)
+      force_W = spring * sign * X_WF.linear() * (b * Eigen::Vector3d(ref_F.z(), 0.0, -ref_F.x()) - a * Eigen::Vector3d(ref_F.x(), 0.0, ref_F.z())) / (a * a + b * b);
+    for (const std::size_t k : {r, d}) {
+      const double on = k == r ? 1.0 : -1.0;
+      const Eigen::Vector3d com_W = bodies[k].X_WB * joint_.model.bodies[k].p_B_com;
+      world_.apply_wrench(static_cast<int>(k), on * (p_W - com_W).cross(force_W) + (k == r ? damper : 0.0) * y_W, on * force_W);
+    }
   }
   double time() const { return world_.state().time_s; }
 
