@@ -10,7 +10,11 @@
 // two minima are (ulna centre and orientation, radius origin and orientation), their energies
 // and smallest eigenvalues.
 //
-// usage: equilibrium_minima JOINT.yaml DYNAMIC_DIR EQUILIBRIUM_DIR [STEP_DEG] [KEY=VALUE ...]
+// With `holds` for STEP_DEG, the frames compared are instead the last of each of the dynamic
+// sweep's holds of at least a second (a servo target held still: the dynamic model at rest
+// there), and the equilibrium sweep's pose nearest that target.
+//
+// usage: equilibrium_minima JOINT.yaml DYNAMIC_DIR EQUILIBRIUM_DIR [STEP_DEG|holds] [KEY=VALUE ...]
 //   (KEY=VALUE: joint spec overrides, as `arthro simulate --set`; both recordings from that spec)
 #include <cmath>
 #include <cstdio>
@@ -49,6 +53,25 @@ std::vector<std::size_t> rising(const sim::Joint& joint, const sim::Run& run) {
   return out;
 }
 
+// The last frame of every hold of the servo target that lasts at least a second.
+std::vector<std::size_t> hold_ends(const sim::Run& run) {
+  std::vector<std::size_t> out;
+  const auto& frames = run.recording.frames;
+  std::size_t start = 0;
+  for (std::size_t i = 1; i <= frames.size(); ++i) {
+    if (i < frames.size() && run.servo_target_rad[i] == run.servo_target_rad[start]) continue;
+    if (std::isfinite(run.servo_target_rad[start]) && frames[i - 1].time_s - frames[start].time_s >= 1.0) out.push_back(i - 1);
+    start = i;
+  }
+  return out;
+}
+
+std::vector<std::size_t> all_frames(const sim::Run& run) {
+  std::vector<std::size_t> out(run.recording.frames.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = i;
+  return out;
+}
+
 double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a.transpose() * b).angle() / kDeg; }
 
 }  // namespace
@@ -60,10 +83,12 @@ int main(int argc, char** argv) {
   }
   try {
     double step = 10.0;
+    bool holds = false;
     std::vector<std::string> sets;
     for (int a = 4; a < argc; ++a) {
       const std::string arg = argv[a];
       if (arg.find('=') != std::string::npos) sets.push_back(arg);
+      else if (arg == "holds") holds = true;
       else step = std::stod(arg);
     }
     sim::JointSpec spec = pipeline::load_joint_spec(argv[1], sets);
@@ -77,21 +102,31 @@ int main(int argc, char** argv) {
     const sim::Run& erun = flexion_run(eq, argv[3]);
     const std::vector<std::size_t> dframes = rising(joint, drun), eframes = rising(joint, erun);
     if (dframes.empty() || eframes.empty()) throw InputError("no rising half of the sweep in the recordings");
+    const std::vector<std::size_t> held = holds ? hold_ends(drun) : std::vector<std::size_t>{};
+    if (holds && held.empty()) throw InputError(std::string(argv[2]) + ": no hold of a second or more in the dynamic sweep");
     const std::vector<bool> all(static_cast<std::size_t>(energy.size()), true);
     const int d = joint.distal, r = joint.radius;
 
     std::printf("flexion_deg  dyn_to_rest_mm  dyn_to_rest_deg  ulna_apart_mm  ulna_apart_deg  radius_apart_mm  radius_apart_deg  E_from_dyn_J  E_from_eq_J  eig_from_dyn  eig_from_eq\n");
-    const double top = sim::flexion_of(joint, drun.recording.frames[dframes.back()].bodies).angle / kDeg;
-    for (double f = step; f <= top; f += step) {
-      // The dynamic frame nearest f, and the equilibrium frame nearest its servo target.
-      std::size_t best = dframes.front();
-      for (const std::size_t i : dframes)
-        if (std::abs(sim::flexion_of(joint, drun.recording.frames[i].bodies).angle - f * kDeg) <
-            std::abs(sim::flexion_of(joint, drun.recording.frames[best].bodies).angle - f * kDeg))
-          best = i;
+    // The frames compared: the dynamic frame nearest each STEP of flexion, or each hold's last.
+    std::vector<std::size_t> compared = held;
+    if (!holds) {
+      const double top = sim::flexion_of(joint, drun.recording.frames[dframes.back()].bodies).angle / kDeg;
+      for (double f = step; f <= top; f += step) {
+        std::size_t best = dframes.front();
+        for (const std::size_t i : dframes)
+          if (std::abs(sim::flexion_of(joint, drun.recording.frames[i].bodies).angle - f * kDeg) <
+              std::abs(sim::flexion_of(joint, drun.recording.frames[best].bodies).angle - f * kDeg))
+            best = i;
+        compared.push_back(best);
+      }
+    }
+    for (const std::size_t best : compared) {
+      const double f = sim::flexion_of(joint, drun.recording.frames[best].bodies).angle / kDeg;
+      // The equilibrium frame nearest the dynamic frame's servo target.
       const double target = drun.servo_target_rad[best];
       std::size_t near = eframes.front();
-      for (const std::size_t i : eframes)
+      for (const std::size_t i : (holds ? all_frames(erun) : eframes))
         if (std::abs(erun.servo_target_rad[i] - target) < std::abs(erun.servo_target_rad[near] - target)) near = i;
 
       sim::EnergyInputs in;
@@ -118,6 +153,43 @@ int main(int argc, char** argv) {
             for (int k = 0; k < count; ++k) nodes[static_cast<std::size_t>(first + k)] = true;
           for (int i = 0; i < energy.pose_size(); ++i) bones[static_cast<std::size_t>(i)] = true;
           q = sim::solve_equilibrium(energy, q, nodes, sim::EnergyInputs{}, spec.equilibrium, std::string(where) + " (chains)").q;
+          if (holds && from[0] == 'd') {
+            // The equilibrium model's residual on the bones at the dynamic model's rest.
+            const Eigen::VectorXd g = energy.evaluate(q, in, true).gradient.head(energy.pose_size());
+            std::printf("  at the dynamic rest (%.1f deg): dE/dq of the bones =", f);
+            for (Eigen::Index k = 0; k < g.size(); ++k) std::printf(" %.2e", g[k]);
+            std::printf("  (per rad, per mm)\n");
+            sim::EnergyInputs bare = in;
+            bare.pronation_stiffness_Nm_per_rad = 0.0;
+            const Eigen::VectorXd gp = g - energy.evaluate(q, bare, true).gradient.head(energy.pose_size());
+            std::printf("    of which the pronation hold's (pronation %.3f deg):", sim::pronation_of(joint, s.bodies).angle / kDeg);
+            for (Eigen::Index k = 0; k < gp.size(); ++k) std::printf(" %.2e", gp[k]);
+            std::printf("\n");
+            // Term by term: each tissue's pull on the bones, and each pair's contact resultant,
+            // in the dynamic recording and in the equilibrium model at the same bone pose.
+            const sim::State es = energy.state(q, in, s.time_s);
+            const auto& names = joint.model.tissues;
+            for (std::size_t t = 0; t < s.tissues.size() && t < es.tissues.size(); ++t) {
+              const Eigen::Vector3d dfo = s.tissues[t].f_W_origin - es.tissues[t].f_W_origin, dfi = s.tissues[t].f_W_insertion - es.tissues[t].f_W_insertion;
+              if (std::max(dfo.norm(), dfi.norm()) > 0.02)
+                std::printf("    %-32s tension dyn %.3f eq %.3f N; origin force apart %.3f N, insertion %.3f N\n", names[t].name.c_str(), s.tissues[t].tension_N,
+                            es.tissues[t].tension_N, dfo.norm(), dfi.norm());
+            }
+            auto resultant = [](const sim::State& st, int a, int b) {
+              Eigen::Vector3d f = Eigen::Vector3d::Zero();
+              for (const sim::ContactPoint& c : st.body_contacts)
+                if (c.body_a == a && c.body_b == b) f += c.force_N * c.n_W;
+                else if (c.body_a == b && c.body_b == a) f -= c.force_N * c.n_W;
+              return f;
+            };
+            for (std::size_t a = 0; a < s.bodies.size(); ++a)
+              for (std::size_t b = a + 1; b < s.bodies.size(); ++b) {
+                const Eigen::Vector3d fd = resultant(s, static_cast<int>(a), static_cast<int>(b)), fe = resultant(es, static_cast<int>(a), static_cast<int>(b));
+                if (fd.norm() + fe.norm() > 0)
+                  std::printf("    contact %s-%s: dyn [%.2f %.2f %.2f] eq [%.2f %.2f %.2f] N\n", joint.model.bodies[a].name.c_str(), joint.model.bodies[b].name.c_str(), fd.x(),
+                              fd.y(), fd.z(), fe.x(), fe.y(), fe.z());
+              }
+          }
           q = sim::solve_equilibrium(energy, q, bones, in, spec.equilibrium, std::string(where) + " (bones)").q;
         }
         const sim::SolveResult out = sim::solve_equilibrium(energy, q, all, in, spec.equilibrium, where);
