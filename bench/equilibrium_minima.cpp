@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     const std::vector<bool> all(static_cast<std::size_t>(energy.size()), true);
     const int d = joint.distal, r = joint.radius;
 
-    std::printf("flexion_deg  dyn_to_rest_mm  dyn_to_rest_deg  ulna_apart_mm  ulna_apart_deg  radius_apart_mm  radius_apart_deg  E_from_dyn_J  E_from_eq_J  eig_from_dyn  eig_from_eq\n");
+    std::printf("flexion_deg  dyn_to_rest_mm  dyn_to_rest_deg  radius_to_rest_mm  radius_to_rest_deg  ulna_apart_mm  ulna_apart_deg  radius_apart_mm  radius_apart_deg  E_from_dyn_J  E_from_eq_J  eig_from_dyn  eig_from_eq\n");
     // The frames compared: the dynamic frame nearest each STEP of flexion, or each hold's last.
     std::vector<std::size_t> compared = held;
     if (!holds) {
@@ -211,12 +211,15 @@ int main(int argc, char** argv) {
       const Eigen::Vector3d c0 = ds.bodies[static_cast<std::size_t>(d)].X_WB * joint.p_D_centre;
       const double moved_mm = (cd - c0).norm() * 1e3;
       const double moved_deg = rotation_deg(ds.bodies[static_cast<std::size_t>(d)].X_WB.linear(), Xd[static_cast<std::size_t>(d)].linear());
-      double radius_mm = 0, radius_deg = 0;
+      double radius_mm = 0, radius_deg = 0, radius_moved_mm = 0, radius_moved_deg = 0;
       if (r >= 0) {
+        radius_moved_mm = (Xd[static_cast<std::size_t>(r)].translation() - ds.bodies[static_cast<std::size_t>(r)].X_WB.translation()).norm() * 1e3;
+        radius_moved_deg = rotation_deg(ds.bodies[static_cast<std::size_t>(r)].X_WB.linear(), Xd[static_cast<std::size_t>(r)].linear());
         radius_mm = (Xd[static_cast<std::size_t>(r)].translation() - Xe[static_cast<std::size_t>(r)].translation()).norm() * 1e3;
         radius_deg = rotation_deg(Xd[static_cast<std::size_t>(r)].linear(), Xe[static_cast<std::size_t>(r)].linear());
       }
-      std::printf("%11.1f  %14.3f  %15.3f  %13.3f  %14.3f  %15.3f  %16.3f  %12.6g  %11.6g  %12.3g  %11.3g\n", f, moved_mm, moved_deg, (cd - ce).norm() * 1e3,
+      std::printf("%11.1f  %14.3f  %15.3f  %17.3f  %18.3f  %13.3f  %14.3f  %15.3f  %16.3f  %12.6g  %11.6g  %12.3g  %11.3g\n", f, moved_mm, moved_deg, radius_moved_mm,
+                  radius_moved_deg, (cd - ce).norm() * 1e3,
                   rotation_deg(Xd[static_cast<std::size_t>(d)].linear(), Xe[static_cast<std::size_t>(d)].linear()), radius_mm, radius_deg,
                   energy.evaluate(qd, in, false).energy_J, energy.evaluate(qe, in, false).energy_J, rd.min_eigenvalue, re.min_eigenvalue);
     }

@@ -95,14 +95,16 @@ class Runner {
   }
 
   // The examiner's hand: holds pronation-supination at zero (the starting angle) between the
-  // radius and the ulna. Its spring acts on the radial styloid's turn about the forearm axis
-  // (the analysis' pronation angle): a force at the styloid along the angle's gradient there on
-  // the radius, and the opposite force on the ulna at the same point. These are the forces of the
-  // equilibrium model's 1/2 k pronation^2, which depends on the styloid's position in the forearm
-  // frame only, so both models hold the forearm alike. Its damper is a torque about the forearm
-  // axis on the radius alone, against its turn relative to the ulna (the hand takes the energy
-  // out; zero at rest). Applied to the ulna as well, or on the styloid's turn, the damper makes
-  // the explicit step unstable: the ulna's inertia about its own axis is about 2e-5 kg m^2.
+  // radius and the ulna, a spring and a damper on the radial styloid's turn about the forearm
+  // axis (the analysis' pronation angle): a force at the styloid along the angle's gradient there
+  // on the radius, and the opposite force on the ulna at the same point. The spring's are the
+  // forces of the equilibrium model's 1/2 k pronation^2, which depends on the styloid's position
+  // in the forearm frame only, so both models hold the forearm alike. The styloid is a long lever
+  // on the forearm bones' tilt and on the ulna's turn about its own axis (whose inertia is about
+  // 2e-5 kg m^2), so an explicit damper of the spec's coefficient can be unstable at the time
+  // step: it is capped at a quarter of the explicit bound, 2 / (dt m^-1), with m^-1 the two
+  // bodies' inverse effective mass along the styloid's turn (the damper is zero at rest, so the
+  // cap moves no equilibrium).
   void hold_pronation() {
     const PronationHold& h = joint_.spec.passive.pronation;
     if (joint_.radius < 0 || !(h.stiffness_Nm_per_rad > 0 || h.damping_Nms_per_rad > 0)) return;
@@ -116,18 +118,29 @@ class Runner {
     // forearm's Y from where it started.
     const Eigen::Vector3d n = X_WF.inverse() * p_W;
     const double a = ref_F.z() * n.x() - ref_F.x() * n.z(), b = ref_F.x() * n.x() + ref_F.z() * n.z();
+    if (!(a * a + b * b > 0.0)) return;  // the styloid on the forearm axis: no turn to hold
     const double sign = joint_.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
-    const Eigen::Vector3d y_W = sign * X_WF.linear().col(1);
-    const double rate = (bodies[r].w_W - bodies[d].w_W).dot(y_W);
-    const double spring = std::clamp(-h.stiffness_Nm_per_rad * angle, -h.max_torque_Nm, h.max_torque_Nm);
-    const double damper = std::clamp(-h.damping_Nms_per_rad * rate, -h.max_torque_Nm, h.max_torque_Nm);
-    Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
-    if (a * a + b * b > 0.0)  // (the styloid on the forearm axis has no turn to hold)
-      force_W = spring * sign * X_WF.linear() * (b * Eigen::Vector3d(ref_F.z(), 0.0, -ref_F.x()) - a * Eigen::Vector3d(ref_F.x(), 0.0, ref_F.z())) / (a * a + b * b);
+    const Eigen::Vector3d grad_W =
+        sign * X_WF.linear() * (b * Eigen::Vector3d(ref_F.z(), 0.0, -ref_F.x()) - a * Eigen::Vector3d(ref_F.x(), 0.0, ref_F.z())) / (a * a + b * b);
+    // The angle's rate (the styloid's velocity on the radius against that of the point on the
+    // ulna) and the inverse effective mass along it.
+    double rate = 0.0, inverse_mass = 0.0;
+    for (const std::size_t k : {r, d}) {
+      const Body& body = joint_.model.bodies[k];
+      const Eigen::Vector3d arm = p_W - bodies[k].X_WB * body.p_B_com;
+      const double on = k == r ? 1.0 : -1.0;
+      rate += on * grad_W.dot(bodies[k].v_W_com + bodies[k].w_W.cross(arm));
+      const Eigen::Matrix3d R = bodies[k].X_WB.linear();
+      const Eigen::Vector3d lever = arm.cross(grad_W);
+      inverse_mass += grad_W.squaredNorm() / body.mass_kg + lever.dot(R * body.I_com_B.inverse() * R.transpose() * lever);
+    }
+    const double damping = std::min(h.damping_Nms_per_rad, 0.5 / (joint_.model.solver.time_step_s * inverse_mass));
+    const double moment = std::clamp(-h.stiffness_Nm_per_rad * angle - damping * rate, -h.max_torque_Nm, h.max_torque_Nm);
+    const Eigen::Vector3d force_W = moment * grad_W;
     for (const std::size_t k : {r, d}) {
       const double on = k == r ? 1.0 : -1.0;
       const Eigen::Vector3d com_W = bodies[k].X_WB * joint_.model.bodies[k].p_B_com;
-      world_.apply_wrench(static_cast<int>(k), on * (p_W - com_W).cross(force_W) + (k == r ? damper : 0.0) * y_W, on * force_W);
+      world_.apply_wrench(static_cast<int>(k), on * (p_W - com_W).cross(force_W), on * force_W);
     }
   }
   double time() const { return world_.state().time_s; }

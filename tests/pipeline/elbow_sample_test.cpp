@@ -107,6 +107,62 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   EXPECT_GT(at[30], at[90]);  // wider below 40 deg, as Bottlang 2000 found
 }
 
+// The two models apply the same forces: the dynamic model held at a flexion comes to rest at an
+// equilibrium of the equilibrium model (docs/simulation.md, "Agreement of the two models"). Both
+// with the same contact (the elastic foundation) and wrapping chains; the dynamic forearm is held
+// at 100 deg of servo target for 3 s, and the equilibrium model solved from where it rests moves
+// the ulna by less than 0.5 mm and 1 deg (it moved 6.0 deg before the dynamic servo's torque was
+// taken along the dual of the flexion axis, when it twisted the forearm about its own axis, and
+// before the pronation hold's spring acted at the styloid as the equilibrium model's does).
+TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibrium_model) {
+  JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  spec.dynamic.solver.time_step_s = 0.0005;
+  spec.equilibrium.wrap = true;
+  spec.passive.max_flexion_rad = 100 * kDeg;
+  spec.passive.min_flexion_rad = 95 * kDeg;
+  spec.passive.speed_rad_per_s = 45 * kDeg;
+  spec.passive.hold_s = 3.0;
+  Progress progress;
+  spec.model = JointModel::dynamic;
+  const Joint dynamic = build_joint(spec, progress);
+  const std::vector<sim::Run> runs = run_protocol(dynamic, Protocol::flexion_passive, progress);
+  const sim::Run& run = runs.front();
+  // The last frame of the hold at the top.
+  std::size_t rest = 0;
+  for (std::size_t i = 0; i < run.recording.frames.size(); ++i)
+    if (run.servo_target_rad[i] == spec.passive.max_flexion_rad) rest = i;
+  ASSERT_GT(run.recording.frames[rest].time_s, 3.0);
+  const State& s = run.recording.frames[rest];
+
+  spec.model = JointModel::equilibrium;
+  const Joint joint = build_joint(spec, progress);
+  JointEnergy energy(joint);
+  energy.initial();
+  std::vector<Eigen::Isometry3d> X;
+  for (const BodyState& b : s.bodies) X.push_back(b.X_WB);
+  std::vector<Eigen::Vector3d> nodes;
+  for (const TissueState& t : s.tissues) nodes.insert(nodes.end(), t.p_W_nodes.begin(), t.p_W_nodes.end());
+  Eigen::VectorXd q = energy.parameters(X, nodes);
+  EnergyInputs in;
+  in.servo_target_rad = spec.passive.max_flexion_rad;
+  in.servo_stiffness_Nm_per_rad = spec.passive.servo.stiffness_Nm_per_rad;
+  in.servo_max_torque_Nm = spec.passive.servo.max_torque_Nm;
+  in.pronation_stiffness_Nm_per_rad = spec.passive.pronation.stiffness_Nm_per_rad;
+  // The chains settle on the bones first (their nodes buzz in the dynamic model), then all.
+  std::vector<bool> chains(static_cast<std::size_t>(energy.size()), false), all(static_cast<std::size_t>(energy.size()), true);
+  for (const auto& [first, count] : energy.node_blocks())
+    for (int k = 0; k < count; ++k) chains[static_cast<std::size_t>(first + k)] = true;
+  EquilibriumSettings settings = spec.equilibrium;
+  settings.max_iterations = 400;
+  q = solve_equilibrium(energy, q, chains, EnergyInputs{}, settings, "chains").q;
+  q = solve_equilibrium(energy, q, all, in, settings, "from the dynamic rest").q;
+  const Eigen::Isometry3d X_rest = energy.poses(q)[static_cast<std::size_t>(joint.distal)];
+  const Eigen::Isometry3d& X_dyn = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB;
+  EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.5e-3);
+  EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 1.0 * kDeg);
+}
+
 TEST(JointEnergy, parameters_of_poses_give_the_poses_back) {
   const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
   JointSpec spec = pipeline::load_joint_spec(file);
