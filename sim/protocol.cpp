@@ -91,6 +91,7 @@ class Runner {
     const Eigen::Vector3d z_W = (bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.X_PA).linear().col(2);
     const Eigen::Vector3d y_W = (bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.X_DF).linear().col(1);
     const double c = z_W.dot(y_W);
+    if (1.0 - c * c < 1e-6) return z_W;  // the forearm along the flexion axis: no flexion to drive apart from its turn
     return (z_W - c * y_W) / (1.0 - c * c);
   }
 
