@@ -235,6 +235,11 @@ TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
   EXPECT_LT(report["bones"]["ulna"]["seat"]["gap_rms_mm"]["seated"].get<double>(), report["bones"]["ulna"]["seat"]["gap_rms_mm"]["carried"].get<double>());
   const Result sim = arthro("simulate " + (dir / "patient2.yaml").string() + " --model equilibrium --out " + (dir / "rec").string() + " -q");
   EXPECT_EQ(sim.code, 0) << sim.out;
+  // The dynamic model too: its servo twisted this forearm (23 deg of carrying angle) about its
+  // own axis until the ulna dislocated, 0.25 s into the sweep, before its torque was taken along
+  // the dual of the flexion axis.
+  const Result dynamic = arthro("simulate " + (dir / "patient2.yaml").string() + " --model dynamic --protocol flexion-passive --out " + (dir / "dyn").string() + " -q");
+  EXPECT_EQ(dynamic.code, 0) << dynamic.out;
 }
 
 // Bad inputs: a clear error, the exit code of DESIGN.md, and no file written.
