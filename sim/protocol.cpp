@@ -101,11 +101,11 @@ class Runner {
   // on the radius, and the opposite force on the ulna at the same point. The spring's are the
   // forces of the equilibrium model's 1/2 k pronation^2, which depends on the styloid's position
   // in the forearm frame only, so both models hold the forearm alike. The styloid is a long lever
-  // on the forearm bones' tilt and on the ulna's turn about its own axis (whose inertia is about
-  // 2e-5 kg m^2), so an explicit damper of the spec's coefficient can be unstable at the time
-  // step: it is capped at a quarter of the explicit bound, 2 / (dt m^-1), with m^-1 the two
-  // bodies' inverse effective mass along the styloid's turn (the damper is zero at rest, so the
-  // cap moves no equilibrium).
+  // on the forearm bones' tilt and on the ulna's turn about its own axis (the sample ulna's
+  // smallest principal moment, from its mesh at 0.83 kg, is 3.8e-5 kg m^2), so an explicit
+  // damper of the spec's coefficient can be unstable at the time step: it is capped at a quarter
+  // of the explicit bound, 2 / (dt m^-1), with m^-1 the two bodies' inverse effective mass along
+  // the styloid's turn (the damper is zero at rest, so the cap moves no equilibrium).
   void hold_pronation() {
     const PronationHold& h = joint_.spec.passive.pronation;
     if (joint_.radius < 0 || !(h.stiffness_Nm_per_rad > 0 || h.damping_Nms_per_rad > 0)) return;
