@@ -94,6 +94,15 @@ double pronation_angle(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W
   return side == Side::right ? angle : -angle;
 }
 
+Eigen::Vector3d pronation_angle_gradient(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W, const Eigen::Vector3d& ref, Side side) {
+  // angle = atan2(a, b): d angle = (b da - a db) / (a^2 + b^2) in the forearm frame.
+  const Eigen::Vector3d n = X_WF.inverse() * p_W;
+  const double a = ref.z() * n.x() - ref.x() * n.z(), b = ref.x() * n.x() + ref.z() * n.z();
+  if (!(a * a + b * b > 0.0)) return Eigen::Vector3d::Zero();
+  const double sign = side == Side::right ? 1.0 : -1.0;
+  return sign * X_WF.linear() * (b * Eigen::Vector3d(ref.z(), 0.0, -ref.x()) - a * Eigen::Vector3d(ref.x(), 0.0, ref.z())) / (a * a + b * b);
+}
+
 CorPath cor_four_point(const std::vector<double>& flexion, const std::vector<Eigen::Vector3d>& p, const CorOptions& o) {
   CorPath path{"four_point", {}, 0, 0};
   const std::size_t n = std::min(flexion.size(), p.size());

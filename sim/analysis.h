@@ -48,6 +48,9 @@ Eigen::Matrix3d rotation_from_angles(const JointAngles& angles, Side side);
 /// (where the ulna carried the radial styloid at the start) to the radial styloid now
 /// (p_W_styloid), both projected on the forearm frame's XZ plane.
 double pronation_angle(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W_styloid, const Eigen::Vector3d& p_F_reference, Side side);
+/// d(pronation_angle)/d(p_W_styloid), world frame [rad/m]: along the styloid's turn about Y_F.
+/// Zero for a styloid on the forearm axis (no turn to measure).
+Eigen::Vector3d pronation_angle_gradient(const Eigen::Isometry3d& X_WF, const Eigen::Vector3d& p_W_styloid, const Eigen::Vector3d& p_F_reference, Side side);
 
 /// One estimate of the centre of rotation: the point of the rotation axis (or the sphere
 /// centre) nearest the origin of A, in A [m], at a flexion angle [rad].

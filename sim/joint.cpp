@@ -543,21 +543,35 @@ FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s) {
   const Eigen::Isometry3d X_WA = s[p].X_WB * joint.X_PA;
   const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
   const analysis::JointAngles a = analysis::joint_angles(X_WA.linear().transpose() * X_WF.linear(), joint.spec.anatomy.roles.side);
-  const Eigen::Vector3d z_W = X_WA.linear().col(2);
-  return {a.flexion, (s[d].w_W - s[p].w_W).dot(z_W)};
+  return {a.flexion, (s[d].w_W - s[p].w_W).dot(flexion_axis(joint, s))};
+}
+
+Eigen::Vector3d flexion_axis(const Joint& joint, const std::vector<BodyState>& s) {
+  const Eigen::Vector3d z_W = (s[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
+  const Eigen::Vector3d y_W = (s[static_cast<std::size_t>(joint.distal)].X_WB * joint.X_DF).linear().col(1);
+  const double c = z_W.dot(y_W);
+  if (1.0 - c * c < 1e-6) return z_W;  // the forearm along the flexion axis: no flexion to drive apart from its turn
+  return (z_W - c * y_W) / (1.0 - c * c);
 }
 
 }  // namespace arthro::sim
 
 namespace arthro::sim {
 
-FlexionReading pronation_of(const Joint& joint, const std::vector<BodyState>& s) {
+PronationReading pronation_of(const Joint& joint, const std::vector<BodyState>& s) {
   if (joint.radius < 0) return {};
   const auto d = static_cast<std::size_t>(joint.distal), r = static_cast<std::size_t>(joint.radius);
   const Eigen::Isometry3d X_WF = s[d].X_WB * joint.X_DF;
-  const double angle = analysis::pronation_angle(X_WF, s[r].X_WB * joint.p_R_radial_styloid, joint.X_DF.inverse() * joint.p_D_radial_styloid, joint.spec.anatomy.roles.side);
-  const double sign = joint.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
-  return {angle, sign * (s[r].w_W - s[d].w_W).dot(X_WF.linear().col(1))};
+  const Eigen::Vector3d ref_F = joint.X_DF.inverse() * joint.p_D_radial_styloid;
+  PronationReading out;
+  out.p_W = s[r].X_WB * joint.p_R_radial_styloid;
+  out.angle = analysis::pronation_angle(X_WF, out.p_W, ref_F, joint.spec.anatomy.roles.side);
+  out.gradient_W = analysis::pronation_angle_gradient(X_WF, out.p_W, ref_F, joint.spec.anatomy.roles.side);
+  auto velocity = [&](std::size_t k) {
+    return Eigen::Vector3d(s[k].v_W_com + s[k].w_W.cross(out.p_W - s[k].X_WB * joint.model.bodies[k].p_B_com));
+  };
+  out.rate = out.gradient_W.dot(velocity(r)) - out.gradient_W.dot(velocity(d));
+  return out;
 }
 
 }  // namespace arthro::sim

@@ -410,14 +410,30 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
 /// surfaces (not their cartilage) start interpenetrating.
 Joint build_joint(const JointSpec& spec, Progress& progress);
 
-/// The flexion angle [rad] and its rate about the proximal frame's Z for body states `s`.
+/// The direction (world frame, per unit of moment) of the moment that does work on the flexion
+/// angle alone, not on the valgus or the internal rotation of the joint angles (flexion about the
+/// proximal Z, valgus about the floating axis, internal rotation about the forearm's Y;
+/// sim/analysis): the dual of Z in that basis, Z less its part along the forearm axis over
+/// 1 - (Z.Y)^2 (Z itself for a forearm along Z). A torque about Z itself would also turn a
+/// forearm in valgus about its own axis, by its projection Z.Y. The bodies' relative angular
+/// velocity along it is the flexion angle's rate.
+Eigen::Vector3d flexion_axis(const Joint& joint, const std::vector<BodyState>& s);
+
+/// The flexion angle [rad] and its rate for body states `s`.
 struct FlexionReading {
   double angle = 0.0, rate = 0.0;
 };
 FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s);
 
 /// Pronation [rad] (positive) of the radius about the forearm axis, from where the distal bone
-/// carried the radial styloid at the start, and its rate. Zero without a radius.
-FlexionReading pronation_of(const Joint& joint, const std::vector<BodyState>& s);
+/// carried the radial styloid at the start (analysis::pronation_angle), and what holding it
+/// needs: the styloid's position, the angle's gradient there (world frame [rad/m], zero on the
+/// forearm axis) and its rate, from the styloid's velocity on the radius against that of the
+/// same point carried by the distal bone. Zero without a radius.
+struct PronationReading {
+  double angle = 0.0, rate = 0.0;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero(), gradient_W = Eigen::Vector3d::Zero();
+};
+PronationReading pronation_of(const Joint& joint, const std::vector<BodyState>& s);
 
 }  // namespace arthro::sim

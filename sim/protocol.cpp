@@ -63,11 +63,8 @@ class Runner {
       if constexpr (!std::is_same_v<Target, std::nullptr_t>) {
         goal = target(static_cast<double>(i - 1) * dt);
         const FlexionReading f = flexion_of(joint_, world_.state().bodies);
-        const Eigen::Vector3d axis_W = servo_axis();
-        const auto& bodies = world_.state().bodies;
-        const double rate = (bodies[static_cast<std::size_t>(joint_.distal)].w_W - bodies[static_cast<std::size_t>(joint_.proximal)].w_W).dot(axis_W);
-        torque = std::clamp(servo.stiffness_Nm_per_rad * (goal - f.angle) - servo.damping_Nms_per_rad * rate, -servo.max_torque_Nm, servo.max_torque_Nm);
-        world_.apply_wrench(joint_.distal, torque * axis_W, Eigen::Vector3d::Zero());
+        torque = std::clamp(servo.stiffness_Nm_per_rad * (goal - f.angle) - servo.damping_Nms_per_rad * f.rate, -servo.max_torque_Nm, servo.max_torque_Nm);
+        world_.apply_wrench(joint_.distal, torque * flexion_axis(joint_, world_.state().bodies), Eigen::Vector3d::Zero());
         hold_pronation();
       }
       world_.step();
@@ -78,22 +75,6 @@ class Runner {
   }
 
   double flexion() const { return flexion_of(joint_, world_.state().bodies).angle; }
-
-  // The servo's torque direction (world, per N m of servo moment): the moment that does work on
-  // the flexion angle alone, not on the valgus or the internal rotation of the joint angles
-  // (flexion about the proximal Z, valgus about the floating axis, internal rotation about the
-  // forearm's Y; sim/analysis). It is the dual of Z in that basis: Z less its part along the
-  // forearm axis, over 1 - (Z.Y)^2. So its moment is the equilibrium model's servo force
-  // k (target - flexion), and a forearm in valgus is not twisted about its own axis (a torque
-  // about Z itself would twist it by its projection Z.Y).
-  Eigen::Vector3d servo_axis() const {
-    const auto& bodies = world_.state().bodies;
-    const Eigen::Vector3d z_W = (bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.X_PA).linear().col(2);
-    const Eigen::Vector3d y_W = (bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.X_DF).linear().col(1);
-    const double c = z_W.dot(y_W);
-    if (1.0 - c * c < 1e-6) return z_W;  // the forearm along the flexion axis: no flexion to drive apart from its turn
-    return (z_W - c * y_W) / (1.0 - c * c);
-  }
 
   // The examiner's hand: holds pronation-supination at zero (the starting angle) between the
   // radius and the ulna, a spring and a damper on the radial styloid's turn about the forearm
@@ -111,37 +92,23 @@ class Runner {
     if (joint_.radius < 0 || !(h.stiffness_Nm_per_rad > 0 || h.damping_Nms_per_rad > 0)) return;
     const auto& bodies = world_.state().bodies;
     const auto d = static_cast<std::size_t>(joint_.distal), r = static_cast<std::size_t>(joint_.radius);
-    const Eigen::Isometry3d X_WF = bodies[d].X_WB * joint_.X_DF;
-    const Eigen::Vector3d p_W = bodies[r].X_WB * joint_.p_R_radial_styloid;
-    const Eigen::Vector3d ref_F = joint_.X_DF.inverse() * joint_.p_D_radial_styloid;
-    const double angle = analysis::pronation_angle(X_WF, p_W, ref_F, joint_.spec.anatomy.roles.side);
-    // d(angle)/d(the styloid's position), world frame: the angle is the styloid's turn about the
-    // forearm's Y from where it started.
-    const Eigen::Vector3d n = X_WF.inverse() * p_W;
-    const double a = ref_F.z() * n.x() - ref_F.x() * n.z(), b = ref_F.x() * n.x() + ref_F.z() * n.z();
-    if (!(a * a + b * b > 0.0)) return;  // the styloid on the forearm axis: no turn to hold
-    const double sign = joint_.spec.anatomy.roles.side == analysis::Side::right ? 1.0 : -1.0;
-    const Eigen::Vector3d grad_W =
-        sign * X_WF.linear() * (b * Eigen::Vector3d(ref_F.z(), 0.0, -ref_F.x()) - a * Eigen::Vector3d(ref_F.x(), 0.0, ref_F.z())) / (a * a + b * b);
-    // The angle's rate (the styloid's velocity on the radius against that of the point on the
-    // ulna) and the inverse effective mass along it.
-    double rate = 0.0, inverse_mass = 0.0;
+    const PronationReading p = pronation_of(joint_, bodies);
+    if (p.gradient_W.isZero()) return;  // the styloid on the forearm axis: no turn to hold
+    // The inverse effective mass of the two bodies along the styloid's turn.
+    double inverse_mass = 0.0;
     for (const std::size_t k : {r, d}) {
       const Body& body = joint_.model.bodies[k];
-      const Eigen::Vector3d arm = p_W - bodies[k].X_WB * body.p_B_com;
-      const double on = k == r ? 1.0 : -1.0;
-      rate += on * grad_W.dot(bodies[k].v_W_com + bodies[k].w_W.cross(arm));
       const Eigen::Matrix3d R = bodies[k].X_WB.linear();
-      const Eigen::Vector3d lever = arm.cross(grad_W);
-      inverse_mass += grad_W.squaredNorm() / body.mass_kg + lever.dot(R * body.I_com_B.inverse() * R.transpose() * lever);
+      const Eigen::Vector3d lever = (p.p_W - bodies[k].X_WB * body.p_B_com).cross(p.gradient_W);
+      inverse_mass += p.gradient_W.squaredNorm() / body.mass_kg + lever.dot(R * body.I_com_B.inverse() * R.transpose() * lever);
     }
     const double damping = std::min(h.damping_Nms_per_rad, 0.5 / (joint_.model.solver.time_step_s * inverse_mass));
-    const double moment = std::clamp(-h.stiffness_Nm_per_rad * angle - damping * rate, -h.max_torque_Nm, h.max_torque_Nm);
-    const Eigen::Vector3d force_W = moment * grad_W;
+    const double moment = std::clamp(-h.stiffness_Nm_per_rad * p.angle - damping * p.rate, -h.max_torque_Nm, h.max_torque_Nm);
+    const Eigen::Vector3d force_W = moment * p.gradient_W;
     for (const std::size_t k : {r, d}) {
       const double on = k == r ? 1.0 : -1.0;
       const Eigen::Vector3d com_W = bodies[k].X_WB * joint_.model.bodies[k].p_B_com;
-      world_.apply_wrench(static_cast<int>(k), on * (p_W - com_W).cross(force_W), on * force_W);
+      world_.apply_wrench(static_cast<int>(k), on * (p.p_W - com_W).cross(force_W), on * force_W);
     }
   }
   double time() const { return world_.state().time_s; }
