@@ -21,11 +21,12 @@ add_library(arthro_sim
   world.cpp
   internal/bullet_world.cpp
   internal/hacd.cpp
+  internal/shell_collision.cpp
 )
 target_link_libraries(arthro_sim PUBLIC arthro_mesh arthro_common)
 
 # The Bullet translation units.
-set_source_files_properties(internal/bullet_world.cpp internal/hacd.cpp PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
+set_source_files_properties(internal/bullet_world.cpp internal/hacd.cpp internal/shell_collision.cpp PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
 target_include_directories(arthro_sim SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
 target_link_directories(arthro_sim PRIVATE ${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS})
 target_link_libraries(arthro_sim PRIVATE HACD-float64 BulletDynamics-float64 BulletCollision-float64 LinearMath-float64)

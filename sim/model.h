@@ -137,6 +137,11 @@ struct SolverSettings {
   /// and below, Bullet's absolute GJK tolerances let 1 mm spheres sink into convex shapes
   /// (0.02 mm at 1, 0.85 mm at 0.1). 100: bones are tens of units, tissue spheres 0.1.
   double length_scale = 100.0;
+  /// A moving body's sphere shell meets a fixed mesh at the spheres within reach of it only,
+  /// with the points Bullet's sphere-triangle detector makes (sim/internal/shell_collision.h):
+  /// the same contacts as Bullet's compound walk over every sphere, solved in another order.
+  /// false: that walk (the tests compare the two).
+  bool cull_shell_spheres = true;
   /// The run stops with a ProcessError when the total kinetic energy exceeds this [J].
   double max_kinetic_energy_J = 1e4;
 };

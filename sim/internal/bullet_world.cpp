@@ -14,14 +14,16 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <map>
 #include <cstdio>
+#include <deque>
+#include <map>
 #include <limits>
 #include <memory>
 #include <sstream>
 
 #include "common/error.h"
 #include "sim/convex_decomposition.h"
+#include "sim/internal/shell_collision.h"
 #include "sim/ligament_law.h"
 #include "sim/world.h"
 
@@ -101,6 +103,11 @@ class BulletWorld {
 
   Model model_;
   double s_ = 1.0;
+  // What the shell-against-mesh contact reads; declared before the dispatcher, so that they
+  // outlive every algorithm it makes.
+  std::deque<ShellSpheres> shell_spheres_;
+  std::deque<MeshDistance> mesh_distances_;
+  std::unique_ptr<ShellMeshContact> shell_contact_;
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
   std::unique_ptr<btDbvtBroadphase> broadphase_;
@@ -133,6 +140,7 @@ BulletWorld::BulletWorld(const Model& model) : model_(model), s_(model.solver.le
   check_model(model_);
   config_ = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
+  if (model_.solver.cull_shell_spheres) shell_contact_ = std::make_unique<ShellMeshContact>(*dispatcher_, *config_);
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   solver_ = std::make_unique<btSequentialImpulseConstraintSolver>();
   world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(), config_.get());
@@ -264,6 +272,12 @@ void BulletWorld::add_body(const Body& b) {
   btCollisionShape* shape = make_shape(b);
   std::unique_ptr<btRigidBody> rb;
   if (b.fixed) {
+    if (shell_contact_ && b.shape.kind == ShapeKind::mesh) {
+      MeshDistance& d = mesh_distances_.emplace_back();
+      d.distance = std::make_unique<mesh::SignedDistance>(b.shape.mesh);
+      d.units_per_m = s_;
+      shape->setUserPointer(&d);
+    }
     btRigidBody::btRigidBodyConstructionInfo ci(0.0, nullptr, shape);
     ci.m_startWorldTransform = bt(b.X_WB, s_);
     rb = std::make_unique<btRigidBody>(ci);
@@ -277,9 +291,28 @@ void BulletWorld::add_body(const Body& b) {
     X_BP.linear() = R;
     X_BP.translation() = b.p_B_com;
     const Eigen::Isometry3d X_PB = X_BP.inverse();
-    auto* compound = new btCompoundShape(false, 1);
+    btCompoundShape* compound = nullptr;
+    if (b.shape.kind == ShapeKind::sphere_shell) {
+      // The shell's groups go straight into the body's compound: one level fewer for Bullet's
+      // compound algorithm to walk for every pair the shell is in.
+      auto* groups = static_cast<btCompoundShape*>(shape);
+      compound = new btCompoundShape(true, groups->getNumChildShapes());
+      for (int g = 0; g < groups->getNumChildShapes(); ++g)
+        compound->addChildShape(bt(X_PB, s_) * groups->getChildTransform(g), groups->getChildShape(g));
+    } else {
+      compound = new btCompoundShape(false, 1);
+      compound->addChildShape(bt(X_PB, s_), shape);
+    }
     own(compound);
-    compound->addChildShape(bt(X_PB, s_), shape);
+    if (shell_contact_ && b.shape.kind == ShapeKind::sphere_shell && b.shape.centres_B.rows() > 0) {
+      // The shell's spheres sit in groups (make_shape); the fast path wants them one by one.
+      ShellSpheres& spheres = shell_spheres_.emplace_back();
+      const auto* groups = static_cast<const btCompoundShape*>(shape);
+      spheres.sphere = static_cast<const btSphereShape*>(static_cast<const btCompoundShape*>(groups->getChildShape(0))->getChildShape(0));
+      for (Eigen::Index i = 0; i < b.shape.centres_B.rows(); ++i)
+        spheres.X_OS.push_back(bt(X_PB * Eigen::Translation3d(Eigen::Vector3d(b.shape.centres_B.row(i).transpose())), s_));
+      compound->setUserPointer(&spheres);
+    }
     const Eigen::Vector3d inertia = es.eigenvalues() * s_ * s_;
     btRigidBody::btRigidBodyConstructionInfo ci(b.mass_kg, nullptr, compound, bt(inertia));
     ci.m_startWorldTransform = bt(b.X_WB * X_BP, s_);

@@ -338,5 +338,48 @@ TEST(World, concave_moving_body_keeps_its_hole_as_sphere_shell_and_as_convex_dec
   EXPECT_TRUE(progress.warnings().empty());
 }
 
+// A torus's sphere shell dropped from `drop_m` onto a fixed mesh slab (a body of kind mesh, the
+// humerus's kind) and comes to rest: its height, and the lowest it went on the way.
+struct Landing {
+  double rest_m, lowest_m;
+};
+Landing shell_on_mesh_slab(bool cull, double drop_m) {
+  Model model;
+  Body slab;
+  slab.name = "slab";
+  slab.fixed = true;
+  slab.shape.kind = ShapeKind::mesh;
+  slab.shape.mesh = test::box(Eigen::Vector3d(-0.1, -0.1, -0.02), Eigen::Vector3d(0.1, 0.1, 0));
+  slab.material.friction = 0.5;
+  model.bodies.push_back(slab);
+  const TriMesh torus = test::torus(0.04, 0.012, 48, 16);
+  Body t = body_from_mesh("torus", torus, 1000, sphere_shell(torus, 0.0015, 0.003));
+  t.X_WB.translation() = Eigen::Vector3d(0.003, -0.002, drop_m);
+  t.X_WB.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+  t.material.friction = 0.5;
+  model.bodies.push_back(t);
+  model.solver.cull_shell_spheres = cull;
+  World w(model);
+  Landing out{0, 1e9};
+  for (int i = 0; i < 1500; ++i) {
+    w.step();
+    out.lowest_m = std::min(out.lowest_m, w.state().bodies[1].X_WB.translation().z());
+  }
+  out.rest_m = w.state().bodies[1].X_WB.translation().z();
+  return out;
+}
+
+TEST(World, a_sphere_shell_meets_a_fixed_mesh_as_bullets_own_walk_over_all_its_spheres_does) {
+  // Lying flat on the slab the torus's centre is a tube radius plus a sphere radius up, less
+  // the shell's inset (its spheres sit on the surface); tilted by the fall it rests the same way.
+  for (const double drop : {0.03, 0.5}) {  // at 0.5 m it meets the slab at 3 m/s, 3 mm a step
+    const Landing culled = shell_on_mesh_slab(true, drop), walked = shell_on_mesh_slab(false, drop);
+    SCOPED_TRACE(drop);
+    EXPECT_NEAR(culled.rest_m, walked.rest_m, 2e-5);
+    EXPECT_NEAR(culled.rest_m, 0.012 + 0.0015, 0.001);
+    EXPECT_GT(culled.lowest_m, 0.012 - 0.002);  // no sphere went through
+  }
+}
+
 }  // namespace
 }  // namespace arthro::sim
