@@ -251,6 +251,9 @@ int main_cli(int argc, char** argv) {
   adapt_cmd->add_option("--side", adapt.side, "the patient's arm (default: the side that fits better; the template is mirrored for the other)")->check(CLI::IsMember({"left", "right"}));
   adapt_cmd->add_option("--max-p95-mm", adapt.max_p95_mm, "a bone whose registration leaves a 95th-percentile distance above this fails (exit 1)")->capture_default_str();
   adapt_cmd->add_option("--max-distance-mm", adapt.max_distance_mm, "... or a largest distance above this")->capture_default_str();
+  adapt_cmd->add_option("--max-anisotropy", adapt.max_anisotropy,
+                        "... or an affine fit whose largest axis scale is more than this times its smallest (another bone, not this one in other proportions)")
+      ->capture_default_str();
   adapt_cmd->add_option("--faces", adapt.faces, "both surfaces decimated to at most this many faces for the registration")->capture_default_str();
 
   OptimizeOptions opt;

@@ -266,6 +266,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
   if (!(o.max_p95_mm > 0 && o.max_p95_mm <= 100)) throw InputError("--max-p95-mm must be in (0, 100], got " + std::to_string(o.max_p95_mm));
   if (!(o.max_distance_mm >= o.max_p95_mm && o.max_distance_mm <= 1000))
     throw InputError("--max-distance-mm must be in [--max-p95-mm, 1000], got " + std::to_string(o.max_distance_mm));
+  if (!(o.max_anisotropy >= 1 && o.max_anisotropy <= 100)) throw InputError("--max-anisotropy must be in [1, 100], got " + number_text(o.max_anisotropy));
   if (o.faces < 500 || o.faces > 200000) throw InputError("--faces must be in [500, 200000], got " + std::to_string(o.faces));
   if (!o.side.empty() && o.side != "left" && o.side != "right") throw InputError("--side must be left or right, got '" + o.side + "'");
   const LengthUnit units = parse_length_unit(o.units, "--units");
@@ -372,13 +373,16 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     b.body = moved(b.patient, body_from_input.linear(), body_from_input.translation());
     b.scale = std::cbrt(std::abs(b.reg.linear.determinant()));
     b.volume_ratio = std::abs(mesh::signed_volume(b.patient) / mesh::signed_volume(b.tmpl));
-    const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0;
+    const double anisotropy = b.reg.axis_scales.maxCoeff() / b.reg.axis_scales.minCoeff();
+    const bool proportioned = anisotropy <= o.max_anisotropy;
+    const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0 && proportioned;
     bones_json[b.spec->name] = {{"mesh", b.input},
                                 {"faces", b.patient.num_faces()},
                                 {"registered_faces", {{"template", fit_tmpl[i].num_faces()}, {"patient", fit_patient[i].num_faces()}}},
                                 {"scale", round_to(b.scale, 6)},
                                 {"similarity_scale", round_to(b.reg.scale, 6)},
                                 {"axis_scales", {round_to(b.reg.axis_scales.x(), 6), round_to(b.reg.axis_scales.y(), 6), round_to(b.reg.axis_scales.z(), 6)}},
+                                {"anisotropy", round_to(anisotropy, 6)},
                                 {"volume_ratio", round_to(b.volume_ratio, 6)},
                                 {"residuals_mm", {{"template_to_patient", residuals_json(b.reg.template_to_patient)},
                                                   {"patient_to_template", residuals_json(b.reg.patient_to_template)},
@@ -390,10 +394,13 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     if (!fits)
       failures += (failures.empty() ? "" : "; ") + b.spec->name + " (" + b.input + "): p95 " + fixed_text(b.reg.p95_m() / kMm, 3) + " mm (bound " +
                   number_text(o.max_p95_mm) + "), largest " + fixed_text(b.reg.max_m() / kMm, 3) + " mm (bound " + number_text(o.max_distance_mm) +
-                  ")" + (b.reg.min_jacobian > 0.0 ? "" : ", and the deformation folds the surface over");
+                  ")" + (b.reg.min_jacobian > 0.0 ? "" : ", and the deformation folds the surface over") +
+                  (proportioned ? "" : ", and the affine map stretches the template " + fixed_text(anisotropy, 2) +
+                                           " times more along one axis than another (bound " + number_text(o.max_anisotropy) + ")");
   }
   report["bones"] = bones_json;
   report["bounds_mm"] = {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}};
+  report["max_anisotropy"] = o.max_anisotropy;
   if (!failures.empty()) {
     report["ok"] = false;
     report["failure"] = failures;

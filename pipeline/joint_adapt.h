@@ -25,6 +25,10 @@ struct AdaptOptions {
   std::string side;                ///< left, right, or empty: decided by which fits better
   double max_p95_mm = 1.0;         ///< registration bounds: the larger direction's p95 ...
   double max_distance_mm = 3.0;    ///< ... and its largest distance
+  /// ... and the affine map's largest axis scale over its smallest: bones of one name differ
+  /// between people in size and proportion by far less than one bone differs from another
+  /// (the sample's humerus fitted to its ulna: 2.25; patient2's bones: 1.12-1.15).
+  double max_anisotropy = 1.6;
   int faces = 7000;                ///< both surfaces decimated to at most this for the registration
 };
 

@@ -265,8 +265,11 @@ TEST(JointAdapt, bad_inputs_fail_clearly_and_write_nothing) {
       {bones + " --bone femur=" + ulna, 2, "no bone of that name"},
       {" --bone humerus=" + humerus + " --bone ulna=" + ulna + " --bone radius", 2, "NAME=MESH"},
       {" --bone humerus=" + humerus + " --bone ulna=" + ulna + " --bone radius=" + (dir / "scans" / "open.stl").string(), 2, "not a closed surface"},
-      {" --bone humerus=" + ulna + " --bone ulna=" + humerus + " --bone radius=" + radius, 1, "do not fit the patient's"},
+      // Bones swapped: the registration nearly manages (the sample's humerus onto its ulna leaves
+      // a p95 of 1.02 mm at 2 000 faces, at the default bound), the proportions do not.
+      {" --bone humerus=" + ulna + " --bone ulna=" + humerus + " --bone radius=" + radius, 1, "times more along one axis than another (bound 1.6)"},
       {bones + " --max-p95-mm 0", 2, "--max-p95-mm"},
+      {bones + " --max-anisotropy 0.5", 2, "--max-anisotropy must be in [1, 100], got 0.5"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
