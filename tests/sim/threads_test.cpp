@@ -67,15 +67,15 @@ TEST(Threads, scenes_run_side_by_side_give_what_they_give_alone) {
   }
 }
 
-// One joint whose dynamic model meets bone through the elastic foundation (a force field with
-// lazily filled distance bricks), run by several threads at once: each world steps its own
-// clone of the force field, and the clones share the distance fields and their bricks.
-TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_gives_alone) {
+// One hinge joint run by several threads at once gives what it gives alone.
+void hinge_on_several_threads(DynamicContact contact) {
   JointSpec spec;
   spec.name = "hinge";
-  spec.dynamic.contact = DynamicContact::elastic_foundation;
-  spec.dynamic.contact_damping_s = 2e-4;
-  spec.dynamic.solver.time_step_s = 2.5e-4;
+  spec.dynamic.contact = contact;
+  if (contact == DynamicContact::elastic_foundation) {
+    spec.dynamic.contact_damping_s = 2e-4;
+    spec.dynamic.solver.time_step_s = 2.5e-4;
+  }
   spec.gravity_W = {0, -9.81, 0};
   spec.settle.duration_s = 0.05;
   BoneSpec groove;
@@ -97,7 +97,7 @@ TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_
   spec.anatomy.roles.distal = "spool";
   Progress progress;
   const Joint joint = build_joint(spec, progress);
-  ASSERT_EQ(joint.model.force_fields.size(), 1u);
+  ASSERT_EQ(joint.model.force_fields.size(), contact == DynamicContact::elastic_foundation ? 1u : 0u);
   auto last_pose = [&] {
     Progress quiet;
     const std::vector<sim::Run> runs = run_protocol(joint, Protocol::settle, quiet);
@@ -109,6 +109,20 @@ TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_
   for (std::size_t i = 0; i < together.size(); ++i) threads.emplace_back([&, i] { together[i] = last_pose(); });
   for (std::thread& t : threads) t.join();
   for (const Eigen::Matrix4d& m : together) EXPECT_EQ(m, alone);
+}
+
+// Through the elastic foundation (a force field with lazily filled distance bricks): each world
+// steps its own clone of the force field, and the clones share the distance fields and their
+// bricks.
+TEST(Threads, one_elastic_foundation_joint_run_on_several_threads_gives_what_it_gives_alone) {
+  hinge_on_several_threads(DynamicContact::elastic_foundation);
+}
+
+// Through the spool's sphere shell against the fixed groove (each world's shell contact keeps
+// its own distance tree of the groove and its spheres' state; Bullet's contact threshold is a
+// global).
+TEST(Threads, one_shell_contact_joint_run_on_several_threads_gives_what_it_gives_alone) {
+  hinge_on_several_threads(DynamicContact::shell);
 }
 
 // One distance field filled by several threads at once, each walking the same points from
