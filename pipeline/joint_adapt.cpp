@@ -360,10 +360,34 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
         bones[i].tmpl = moved(bones[i].tmpl, mirror());
         fit_tmpl[i] = moved(fit_tmpl[i], mirror());
       }
-    parallel_tasks(bones.size(), [&](std::size_t i) {
-      bones[i].reg = affine.empty() ? mesh::register_surface(fit_tmpl[i], fit_patient[i])
-                                    : mesh::refine_registration(fit_tmpl[i], fit_patient[i], std::move(affine[i]));
-    });
+    if (affine.empty()) {
+      affine.resize(bones.size());
+      parallel_tasks(bones.size(), [&](std::size_t i) { affine[i] = mesh::register_affine(fit_tmpl[i], fit_patient[i]); });
+    }
+    // A bone out of proportion is another bone: it fails here, before the deformation stages
+    // (the slow ones) try to make one bone of another.
+    std::string out_of_proportion;
+    for (std::size_t i = 0; i < bones.size(); ++i) {
+      const double anisotropy = affine[i].axis_scales.maxCoeff() / affine[i].axis_scales.minCoeff();
+      if (anisotropy > o.max_anisotropy)
+        out_of_proportion += (out_of_proportion.empty() ? "" : "; ") + bones[i].spec->name + " (" + bones[i].input + "): the affine map stretches the template " +
+                             fixed_text(anisotropy, 2) + " times more along one axis than another (bound " + number_text(o.max_anisotropy) + ")";
+      bones_json[bones[i].spec->name] = {{"mesh", bones[i].input},
+                                         {"axis_scales", {round_to(affine[i].axis_scales.x(), 6), round_to(affine[i].axis_scales.y(), 6), round_to(affine[i].axis_scales.z(), 6)}},
+                                         {"anisotropy", round_to(anisotropy, 6)},
+                                         {"fits", anisotropy <= o.max_anisotropy}};
+    }
+    if (!out_of_proportion.empty()) {
+      report["bones"] = bones_json;
+      report["max_anisotropy"] = o.max_anisotropy;
+      report["ok"] = false;
+      report["failure"] = out_of_proportion;
+      add_steps(report, progress);
+      if (!o.json_path.empty()) write_json(o.json_path, report);
+      throw ProcessError("the template's bones do not fit the patient's within the bounds: " + out_of_proportion +
+                         " (after the affine stage; the deformation stages were not run). Is each mesh the bone it is given as? No file written");
+    }
+    parallel_tasks(bones.size(), [&](std::size_t i) { bones[i].reg = mesh::refine_registration(fit_tmpl[i], fit_patient[i], std::move(affine[i])); });
   }
   for (std::size_t i = 0; i < bones.size(); ++i) {
     Bone& b = bones[i];
