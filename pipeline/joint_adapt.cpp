@@ -352,6 +352,18 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
   json report = {{"command", "joint adapt"}, {"arthro_version", kVersion}, {"template", o.template_spec}, {"side", side_report}};
   json bones_json = json::object();
   std::string failures;
+  // A bone that does not fit: the report (when asked for) says which and why, and nothing else is
+  // written.
+  auto fail = [&](const std::string& why) {
+    report["bones"] = bones_json;
+    report["bounds_mm"] = {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}};
+    report["max_anisotropy"] = o.max_anisotropy;
+    report["ok"] = false;
+    report["failure"] = why;
+    add_steps(report, progress);
+    if (!o.json_path.empty()) write_json(o.json_path, report);
+    throw ProcessError("the template's bones do not fit the patient's within the bounds: " + why + ". Is each mesh the bone it is given as? No file written");
+  };
   {
     // The bones' registrations, one per core (each is deterministic on its own).
     auto step = progress.step("register");
@@ -377,16 +389,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
                                          {"anisotropy", round_to(anisotropy, 6)},
                                          {"fits", anisotropy <= o.max_anisotropy}};
     }
-    if (!out_of_proportion.empty()) {
-      report["bones"] = bones_json;
-      report["max_anisotropy"] = o.max_anisotropy;
-      report["ok"] = false;
-      report["failure"] = out_of_proportion;
-      add_steps(report, progress);
-      if (!o.json_path.empty()) write_json(o.json_path, report);
-      throw ProcessError("the template's bones do not fit the patient's within the bounds: " + out_of_proportion +
-                         " (after the affine stage; the deformation stages were not run). Is each mesh the bone it is given as? No file written");
-    }
+    if (!out_of_proportion.empty()) fail(out_of_proportion + " (after the affine stage; the deformation stages were not run)");
     parallel_tasks(bones.size(), [&](std::size_t i) { bones[i].reg = mesh::refine_registration(fit_tmpl[i], fit_patient[i], std::move(affine[i])); });
   }
   for (std::size_t i = 0; i < bones.size(); ++i) {
@@ -425,14 +428,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
   report["bones"] = bones_json;
   report["bounds_mm"] = {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}};
   report["max_anisotropy"] = o.max_anisotropy;
-  if (!failures.empty()) {
-    report["ok"] = false;
-    report["failure"] = failures;
-    add_steps(report, progress);
-    if (!o.json_path.empty()) write_json(o.json_path, report);
-    throw ProcessError("the template's bones do not fit the patient's within the bounds: " + failures +
-                       ". Is each mesh the bone it is given as? No file written");
-  }
+  if (!failures.empty()) fail(failures);
 
   // Place the bones: the fixed ones where the template has them, each moving one on those before it.
   {
