@@ -142,14 +142,35 @@ stale() {
   return 1
 }
 objects=()
+# At most `jobs` compilers, links or fuzzers at once (FUZZ_JOBS, default the cores): each fuzzer
+# is one process, so two side by side on two cores each still get their SECONDS.
+jobs=${FUZZ_JOBS:-$(nproc)}
+pending=()
+# throttle: waits for the oldest background job once `jobs` are running; stops on its failure.
+throttle() {
+  while ((${#pending[@]} >= jobs)); do
+    wait "${pending[0]}" || exit 1
+    pending=("${pending[@]:1}")
+  done
+}
+wait_all() {
+  local pid
+  for pid in "${pending[@]}"; do wait "$pid" || exit 1; done
+  pending=()
+}
 implant_sources=(pipeline/implant_config.cpp mesh/implant/family.cpp mesh/implant/distal_humerus.cpp mesh/implant/radial_head.cpp mesh/implant/revolve.cpp
                  mesh/topology.cpp common/sha256.cpp)
 study_sources=(pipeline/study_config.cpp pipeline/run_config.cpp export/process_profile.cpp optimize/optimizer.cpp optimize/sensitivity.cpp)
 for src in "${common_sources[@]}" pipeline/config.cpp pipeline/joint_config.cpp common/csv.cpp imaging/goniometer.cpp imaging/triangle.cpp pipeline/recording_io.cpp "${implant_sources[@]}" "${study_sources[@]}"; do
   obj=$out/$(echo "$src" | tr '/' '_').o
-  if stale "$obj"; then clang++ "${flags[@]}" -MMD -MF "$obj.d" -c "$here/$src" -o "$obj"; fi
+  if stale "$obj"; then
+    throttle
+    clang++ "${flags[@]}" -MMD -MF "$obj.d" -c "$here/$src" -o "$obj" &
+    pending+=($!)
+  fi
   objects+=("$obj")
 done
+wait_all
 for target in "${targets[@]}"; do
   libs=(-lassimp -lz -lpthread)
   extra=()
@@ -172,8 +193,14 @@ for target in "${targets[@]}"; do
     extra=("$out/pipeline_config.cpp.o")
     for src in "${implant_sources[@]}" "${study_sources[@]}"; do extra+=("$out/$(echo "$src" | tr '/' '_').o"); done
   fi
-  clang++ "${flags[@]}" -fsanitize=fuzzer "$here/fuzz/fuzz_$target.cpp" "${objects[@]:0:${#common_sources[@]}}" "${extra[@]}" "${libs[@]}" -o "$out/fuzz_$target"
-  scratch=$out/corpus_$target
+  throttle
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$here/fuzz/fuzz_$target.cpp" "${objects[@]:0:${#common_sources[@]}}" "${extra[@]}" "${libs[@]}" -o "$out/fuzz_$target" &
+  pending+=($!)
+done
+wait_all
+# fuzz TARGET: one target's run (its report printed when it is done, see below).
+fuzz() {
+  local target=$1 scratch=$out/corpus_$1
   mkdir -p "$scratch"
   if ((plateau)); then echo "== fuzz_$target for up to ${seconds}s, stopping after ${plateau}s without new coverage"
   else echo "== fuzz_$target for ${seconds}s"; fi
@@ -182,4 +209,22 @@ for target in "${targets[@]}"; do
     -rss_limit_mb=2048 -malloc_limit_mb=512 -artifact_prefix="$here/fuzz/findings/${target}_" -print_final_stats=1
   if has_findings "$target"; then echo "fuzz_$target: findings in fuzz/findings" >&2; exit 1; fi
   if ((merge)); then "$out/fuzz_$target" -merge=1 "$here/fuzz/corpus/$target" "$scratch" >/dev/null 2>&1; fi
+}
+# The targets `jobs` at a time, each one's report kept until its batch is done and then printed
+# in order, so the log reads as if they had run one after another.
+status=0
+for ((first = 0; first < ${#targets[@]}; first += jobs)); do
+  batch=("${targets[@]:first:jobs}")
+  pids=()
+  for target in "${batch[@]}"; do
+    fuzz "$target" > "$out/report_$target.txt" 2>&1 &
+    pids+=($!)
+  done
+  for k in "${!batch[@]}"; do
+    rc=0
+    wait "${pids[$k]}" || rc=$?
+    cat "$out/report_${batch[$k]}.txt"
+    ((rc == 0)) || status=1
+  done
+  ((status == 0)) || exit 1
 done
