@@ -258,6 +258,10 @@ void set_pose(YAML::Node bone, const Eigen::Isometry3d& X) {
   bone["rotation_deg"] = r;
 }
 
+// The affine map's largest axis scale over its smallest (the polynomial and deformation stages
+// carry the affine stage's axis scales on).
+double anisotropy(const mesh::Registration& r) { return r.axis_scales.maxCoeff() / r.axis_scales.minCoeff(); }
+
 }  // namespace
 
 int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
@@ -349,15 +353,18 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
   side_report["patient"] = patient_side;
   side_report["mirrored"] = mirror_arm;
 
-  json report = {{"command", "joint adapt"}, {"arthro_version", kVersion}, {"template", o.template_spec}, {"side", side_report}};
+  json report = {{"command", "joint adapt"},
+                 {"arthro_version", kVersion},
+                 {"template", o.template_spec},
+                 {"side", side_report},
+                 {"bounds_mm", {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}}},
+                 {"max_anisotropy", o.max_anisotropy}};
   json bones_json = json::object();
   std::string failures;
   // A bone that does not fit: the report (when asked for) says which and why, and nothing else is
   // written.
   auto fail = [&](const std::string& why) {
     report["bones"] = bones_json;
-    report["bounds_mm"] = {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}};
-    report["max_anisotropy"] = o.max_anisotropy;
     report["ok"] = false;
     report["failure"] = why;
     add_steps(report, progress);
@@ -380,14 +387,14 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     // (the slow ones) try to make one bone of another.
     std::string out_of_proportion;
     for (std::size_t i = 0; i < bones.size(); ++i) {
-      const double anisotropy = affine[i].axis_scales.maxCoeff() / affine[i].axis_scales.minCoeff();
-      if (anisotropy > o.max_anisotropy)
+      const double a = anisotropy(affine[i]);
+      if (a > o.max_anisotropy)
         out_of_proportion += (out_of_proportion.empty() ? "" : "; ") + bones[i].spec->name + " (" + bones[i].input + "): the affine map stretches the template " +
-                             fixed_text(anisotropy, 2) + " times more along one axis than another (bound " + number_text(o.max_anisotropy) + ")";
+                             fixed_text(a, 2) + " times more along one axis than another (bound " + number_text(o.max_anisotropy) + ")";
       bones_json[bones[i].spec->name] = {{"mesh", bones[i].input},
                                          {"axis_scales", {round_to(affine[i].axis_scales.x(), 6), round_to(affine[i].axis_scales.y(), 6), round_to(affine[i].axis_scales.z(), 6)}},
-                                         {"anisotropy", round_to(anisotropy, 6)},
-                                         {"fits", anisotropy <= o.max_anisotropy}};
+                                         {"anisotropy", round_to(a, 6)},
+                                         {"fits", a <= o.max_anisotropy}};
     }
     if (!out_of_proportion.empty()) fail(out_of_proportion + " (after the affine stage; the deformation stages were not run)");
     parallel_tasks(bones.size(), [&](std::size_t i) { bones[i].reg = mesh::refine_registration(fit_tmpl[i], fit_patient[i], std::move(affine[i])); });
@@ -400,16 +407,15 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     b.body = moved(b.patient, body_from_input.linear(), body_from_input.translation());
     b.scale = std::cbrt(std::abs(b.reg.linear.determinant()));
     b.volume_ratio = std::abs(mesh::signed_volume(b.patient) / mesh::signed_volume(b.tmpl));
-    const double anisotropy = b.reg.axis_scales.maxCoeff() / b.reg.axis_scales.minCoeff();
-    const bool proportioned = anisotropy <= o.max_anisotropy;
-    const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0 && proportioned;
+    // (Proportions were checked after the affine stage, above.)
+    const bool fits = b.reg.p95_m() <= o.max_p95_mm * kMm && b.reg.max_m() <= o.max_distance_mm * kMm && b.reg.min_jacobian > 0.0;
     bones_json[b.spec->name] = {{"mesh", b.input},
                                 {"faces", b.patient.num_faces()},
                                 {"registered_faces", {{"template", fit_tmpl[i].num_faces()}, {"patient", fit_patient[i].num_faces()}}},
                                 {"scale", round_to(b.scale, 6)},
                                 {"similarity_scale", round_to(b.reg.scale, 6)},
                                 {"axis_scales", {round_to(b.reg.axis_scales.x(), 6), round_to(b.reg.axis_scales.y(), 6), round_to(b.reg.axis_scales.z(), 6)}},
-                                {"anisotropy", round_to(anisotropy, 6)},
+                                {"anisotropy", round_to(anisotropy(b.reg), 6)},
                                 {"volume_ratio", round_to(b.volume_ratio, 6)},
                                 {"residuals_mm", {{"template_to_patient", residuals_json(b.reg.template_to_patient)},
                                                   {"patient_to_template", residuals_json(b.reg.patient_to_template)},
@@ -421,13 +427,9 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
     if (!fits)
       failures += (failures.empty() ? "" : "; ") + b.spec->name + " (" + b.input + "): p95 " + fixed_text(b.reg.p95_m() / kMm, 3) + " mm (bound " +
                   number_text(o.max_p95_mm) + "), largest " + fixed_text(b.reg.max_m() / kMm, 3) + " mm (bound " + number_text(o.max_distance_mm) +
-                  ")" + (b.reg.min_jacobian > 0.0 ? "" : ", and the deformation folds the surface over") +
-                  (proportioned ? "" : ", and the affine map stretches the template " + fixed_text(anisotropy, 2) +
-                                           " times more along one axis than another (bound " + number_text(o.max_anisotropy) + ")");
+                  ")" + (b.reg.min_jacobian > 0.0 ? "" : ", and the deformation folds the surface over");
   }
   report["bones"] = bones_json;
-  report["bounds_mm"] = {{"p95", o.max_p95_mm}, {"max", o.max_distance_mm}};
-  report["max_anisotropy"] = o.max_anisotropy;
   if (!failures.empty()) fail(failures);
 
   // Place the bones: the fixed ones where the template has them, each moving one on those before it.

@@ -299,20 +299,19 @@ void BulletWorld::add_body(const Body& b) {
       compound = new btCompoundShape(true, groups->getNumChildShapes());
       for (int g = 0; g < groups->getNumChildShapes(); ++g)
         compound->addChildShape(bt(X_PB, s_) * groups->getChildTransform(g), groups->getChildShape(g));
+      if (shell_contact_ && groups->getNumChildShapes() > 0) {
+        // The shell-against-mesh contact wants the spheres one by one (they share one shape).
+        ShellSpheres& spheres = shell_spheres_.emplace_back();
+        spheres.sphere = static_cast<const btSphereShape*>(static_cast<const btCompoundShape*>(groups->getChildShape(0))->getChildShape(0));
+        for (Eigen::Index i = 0; i < b.shape.centres_B.rows(); ++i)
+          spheres.X_OS.push_back(bt(X_PB * Eigen::Translation3d(Eigen::Vector3d(b.shape.centres_B.row(i).transpose())), s_));
+        compound->setUserPointer(&spheres);
+      }
     } else {
       compound = new btCompoundShape(false, 1);
       compound->addChildShape(bt(X_PB, s_), shape);
     }
     own(compound);
-    if (shell_contact_ && b.shape.kind == ShapeKind::sphere_shell && b.shape.centres_B.rows() > 0) {
-      // The shell's spheres sit in groups (make_shape); the fast path wants them one by one.
-      ShellSpheres& spheres = shell_spheres_.emplace_back();
-      const auto* groups = static_cast<const btCompoundShape*>(shape);
-      spheres.sphere = static_cast<const btSphereShape*>(static_cast<const btCompoundShape*>(groups->getChildShape(0))->getChildShape(0));
-      for (Eigen::Index i = 0; i < b.shape.centres_B.rows(); ++i)
-        spheres.X_OS.push_back(bt(X_PB * Eigen::Translation3d(Eigen::Vector3d(b.shape.centres_B.row(i).transpose())), s_));
-      compound->setUserPointer(&spheres);
-    }
     const Eigen::Vector3d inertia = es.eigenvalues() * s_ * s_;
     btRigidBody::btRigidBodyConstructionInfo ci(b.mass_kg, nullptr, compound, bt(inertia));
     ci.m_startWorldTransform = bt(b.X_WB * X_BP, s_);
