@@ -171,9 +171,17 @@ int main(int argc, char** argv) {
             const auto& names = joint.model.tissues;
             for (std::size_t t = 0; t < s.tissues.size() && t < es.tissues.size(); ++t) {
               const Eigen::Vector3d dfo = s.tissues[t].f_W_origin - es.tissues[t].f_W_origin, dfi = s.tissues[t].f_W_insertion - es.tissues[t].f_W_insertion;
-              if (std::max(dfo.norm(), dfi.norm()) > 0.02)
-                std::printf("    %-32s tension dyn %.3f eq %.3f N; origin force apart %.3f N, insertion %.3f N\n", names[t].name.c_str(), s.tissues[t].tension_N,
+              // How far apart the two models' chain nodes are (the farthest node).
+              double nodes_apart = 0;
+              const auto& nd = s.tissues[t].p_W_nodes;
+              const auto& ne = es.tissues[t].p_W_nodes;
+              for (std::size_t k = 0; k < nd.size() && k < ne.size(); ++k) nodes_apart = std::max(nodes_apart, (nd[k] - ne[k]).norm());
+              if (std::max(dfo.norm(), dfi.norm()) > 0.02) {
+                std::printf("    %-32s tension dyn %.3f eq %.3f N; origin force apart %.3f N, insertion %.3f N", names[t].name.c_str(), s.tissues[t].tension_N,
                             es.tissues[t].tension_N, dfo.norm(), dfi.norm());
+                if (!nd.empty() && nd.size() == ne.size()) std::printf("; nodes up to %.2f mm apart", nodes_apart / 1e-3);
+                std::printf("\n");
+              }
             }
             auto resultant = [](const sim::State& st, int a, int b) {
               Eigen::Vector3d f = Eigen::Vector3d::Zero();

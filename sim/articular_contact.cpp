@@ -6,6 +6,7 @@
 #include "common/error.h"
 #include "mesh/normals.h"
 #include "mesh/signed_distance.h"
+#include "mesh/topology.h"
 
 namespace arthro::sim {
 
@@ -33,6 +34,17 @@ std::vector<ContactSample> samples_of(const TriMesh& mesh, const std::function<b
 }
 
 }  // namespace
+
+std::vector<double> node_bands(const Joint& joint) {
+  const Model& model = joint.model;
+  double radius = 0;
+  for (const Tissue& t : model.tissues)
+    if (t.nodes > 0) radius = std::max(radius, t.node_radius_m);
+  std::vector<double> band(joint.spec.anatomy.bones.size(), 0.0);
+  for (std::size_t b = 0; b < band.size() && radius > 0; ++b)
+    if (model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold()) band[b] = radius;
+  return band;
+}
 
 ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>& field_band_m) {
   const JointSpec& spec = joint.spec;

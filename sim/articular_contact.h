@@ -52,6 +52,11 @@ struct ContactBulk {
   double radius;
 };
 
+/// Per bone, what a wrapping chain's nodes need of its field (ArticularContact's field_band_m):
+/// the largest node radius on every bone tissue touches whose surface is closed (an open test
+/// shape's signed distance has no inside), 0 on the others; all 0 when no tissue has nodes.
+std::vector<double> node_bands(const Joint& joint);
+
 class ArticularContact {
  public:
   /// Every moving bone against every fixed bone, every earlier moving bone (each pair of moving
@@ -67,6 +72,7 @@ class ArticularContact {
   const std::vector<ContactSample>& samples(int body) const { return samples_[static_cast<std::size_t>(body)]; }
   /// The body's field (null when nothing touches it).
   const DistanceField* field(int body) const { return fields_[static_cast<std::size_t>(body)].get(); }
+  std::shared_ptr<const DistanceField> shared_field(int body) const { return fields_[static_cast<std::size_t>(body)]; }
   int num_bones() const { return static_cast<int>(fields_.size()); }
   /// The joint's body index of the pair's surface: its bone, or its bulk cylinder (the joint's
   /// bodies are its bones in spec order, then its bulk cylinders).

@@ -12,7 +12,6 @@
 #include <sstream>
 
 #include "common/error.h"
-#include "mesh/topology.h"
 #include "sim/articular_contact.h"
 #include "sim/ligament_law.h"
 
@@ -333,17 +332,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   // to the node radius.
   const std::size_t nb = spec.anatomy.bones.size();
   const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
-  std::vector<bool> wrapped_over(nb, false);
-  for (std::size_t b = 0; b < nb && wraps; ++b)
-    wrapped_over[b] = model.bodies[b].touches_tissue && joint.surface_B[b] && mesh::topology(*joint.surface_B[b]).closed_manifold();
-  std::vector<double> band(nb, 0.0);
-  if (wraps) {
-    double radius = 0;
-    for (const Tissue& t : model.tissues)
-      if (t.nodes > 0) radius = std::max(radius, t.node_radius_m);
-    for (std::size_t b = 0; b < nb; ++b)
-      if (wrapped_over[b]) band[b] = radius;
-  }
+  const std::vector<double> band = wraps ? node_bands(joint) : std::vector<double>(nb, 0.0);
   m.contact = std::make_unique<ArticularContact>(joint, band);
   for (const ContactPair& pr : m.contact->pairs()) {
     m.pair_frame.push_back(m.n_bodies + static_cast<int>(m.relative.size()));
@@ -351,7 +340,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   }
   if (wraps)
     for (std::size_t b = 0; b < nb; ++b) {
-      if (!wrapped_over[b] || !m.contact->field(static_cast<int>(b))) continue;
+      if (!(band[b] > 0) || !m.contact->field(static_cast<int>(b))) continue;
       m.touchers.push_back({static_cast<int>(b), m.n_bodies + static_cast<int>(m.relative.size())});
       m.relative.push_back({static_cast<int>(b), -1});
     }

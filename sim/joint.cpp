@@ -531,8 +531,12 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
   if (spec.model == JointModel::dynamic && spec.dynamic.contact == DynamicContact::elastic_foundation) {
     // The bones (and bulk) meet through the elastic foundation alone; their shells stay for the
     // tissue nodes.
-    ArticularContact contact(joint);
+    const std::vector<double> bands = node_bands(joint);
+    ArticularContact contact(joint, bands);
     for (const ContactPair& pr : contact.pairs()) model.no_collision.push_back({pr.a, contact.body_of(pr)});
+    // The tissue nodes meet the bones at the same fields, as the equilibrium model's do.
+    for (std::size_t b = 0; b < bands.size(); ++b)
+      if (bands[b] > 0) model.bodies[b].node_surface = contact.shared_field(static_cast<int>(b));
     model.force_fields.push_back(std::make_shared<ElasticContactField>(std::move(contact), spec.dynamic.contact_damping_s));
   }
   return joint;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/tri_mesh.h"
+#include "sim/distance_field.h"
 #include "sim/state.h"
 
 namespace arthro::sim {
@@ -63,6 +64,9 @@ struct Body {
   Eigen::Vector3d w_W = Eigen::Vector3d::Zero();          ///< initial angular velocity [rad/s]
   /// Tissue nodes collide with this body (false for soft-tissue bulk the tissues run through).
   bool touches_tissue = true;
+  /// Where tissue nodes meet this body, when set: a node's radius above this field's zero level
+  /// (body frame), instead of at the body's shape (sim/internal/node_field_contact.h).
+  std::shared_ptr<const DistanceField> node_surface;
   double linear_damping = 0.0;  ///< fraction of velocity lost per second, [0, 1)
   double angular_damping = 0.0; ///< fraction of angular velocity lost per second, [0, 1)
 };

@@ -110,8 +110,7 @@ if(ARTHRO_TSAN_TESTS)
   list(TRANSFORM sim_sources PREPEND ${ARTHRO_ROOT}/sim/)
   add_executable(tsan_tests sim/threads_test.cpp ${sim_sources})
   # The Bullet translation units (sim/CMakeLists.txt's list).
-  set_source_files_properties(${ARTHRO_ROOT}/sim/internal/bullet_world.cpp ${ARTHRO_ROOT}/sim/internal/hacd.cpp
-    ${ARTHRO_ROOT}/sim/internal/shell_collision.cpp PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
+  set_source_files_properties(${ARTHRO_SIM_BULLET_SOURCES} PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
   target_compile_options(tsan_tests PRIVATE -fsanitize=thread -g1)
   target_link_options(tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(tsan_tests SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})

@@ -1,4 +1,5 @@
-// sim::World on Bullet 3 (double precision). The only translation unit that sees Bullet.
+// sim::World on Bullet 3 (double precision), with the collision algorithms it registers on
+// Bullet's dispatcher (sim/internal/shell_collision.h, sim/internal/node_field_contact.h).
 //
 // Units: Bullet works in `length_scale` units per metre (SI when 1). Converting: lengths and
 // velocities times s, forces times s (mass is unscaled), torques and inertias times s^2;
@@ -23,6 +24,7 @@
 
 #include "common/error.h"
 #include "sim/convex_decomposition.h"
+#include "sim/internal/node_field_contact.h"
 #include "sim/internal/shell_collision.h"
 #include "sim/ligament_law.h"
 #include "sim/world.h"
@@ -108,6 +110,8 @@ class BulletWorld {
   std::deque<ShellSpheres> shell_spheres_;
   std::deque<MeshDistance> mesh_distances_;
   std::unique_ptr<ShellMeshContact> shell_contact_;
+  std::deque<NodeSurface> node_surfaces_;
+  std::unique_ptr<NodeFieldContact> node_contact_;
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
   std::unique_ptr<btDbvtBroadphase> broadphase_;
@@ -141,6 +145,8 @@ BulletWorld::BulletWorld(const Model& model) : model_(model), s_(model.solver.le
   config_ = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
   if (model_.solver.cull_shell_spheres) shell_contact_ = std::make_unique<ShellMeshContact>(*dispatcher_, *config_);
+  if (std::any_of(model_.bodies.begin(), model_.bodies.end(), [](const Body& b) { return b.node_surface != nullptr; }))
+    node_contact_ = std::make_unique<NodeFieldContact>(*dispatcher_, *config_);
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   solver_ = std::make_unique<btSequentialImpulseConstraintSolver>();
   world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(), config_.get());
@@ -326,6 +332,13 @@ void BulletWorld::add_body(const Body& b) {
   if (b.material.contact_stiffness_N_per_m > 0.0) rb->setContactStiffnessAndDamping(b.material.contact_stiffness_N_per_m, b.material.contact_damping_Ns_per_m);
   rb->setActivationState(DISABLE_DEACTIVATION);
   rb->setUserIndex(static_cast<int>(bodies_.size()) + 1);
+  if (node_contact_ && b.node_surface) {
+    NodeSurface& ns = node_surfaces_.emplace_back();
+    ns.field = b.node_surface;
+    ns.X_BO = X_PB_.back().inverse();  // Bullet's frame of the body: its principal frame P (B itself when fixed)
+    ns.units_per_m = s_;
+    rb->setUserPointer(&ns);
+  }
   const int nodes = b.touches_tissue ? kNodeGroup : 0;
   if (b.fixed) world_->addRigidBody(rb.get(), kStaticGroup, kDynamicGroup | nodes);
   else world_->addRigidBody(rb.get(), kDynamicGroup, kDynamicGroup | kStaticGroup | nodes);
@@ -347,6 +360,7 @@ void BulletWorld::add_tissue(const Tissue& t) {
       node->setRestitution(0.0);
       node->setDamping(t.node_damping, 0.0);
       node->setActivationState(DISABLE_DEACTIVATION);
+      node->setUserIndex(0);  // a node, not a body (bodies carry their index + 1)
       world_->addRigidBody(node.get(), kNodeGroup, kDynamicGroup | kStaticGroup);
       chain.nodes.push_back(std::move(node));
     }

@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
+#include <memory>
 
 #include "common/error.h"
+#include "mesh/signed_distance.h"
 #include "support/shapes.h"
 
 namespace arthro::sim {
@@ -379,6 +382,50 @@ TEST(World, a_sphere_shell_meets_a_fixed_mesh_as_bullets_own_walk_over_all_its_s
     EXPECT_NEAR(culled.rest_m, 0.012 + 0.0015, 0.001);
     EXPECT_GT(culled.lowest_m, 0.012 - 0.002);  // no sphere went through
   }
+}
+
+// A chain stretched over a moving ball (its body frame off its centre and turned, its shell 2 mm
+// spheres on every vertex; heavy enough not to move under the chain's pull): the ball's own
+// signed distance at the chain's node nearest it, with and without a field for nodes to meet.
+double node_rest_above_ball(bool field) {
+  const double R = 0.02, shell = 0.002;
+  TriMesh mesh_B = test::sphere(R, 3);
+  mesh_B.V.col(0).array() += 0.01;
+  Model model;
+  model.gravity_W = Eigen::Vector3d::Zero();
+  Body ball = body_from_mesh("ball", mesh_B, 1e11, sphere_shell(mesh_B, shell, 0));
+  ball.X_WB = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(-0.01, 0, 0);
+  auto distance = std::make_shared<const mesh::SignedDistance>(mesh_B);
+  if (field) ball.node_surface = std::make_shared<const DistanceField>(distance, 0.0005, 0.01);
+  const Eigen::Vector3d centre_W = ball.X_WB * Eigen::Vector3d(0.01, 0, 0);
+  model.bodies.push_back(ball);
+  Tissue t;
+  t.name = "band";
+  t.origin = {-1, centre_W + Eigen::Vector3d(-0.05, 0.01, 0)};
+  t.insertion = {-1, centre_W + Eigen::Vector3d(0.05, 0.01, 0)};
+  t.via_W = {centre_W + Eigen::Vector3d(0, 0.04, 0)};
+  t.nodes = 5;
+  t.node_mass_kg = 0.01;
+  t.stiffness_N_per_m = 40;
+  t.slack_length_m = 0.08;
+  t.damping_Ns_per_m = 0.1;
+  t.node_damping = 0.9;
+  model.tissues.push_back(t);
+  World w(model);
+  run_for(w, 2.0);
+  const Eigen::Isometry3d X_BW = w.state().bodies[0].X_WB.inverse();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p : w.state().tissues[0].p_W_nodes) nearest = std::min(nearest, (*distance)(X_BW * p));
+  return nearest;
+}
+
+TEST(World, tissue_nodes_meet_a_bodys_node_surface_instead_of_its_shell) {
+  const double r = Tissue{}.node_radius_m;
+  // On the field a node rests its radius above the surface (the field's B-spline is within
+  // microns of the faceted ball at 0.5 mm); on the shell a sphere radius further out, or less
+  // where it sinks between the spheres.
+  EXPECT_NEAR(node_rest_above_ball(true), r, 2e-5);
+  EXPECT_GT(node_rest_above_ball(false), r + 0.001);
 }
 
 }  // namespace
