@@ -201,9 +201,14 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   const bool ef = spec.model == sim::JointModel::dynamic && spec.dynamic.contact == sim::DynamicContact::elastic_foundation;
   // How the bones met: the equilibrium model always, the dynamic model as its spec says.
   const std::string contact = spec.model == sim::JointModel::dynamic && !ef ? "shell" : "elastic_foundation";
+  // And how its chains pulled: the equilibrium model's wrapping chain is the whole-length law;
+  // without wrapping its tissues run straight through their via points.
+  std::string chains = spec.equilibrium.wrap ? "whole_length" : "straight";
+  if (spec.model == sim::JointModel::dynamic) chains = spec.dynamic.chains == sim::DynamicChains::segments ? "segments" : "whole_length";
   json extra = {{"spec", o.spec},
                 {"model", sim::joint_model_name(spec.model)},
                 {"contact", contact},
+                {"chains", chains},
                 {"build", build},
                 {"initial_gap_mm", mm(joint.initial_gap_m)},
                 {"simulated_s", round_to(simulated, 6)},
@@ -226,6 +231,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                  {"protocol", o.protocol},
                  {"model", sim::joint_model_name(spec.model)},
                  {"contact", contact},
+                 {"chains", chains},
                  {"out", o.out_dir},
                  {"runs", json::array()},
                  {"simulated_s", round_to(simulated, 6)},

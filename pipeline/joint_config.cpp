@@ -228,6 +228,12 @@ sim::JointSpec load_joint_spec_text(const std::string& text, const std::string& 
         spec.dynamic.contact = contact == "shell" ? sim::DynamicContact::shell : sim::DynamicContact::elastic_foundation;
       }
       spec.dynamic.contact_damping_s = s.number("contact_damping_s", spec.dynamic.contact_damping_s, 0.0, 1.0);
+      if (s.has("chains")) {
+        const std::string chains = s.text("chains", "segments");
+        if (chains != "segments" && chains != "whole_length")
+          s.fail(s.raw("chains"), "chains", "expected segments or whole_length, got '" + chains + "'");
+        spec.dynamic.chains = chains == "segments" ? sim::DynamicChains::segments : sim::DynamicChains::whole_length;
+      }
       s.done();
     }
     {

@@ -295,6 +295,11 @@ Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
   t.max_isometric_force_N = ts.max_isometric_force_N;
   if (!(ts.toe_strain >= 0) || !(ts.toe_strain < 1)) throw InputError(where + ".toe_strain: must be in [0, 1), got " + std::to_string(ts.toe_strain));
   t.toe_strain = ts.toe_strain;
+  if (spec.model == JointModel::dynamic && spec.dynamic.chains == DynamicChains::whole_length && t.nodes > 0) {
+    t.whole_length = true;
+    t.chain_spacing_N_per_m = spec.equilibrium.wrap_spacing_N_per_m;
+    t.chain_regularisation_N_per_m = spec.equilibrium.wrap_regularisation_N_per_m;
+  }
   if (t.kind == TissueKind::muscle && spec.muscle_tone > 0) t.activation.points = {{0.0, spec.muscle_tone}};
   if (ts.slack_length_m > 0) t.slack_length_m = ts.slack_length_m;
   else if (ts.reference_strain > -1.0) t.slack_length_m = length / (1.0 + ts.reference_strain);

@@ -278,9 +278,18 @@ enum class DynamicContact {
   elastic_foundation,  ///< the equilibrium model's law (sim/articular_contact.h) as a force, Bullet only integrating
 };
 
-/// The dynamic model's contact (its engine settings are JointSpec::solver).
+/// The dynamic model's tissue chains (sim::Tissue's two laws).
+enum class DynamicChains {
+  segments,      ///< each segment a spring of its share of the slack length (the thesis')
+  whole_length,  ///< the equilibrium model's wrapping chain: the whole length's force, nodes kept evenly spaced
+};
+
+/// The dynamic model's contact and chains (its engine settings are JointSpec::solver).
 struct DynamicSettings {
   DynamicContact contact = DynamicContact::shell;
+  /// whole_length takes its spacing and regularisation springs from EquilibriumSettings'
+  /// wrap_spacing_N_per_m and wrap_regularisation_N_per_m.
+  DynamicChains chains = DynamicChains::segments;
   /// elastic_foundation: the layer's relaxation time tau of the Kelvin-Voigt damping
   /// (pressure p(d) + tau dp/dd dd/dt), which takes the energy out of the bones' bounce.
   double contact_damping_s = 1e-3;

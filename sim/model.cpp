@@ -163,6 +163,8 @@ void check_model(const Model& m) {
     c.non_negative("node_friction", t.node_friction);
     c.in_range("node_damping", t.node_damping, 0.0, 0.999999);
     c.non_negative("overstretch_limit", t.overstretch_limit);
+    c.non_negative("chain_spacing_N_per_m", t.chain_spacing_N_per_m);
+    c.non_negative("chain_regularisation_N_per_m", t.chain_regularisation_N_per_m);
     if (t.overstretch_limit > 0.0 && t.overstretch_limit < 1.0) c.fail("overstretch_limit", t.overstretch_limit, "must be 0 (none) or >= 1");
     if (t.nodes > 0) {
       c.positive("node_radius_m", t.node_radius_m);
@@ -173,7 +175,10 @@ void check_model(const Model& m) {
       // 2 sqrt(k_seg / m), and its damping, 2 c_seg / m, must stay well inside the step's
       // stability limit (omega h < 2), or the run blows up a few steps in.
       const double segments = t.nodes + 1.0;
-      const double k = t.stiffness_N_per_m * segments, cd = t.damping_Ns_per_m * segments;
+      // (The whole-length law's elastic part is softer per node than the segments' own, its
+      // spacing and regularisation springs add to it.)
+      const double k = t.stiffness_N_per_m * segments + (t.whole_length ? t.chain_spacing_N_per_m + t.chain_regularisation_N_per_m : 0.0);
+      const double cd = t.damping_Ns_per_m * segments;
       const double rate = 2.0 * std::sqrt(k / t.node_mass_kg) + 2.0 * cd / t.node_mass_kg;
       const double limit = 1.8 / rate;
       if (m.solver.time_step_s > limit) {

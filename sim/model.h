@@ -92,7 +92,14 @@ struct TimeProfile {
 /// path over bone. With nodes = 0 the tissue is one straight spring.
 ///
 /// Tension of segment i, of length l_i (rest length slack/(n+1), stiffness k(n+1), damping
-/// c(n+1)): max(0, k(n+1)(l_i - slack/(n+1)) + c(n+1) dl_i/dt) + a(t) F_max.
+/// c(n+1)): max(0, k(n+1)(l_i - slack/(n+1)) + c(n+1) dl_i/dt) + a(t) F_max. With
+/// `whole_length`, the equilibrium model's wrapping chain (sim/equilibrium.h) instead: of the
+/// chain's length L = sum l_i, max(0, k(L - slack) + c dL/dt) + a(t) F_max + k_r l_i +
+/// k_s (l_i - L/(n+1)), the same in every segment but for the last two terms (a weak spring per
+/// segment, k_r, and one that keeps the nodes evenly spaced, k_s). A node's weight can then not
+/// slide it down a slack chain until the segments above it pull elastically, and at rest the
+/// chain pulls as the equilibrium model's does. Either law's elastic part follows Blankevoort's
+/// curve when toe_strain > 0.
 struct Tissue {
   std::string name;
   TissueKind kind = TissueKind::ligament;
@@ -109,6 +116,9 @@ struct Tissue {
   double max_isometric_force_N = 0.0;   ///< muscles
   /// Blankevoort 1991 toe strain of the force-strain curve (0: linear, as the equation above).
   double toe_strain = 0.0;
+  bool whole_length = false;                ///< the equilibrium model's chain law (above)
+  double chain_spacing_N_per_m = 0.0;       ///< k_s of that law
+  double chain_regularisation_N_per_m = 0.0;///< k_r of that law
   TimeProfile activation;               ///< muscles: a(t) in [0, 1]; empty: 0
   /// The run stops with a ProcessError when length / slack length exceeds this (0: no limit).
   double overstretch_limit = 3.0;

@@ -130,6 +130,12 @@ class BulletWorld {
     btVector3 force, at;
   };
   std::vector<Push> pushes_;  // tissue forces of the current state, applied by the next step
+  struct ChainScratch {
+    std::vector<End> ends;
+    std::vector<double> len, rate;
+    std::vector<btVector3> dir;
+  };
+  ChainScratch scratch_;  // tissue_forces' working arrays
   struct Wrench {
     btRigidBody* body;
     btVector3 torque, force;
@@ -390,36 +396,68 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
   const double active_force = active * tissue.max_isometric_force_N;
 
   ts.activation = active;
-  ts.length_m = 0;
   ts.tension_N = 0;
   ts.p_W_nodes.clear();
   for (const auto& n : chain.nodes) ts.p_W_nodes.push_back(eig(n->getCenterOfMassPosition(), s_));
 
-  End a = attachment_end(tissue.origin);
+  // The chain's ends and points in order: origin, nodes, insertion; each segment's length, unit
+  // direction and rate of lengthening (this world's scratch, reused from tissue to tissue).
+  std::vector<End>& ends = scratch_.ends;
+  ends.clear();
+  ends.push_back(attachment_end(tissue.origin));
+  for (const auto& n : chain.nodes) ends.push_back(node_end(n.get()));
+  ends.push_back(attachment_end(tissue.insertion));
+  std::vector<double>& len = scratch_.len;
+  std::vector<double>& rate = scratch_.rate;
+  std::vector<btVector3>& dir = scratch_.dir;
+  len.assign(static_cast<std::size_t>(segments), 0.0);
+  rate.assign(static_cast<std::size_t>(segments), 0.0);
+  dir.assign(static_cast<std::size_t>(segments), btVector3(0, 0, 0));
+  double L = 0, L_rate = 0;
+  for (std::size_t sgm = 0; sgm < len.size(); ++sgm) {
+    const btVector3 d = ends[sgm + 1].p - ends[sgm].p;
+    len[sgm] = d.length() / s_;
+    if (len[sgm] > 0) {
+      dir[sgm] = d / (len[sgm] * s_);
+      rate[sgm] = (ends[sgm + 1].v - ends[sgm].v).dot(dir[sgm]) / s_;
+    }
+    L += len[sgm];
+    L_rate += rate[sgm];
+  }
+  ts.length_m = L;
+  const bool whole = tissue.whole_length && tissue.nodes > 0;
+  // The whole chain's elastic force, in every segment alike (Tissue's whole-length law).
+  double whole_tension = 0;
+  if (whole) {
+    const double kw = tissue.stiffness_N_per_m, elastic = tissue.toe_strain > 0 ? blankevoort_tension(L, tissue.slack_length_m, kw * tissue.slack_length_m, tissue.toe_strain)
+                                                                                : kw * (L - tissue.slack_length_m);
+    whole_tension = std::max(0.0, elastic + tissue.damping_Ns_per_m * L_rate);
+  }
   for (int sgm = 0; sgm < segments; ++sgm) {
-    const End b = sgm + 1 < segments ? node_end(chain.nodes[sgm].get()) : attachment_end(tissue.insertion);
-    const btVector3 d = b.p - a.p;
-    const double len = d.length() / s_;
-    ts.length_m += len;
+    const auto si = static_cast<std::size_t>(sgm);
+    const End& a = ends[si];
+    const End& b = ends[si + 1];
     double tension = active_force;
-    btVector3 u(0, 0, 0);
-    if (len > 0) {
-      u = d / (len * s_);
-      const double rate = (b.v - a.v).dot(u) / s_;
+    const btVector3 u = dir[si];
+    if (whole) {
+      // The segments' own damping on how each departs from the mean rate: zero at rest, it
+      // damps the nodes' motion along the chain, which the whole length's damping does not.
+      tension += whole_tension + tissue.chain_regularisation_N_per_m * len[si] + tissue.chain_spacing_N_per_m * (len[si] - L / segments) +
+                 c * (rate[si] - L_rate / segments);
+    } else if (len[si] > 0) {
       // Blankevoort's curve per segment (the whole tissue's stiffness per unit strain is k rest).
-      const double elastic = tissue.toe_strain > 0 ? blankevoort_tension(len, rest, k * rest, tissue.toe_strain) : k * (len - rest);
-      tension += std::max(0.0, elastic + c * rate);
+      const double elastic = tissue.toe_strain > 0 ? blankevoort_tension(len[si], rest, k * rest, tissue.toe_strain) : k * (len[si] - rest);
+      tension += std::max(0.0, elastic + c * rate[si]);
     }
     ts.tension_N += tension / segments;
     const btVector3 f = u * (tension * s_);  // pulls a towards b and b towards a
     if (sgm == 0) ts.f_W_origin = eig(f, s_);
     if (sgm + 1 == segments) {
       ts.f_W_insertion = -eig(f, s_);
-      ts.u_W_insertion = len > 0 ? Eigen::Vector3d(-eig(u)) : Eigen::Vector3d::Zero();
+      ts.u_W_insertion = len[si] > 0 ? Eigen::Vector3d(-eig(u)) : Eigen::Vector3d::Zero();
     }
     if (a.body) pushes_.push_back({a.body, f, a.p - a.body->getCenterOfMassPosition()});
     if (b.body) pushes_.push_back({b.body, -f, b.p - b.body->getCenterOfMassPosition()});
-    a = b;
   }
 }
 

@@ -109,14 +109,17 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an
 // equilibrium of the equilibrium model (docs/simulation.md, "Agreement of the two models"). Both
-// with the same contact (the elastic foundation) and wrapping chains; the dynamic forearm is held
-// at 100 deg of servo target for 3 s, and the equilibrium model solved from where it rests moves
-// the ulna by less than 0.5 mm and 1 deg (it moved 6.0 deg before the dynamic servo's torque was
-// taken along the dual of the flexion axis, when it twisted the forearm about its own axis, and
-// before the pronation hold's spring acted at the styloid as the equilibrium model's does).
+// with the same contact (the elastic foundation) and the same wrapping chains (the whole-length
+// law); the dynamic forearm is held at 100 deg of servo target for 3 s, and the equilibrium model
+// solved from where it rests moves the ulna and the radius by less than 0.5 mm and 1 deg (0.21 mm
+// and 0.37 deg, 0.22 mm and 0.15 deg on 2026-12-24; the ulna moved 6.0 deg before the dynamic
+// servo's torque was taken along the dual of the flexion axis, when it twisted the forearm about
+// its own axis, and before the pronation hold's spring acted at the styloid as the equilibrium
+// model's does).
 TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibrium_model) {
   JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
   spec.dynamic.contact = DynamicContact::elastic_foundation;
+  spec.dynamic.chains = DynamicChains::whole_length;
   spec.dynamic.solver.time_step_s = 0.0005;
   spec.equilibrium.wrap = true;
   spec.passive.max_flexion_rad = 100 * kDeg;
@@ -157,10 +160,13 @@ TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibr
   settings.max_iterations = 400;
   q = solve_equilibrium(energy, q, chains, EnergyInputs{}, settings, "chains").q;
   q = solve_equilibrium(energy, q, all, in, settings, "from the dynamic rest").q;
-  const Eigen::Isometry3d X_rest = energy.poses(q)[static_cast<std::size_t>(joint.distal)];
-  const Eigen::Isometry3d& X_dyn = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB;
-  EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.5e-3);
-  EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 1.0 * kDeg);
+  for (const int bone : {joint.distal, joint.radius}) {
+    SCOPED_TRACE(spec.anatomy.bones[static_cast<std::size_t>(bone)].name);
+    const Eigen::Isometry3d X_rest = energy.poses(q)[static_cast<std::size_t>(bone)];
+    const Eigen::Isometry3d& X_dyn = s.bodies[static_cast<std::size_t>(bone)].X_WB;
+    EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.5e-3);
+    EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 1.0 * kDeg);
+  }
 }
 
 TEST(JointEnergy, parameters_of_poses_give_the_poses_back) {

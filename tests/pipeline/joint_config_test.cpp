@@ -209,12 +209,22 @@ TEST(DynamicSpec, contact_settings_are_read_and_checked) {
     return t;
   };
   EXPECT_EQ(pipeline::load_joint_spec(file).dynamic.contact, DynamicContact::shell);
-  const JointSpec spec = pipeline::load_joint_spec_text(with("  contact: elastic_foundation\n  contact_damping_s: 0.002\n"), file.string(), file.parent_path(), {});
+  EXPECT_EQ(pipeline::load_joint_spec(file).dynamic.chains, DynamicChains::segments);
+  const JointSpec spec =
+      pipeline::load_joint_spec_text(with("  contact: elastic_foundation\n  contact_damping_s: 0.002\n  chains: whole_length\n"), file.string(), file.parent_path(), {});
   EXPECT_EQ(spec.dynamic.contact, DynamicContact::elastic_foundation);
   EXPECT_DOUBLE_EQ(spec.dynamic.contact_damping_s, 0.002);
-  for (const char* bad : {"  contact: hertz\n", "  contact_damping_s: -1\n"}) {
+  EXPECT_EQ(spec.dynamic.chains, DynamicChains::whole_length);
+  for (const char* bad : {"  contact: hertz\n", "  contact_damping_s: -1\n", "  chains: beads\n"}) {
     SCOPED_TRACE(bad);
     EXPECT_THROW(pipeline::load_joint_spec_text(with(bad), file.string(), file.parent_path(), {}), InputError);
+  }
+  try {
+    pipeline::load_joint_spec_text(with("  chains: beads\n"), file.string(), file.parent_path(), {});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("chains"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("beads"), std::string::npos) << e.what();
   }
 }
 

@@ -428,5 +428,56 @@ TEST(World, tissue_nodes_meet_a_bodys_node_surface_instead_of_its_shell) {
   EXPECT_GT(node_rest_above_ball(false), r + 0.001);
 }
 
+// A slack muscle on its tone between two points 0.1 m apart, its nodes weighted (20 g): how
+// unevenly its segments end up spaced, and its tension, under either chain law.
+struct HangingChain {
+  double spread_m, tension_N;
+};
+HangingChain hanging_chain(bool whole_length) {
+  Model model;
+  model.gravity_W = Eigen::Vector3d(0, 0, -9.81);
+  Tissue t;
+  t.name = "muscle";
+  t.kind = TissueKind::muscle;
+  t.origin = {-1, Eigen::Vector3d(-0.05, 0, 0)};
+  t.insertion = {-1, Eigen::Vector3d(0.05, 0, 0)};
+  t.nodes = 4;
+  t.node_mass_kg = 0.02;
+  t.node_damping = 0.9;
+  t.stiffness_N_per_m = 100;
+  t.slack_length_m = 0.12;
+  t.damping_Ns_per_m = 0.5;
+  t.max_isometric_force_N = 100;
+  t.activation.points = {{0.0, 0.02}};  // 2 N of tone
+  t.whole_length = whole_length;
+  t.chain_spacing_N_per_m = 100;
+  t.chain_regularisation_N_per_m = 0.1;
+  model.tissues.push_back(t);
+  World w(model);
+  run_for(w, 3.0);
+  const TissueState& ts = w.state().tissues[0];
+  std::vector<Eigen::Vector3d> p{t.origin.p_B};
+  p.insert(p.end(), ts.p_W_nodes.begin(), ts.p_W_nodes.end());
+  p.push_back(t.insertion.p_B);
+  double shortest = 1, longest = 0;
+  for (std::size_t k = 1; k < p.size(); ++k) {
+    shortest = std::min(shortest, (p[k] - p[k - 1]).norm());
+    longest = std::max(longest, (p[k] - p[k - 1]).norm());
+  }
+  return {longest - shortest, ts.tension_N};
+}
+
+TEST(World, a_whole_length_chain_keeps_its_nodes_evenly_spaced_and_pulls_with_its_tone) {
+  // Each segment of the thesis' chain is a spring of a fifth of the slack length: a slack chain's
+  // weighted nodes slide towards the middle until the outer segments reach that length, 24 mm,
+  // and hold them (19 mm between the longest and shortest segment on 2026-12-24). The
+  // whole-length law keeps them spaced to within their weight over the spacing spring (0.4 mm)
+  // and pulls with its tone, 2 N, plus the regularisation's k_r l (2 mN).
+  const HangingChain segments = hanging_chain(false), whole = hanging_chain(true);
+  EXPECT_GT(segments.spread_m, 0.01);
+  EXPECT_LT(whole.spread_m, 0.002);
+  EXPECT_NEAR(whole.tension_N, 2.0, 0.005);
+}
+
 }  // namespace
 }  // namespace arthro::sim
