@@ -240,7 +240,7 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
     other.contact_mesh = surfaces[b].contact;
     // ... and their signed distances and distance fields, with the bricks any evaluation has
     // computed, kept for the next (on every thread).
-    other.derived = std::make_shared<const sim::BoneDerived>(surfaces[b], native_.model);
+    other.derived = std::make_shared<const sim::BoneDerived>(surfaces[b], sim::surfaces_model(native_));
   }
   // The moving bones' vertices within 40 mm of the joint centre, for seating.
   const Eigen::Isometry3d X_WP = bs.X_WB;
@@ -297,10 +297,10 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   bs.mesh = std::make_shared<const TriMesh>(inst.bone);
   // The implanted bone's surfaces as the joint's build makes them, and one search tree for the
   // seat below, the interpenetration check and the contact's distance field.
-  const sim::BoneSurfaces surfaces = sim::bone_surfaces(bs, spec.model);
+  const sim::BoneSurfaces surfaces = sim::bone_surfaces(bs, sim::surfaces_model(spec));
   bs.mesh = surfaces.surface;
   bs.contact_mesh = surfaces.contact;
-  bs.derived = std::make_shared<const sim::BoneDerived>(surfaces, spec.model);
+  bs.derived = std::make_shared<const sim::BoneDerived>(surfaces, sim::surfaces_model(spec));
   for (std::size_t t = 0; t < spec.anatomy.tissues.size(); ++t) spec.anatomy.tissues[t].slack_length_m = targets_.native.slack_length_m[t];
 
   // Seat the forearm: where the implant overlaps the moving bones, push them out together,

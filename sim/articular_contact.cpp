@@ -98,7 +98,7 @@ ArticularContact::ArticularContact(const Joint& joint, const std::vector<double>
     const double field_band = band[b] + 6.0 * spacing + 1e-4;
     // A bone built many times hands in its field, kept (with its bricks) from build to build.
     const BoneSpec& bs = spec.anatomy.bones[b];
-    if (bs.derived && bs.derived->describes(bs, spec.model)) {
+    if (bs.derived && bs.derived->describes(bs, surfaces_model(spec))) {
       fields_[b] = bs.derived->field(spacing, field_band);
       continue;
     }

@@ -83,6 +83,10 @@ BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
   return out;
 }
 
+JointModel surfaces_model(const JointSpec& spec) {
+  return spec.model == JointModel::dynamic && spec.dynamic.contact == DynamicContact::elastic_foundation ? JointModel::equilibrium : spec.model;
+}
+
 struct BoneDerived::Cache {
   std::mutex mutex;
   std::shared_ptr<const mesh::SignedDistance> surface, contact;
@@ -402,7 +406,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   for (const BoneSpec& bs : bones) {
     const ArticularSurface& as = bs.articular_surface;
     if (!bs.installs_articular_surface()) {
-      out.push_back(bone_surfaces(bs, spec.model));
+      out.push_back(bone_surfaces(bs, surfaces_model(spec)));
       continue;
     }
     if (bs.name != spec.anatomy.roles.proximal)
@@ -414,7 +418,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
     BoneSpec installed = bs;
     installed.mesh = std::make_shared<const TriMesh>(
         mesh::implant::install(mesh::read_mesh(bs.mesh_file, bs.units), bs.name, family, as.values, placement, mo).bone);
-    out.push_back(bone_surfaces(installed, spec.model));
+    out.push_back(bone_surfaces(installed, surfaces_model(spec)));
     Eigen::Vector3d p_I, d_I;
     if (family.flexion_axis(as.values, p_I, d_I)) surface_axis = FlexionAxis{bs.X_WB * placement.to_bone(p_I), (bs.X_WB.linear() * placement.A_BI * d_I).normalized()};
   }
@@ -506,7 +510,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
       joint.contact_faces.push_back(static_cast<int>(surfaces.contact->num_faces()));
       joint.surface_B.push_back(surfaces.surface);
       joint.contact_B.push_back(surfaces.contact);
-      joint.contact_distance_B.push_back(bs.derived && bs.derived->describes(bs, spec.model) ? bs.derived->contact_distance() : nullptr);
+      joint.contact_distance_B.push_back(bs.derived && bs.derived->describes(bs, surfaces_model(spec)) ? bs.derived->contact_distance() : nullptr);
       contact_meshes.push_back(*surfaces.contact);
       model.bodies.push_back(std::move(body));
       step.update(static_cast<double>(i + 1) / spec.anatomy.bones.size());

@@ -366,6 +366,10 @@ struct BoneSurfaces {
   std::shared_ptr<const TriMesh> surface, contact;
 };
 BoneSurfaces bone_surfaces(const BoneSpec& bone, JointModel model);
+/// Whose reading of the bones (bone_surfaces) a spec's joint takes: the equilibrium model's for
+/// the equilibrium model and for the dynamic model on the elastic foundation, so that the two
+/// press the same contact samples on the same fields; the dynamic model's own otherwise.
+JointModel surfaces_model(const JointSpec& spec);
 
 /// What a bone's surfaces give a model, for a caller that builds the same bone many times (the
 /// optimiser, for the bones an implant does not change): the surfaces as bone_surfaces made

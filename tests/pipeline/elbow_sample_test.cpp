@@ -109,13 +109,14 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an
 // equilibrium of the equilibrium model (docs/simulation.md, "Agreement of the two models"). Both
-// with the same contact (the elastic foundation) and the same wrapping chains (the whole-length
-// law); the dynamic forearm is held at 100 deg of servo target for 3 s, and the equilibrium model
-// solved from where it rests moves the ulna and the radius by less than 0.5 mm and 1 deg (0.21 mm
-// and 0.37 deg, 0.22 mm and 0.15 deg on 2026-12-24; the ulna moved 6.0 deg before the dynamic
-// servo's torque was taken along the dual of the flexion axis, when it twisted the forearm about
-// its own axis, and before the pronation hold's spring acted at the styloid as the equilibrium
-// model's does).
+// with the same contact (the elastic foundation, on the same samples) and the same wrapping
+// chains (the whole-length law); the dynamic forearm is held at 100 deg of servo target for 3 s,
+// and the equilibrium model solved from where it rests moves the ulna and the radius by less
+// than 0.25 mm and 0.5 deg (issue 19's target: 0.5 mm and 1 deg; on 2026-12-24 0.03 mm and
+// 0.08 deg, 0.12 mm and 0.13 deg). Before, the ulna moved 6.0 deg while the dynamic servo's
+// torque twisted the forearm about its own axis and the pronation hold did not act at the
+// styloid as the equilibrium model's does, and the radius 0.8 mm and 2 deg at 86 deg of flexion
+// while the two models pressed differently decimated contact meshes.
 TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibrium_model) {
   JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
   spec.dynamic.contact = DynamicContact::elastic_foundation;
@@ -164,8 +165,29 @@ TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibr
     SCOPED_TRACE(spec.anatomy.bones[static_cast<std::size_t>(bone)].name);
     const Eigen::Isometry3d X_rest = energy.poses(q)[static_cast<std::size_t>(bone)];
     const Eigen::Isometry3d& X_dyn = s.bodies[static_cast<std::size_t>(bone)].X_WB;
-    EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.5e-3);
-    EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 1.0 * kDeg);
+    EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.25e-3);
+    EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 0.5 * kDeg);
+  }
+}
+
+// The dynamic model on the elastic foundation reads the bones as the equilibrium model does
+// (canonical order, fixed bones whole), so both press the same samples on the same fields; on its
+// shells it keeps the file's order, and its own decimation.
+TEST(ElbowSample, the_dynamic_model_on_the_elastic_foundation_has_the_equilibrium_models_contact_meshes) {
+  JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  Progress progress;
+  spec.model = JointModel::equilibrium;
+  const Joint eq = build_joint(spec, progress);
+  spec.model = JointModel::dynamic;
+  const Joint shells = build_joint(spec, progress);
+  spec.dynamic.contact = DynamicContact::elastic_foundation;
+  const Joint ef = build_joint(spec, progress);
+  for (std::size_t b = 0; b < spec.anatomy.bones.size(); ++b) {
+    SCOPED_TRACE(spec.anatomy.bones[b].name);
+    ASSERT_TRUE(eq.contact_B[b] && ef.contact_B[b] && shells.contact_B[b]);
+    EXPECT_EQ(ef.contact_B[b]->V, eq.contact_B[b]->V);
+    EXPECT_EQ(ef.contact_B[b]->F, eq.contact_B[b]->F);
+    EXPECT_FALSE(shells.contact_B[b]->V.rows() == eq.contact_B[b]->V.rows() && shells.contact_B[b]->V == eq.contact_B[b]->V);
   }
 }
 
