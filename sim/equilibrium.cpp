@@ -802,9 +802,9 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
   }
   for (std::size_t k = 0; k < m.contact->pairs().size(); ++k) {
     const ContactPair& pr = m.contact->pairs()[k];
-    if (pr.b < 0) continue;
+    // b's frame: its bone's, or the world for a bulk cylinder (its surface is in world terms).
     const Mat34& T = F[static_cast<std::size_t>(m.pair_frame[k])];
-    const Eigen::Isometry3d X_WB = X[static_cast<std::size_t>(pr.b)];
+    const Eigen::Isometry3d X_WB = pr.b >= 0 ? X[static_cast<std::size_t>(pr.b)] : Eigen::Isometry3d::Identity();
     PressureSum sum;
     const std::vector<ContactSample>& samples = m.contact->samples(pr.a);
     for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -819,7 +819,7 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
       sum.add(X_WB * y, p * (X_WB.linear() * f.gradient), p, overlap);
     }
     s.contacts += sum.touching;
-    if (sum.touching > 0) s.body_contacts.push_back(sum.point(pr.a, pr.b));
+    if (sum.touching > 0) s.body_contacts.push_back(sum.point(pr.a, m.contact->body_of(pr)));
   }
   return s;
 }
