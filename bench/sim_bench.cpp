@@ -39,6 +39,7 @@ Body fixed_mesh(const std::string& name, const TriMesh& mesh) {
 // HACD's time grows steeply with faces (the 26 000-face ulna takes minutes): decimate first.
 TriMesh coarse(const TriMesh& m, int faces) {
   mesh::DecimateConfig config;
+  config.cost = mesh::DecimateCost::garland_heckbert;
   config.target_faces = faces;
   Progress progress;
   return mesh::decimate(m, config, progress).mesh;

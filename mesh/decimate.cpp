@@ -5,7 +5,11 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_placement.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_cost.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_placement.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
+
+#include <utility>
 
 #include "common/error.h"
 #include "mesh/internal/cgal_mesh.h"
@@ -51,17 +55,18 @@ class RegionTest {
 
 using GhPolicies = SMS::GarlandHeckbert_plane_policies<SurfaceMesh, Kernel>;
 
-// The Garland-Heckbert cost, multiplied inside the region of interest.
-class WeightedCost : public GhPolicies {
+// A collapse cost, multiplied inside the region of interest.
+template <class Base>
+class WeightedCost : public Base {
  public:
-  WeightedCost(SurfaceMesh& mesh, const RegionTest& region, double weight)
-      : GhPolicies(mesh), region_(&region), weight_(weight) {}
+  template <class... Args>
+  WeightedCost(const RegionTest& region, double weight, Args&&... args) : Base(std::forward<Args>(args)...), region_(&region), weight_(weight) {}
 
-  using GhPolicies::operator();  // placement
+  using Base::operator();  // Garland-Heckbert's policies are its placement too
 
   template <typename Profile>
   boost::optional<typename Profile::FT> operator()(const Profile& profile, const boost::optional<typename Profile::Point>& placement) const {
-    auto cost = GhPolicies::operator()(profile, placement);
+    auto cost = Base::operator()(profile, placement);
     if (cost && weight_ != 1.0 && (region_->contains(profile.p0()) || region_->contains(profile.p1())))
       *cost *= weight_;
     return cost;
@@ -108,6 +113,9 @@ DecimateResult decimate(const TriMesh& input, const DecimateConfig& config, Prog
     throw InputError("decimate: target_faces and max_error_mm must be >= 0, got " + std::to_string(config.target_faces) + " and " +
                      std::to_string(config.max_error_m * 1e3));
   if (config.roi_weight < 1.0) throw InputError("decimate.roi_weight must be >= 1, got " + std::to_string(config.roi_weight));
+  if (config.max_error_m > 0 && config.cost != DecimateCost::garland_heckbert)
+    throw InputError("decimate.max_error_mm = " + std::to_string(config.max_error_m * 1e3) +
+                     " needs decimate.cost: garland_heckbert (its cost is a distance; lindstrom_turk's is not)");
   if (config.roi.near_mesh && !(config.roi.near_distance_m > 0))
     throw InputError("decimate: a region near another mesh needs a positive distance, got " + std::to_string(config.roi.near_distance_m * 1e3) + " mm");
   const Topology topo = topology(input);
@@ -132,12 +140,19 @@ DecimateResult decimate(const TriMesh& input, const DecimateConfig& config, Prog
   auto step = progress.step("decimate");
   SurfaceMesh mesh = internal::to_surface_mesh(input);
   RegionTest region(config.roi);
-  WeightedCost policy(mesh, region, weighted ? config.roi_weight : 1.0);
-  SMS::Bounded_normal_change_placement<WeightedCost> placement(policy);
+  const double weight = weighted ? config.roi_weight : 1.0;
   // A closed triangle mesh has E = 3F/2.
   const std::size_t edge_target = config.target_faces > 0 ? static_cast<std::size_t>(config.target_faces) * 3 / 2 : 0;
   StopPredicate stop(edge_target, config.max_error_m * config.max_error_m);
-  SMS::edge_collapse(mesh, stop, CGAL::parameters::get_cost(policy).get_placement(placement));
+  if (config.cost == DecimateCost::garland_heckbert) {
+    WeightedCost<GhPolicies> policy(region, weight, mesh);
+    SMS::Bounded_normal_change_placement<WeightedCost<GhPolicies>> placement(policy);
+    SMS::edge_collapse(mesh, stop, CGAL::parameters::get_cost(policy).get_placement(placement));
+  } else {
+    const WeightedCost<SMS::LindstromTurk_cost<SurfaceMesh>> cost(region, weight);
+    const SMS::Bounded_normal_change_placement<SMS::LindstromTurk_placement<SurfaceMesh>> placement;
+    SMS::edge_collapse(mesh, stop, CGAL::parameters::get_cost(cost).get_placement(placement));
+  }
   mesh.collect_garbage();
   result.mesh = internal::to_tri_mesh(mesh);
   if (!config.roi.empty()) result.roi_faces_after = faces_in_region(result.mesh, in_region(result.mesh.V, config.roi));

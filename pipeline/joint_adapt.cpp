@@ -55,6 +55,7 @@ TriMesh moved(const TriMesh& m, const Eigen::Matrix3d& A, const Eigen::Vector3d&
 TriMesh at_most(const TriMesh& m, int faces) {
   if (m.num_faces() <= faces) return m;
   mesh::DecimateConfig c;
+  c.cost = mesh::DecimateCost::garland_heckbert;
   c.target_faces = faces;
   Progress quiet;
   return mesh::decimate(m, c, quiet).mesh;

@@ -74,6 +74,7 @@ BoneSurfaces bone_surfaces(const BoneSpec& bs, JointModel model) {
   const bool keep_whole = model == JointModel::equilibrium && bs.fixed;
   if (bs.contact_faces > 0 && out.surface->num_faces() > bs.contact_faces && !keep_whole) {
     mesh::DecimateConfig dc;
+    dc.cost = mesh::DecimateCost::garland_heckbert;
     dc.target_faces = bs.contact_faces;
     if (!bs.articular.spheres.empty())
       for (const auto& [c, r] : bs.articular.spheres) dc.roi.spheres.push_back({c, r});

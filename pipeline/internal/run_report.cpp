@@ -152,6 +152,7 @@ json flat_mesh(const TriMesh& mesh) {
 TriMesh for_view(const TriMesh& mesh) {
   if (mesh.num_faces() <= kViewFaces) return mesh;
   mesh::DecimateConfig d;
+  d.cost = mesh::DecimateCost::garland_heckbert;
   d.target_faces = kViewFaces;
   Progress quiet;
   return mesh::decimate(mesh, d, quiet).mesh;

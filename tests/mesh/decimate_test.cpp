@@ -126,12 +126,40 @@ TEST(Decimate, error_bound_stops_early) {
   const TriMesh shape = test::sphere(0.01, 5);
   Progress progress;
   DecimateConfig c;
+  c.cost = DecimateCost::garland_heckbert;
   c.target_faces = 0;
   c.max_error_m = 0.01e-3;
   const DecimateResult r = decimate(shape, c, progress);
   EXPECT_LT(r.mesh.num_faces(), shape.num_faces());
   EXPECT_GT(r.mesh.num_faces(), 1000);
   EXPECT_LT(mesh_to_mesh_distance(r.mesh, shape, 20000).both.max_m, 0.05e-3);
+  // Lindstrom-Turk's cost is not a distance: a bound on it is refused, naming the key.
+  c.cost = DecimateCost::lindstrom_turk;
+  try {
+    decimate(shape, c, progress);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("garland_heckbert"), std::string::npos) << e.what();
+  }
+}
+
+// At the same face budget Lindstrom-Turk's placement keeps a curved surface closer than
+// Garland-Heckbert's plane quadrics (the bone scans' reason for the default: docs/benchmarks.md),
+// and both keep it a closed 2-manifold.
+TEST(Decimate, lindstrom_turk_is_closer_to_an_ellipsoid_than_garland_heckbert_at_the_same_faces) {
+  const TriMesh shape = test::ellipsoid(0.03, 0.01, 0.015, 5);
+  Progress progress;
+  DecimateConfig c;
+  c.target_faces = 1500;
+  double mean[2];
+  for (const DecimateCost cost : {DecimateCost::lindstrom_turk, DecimateCost::garland_heckbert}) {
+    c.cost = cost;
+    const TriMesh out = decimate(shape, c, progress).mesh;
+    EXPECT_TRUE(topology(out).closed_manifold());
+    EXPECT_LE(out.num_faces(), 1500);
+    mean[cost == DecimateCost::lindstrom_turk ? 0 : 1] = mesh_to_mesh_distance(out, shape, 20000).both.mean_m;
+  }
+  EXPECT_LT(mean[0], 0.8 * mean[1]);  // 10.3 and 17.7 um on 2026-12-24
 }
 
 TEST(Decimate, open_mesh_is_refused_and_zero_targets_mean_off) {

@@ -58,6 +58,7 @@ const TriMesh& template_mesh(const std::string& name) {
   static std::map<std::string, TriMesh> meshes;
   if (!meshes.count(name)) {
     mesh::DecimateConfig c;
+    c.cost = mesh::DecimateCost::garland_heckbert;  // the patients these tests were written on
     c.target_faces = 2000;
     Progress quiet;
     meshes[name] = mesh::decimate(mesh::read_mesh(bone_spec(name).mesh_file, LengthUnit::mm), c, quiet).mesh;
