@@ -97,9 +97,9 @@ struct TimeProfile {
 /// chain's length L = sum l_i, max(0, k(L - slack) + c dL/dt) + a(t) F_max + k_r l_i +
 /// k_s (l_i - L/(n+1)) + c(n+1)(dl_i/dt - (dL/dt)/(n+1)), the same in every segment but for the
 /// last three terms (a weak spring per segment, k_r; one that keeps the nodes evenly spaced, k_s;
-/// and the segments' own damping of the nodes' motion along the chain, zero at rest). A node's weight can then not
-/// slide it down a slack chain until the segments above it pull elastically, and at rest the
-/// chain pulls as the equilibrium model's does. Either law's elastic part follows Blankevoort's
+/// and the segments' own damping of the nodes' motion along the chain, zero at rest). A node's
+/// weight can then not slide it down a slack chain until the segments above it pull
+/// elastically, and at rest the chain pulls as the equilibrium model's does. Either law's elastic part follows Blankevoort's
 /// curve when toe_strain > 0.
 struct Tissue {
   std::string name;
