@@ -99,8 +99,8 @@ struct TimeProfile {
 /// last three terms (a weak spring per segment, k_r; one that keeps the nodes evenly spaced, k_s;
 /// and the segments' own damping of the nodes' motion along the chain, zero at rest). A node's
 /// weight can then not slide it down a slack chain until the segments above it pull
-/// elastically, and at rest the chain pulls as the equilibrium model's does. Either law's elastic part follows Blankevoort's
-/// curve when toe_strain > 0.
+/// elastically, and at rest the chain pulls as the equilibrium model's does. Either law's
+/// elastic part follows Blankevoort's curve when toe_strain > 0.
 struct Tissue {
   std::string name;
   TissueKind kind = TissueKind::ligament;
