@@ -133,6 +133,23 @@ TEST(World, soft_contact_rests_at_the_penetration_its_stiffness_gives) {
   }
 }
 
+// A wrapping band of `nodes` nodes (10 g each, heavily damped) from origin to insertion, its
+// initial path through `via` (world frame).
+Tissue band(Attachment origin, Attachment insertion, const Eigen::Vector3d& via, int nodes) {
+  Tissue t;
+  t.name = "band";
+  t.origin = origin;
+  t.insertion = insertion;
+  t.via_W = {via};
+  t.nodes = nodes;
+  t.node_mass_kg = 0.01;
+  t.stiffness_N_per_m = 40;
+  t.slack_length_m = 0.08;
+  t.damping_Ns_per_m = 0.1;
+  t.node_damping = 0.9;
+  return t;
+}
+
 // A band wrapping a fixed cylinder from a world point to a free ball (which is pulled onto
 // the cylinder), or to a second world point when `fixed_ends`.
 State run_wrap_chain(int steps, bool fixed_ends = false) {
@@ -148,18 +165,9 @@ State run_wrap_chain(int steps, bool fixed_ends = false) {
   Body b = ball(0.01, 0.2, 0.0);
   b.X_WB.translation() = Eigen::Vector3d(0.05, 0.0, 0.0);
   model.bodies.push_back(b);
-  Tissue t;
-  t.name = "band";
-  t.origin = {-1, Eigen::Vector3d(-0.06, 0.0, 0.01)};
-  t.insertion = fixed_ends ? Attachment{-1, Eigen::Vector3d(0.06, 0.0, -0.01)} : Attachment{1, Eigen::Vector3d::Zero()};
-  t.via_W = {Eigen::Vector3d(0, 0.04, 0)};
-  t.nodes = 12;
-  t.node_mass_kg = 0.01;
-  t.stiffness_N_per_m = 40;
-  t.slack_length_m = 0.08;
-  t.damping_Ns_per_m = 0.1;
-  t.node_damping = 0.9;
-  model.tissues.push_back(t);
+  model.tissues.push_back(band(Attachment{-1, Eigen::Vector3d(-0.06, 0.0, 0.01)},
+                               fixed_ends ? Attachment{-1, Eigen::Vector3d(0.06, 0.0, -0.01)} : Attachment{1, Eigen::Vector3d::Zero()},
+                               Eigen::Vector3d(0, 0.04, 0), 12));
   World w(model);
   for (int i = 0; i < steps; ++i) w.step();
   return w.state();
@@ -399,18 +407,8 @@ double node_rest_above_ball(bool field) {
   if (field) ball.node_surface = std::make_shared<const DistanceField>(distance, 0.0005, 0.01);
   const Eigen::Vector3d centre_W = ball.X_WB * Eigen::Vector3d(0.01, 0, 0);
   model.bodies.push_back(ball);
-  Tissue t;
-  t.name = "band";
-  t.origin = {-1, centre_W + Eigen::Vector3d(-0.05, 0.01, 0)};
-  t.insertion = {-1, centre_W + Eigen::Vector3d(0.05, 0.01, 0)};
-  t.via_W = {centre_W + Eigen::Vector3d(0, 0.04, 0)};
-  t.nodes = 5;
-  t.node_mass_kg = 0.01;
-  t.stiffness_N_per_m = 40;
-  t.slack_length_m = 0.08;
-  t.damping_Ns_per_m = 0.1;
-  t.node_damping = 0.9;
-  model.tissues.push_back(t);
+  model.tissues.push_back(band(Attachment{-1, centre_W + Eigen::Vector3d(-0.05, 0.01, 0)}, Attachment{-1, centre_W + Eigen::Vector3d(0.05, 0.01, 0)},
+                               centre_W + Eigen::Vector3d(0, 0.04, 0), 5));
   World w(model);
   run_for(w, 2.0);
   const Eigen::Isometry3d X_BW = w.state().bodies[0].X_WB.inverse();
