@@ -1,6 +1,7 @@
 #include "sim/articular_contact.h"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 
 #include "common/error.h"
@@ -155,23 +156,43 @@ ArticularContact ArticularContact::copy() const {
 
 DistanceField::Sample ArticularContact::surface(const ContactPair& pr, const Eigen::Vector3d& y) const {
   if (pr.b >= 0) return fields_[static_cast<std::size_t>(pr.b)]->at(y, pr.law.h_m);
-  const ContactBulk& bulk = bulks_[static_cast<std::size_t>(-pr.b - 1)];
+  return bulk_surface(bulks_[static_cast<std::size_t>(-pr.b - 1)], y);
+}
+
+DistanceField::Sample bulk_surface(const ContactBulk& bulk, const Eigen::Vector3d& y) {
+  // Cylindrical coordinates about the axis: rho from it, z along it from the middle.
   const Eigen::Vector3d axis = bulk.to - bulk.from;
-  const double len2 = axis.squaredNorm();
-  const double s = std::clamp((y - bulk.from).dot(axis) / len2, 0.0, 1.0);
-  const Eigen::Vector3d r = y - (bulk.from + s * axis);
-  const double dist = r.norm();
+  const double half = 0.5 * axis.norm();
+  const Eigen::Vector3d a = axis / (2.0 * half);
+  const Eigen::Vector3d r = y - 0.5 * (bulk.from + bulk.to);
+  const double z = r.dot(a);
+  const Eigen::Vector3d radial = r - z * a;
+  const double rho = radial.norm();
+  const double side = rho - bulk.radius;           // > 0 outside the side's surface
+  const double end = std::abs(z) - half;           // > 0 beyond an end's plane
+  const Eigen::Vector3d a_end = z >= 0 ? a : Eigen::Vector3d(-a);
   DistanceField::Sample out;
-  out.value = dist - bulk.radius;
-  if (!(dist > 1e-12)) return out;
-  const Eigen::Vector3d n = r / dist;
-  out.gradient = n;
-  Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - n * n.transpose();
-  if (s > 0 && s < 1) {
-    const Eigen::Vector3d a = axis / std::sqrt(len2);
-    P -= a * a.transpose();
+  if (!(rho > 1e-12)) {                            // on the axis: the end planes' distance only
+    out.value = end > side ? end : side;
+    if (end >= side) out.gradient = a_end;
+    return out;
   }
-  out.hessian = P / dist;
+  const Eigen::Vector3d e_rho = radial / rho;
+  const Eigen::Matrix3d around = Eigen::Matrix3d::Identity() - e_rho * e_rho.transpose() - a * a.transpose();
+  if (side > 0 && end > 0) {
+    // Nearest the rim circle: the distance in the (rho, z) plane, curved about the axis.
+    out.value = std::hypot(side, end);
+    const double u = side / out.value, w = end / out.value;
+    out.gradient = u * e_rho + w * a_end;
+    out.hessian = (e_rho * e_rho.transpose() + a * a.transpose() - out.gradient * out.gradient.transpose()) / out.value + (u / rho) * around;
+  } else if (side >= end) {
+    out.value = side;
+    out.gradient = e_rho;
+    out.hessian = around / rho;
+  } else {
+    out.value = end;
+    out.gradient = a_end;
+  }
   return out;
 }
 

@@ -46,11 +46,15 @@ struct PressureSum {
   ContactPoint point(int body_a, int body_b) const;
 };
 
-/// A bulk cylinder (world frame [m]).
+/// A bulk cylinder (world frame [m]): flat ends at `from` and `to`, as Bullet's cylinder.
 struct ContactBulk {
   Eigen::Vector3d from, to;
   double radius;
 };
+
+/// The signed distance from y [m] to the bulk cylinder's surface (negative inside), with its
+/// gradient and, where the nearest point is on the side or the rim, its Hessian.
+DistanceField::Sample bulk_surface(const ContactBulk& bulk, const Eigen::Vector3d& y);
 
 /// Per bone, what a wrapping chain's nodes need of its field (ArticularContact's field_band_m):
 /// the largest node radius on every bone tissue touches whose surface is closed (an open test

@@ -55,33 +55,34 @@ TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
 }
 
 // The sample's kinematics on the equilibrium model (its poses are exact and repeat), pinned to
-// what was measured on 2026-12-19 with tolerances a regression would break: today's numbers,
-// not the targets (docs/kinematics.md has both). The 7 N laxity only: under 15 N of valgus the
-// equilibrium model's ulna dislocates (24 mm at 2.36 s).
+// what was measured on 2026-12-24 with tolerances a regression would break: today's numbers,
+// not the targets (docs/kinematics.md has both). Until the flexor bulk's flat end (as Bullet
+// collides with it) replaced the capsule this model had taken it for, the forearm met the
+// capsule's round end 20 mm lower: flexion ended at 113.4 deg, and the 15 N valgus run
+// dislocated the ulna (24 mm at 2.36 s).
 TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
   spec.model = JointModel::equilibrium;
-  spec.laxity.loads_N = {7.0};
   Progress progress;
   const Joint joint = build_joint(spec, progress);
   AnalysisOptions options;
   options.smoothing_s = 0.0;
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
   EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.46, 1.0);
-  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 113.36, 2.0);
-  EXPECT_EQ(sweep.rom.flexion_limited_by, "tissue");
-  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.99, 0.5);
+  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 120.77, 2.0);
+  EXPECT_EQ(sweep.rom.flexion_limited_by, "bone contact");  // the forearm on the flexor bulk
+  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.47, 0.5);
   EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 13.01, 0.5);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());
-  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 7.84, 1.0);
-  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 9.82, 1.5);
-  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 40.6, 4.0);
+  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 6.46, 1.0);
+  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 8.68, 1.5);
+  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 29.0, 4.0);
   std::map<std::string, analysis::Peak> peaks;
   for (const MomentArmCurve& c : sweep.moment_arms) peaks[c.muscle] = c.excursion_peak;
   for (const auto& [muscle, cm, deg] : std::vector<std::tuple<std::string, double, double>>{
-           {"biceps", 4.73, 86}, {"brachialis", 1.52, 32}, {"brachioradialis", 7.03, 95}, {"triceps", -2.56, 103}}) {
+           {"biceps", 4.73, 86}, {"brachialis", 1.52, 32}, {"brachioradialis", 7.46, 108}, {"triceps", -2.47, 18}}) {
     SCOPED_TRACE(muscle);
     ASSERT_TRUE(peaks[muscle].found);
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
@@ -98,13 +99,16 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
       EXPECT_NEAR(c.perpendicular_peak.value, c.excursion_peak.value, 0.15 * c.excursion_peak.value);
     }
   const JointReport lax = analyze_joint(joint_meta(joint, Protocol::laxity), run_protocol(joint, Protocol::laxity, progress), options);
-  ASSERT_EQ(lax.laxity.size(), 1u);
-  std::map<int, double> at;
+  ASSERT_EQ(lax.laxity.size(), 2u);
+  ASSERT_EQ(lax.laxity[1].load_N, 15.0);
+  std::map<int, double> at, at15;
   for (const LaxityCurve::At& a : lax.laxity[0].at_angles) at[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
-  ASSERT_TRUE(at.count(30) && at.count(90));
+  for (const LaxityCurve::At& a : lax.laxity[1].at_angles) at15[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
+  ASSERT_TRUE(at.count(30) && at.count(90) && at15.count(90));
   EXPECT_NEAR(at[30], 6.67, 0.5);
   EXPECT_NEAR(at[90], 6.34, 0.5);
   EXPECT_GT(at[30], at[90]);  // wider below 40 deg, as Bottlang 2000 found
+  EXPECT_NEAR(at15[90], 10.15, 0.8);
 }
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an

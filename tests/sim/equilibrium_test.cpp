@@ -94,7 +94,7 @@ TEST(SignedDistance, sign_and_value_on_a_box) {
   EXPECT_NEAR(sd({-0.001, -0.001, 0.015}), std::sqrt(2.0) * 0.001, 1e-12);
   EXPECT_THROW(mesh::SignedDistance(TriMesh{}), InputError);
   // The nearest point and face with the value, and on their own: one search or two, the same.
-  for (const Eigen::Vector3d p : {Eigen::Vector3d(0.005, 0.01, 0.015), Eigen::Vector3d(0.015, 0.01, 0.015), Eigen::Vector3d(-0.001, -0.001, -0.001)}) {
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.005, 0.01, 0.015), Eigen::Vector3d(0.015, 0.01, 0.015), Eigen::Vector3d(-0.001, -0.001, -0.001)}) {
     mesh::SignedDistance::Nearest with{};
     EXPECT_EQ(sd(p, with), sd(p));
     const mesh::SignedDistance::Nearest alone = sd.nearest(p);
@@ -213,6 +213,40 @@ TEST(DistanceField, matches_a_sphere_and_its_derivatives_are_exact) {
   // Far from the surface nothing is computed.
   EXPECT_GT(field.at({0.0, 0.0, 0.05}).value, 0.004);
   EXPECT_LT(field.bricks_computed(), 4000);  // of about 8000 in the grid
+}
+
+TEST(BulkSurface, is_the_flat_ended_cylinder_bullet_collides_with_and_its_derivatives_are_exact) {
+  // Axis along y from y = 0.1 (from) down to y = 0 (to), radius 0.02 m, centred at x = 0.03.
+  const ContactBulk bulk{{0.03, 0.1, 0.0}, {0.03, 0.0, 0.0}, 0.02};
+  // Beyond the flat end the distance is the axial one (a capsule would give 0.005 - 0.02 < 0).
+  EXPECT_NEAR(bulk_surface(bulk, {0.03, -0.005, 0.0}).value, 0.005, 1e-12);
+  EXPECT_NEAR(bulk_surface(bulk, {0.03 + 0.015, -0.005, 0.0}).value, 0.005, 1e-12);
+  // Beside the side, beyond the rim, and inside (nearest the side, nearest an end).
+  EXPECT_NEAR(bulk_surface(bulk, {0.03, 0.05, 0.025}).value, 0.005, 1e-12);
+  EXPECT_NEAR(bulk_surface(bulk, {0.03 + 0.023, -0.004, 0.0}).value, 0.005, 1e-12);
+  EXPECT_NEAR(bulk_surface(bulk, {0.03, 0.05, 0.019}).value, -0.001, 1e-12);
+  EXPECT_NEAR(bulk_surface(bulk, {0.03, 0.099, 0.005}).value, -0.001, 1e-12);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int rim = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d p(0.03 + 0.03 * u(rng), 0.05 + 0.07 * u(rng), 0.03 * u(rng));
+    const DistanceField::Sample s = bulk_surface(bulk, p);
+    const double rho = std::hypot(p.x() - 0.03, p.z()), beyond = std::abs(p.y() - 0.05) - 0.05;
+    const double side = rho - 0.02;
+    // Derivatives are checked away from the seams between the regions (the distance is only
+    // C1 across them outside and C0 inside).
+    if (std::abs(side - beyond) < 2e-4 || (side > 0) != (side > 2e-4) || (beyond > 0) != (beyond > 2e-4)) continue;
+    rim += side > 0 && beyond > 0;
+    const double e = 1e-7;
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Vector3d da = e * Eigen::Vector3d::Unit(a);
+      EXPECT_NEAR((bulk_surface(bulk, p + da).value - bulk_surface(bulk, p - da).value) / (2 * e), s.gradient[a], 1e-6) << p.transpose();
+      EXPECT_NEAR(((bulk_surface(bulk, p + da).gradient - bulk_surface(bulk, p - da).gradient) / (2 * e) - s.hessian.col(a)).norm(), 0.0,
+                  1e-4 * (1 + s.hessian.norm())) << p.transpose();
+    }
+  }
+  EXPECT_GT(rim, 5);  // the rim region was sampled
 }
 
 // A spool of radius 10 mm lying in a groove of radius 10.5 mm (cartilage 0.25 mm on each),
