@@ -308,10 +308,13 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
   if (!r.reference_run.empty()) {
     report["reference_run"] = r.reference_run;
     report["rom_deg"] = {{"extension", deg(r.rom.extension_rad)}, {"flexion", deg(r.rom.flexion_rad)}};
-    report["rom_limited_by"] = {{"extension", r.rom.extension_limited_by}, {"flexion", r.rom.flexion_limited_by}};
-    report["rom_limit_moments_Nm"] = {
-        {"flexion", {{"tissue", round_to(r.rom.flexion_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.flexion_contact_moment_Nm, 4)}}},
-        {"extension", {{"tissue", round_to(r.rom.extension_tissue_moment_Nm, 4)}, {"contact", round_to(r.rom.extension_contact_moment_Nm, 4)}}}};
+    report["rom_limited_by"] = {{"extension", r.rom.extension.limited_by}, {"flexion", r.rom.flexion.limited_by}};
+    auto limit = [](const sim::RomResult::End& e) {
+      json j = {{"tissue", round_to(e.tissue_moment_Nm, 4)}, {"contact", round_to(e.contact_moment_Nm, 4)}, {"bulk", round_to(e.bulk_moment_Nm, 4)}};
+      if (!e.tissue.empty()) j["largest_tissue"] = {{"name", e.tissue}, {"moment_Nm", round_to(e.largest_tissue_moment_Nm, 4)}};
+      return j;
+    };
+    report["rom_limit_moments_Nm"] = {{"flexion", limit(r.rom.flexion)}, {"extension", limit(r.rom.extension)}};
     report["valgus_varus_range_deg"] = deg(r.valgus_range_rad);
     report["carrying_angle_deg"] = deg(r.carrying_angle_rad);
     // Bottlang 2000's measures of the finite helical axes over the flexing branch.
@@ -445,7 +448,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     std::printf("max bone penetration      %8.3f mm  (%s)\n", r.max_penetration_m * 1e3, r.max_penetration_where.c_str());
     if (!r.reference_run.empty()) {
       std::printf("ROM                       %8.2f .. %.2f deg  (extension limited by %s; flexion by %s)\n", r.rom.extension_rad / kDeg,
-                  r.rom.flexion_rad / kDeg, r.rom.extension_limited_by.c_str(), r.rom.flexion_limited_by.c_str());
+                  r.rom.flexion_rad / kDeg, r.rom.extension.limited_by.c_str(), r.rom.flexion.limited_by.c_str());
       std::printf("valgus-varus range        %8.3f deg\n", r.valgus_range_rad / kDeg);
       std::printf("carrying angle            %8.3f deg  (valgus at the extension end)\n", r.carrying_angle_rad / kDeg);
       std::printf("flexion axis              %8.3f mm translation, %.3f deg rotation  (%d helical axes)\n", r.flexion_axis.translation_m * 1e3,

@@ -176,8 +176,10 @@ void write_recording(const std::filesystem::path& dir, const sim::JointMeta& m, 
   j["side"] = m.side == sim::analysis::Side::right ? "right" : "left";
   j["gravity_m_per_s2"] = vec(m.gravity_W);
   json bodies = json::array();
-  for (std::size_t i = 0; i < m.bodies.size(); ++i)
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) {
     bodies.push_back({{"name", m.bodies[i]}, {"fixed", static_cast<bool>(m.fixed[i])}, {"mass_kg", m.mass_kg[i]}, {"com_m", vec(m.p_B_com[i])}});
+    if (i < m.bulk.size() && m.bulk[i]) bodies.back()["bulk"] = true;
+  }
   j["bodies"] = bodies;
   auto name_of = [&](int b) { return b < 0 ? std::string() : m.bodies[static_cast<std::size_t>(b)]; };
   j["roles"] = {{"proximal", name_of(m.proximal)}, {"distal", name_of(m.distal)}, {"radius", name_of(m.radius)}};
@@ -255,6 +257,7 @@ LoadedRecording read_recording(const std::filesystem::path& dir) {
     for (const auto& b : at(j, "bodies", file)) {
       m.bodies.push_back(at(b, "name", file).get<std::string>());
       m.fixed.push_back(at(b, "fixed", file).get<bool>());
+      m.bulk.push_back(b.contains("bulk") && at(b, "bulk", file).get<bool>());  // recordings before 2026-12-24 have none
       m.mass_kg.push_back(num(b, "mass_kg", file));
       m.p_B_com.push_back(vec_of(b, "com_m", file));
     }

@@ -24,26 +24,37 @@ std::vector<double> grid(double lo, double hi, double step) {
 }
 
 // Moment about the proximal Z through A's origin of the forces tissues exert on the moving
-// bones, and of gravity on them.
+// bones (all and each), of the soft-tissue bulks' contact on them, and of gravity on them.
 struct Moments {
-  double tissue = 0.0, gravity = 0.0;
+  double tissue = 0.0, bulk = 0.0, gravity = 0.0;
+  std::vector<double> each_tissue;
 };
 Moments moments_at(const JointMeta& m, const State& s) {
   const Eigen::Isometry3d X_WA = X_WA_of(m, s);
   const Eigen::Vector3d o = X_WA.translation(), z = X_WA.linear().col(2);
   Moments out;
   auto moving = [&](int body) { return body >= 0 && !m.fixed[static_cast<std::size_t>(body)]; };
+  auto is_bulk = [&](int body) { return body >= 0 && static_cast<std::size_t>(body) < m.bulk.size() && m.bulk[static_cast<std::size_t>(body)]; };
   for (std::size_t i = 0; i < m.tissues.size() && i < s.tissues.size(); ++i) {
     const auto& t = m.tissues[i];
     const TissueState& ts = s.tissues[i];
+    double moment = 0.0;
     if (moving(t.origin.body)) {
       const Eigen::Vector3d p = s.bodies[static_cast<std::size_t>(t.origin.body)].X_WB * t.origin.p_B;
-      out.tissue += (p - o).cross(ts.f_W_origin).dot(z);
+      moment += (p - o).cross(ts.f_W_origin).dot(z);
     }
     if (moving(t.insertion.body)) {
       const Eigen::Vector3d p = s.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B;
-      out.tissue += (p - o).cross(ts.f_W_insertion).dot(z);
+      moment += (p - o).cross(ts.f_W_insertion).dot(z);
     }
+    out.each_tissue.push_back(moment);
+    out.tissue += moment;
+  }
+  // A contact's force_N n_W acts on body_a, its opposite on body_b.
+  for (const ContactPoint& c : s.body_contacts) {
+    const Eigen::Vector3d f = c.force_N * c.n_W;
+    if (moving(c.body_a) && is_bulk(c.body_b)) out.bulk += (c.p_W - o).cross(f).dot(z);
+    if (moving(c.body_b) && is_bulk(c.body_a)) out.bulk -= (c.p_W - o).cross(f).dot(z);
   }
   for (std::size_t b = 0; b < m.bodies.size(); ++b) {
     if (m.fixed[b]) continue;
@@ -53,16 +64,24 @@ Moments moments_at(const JointMeta& m, const State& s) {
   return out;
 }
 
-// What stopped the joint at frame i: the resisting moment of tissue against the rest
-// (contact, by static balance of servo torque, gravity and tissue).
-std::string limiter(const JointMeta& m, const Run& run, std::size_t i, double& tissue, double& contact) {
+// What stopped the joint at frame i: tissue, the bulks' contact, or bone contact (the rest of
+// the static balance of servo torque, gravity, tissue and bulk), whichever resists the servo's
+// push most; and the one tissue that resists most.
+std::string limiter(const JointMeta& m, const Run& run, std::size_t i, RomResult::End& end) {
   const Moments mo = moments_at(m, run.recording.frames[i]);
   const double servo = run.servo_torque_Nm[i];
-  tissue = mo.tissue;
-  contact = -(servo + mo.tissue + mo.gravity);
-  // Both act against the servo's push; the larger share limits.
+  end.tissue_moment_Nm = mo.tissue;
+  end.bulk_moment_Nm = mo.bulk;
+  end.contact_moment_Nm = -(servo + mo.tissue + mo.gravity);
   const double sign = servo >= 0 ? -1.0 : 1.0;
-  return sign * tissue >= sign * contact ? "tissue" : "bone contact";
+  for (std::size_t t = 0; t < mo.each_tissue.size(); ++t)
+    if (sign * mo.each_tissue[t] > 0 && (end.tissue.empty() || sign * mo.each_tissue[t] > sign * end.largest_tissue_moment_Nm)) {
+      end.tissue = m.tissues[t].name;
+      end.largest_tissue_moment_Nm = mo.each_tissue[t];
+    }
+  const double bone = end.contact_moment_Nm - mo.bulk;
+  if (sign * mo.tissue >= sign * bone && sign * mo.tissue >= sign * mo.bulk) return "tissue";
+  return sign * mo.bulk > sign * bone ? "soft-tissue bulk" : "bone contact";
 }
 
 const Run* find_run(const std::vector<Run>& runs, const std::string& name) {
@@ -81,6 +100,7 @@ JointMeta joint_meta(const Joint& joint, Protocol protocol) {
   for (const Body& b : joint.model.bodies) {
     m.bodies.push_back(b.name);
     m.fixed.push_back(b.fixed);
+    m.bulk.push_back(std::any_of(joint.spec.anatomy.bulk.begin(), joint.spec.anatomy.bulk.end(), [&](const BulkSpec& k) { return k.name == b.name; }));
     m.mass_kg.push_back(b.fixed ? 0.0 : b.mass_kg);
     m.p_B_com.push_back(b.p_B_com);
   }
@@ -200,14 +220,11 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
     r.carrying_angle_rad = a.valgus[bottom];
     const bool servo = ref->name != "active";
     if (!servo) {
-      r.rom.flexion_limited_by = r.rom.extension_limited_by = "active motion (no servo)";
+      r.rom.flexion.limited_by = r.rom.extension.limited_by = "active motion (no servo)";
     } else {
-      r.rom.flexion_limited_by = a.flexion[top] >= m.max_flexion_target_rad - kDeg
-                                     ? "not reached (servo target)"
-                                     : limiter(m, *ref, top, r.rom.flexion_tissue_moment_Nm, r.rom.flexion_contact_moment_Nm);
-      r.rom.extension_limited_by = a.flexion[bottom] <= m.min_flexion_target_rad + kDeg
-                                       ? "not reached (servo target)"
-                                       : limiter(m, *ref, bottom, r.rom.extension_tissue_moment_Nm, r.rom.extension_contact_moment_Nm);
+      r.rom.flexion.limited_by = a.flexion[top] >= m.max_flexion_target_rad - kDeg ? "not reached (servo target)" : limiter(m, *ref, top, r.rom.flexion);
+      r.rom.extension.limited_by =
+          a.flexion[bottom] <= m.min_flexion_target_rad + kDeg ? "not reached (servo target)" : limiter(m, *ref, bottom, r.rom.extension);
     }
   }
 

@@ -19,6 +19,7 @@ struct JointMeta {
   analysis::Side side = analysis::Side::right;
   std::vector<std::string> bodies;
   std::vector<bool> fixed;
+  std::vector<bool> bulk;  ///< a soft-tissue bulk (empty or false: a bone)
   std::vector<double> mass_kg;
   std::vector<Eigen::Vector3d> p_B_com;
   int proximal = -1, distal = -1, radius = -1;
@@ -68,10 +69,18 @@ RunAngles run_angles(const JointMeta& meta, const Run& run);
 
 struct RomResult {
   double extension_rad = 0.0, flexion_rad = 0.0;
-  /// "bone contact", "tissue" or "not reached (servo target)", at each end.
-  std::string flexion_limited_by, extension_limited_by;
-  double flexion_tissue_moment_Nm = 0.0, flexion_contact_moment_Nm = 0.0;
-  double extension_tissue_moment_Nm = 0.0, extension_contact_moment_Nm = 0.0;
+  /// What holds one end of the range: moments about the flexion axis on the moving bones [N m].
+  struct End {
+    /// "tissue", "bone contact", "soft-tissue bulk", "not reached (servo target)" or
+    /// "active motion (no servo)".
+    std::string limited_by;
+    double tissue_moment_Nm = 0.0;
+    double contact_moment_Nm = 0.0;  ///< all contact, the bulks' included (static balance)
+    double bulk_moment_Nm = 0.0;     ///< the soft-tissue bulks' contact alone (recorded forces)
+    std::string tissue;              ///< the one tissue resisting most ("" if none)
+    double largest_tissue_moment_Nm = 0.0;
+  };
+  End flexion, extension;
 };
 
 struct MomentArmCurve {

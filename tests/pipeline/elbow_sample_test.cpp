@@ -70,7 +70,7 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
   EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.46, 1.0);
   EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 120.77, 2.0);
-  EXPECT_EQ(sweep.rom.flexion_limited_by, "bone contact");  // the forearm on the flexor bulk
+  EXPECT_EQ(sweep.rom.flexion.limited_by, "soft-tissue bulk");  // the forearm on the flexor bulk's end
   EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.47, 0.5);
   EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 13.01, 0.5);
   std::size_t helical = 0;

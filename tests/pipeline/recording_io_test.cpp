@@ -56,6 +56,18 @@ TEST(RecordingReader, reads_the_small_recording_with_its_contacts) {
   for (const auto& s : r.runs[0].recording.frames) contacts += s.body_contacts.size();
   EXPECT_EQ(contacts, 5u);
   EXPECT_EQ(r.model, "dynamic");  // written before recordings named their model
+  // Written before the bulks were marked: every body reads as a bone.
+  ASSERT_EQ(r.meta.bulk.size(), r.meta.bodies.size());
+  for (bool b : r.meta.bulk) EXPECT_FALSE(b);
+}
+
+TEST(RecordingReader, reads_which_bodies_are_soft_tissue_bulks) {
+  test::TempDir dir;
+  const LoadedRecording r = read_recording(damaged_copy(dir, "recording.json", "\"name\": \"flexor_bulk\"", "\"name\": \"flexor_bulk\", \"bulk\": true"));
+  ASSERT_EQ(r.meta.bodies.back(), "flexor_bulk");
+  EXPECT_TRUE(r.meta.bulk.back());
+  EXPECT_FALSE(r.meta.bulk.front());
+  expect_refused(damaged_copy(dir, "recording.json", "\"name\": \"flexor_bulk\"", "\"name\": \"flexor_bulk\", \"bulk\": 3"), {"recording.json"});
 }
 
 TEST(RecordingReader, reads_the_model_and_refuses_one_that_is_not_a_string) {
