@@ -132,6 +132,7 @@ sim::TissueSpec tissue(Reader r, sim::TissueKind kind) {
   t.node_radius_m = r.number("node_radius_mm", t.node_radius_m / kMm, 0.01, 20.0) * kMm;
   t.node_mass_kg = r.number("node_mass_g", t.node_mass_kg * 1e3, 1e-3, 1e4) * 1e-3;
   t.node_damping = r.number("node_damping", 0.0, 0.0, 0.99);
+  if (r.has("wrap")) t.wrap = r.boolean("wrap", false);
   if (kind == sim::TissueKind::muscle) t.max_isometric_force_N = r.number("max_force_N", 0.0, 0.0, 1e5);
   r.done();
   return t;

@@ -331,7 +331,10 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
   // surface is closed (an open test shape's signed distance has no inside): those need a field
   // to the node radius.
   const std::size_t nb = spec.anatomy.bones.size();
-  const bool wraps = spec.equilibrium.wrap && std::any_of(model.tissues.begin(), model.tissues.end(), [](const Tissue& t) { return t.nodes > 0; });
+  // A chain wraps when its tissue says so, else when equilibrium.wrap does.
+  auto wraps_tissue = [&](std::size_t t) { return model.tissues[t].nodes > 0 && spec.anatomy.tissues[t].wrap.value_or(spec.equilibrium.wrap); };
+  bool wraps = false;
+  for (std::size_t t = 0; t < model.tissues.size(); ++t) wraps = wraps || wraps_tissue(t);
   const std::vector<double> band = wraps ? node_bands(joint) : std::vector<double>(nb, 0.0);
   m.contact = std::make_unique<ArticularContact>(joint, band);
   for (const ContactPair& pr : m.contact->pairs()) {
@@ -351,7 +354,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
     const Tissue& tissue = model.tissues[t];
     Impl::TissuePath path;
     path.points.push_back({tissue.origin.body, tissue.origin.p_B});
-    if (wraps && tissue.nodes > 0) {
+    if (wraps_tissue(t)) {
       // The dynamic model's chain: nodes evenly spaced along origin, via points, insertion.
       for (const Eigen::Vector3d& x : initial_chain(model, tissue)) {
         path.points.push_back({-1, Eigen::Vector3d::Zero(), m.n_pose + 3 * static_cast<int>(node_start.size())});

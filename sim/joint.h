@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -164,6 +165,9 @@ struct TissueSpec {
   double node_radius_m = 0.001;
   double node_mass_kg = 0.002;
   double node_damping = 0.0;
+  /// The equilibrium model solves this chain's nodes, wrapping over bone (unset: as
+  /// `equilibrium.wrap` says for every chain). The dynamic model's chains always wrap.
+  std::optional<bool> wrap;
   double max_isometric_force_N = 0.0;         ///< muscles
   /// Blankevoort 1991 toe region: the strain up to which tension grows quadratically (0: a
   /// linear spring; published knee models use 0.06).

@@ -184,6 +184,29 @@ TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
   }
 }
 
+TEST(EquilibriumSpec, a_tissues_own_wrap_is_read_and_checked) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  const std::string text = read_file(file, "joint spec");
+  const std::string at = "  - name: brachialis\n";
+  ASSERT_NE(text.find(at), std::string::npos);
+  auto with = [&](const std::string& line) {
+    std::string t = text;
+    t.insert(t.find(at) + at.size(), line);
+    return t;
+  };
+  const JointSpec spec = pipeline::load_joint_spec_text(with("    wrap: true\n"), file.string(), file.parent_path(), {});
+  for (const TissueSpec& t : spec.anatomy.tissues)
+    if (t.name == "brachialis") EXPECT_EQ(t.wrap, std::optional<bool>(true));
+    else EXPECT_FALSE(t.wrap.has_value()) << t.name;
+  try {
+    pipeline::load_joint_spec_text(with("    wrap: often\n"), file.string(), file.parent_path(), {});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("wrap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("often"), std::string::npos) << e.what();
+  }
+}
+
 TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
   const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
   const std::string text = read_file(file, "joint spec") + "\nmodel: equilibrium\nequilibrium:\n  contact_law: nonlinear\n  field_spacing_mm: 0.4\n";

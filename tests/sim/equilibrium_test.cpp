@@ -383,6 +383,30 @@ TEST(JointEnergy, wrapping_nodes_gradient_and_hessian_match_finite_differences) 
   expect_derivatives_match_finite_differences(energy, q, in);
 }
 
+// A tissue's own `wrap` decides over equilibrium.wrap: the strap's nodes are unknowns when it
+// says so with the global switch off, and not when it says not with the switch on.
+TEST(JointEnergy, a_tissues_own_wrap_decides_whether_its_nodes_are_solved) {
+  test::TempDir dir;
+  Progress progress;
+  JointSpec spec = wrapped_hinge_spec(dir);
+  spec.equilibrium.wrap = false;
+  {
+    const Joint joint = build_joint(spec, progress);
+    EXPECT_EQ(JointEnergy(joint).size(), 6);
+  }
+  spec.anatomy.tissues[0].wrap = true;
+  {
+    const Joint joint = build_joint(spec, progress);
+    const JointEnergy energy(joint);
+    EXPECT_EQ(energy.size(), 6 + 3 * 7);
+    EXPECT_EQ(energy.node_blocks(), (std::vector<std::pair<int, int>>{{6, 21}}));
+  }
+  spec.equilibrium.wrap = true;
+  spec.anatomy.tissues[0].wrap = false;
+  const Joint joint = build_joint(spec, progress);
+  EXPECT_EQ(JointEnergy(joint).size(), 6);
+}
+
 // The strap wraps the spool over the whole sweep: every node that touches lies on the spool's
 // surface plus its radius, the path is no longer than the straight line through the via point
 // would be, the sweep is deterministic, and the chain's pull shows in the servo's torque.
