@@ -166,6 +166,7 @@ muscles:
     stiffness_N_per_mm: 0.3
     reference_strain: 0.0
     damping_Ns_per_mm: 0.0002
+    wrap: true                        # over the trochlea in the equilibrium model too (the via point only starts it there)
     segments: 6
     node_mass_g: 10
     max_force_N: 987.3

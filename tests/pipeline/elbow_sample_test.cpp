@@ -69,20 +69,25 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   options.smoothing_s = 0.0;
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
   EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.46, 1.0);
-  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 120.77, 2.0);
+  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 120.82, 2.0);
   EXPECT_EQ(sweep.rom.flexion.limited_by, "soft-tissue bulk");  // the forearm on the flexor bulk's end
-  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.47, 0.5);
-  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 13.01, 0.5);
+  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.36, 0.5);
+  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 13.05, 0.5);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());
-  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 6.46, 1.0);
-  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 8.68, 1.5);
-  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 29.0, 4.0);
+  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 6.29, 1.0);
+  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 8.64, 1.5);
+  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 31.2, 4.0);
   std::map<std::string, analysis::Peak> peaks;
   for (const MomentArmCurve& c : sweep.moment_arms) peaks[c.muscle] = c.excursion_peak;
   for (const auto& [muscle, cm, deg] : std::vector<std::tuple<std::string, double, double>>{
-           {"biceps", 4.73, 86}, {"brachialis", 1.52, 32}, {"brachioradialis", 7.46, 108}, {"triceps", -2.47, 18}}) {
+           {"biceps", 4.76, 86},
+           {"brachialis", 2.21, 95},
+           {"brachioradialis", 7.44, 108},
+           {"triceps", -2.47, 18},
+           {"extensor_carpi_radialis_longus", 4.15, 111},
+           {"pronator_teres", 1.50, 83}}) {
     SCOPED_TRACE(muscle);
     ASSERT_TRUE(peaks[muscle].found);
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
