@@ -69,6 +69,7 @@ json elbow_targets(const json& report) {
       {"passive ROM, extension", {"rom_deg", "extension"}, "deg", -5, 5, "0 ± 5", "about 0 (normal 0–146)", ""},
       {"passive ROM, flexion", {"rom_deg", "flexion"}, "deg", 135, 145, "140 ± 5", "about 146 (normal 0–146)", ""},
       {"unloaded valgus-varus range", {"valgus_varus_range_deg"}, "deg", -inf, 10, "≤ 10", "", "9.5"},
+      {"unloaded valgus-varus reversals over 0.5°", {"valgus_varus_reversals"}, "", -inf, 1, "≤ 1 (smooth, no oscillation)", "", ""},
       {"carrying angle at extension", {"carrying_angle_deg"}, "deg", 5, 17, "5–17", "11.6 ± 3.2 men, 16.7 ± 2.6 women (Van Roy 2005)", ""},
       {"COR path range (helical axes, sagittal)", {"cor_path_range_mm"}, "mm", -inf, 3, "≤ 3", "1.4–2.0 (Bottlang 2000)", "3.0"},
       {"flexion axis translation", {"flexion_axis_translation_mm"}, "mm", nan, nan, "", "1.4–2.0 (Bottlang 2000)", ""},
@@ -316,6 +317,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     };
     report["rom_limit_moments_Nm"] = {{"flexion", limit(r.rom.flexion)}, {"extension", limit(r.rom.extension)}};
     report["valgus_varus_range_deg"] = deg(r.valgus_range_rad);
+    report["valgus_varus_reversals"] = r.valgus_reversals;
     report["carrying_angle_deg"] = deg(r.carrying_angle_rad);
     // Bottlang 2000's measures of the finite helical axes over the flexing branch.
     report["flexion_axis_translation_mm"] = mm(r.flexion_axis.translation_m);
@@ -449,7 +451,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     if (!r.reference_run.empty()) {
       std::printf("ROM                       %8.2f .. %.2f deg  (extension limited by %s; flexion by %s)\n", r.rom.extension_rad / kDeg,
                   r.rom.flexion_rad / kDeg, r.rom.extension.limited_by.c_str(), r.rom.flexion.limited_by.c_str());
-      std::printf("valgus-varus range        %8.3f deg\n", r.valgus_range_rad / kDeg);
+      std::printf("valgus-varus range        %8.3f deg  (%d reversals over 0.5 deg)\n", r.valgus_range_rad / kDeg, r.valgus_reversals);
       std::printf("carrying angle            %8.3f deg  (valgus at the extension end)\n", r.carrying_angle_rad / kDeg);
       std::printf("flexion axis              %8.3f mm translation, %.3f deg rotation  (%d helical axes)\n", r.flexion_axis.translation_m * 1e3,
                   r.flexion_axis.rotation_rad / kDeg, r.flexion_axis.axes);

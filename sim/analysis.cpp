@@ -429,4 +429,33 @@ Peak peak(const std::vector<double>& x, const std::vector<double>& y) {
   return best;
 }
 
+int reversals(const std::vector<double>& y, double threshold) {
+  int count = 0, direction = 0;  // +1 rising, -1 falling, 0 not moved yet
+  double start = std::numeric_limits<double>::quiet_NaN(), extreme = start;
+  for (double v : y) {
+    if (!std::isfinite(v)) continue;
+    if (std::isnan(start)) {
+      start = extreme = v;
+      continue;
+    }
+    if (direction == 0) {
+      if (std::abs(v - start) > threshold) {
+        direction = v > start ? 1 : -1;
+        extreme = v;
+      } else if (std::abs(v - start) > std::abs(extreme - start)) {
+        extreme = v;
+      }
+      continue;
+    }
+    if (direction * (v - extreme) > 0) {
+      extreme = v;
+    } else if (direction * (extreme - v) > threshold) {
+      ++count;
+      direction = -direction;
+      extreme = v;
+    }
+  }
+  return count;
+}
+
 }  // namespace arthro::sim::analysis

@@ -179,4 +179,9 @@ struct Peak {
 };
 Peak peak(const std::vector<double>& x, const std::vector<double>& y);
 
+/// How often a curve turns back by more than `threshold` from its furthest value since it last
+/// turned (a hysteresis count: noise smaller than the threshold turns nothing). A monotonic
+/// curve has 0, a curve with one hump 1; an oscillation at least 2. NaN entries are ignored.
+int reversals(const std::vector<double>& y, double threshold);
+
 }  // namespace arthro::sim::analysis

@@ -111,6 +111,9 @@ struct JointReport {
   std::string reference_run;                 ///< the unloaded sweep the curves come from
   RomResult rom;
   double valgus_range_rad = 0.0;             ///< unloaded, over the flexing branch
+  /// Its turns back by more than 0.5 deg along the branch (analysis::reversals): 0 or 1 for a
+  /// smooth curve, 2 or more for an oscillation.
+  int valgus_reversals = 0;
   /// The unloaded valgus angle at the ROM's extension end: the carrying angle.
   double carrying_angle_rad = 0.0;
   /// Motion of the finite helical axes of the flexing branch (the helical_axis path).

@@ -249,5 +249,24 @@ TEST(Curves, resample_interpolates_and_peak_finds_largest_magnitude) {
   EXPECT_EQ(branch, (std::vector<std::size_t>{1, 2}));
 }
 
+TEST(Curves, reversals_count_turns_back_beyond_the_threshold_not_the_noise) {
+  std::vector<double> rising, hump, wave, noisy;
+  for (int i = 0; i <= 100; ++i) {
+    const double t = i / 100.0;
+    rising.push_back(3 * t);
+    hump.push_back(std::sin(M_PI * t));
+    wave.push_back(std::sin(4 * M_PI * t));           // two periods: four turns
+    noisy.push_back(3 * t + 0.2 * (i % 2 ? 1 : -1));  // rising, with +-0.2 of jitter
+  }
+  EXPECT_EQ(reversals(rising, 0.5), 0);
+  EXPECT_EQ(reversals(hump, 0.5), 1);
+  EXPECT_EQ(reversals(wave, 0.5), 4);
+  EXPECT_EQ(reversals(noisy, 0.5), 0);
+  EXPECT_GT(reversals(noisy, 0.1), 10);
+  EXPECT_EQ(reversals(wave, 2.5), 0);  // turns smaller than the threshold are not counted
+  EXPECT_EQ(reversals({}, 0.5), 0);
+  EXPECT_EQ(reversals({1.0, std::nan(""), 0.0, 1.0}, 0.5), 1);
+}
+
 }  // namespace
 }  // namespace arthro::sim::analysis
