@@ -187,7 +187,7 @@ TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
 TEST(EquilibriumSpec, a_tissues_own_wrap_is_read_and_checked) {
   const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
   const std::string text = read_file(file, "joint spec");
-  const std::string at = "  - name: brachialis\n";
+  const std::string at = "  - name: triceps\n";
   ASSERT_NE(text.find(at), std::string::npos);
   auto with = [&](const std::string& line) {
     std::string t = text;
@@ -196,7 +196,7 @@ TEST(EquilibriumSpec, a_tissues_own_wrap_is_read_and_checked) {
   };
   const JointSpec spec = pipeline::load_joint_spec_text(with("    wrap: true\n"), file.string(), file.parent_path(), {});
   for (const TissueSpec& t : spec.anatomy.tissues)
-    if (t.name == "brachialis") EXPECT_EQ(t.wrap, std::optional<bool>(true));
+    if (t.name == "brachialis" || t.name == "triceps") EXPECT_EQ(t.wrap, std::optional<bool>(true)) << t.name;  // the sample's, and this one
     else EXPECT_FALSE(t.wrap.has_value()) << t.name;
   try {
     pipeline::load_joint_spec_text(with("    wrap: often\n"), file.string(), file.parent_path(), {});
