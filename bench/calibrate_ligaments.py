@@ -13,10 +13,12 @@ passive sweep, the laxity protocol at 7 N only) with the strains set by --set, a
   laxity at 90    (laxity_90 - 2.7) / 1.5 deg      normal 2.7 +- 1.5 deg under 7 N
   30 over 90      max(0, laxity_90 - laxity_30) / 0.5 deg   wider at 30 deg
   valgus range    max(0, range - 10) / 2 deg       at most 10 deg
+  COR path        max(0, range - 3) / 1 mm         at most 3 mm (helical axes, sagittal)
 
 and the cost is the sum of their squares (a run that fails, e.g. dislocates, costs 1000). The
-search is a compass search over the strains (step 0.04, halved to 0.005, within the bounds),
-from the spec's own strains. The equilibrium model is deterministic, so a rerun with the same
+search is a compass search over the strains (step 0.04, halved to 0.005, within -0.4 to 0.08:
+published knee models' reference strains lie between about -0.25, slack, and +0.08, Blankevoort
+1991; the elbow's posterior medial collateral is slack by design), from the spec's own strains. The equilibrium model is deterministic, so a rerun with the same
 arguments gives the same history. Plain Python 3, no third-party modules.
 
 usage: calibrate_ligaments.py [--arthro BIN] [--spec JOINT.yaml] [--evaluations N]
@@ -35,8 +37,8 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_LIGAMENTS = ["anterior_medial_collateral", "posterior_medial_collateral", "radial_collateral",
                      "lateral_ulnar_collateral", "anterior_capsule"]
-BOUNDS = (-0.5, 0.15)
-RESIDUALS = ["rom_extension", "rom_flexion", "laxity_90", "wider_at_30", "valgus_range"]
+BOUNDS = (-0.4, 0.08)
+RESIDUALS = ["rom_extension", "rom_flexion", "laxity_90", "wider_at_30", "valgus_range", "cor_path"]
 
 
 def spec_strains(spec, names):
@@ -84,7 +86,8 @@ def evaluate(args, strains, scratch):
          (sweep["rom_deg"]["flexion"] - 140.0) / 5.0,
          (l90 - 2.7) / 1.5,
          max(0.0, l90 - l30) / 0.5,
-         max(0.0, sweep["valgus_varus_range_deg"] - 10.0) / 2.0]
+         max(0.0, sweep["valgus_varus_range_deg"] - 10.0) / 2.0,
+         max(0.0, sweep["cor_path_range_mm"] - 3.0) / 1.0]
     measured = {"extension_deg": sweep["rom_deg"]["extension"], "flexion_deg": sweep["rom_deg"]["flexion"],
                 "laxity_30_deg": l30, "laxity_90_deg": l90, "valgus_range_deg": sweep["valgus_varus_range_deg"],
                 "cor_path_range_mm": sweep["cor_path_range_mm"]}

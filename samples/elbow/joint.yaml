@@ -74,32 +74,35 @@ bulk:
     to_mm: [38, -262, 0]
     radius_mm: 20
 
-# Stiffness: Regan et al. 1991 (thesis Table A3.2). Straight bands (segments: 1): a segmented
+# Stiffness: Regan et al. 1991 (thesis Table A3.2). The reference strains of the four collateral
+# bundles are calibrated (bench/calibrate_ligaments.py, 2026-12-24: against the ROM, the 7 N
+# laxity, its widening below 40 deg, the valgus-varus and the COR path ranges; residuals in
+# docs/kinematics.md). Straight bands (segments: 1): a segmented
 # ligament this stiff needs nodes far heavier than tissue to stay stable at a 1 ms step.
 ligaments:
   - name: anterior_medial_collateral
     origin: {bone: humerus, point_mm: [2.7, -290.4, -38.5]}
     insertion: {bone: ulna, point_mm: [-5.2, -20.2, -9.9]}
     stiffness_N_per_mm: 72.3
-    reference_strain: 0.04
+    reference_strain: 0.08            # calibrated (was 0.04); at the calibration's upper bound
     damping_Ns_per_mm: 0.1
   - name: posterior_medial_collateral
     origin: {bone: humerus, point_mm: [-4.4, -285.8, -37.4]}
     insertion: {bone: ulna, point_mm: [-16.4, -1.9, -10.6]}
     stiffness_N_per_mm: 52.2
-    reference_strain: -0.35           # slack in extension, taut beyond about 110 deg of flexion
+    reference_strain: -0.21           # calibrated (was -0.35): slack in extension, taut in deep flexion
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
-    reference_strain: 0.03
+    reference_strain: 0.06            # calibrated (was 0.03)
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: ulna, point_mm: [-12.2, -37.8, 17.8]}
     stiffness_N_per_mm: 57.0
-    reference_strain: 0.03
+    reference_strain: 0.07            # calibrated (was 0.03)
     damping_Ns_per_mm: 0.1
   # The annular ligament encircles the radial head from the anterior to the posterior margin
   # of the ulna's radial notch. A frictionless ring around the head pulls through its centre, so
