@@ -354,7 +354,10 @@ json write_run_report(const RunReportInputs& in) {
   }
   json implanted_bone;
   {
-    const TriMesh bone = for_view(mesh::read_mesh(opt_dir / "implanted_bone.stl", LengthUnit::mm));
+    // The exported implanted bone: repaired and verified closed. The optimisation's own can carry
+    // slivers of the boolean that its STL's float coordinates turn degenerate (on the sample,
+    // 330 such faces and 2 non-manifold edges), which decimation refuses.
+    const TriMesh bone = for_view(mesh::read_mesh(export_dir / "implanted_bone.stl", LengthUnit::mm));
     const TriMesh implant = mesh::read_mesh(opt_dir / "implant_on_bone.stl", LengthUnit::mm);
     const std::vector<double> d = mesh::point_to_mesh_distances(bone.V, implant);
     json metal = json::array();
