@@ -90,13 +90,13 @@ ligaments:
     origin: {bone: humerus, point_mm: [-4.4, -285.8, -37.4]}
     insertion: {bone: ulna, point_mm: [-16.4, -1.9, -10.6]}
     stiffness_N_per_mm: 52.2
-    reference_strain: -0.21           # calibrated (was -0.35): slack in extension, taut in deep flexion
+    reference_strain: -0.23           # calibrated (was -0.35): slack in extension, taut in deep flexion
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
-    reference_strain: 0.06            # calibrated (was 0.03)
+    reference_strain: -0.015          # calibrated (was 0.03)
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
@@ -169,7 +169,6 @@ muscles:
     stiffness_N_per_mm: 0.3
     reference_strain: 0.0
     damping_Ns_per_mm: 0.0002
-    wrap: true                        # over the trochlea in the equilibrium model too (the via point only starts it there)
     segments: 6
     node_mass_g: 10
     max_force_N: 987.3

@@ -196,7 +196,7 @@ TEST(EquilibriumSpec, a_tissues_own_wrap_is_read_and_checked) {
   };
   const JointSpec spec = pipeline::load_joint_spec_text(with("    wrap: true\n"), file.string(), file.parent_path(), {});
   for (const TissueSpec& t : spec.anatomy.tissues)
-    if (t.name == "brachialis" || t.name == "triceps") EXPECT_EQ(t.wrap, std::optional<bool>(true)) << t.name;  // the sample's, and this one
+    if (t.name == "triceps") EXPECT_EQ(t.wrap, std::optional<bool>(true));
     else EXPECT_FALSE(t.wrap.has_value()) << t.name;
   try {
     pipeline::load_joint_spec_text(with("    wrap: often\n"), file.string(), file.parent_path(), {});
