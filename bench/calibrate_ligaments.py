@@ -18,8 +18,9 @@ passive sweep, the laxity protocol at 7 N only) with the strains set by --set, a
 and the cost is the sum of their squares (a run that fails, e.g. dislocates, costs 1000). The
 search is a compass search over the strains (step 0.04, halved to 0.005, within -0.4 to 0.08:
 published knee models' reference strains lie between about -0.25, slack, and +0.08, Blankevoort
-1991; the elbow's posterior medial collateral is slack by design), from the spec's own strains. The equilibrium model is deterministic, so a rerun with the same
-arguments gives the same history. Plain Python 3, no third-party modules.
+1991; the elbow's posterior medial collateral is slack by design), from the spec's own strains.
+The equilibrium model is deterministic, so a rerun with the same arguments gives the same
+history. Plain Python 3, no third-party modules.
 
 usage: calibrate_ligaments.py [--arthro BIN] [--spec JOINT.yaml] [--evaluations N]
                               [--out DIR] [LIGAMENT ...]

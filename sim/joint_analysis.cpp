@@ -232,7 +232,6 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
   std::vector<double> flexion;
   std::vector<Eigen::Isometry3d> X_AD;
   std::vector<Eigen::Vector3d> p, c, v, w;
-  double vmin = std::numeric_limits<double>::infinity(), vmax = -vmin;
   std::vector<double> valgus;
   const auto d = static_cast<std::size_t>(m.distal);
   for (const std::size_t i : branch) {
@@ -250,11 +249,10 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
     c.push_back(X_WA.inverse() * c_W);
     v.push_back(X_WA.linear().transpose() * v_W);
     w.push_back(X_WA.linear().transpose() * s.bodies[d].w_W);
-    vmin = std::min(vmin, a.valgus[i]);
-    vmax = std::max(vmax, a.valgus[i]);
     valgus.push_back(a.valgus[i]);
   }
-  r.valgus_range_rad = vmax - vmin;
+  const auto [vmin, vmax] = std::minmax_element(valgus.begin(), valgus.end());  // the branch has at least 3 frames
+  r.valgus_range_rad = *vmax - *vmin;
   r.valgus_reversals = analysis::reversals(valgus, 0.5 * kDeg);
   r.cor = {analysis::cor_four_point(flexion, p, o.cor), analysis::cor_velocity(flexion, c, v, w, o.cor),
            analysis::cor_window_fit(flexion, X_AD, o.cor), analysis::cor_helical_axis(flexion, X_AD, o.cor)};

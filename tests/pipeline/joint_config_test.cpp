@@ -168,6 +168,17 @@ TEST(JointConfig, an_articular_surface_reads_its_fitted_parameters) {
 namespace arthro::sim {
 namespace {
 
+// What loading `text` as the sample's spec refuses ("" when it loads).
+std::string sample_error(const std::string& text) {
+  const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
+  try {
+    pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
   const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
   const std::string text = read_file(file, "joint spec") +
@@ -198,13 +209,9 @@ TEST(EquilibriumSpec, a_tissues_own_wrap_is_read_and_checked) {
   for (const TissueSpec& t : spec.anatomy.tissues)
     if (t.name == "triceps") EXPECT_EQ(t.wrap, std::optional<bool>(true));
     else EXPECT_FALSE(t.wrap.has_value()) << t.name;
-  try {
-    pipeline::load_joint_spec_text(with("    wrap: often\n"), file.string(), file.parent_path(), {});
-    FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("wrap"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("often"), std::string::npos) << e.what();
-  }
+  const std::string e = sample_error(with("    wrap: often\n"));
+  EXPECT_NE(e.find("wrap"), std::string::npos) << e;
+  EXPECT_NE(e.find("often"), std::string::npos) << e;
 }
 
 TEST(EquilibriumSpec, model_and_settings_are_read_and_checked) {
@@ -242,13 +249,9 @@ TEST(DynamicSpec, contact_settings_are_read_and_checked) {
     SCOPED_TRACE(bad);
     EXPECT_THROW(pipeline::load_joint_spec_text(with(bad), file.string(), file.parent_path(), {}), InputError);
   }
-  try {
-    pipeline::load_joint_spec_text(with("  chains: beads\n"), file.string(), file.parent_path(), {});
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("chains"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("beads"), std::string::npos) << e.what();
-  }
+  const std::string e = sample_error(with("  chains: beads\n"));
+  EXPECT_NE(e.find("chains"), std::string::npos) << e;
+  EXPECT_NE(e.find("beads"), std::string::npos) << e;
 }
 
 }  // namespace
