@@ -128,7 +128,7 @@ bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, 
 
 }  // namespace
 
-int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m) {
+int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual) {
   if (neighbors < 12 || cloud.size() < 2 * neighbors) return 0;
   const internal::KnnIndex index(cloud.P);
   std::vector<std::pair<std::size_t, double>> found;
@@ -171,7 +171,8 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
   const double noise = all_rms[all_rms.size() / 2];
 
   // Pass 2: where the surface bends faster than a quadric over the full neighbourhood can
-  // follow (residual above 1.5x the scan's typical one), refit with half the points, down to 12.
+  // follow (residual above refit_residual times the scan's typical one), refit with half the
+  // points, down to 12.
   int moved = 0;
   for (std::size_t v = 0; v < nv; ++v) {
     if (rms[v] < 0) continue;
@@ -179,7 +180,7 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
     const Eigen::Vector3d w = normals.row(static_cast<Eigen::Index>(v)).transpose();
     const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
     double o = offset[v], r = rms[v];
-    for (int m = neighbors / 2; r > 1.5 * noise && m >= 12; m /= 2) {
+    for (int m = neighbors / 2; r > refit_residual * noise && m >= 12; m /= 2) {
       double o2, r2;
       if (!fit_height(hoods[v], m, p, u, t, w, o2, r2)) break;
       o = o2;

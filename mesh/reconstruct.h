@@ -34,6 +34,10 @@ struct ReconstructConfig {
   double fit_max_distance_spacings = 2.0;
   /// A fit that would move a vertex farther than this many spacings is not applied.
   double fit_max_offset_spacings = 0.5;
+  /// Where a vertex's fit leaves an RMS residual above this multiple of the scan's median one
+  /// (the surface bends faster than a quadric over the whole neighbourhood follows: a ridge, a
+  /// crease), it is fitted again with half the points, down to 12.
+  double fit_refit_residual = 1.5;
 
   template <class Visitor>
   void visit(Visitor& v) {
@@ -48,6 +52,7 @@ struct ReconstructConfig {
     v("fit_neighbors", fit_neighbors, "scan points per local quadric fit after reconstruction (0 = off)", 0, 500);
     v("fit_max_distance_spacings", fit_max_distance_spacings, "vertices farther from the scan than this (in spacings of the points Poisson used) keep their place", 0.1, 100.0);
     v("fit_max_offset_spacings", fit_max_offset_spacings, "fits that would move a vertex farther than this (in spacings) are not applied", 0.01, 10.0);
+    v("fit_refit_residual", fit_refit_residual, "vertices whose fit residual exceeds this multiple of the scan's median one are fitted again with half the points, down to 12", 1.0, 100.0);
   }
 };
 
@@ -58,11 +63,13 @@ struct ReconstructConfig {
 TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const ReconstructConfig& config, Progress& progress);
 
 /// Moves each vertex of `mesh` onto a local quadric height field fitted (least squares) to its
-/// up to `neighbors` nearest points of `cloud` (fewer where the surface bends fast; points whose normal disagrees with the vertex normal
-/// are skipped: they are the far side of a thin wall), along the vertex normal. Vertices whose
+/// up to `neighbors` nearest points of `cloud` (halved, down to 12, while the fit's RMS residual
+/// exceeds `refit_residual` times the median over all vertices: the surface bends fast there;
+/// points whose normal disagrees with the vertex normal are skipped: they are the far side of a
+/// thin wall), along the vertex normal. Vertices whose
 /// nearest point is farther than `max_distance_m` (in holes), whose neighbours lie all on one
 /// side (hole rims), or whose fit would move them more than `max_offset_m` stay where they are.
 /// Returns the number of vertices moved.
-int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m);
+int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual);
 
 }  // namespace arthro::mesh

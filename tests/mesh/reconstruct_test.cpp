@@ -12,15 +12,18 @@
 namespace arthro::mesh {
 namespace {
 
-PointCloud sphere_scan(bool normals, int points = 6000) {
+// A scan of `shape` with 0.02 mm of noise and neither outliers nor holes.
+PointCloud clean_scan(const TriMesh& shape, int points, bool normals) {
   ScanSimConfig sim;
   sim.points = points;
   sim.outlier_fraction = 0;
   sim.holes = 0;
   sim.noise_m = 0.02e-3;
   sim.normals = normals;
-  return simulate_scan(test::sphere(0.01, 5), sim);
+  return simulate_scan(shape, sim);
 }
+
+PointCloud sphere_scan(bool normals, int points = 6000) { return clean_scan(test::sphere(0.01, 5), points, normals); }
 
 TEST(Reconstruct, poisson_gives_a_closed_sphere_close_to_the_truth) {
   const PointCloud scan = sphere_scan(true);
@@ -38,11 +41,28 @@ TEST(Reconstruct, fit_to_points_removes_poisson_bias) {
   TriMesh m = reconstruct_surface(scan, spacing, {}, progress);
   const TriMesh truth = test::sphere(0.01, 6);
   const double before = distance_stats(point_to_mesh_distances(m.V, truth)).mean_m;
-  const int moved = fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing);
+  const int moved = fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, 1.5);
   const double after = distance_stats(point_to_mesh_distances(m.V, truth)).mean_m;
   EXPECT_GT(moved, m.num_vertices() * 9 / 10);
   EXPECT_LT(after, before);
   EXPECT_LT(after, 0.01e-3);
+}
+
+TEST(Reconstruct, refitting_with_fewer_points_follows_edges_closer) {
+  // A cube's edges bend faster than a quadric over 48 points follows: refitting where the
+  // residual is high (threshold 1) brings those vertices closer than never refitting (100).
+  const TriMesh cube = test::box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(0.02));
+  const PointCloud scan = clean_scan(cube, 8000, true);
+  Progress progress;
+  const double spacing = average_spacing(scan.P);
+  const TriMesh start = reconstruct_surface(scan, spacing, {}, progress);
+  auto p99_after = [&](double refit_residual) {
+    TriMesh m = start;
+    fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, refit_residual);
+    return distance_stats(point_to_mesh_distances(m.V, cube)).p99_m;
+  };
+  const double never = p99_after(100), often = p99_after(1.0);
+  EXPECT_LT(often, 0.9 * never) << "p99 " << often * 1e3 << " mm with refits, " << never * 1e3 << " mm without";
 }
 
 TEST(Reconstruct, advancing_front_needs_no_normals) {
