@@ -65,13 +65,15 @@ bones:
       radial_styloid: [8.1, -247.3, 84.4]
       radial_head_centre: [1, -12, 22]
 
-# Muscle bulk of the arm and forearm flexors, as one cylinder in front of the humerus: it meets
-# the forearm's shaft at about 145 deg and ends flexion as soft tissue does (bones alone would
-# let the forearm fold past 180 deg beside the humerus).
+# Muscle bulk of the arm and forearm flexors, as one flat-ended cylinder in front of the humerus,
+# ending 60 mm above the joint: the forearm meets it near 140 deg and it resists flexion as soft
+# tissue does (bones alone would let the forearm fold past 180 deg beside the humerus). Until
+# 2026-12-24 it ended 28 mm above the joint (to_mm y -262), and the forearm met its end face at
+# about 120 deg (docs/kinematics.md).
 bulk:
   - name: flexor_bulk
     from_mm: [38, -160, 0]
-    to_mm: [38, -262, 0]
+    to_mm: [38, -230, 0]
     radius_mm: 20
 
 # Stiffness: Regan et al. 1991 (thesis Table A3.2). The reference strains of the four collateral
@@ -84,25 +86,25 @@ ligaments:
     origin: {bone: humerus, point_mm: [2.7, -290.4, -38.5]}
     insertion: {bone: ulna, point_mm: [-5.2, -20.2, -9.9]}
     stiffness_N_per_mm: 72.3
-    reference_strain: 0.08            # calibrated (was 0.04); at the calibration's upper bound
+    reference_strain: 0.08            # calibrated (hand-set 0.04); at the calibration's upper bound
     damping_Ns_per_mm: 0.1
   - name: posterior_medial_collateral
     origin: {bone: humerus, point_mm: [-4.4, -285.8, -37.4]}
     insertion: {bone: ulna, point_mm: [-16.4, -1.9, -10.6]}
     stiffness_N_per_mm: 52.2
-    reference_strain: -0.23           # calibrated (was -0.35): slack in extension, taut in deep flexion
+    reference_strain: -0.26           # calibrated (hand-set -0.35): slack in extension, taut in deep flexion
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
-    reference_strain: -0.015          # calibrated (was 0.03)
+    reference_strain: 0.065           # calibrated (hand-set 0.03)
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: ulna, point_mm: [-12.2, -37.8, 17.8]}
     stiffness_N_per_mm: 57.0
-    reference_strain: 0.07            # calibrated (was 0.03)
+    reference_strain: 0.08            # calibrated (hand-set 0.03); at the calibration's upper bound
     damping_Ns_per_mm: 0.1
   # The annular ligament encircles the radial head from the anterior to the posterior margin
   # of the ulna's radial notch. A frictionless ring around the head pulls through its centre, so

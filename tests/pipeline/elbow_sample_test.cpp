@@ -69,27 +69,27 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   AnalysisOptions options;
   options.smoothing_s = 0.0;
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
-  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.46, 1.0);
-  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 121.89, 2.0);
-  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the posterior medial collateral most, then the flexor bulk
-  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 3.56, 0.5);
-  EXPECT_LE(sweep.valgus_reversals, 3);  // turns back by more than 0.5 deg: 3 on 2026-12-24
-  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 13.90, 0.5);
+  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.60, 1.0);
+  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 137.70, 2.0);
+  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the posterior medial collateral most; the bulk not touched
+  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.70, 0.5);
+  EXPECT_LE(sweep.valgus_reversals, 1);  // turns back by more than 0.5 deg: 1 since 2026-12-24 (3 before the bulk's end moved)
+  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 14.35, 0.5);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());
-  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 4.50, 1.0);
-  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 5.14, 1.5);
-  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 20.1, 4.0);
+  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 3.46, 1.0);
+  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 3.52, 1.5);
+  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 17.5, 4.0);
   std::map<std::string, analysis::Peak> peaks;
   for (const MomentArmCurve& c : sweep.moment_arms) peaks[c.muscle] = c.excursion_peak;
   for (const auto& [muscle, cm, deg] : std::vector<std::tuple<std::string, double, double>>{
-           {"biceps", 4.49, 103},
-           {"brachialis", 1.47, 57},
-           {"brachioradialis", 7.21, 111},
-           {"triceps", -2.53, 49},
-           {"extensor_carpi_radialis_longus", 4.17, 115},
-           {"pronator_teres", 1.34, 98}}) {
+           {"biceps", 4.70, 103},
+           {"brachialis", 1.48, 65},
+           {"brachioradialis", 7.61, 108},
+           {"triceps", -2.39, 56},
+           {"extensor_carpi_radialis_longus", 4.19, 119},
+           {"pronator_teres", 1.44, 103}}) {
     SCOPED_TRACE(muscle);
     ASSERT_TRUE(peaks[muscle].found);
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
@@ -97,7 +97,7 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   }
   // The perpendicular method takes the line of action where the path crosses the joint, so for
   // the muscles that insert far down the forearm it agrees with the excursion (at the insertion
-  // it gave the wrong sign): within 20 % (on 2026-12-24 brachioradialis 7.0 %, ECRL 15.5 %).
+  // it gave the wrong sign): within 20 % (on 2026-12-24 brachioradialis 11.6 %, ECRL 15.4 %).
   for (const MomentArmCurve& c : sweep.moment_arms)
     if (c.muscle == "brachioradialis" || c.muscle == "extensor_carpi_radialis_longus") {
       SCOPED_TRACE(c.muscle);
@@ -112,10 +112,10 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   for (const LaxityCurve::At& a : lax.laxity[0].at_angles) at[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   for (const LaxityCurve::At& a : lax.laxity[1].at_angles) at15[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   ASSERT_TRUE(at.count(30) && at.count(90) && at15.count(90));
-  EXPECT_NEAR(at[30], 4.63, 0.5);
-  EXPECT_NEAR(at[90], 3.35, 0.5);
+  EXPECT_NEAR(at[30], 4.77, 0.5);
+  EXPECT_NEAR(at[90], 3.19, 0.5);
   EXPECT_GT(at[30], at[90]);  // wider below 40 deg, as Bottlang 2000 found
-  EXPECT_NEAR(at15[90], 7.36, 0.8);
+  EXPECT_NEAR(at15[90], 7.11, 0.8);
 }
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an
