@@ -162,8 +162,9 @@ DistanceField::Sample ArticularContact::surface(const ContactPair& pr, const Eig
 DistanceField::Sample bulk_surface(const ContactBulk& bulk, const Eigen::Vector3d& y) {
   // Cylindrical coordinates about the axis: rho from it, z along it from the middle.
   const Eigen::Vector3d axis = bulk.to - bulk.from;
-  const double half = 0.5 * axis.norm();
-  const Eigen::Vector3d a = axis.normalized();
+  const double length = axis.norm();
+  const double half = 0.5 * length;
+  const Eigen::Vector3d a = axis / length;
   const Eigen::Vector3d r = y - 0.5 * (bulk.from + bulk.to);
   const double z = r.dot(a);
   const Eigen::Vector3d radial = r - z * a;

@@ -38,9 +38,10 @@ protocols:
   flexion_passive: {max_flexion_deg: 120, speed_deg_per_s: 60}
 )";
 
-std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}, const std::string& name = "joint.yaml",
+                     const std::filesystem::path& base = "/base") {
   try {
-    load_joint_spec_text(text, "joint.yaml", "/base", sets);
+    load_joint_spec_text(text, name, base, sets);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -171,12 +172,7 @@ namespace {
 // What loading `text` as the sample's spec refuses ("" when it loads).
 std::string sample_error(const std::string& text) {
   const std::filesystem::path file = test::source_path("samples/elbow/joint.yaml");
-  try {
-    pipeline::load_joint_spec_text(text, file.string(), file.parent_path(), {});
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return pipeline::error_of(text, {}, file.string(), file.parent_path());
 }
 
 TEST(EquilibriumSpec, wrap_settings_are_read_and_checked) {
