@@ -388,7 +388,10 @@ BulletWorld::End BulletWorld::node_end(const btRigidBody* n) const {
 void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
   const Tissue& tissue = model_.tissues[i];
   const Chain& chain = chains_[i];
-  const int segments = tissue.nodes + 1;
+  // A band of one segment with via points runs through them (fixed on their bones) under one
+  // law on the whole path's length, as in the equilibrium model.
+  const bool pulleys = tissue.nodes == 0 && !tissue.via.empty();
+  const int segments = pulleys ? static_cast<int>(tissue.via.size()) + 1 : tissue.nodes + 1;
   const double k = tissue.stiffness_N_per_m * segments;
   const double c = tissue.damping_Ns_per_m * segments;
   const double rest = tissue.slack_length_m / segments;
@@ -400,12 +403,17 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
   ts.p_W_nodes.clear();
   for (const auto& n : chain.nodes) ts.p_W_nodes.push_back(eig(n->getCenterOfMassPosition(), s_));
 
-  // The chain's ends and points in order: origin, nodes, insertion; each segment's length, unit
+  // The chain's ends and points in order: origin, nodes (or via points), insertion; each segment's length, unit
   // direction and rate of lengthening (this world's scratch, reused from tissue to tissue).
   std::vector<End>& ends = scratch_.ends;
   ends.clear();
   ends.push_back(attachment_end(tissue.origin));
   for (const auto& n : chain.nodes) ends.push_back(node_end(n.get()));
+  if (pulleys)
+    for (const Attachment& v : tissue.via) {
+      ends.push_back(attachment_end(v));
+      ts.p_W_nodes.push_back(eig(ends.back().p, s_));
+    }
   ends.push_back(attachment_end(tissue.insertion));
   std::vector<double>& len = scratch_.len;
   std::vector<double>& rate = scratch_.rate;
@@ -428,7 +436,7 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
   const bool whole = tissue.whole_length && tissue.nodes > 0;
   // The whole chain's elastic force, in every segment alike (Tissue's whole-length law).
   double whole_tension = 0;
-  if (whole) {
+  if (whole || pulleys) {
     const double kw = tissue.stiffness_N_per_m, elastic = tissue.toe_strain > 0 ? blankevoort_tension(L, tissue.slack_length_m, kw * tissue.slack_length_m, tissue.toe_strain)
                                                                                 : kw * (L - tissue.slack_length_m);
     whole_tension = std::max(0.0, elastic + tissue.damping_Ns_per_m * L_rate);
@@ -444,6 +452,8 @@ void BulletWorld::tissue_forces(std::size_t i, double t, TissueState& ts) {
       // damps the nodes' motion along the chain, which the whole length's damping does not.
       tension += whole_tension + tissue.chain_regularisation_N_per_m * len[si] + tissue.chain_spacing_N_per_m * (len[si] - L / segments) +
                  c * (rate[si] - L_rate / segments);
+    } else if (pulleys) {
+      tension += whole_tension;
     } else if (len[si] > 0) {
       // Blankevoort's curve per segment (the whole tissue's stiffness per unit strain is k rest).
       const double elastic = tissue.toe_strain > 0 ? blankevoort_tension(len[si], rest, k * rest, tissue.toe_strain) : k * (len[si] - rest);

@@ -199,6 +199,39 @@ TEST(World, tissue_reports_length_tension_and_equal_opposite_end_forces) {
   EXPECT_GT(t.f_W_insertion.dot(t.p_W_nodes.back() - Eigen::Vector3d(0.06, 0.0, -0.01)), 0.0);
 }
 
+// A band of one segment through a via point (a frictionless pulley fixed in the world): the ball
+// it holds comes to rest under the via point, not under the origin, with the band's whole length
+// at slack + weight / k.
+TEST(World, one_segment_band_runs_through_its_via_point) {
+  Model model;
+  Body b = ball(0.005, 0.2, -0.05);
+  b.X_WB.translation().x() = 0.01;
+  b.linear_damping = 0.9;  // the swing about the via point settles
+  model.bodies.push_back(b);
+  Tissue t;
+  t.name = "band";
+  t.origin = {-1, Eigen::Vector3d(-0.1, 0.0, 0.0)};
+  t.insertion = {0, Eigen::Vector3d::Zero()};
+  t.via = {{-1, Eigen::Vector3d::Zero()}};
+  t.via_W = {Eigen::Vector3d::Zero()};
+  t.stiffness_N_per_m = 200;
+  t.slack_length_m = 0.12;
+  t.damping_Ns_per_m = 2;
+  model.tissues.push_back(t);
+  World w(model);
+  run_for(w, 4.0);
+  const State& s = w.state();
+  const double weight = 0.2 * 9.81;
+  EXPECT_NEAR(s.bodies[0].X_WB.translation().x(), 0.0, 5e-4);  // (under the origin: -0.1)
+  EXPECT_NEAR(s.bodies[0].X_WB.translation().z(), -(0.12 + weight / 200 - 0.1), 1e-4);
+  EXPECT_NEAR(s.tissues[0].tension_N, weight, 1e-3 * weight);
+  EXPECT_NEAR(s.tissues[0].length_m, 0.12 + weight / 200, 1e-5);
+  ASSERT_EQ(s.tissues[0].p_W_nodes.size(), 1u);  // the via point, as the equilibrium model records it
+  EXPECT_LT(s.tissues[0].p_W_nodes[0].norm(), 1e-12);
+  // The origin is pulled along the first segment (towards the via point).
+  EXPECT_GT(s.tissues[0].f_W_origin.x(), 0.99 * weight);
+}
+
 TEST(World, unstable_spring_ends_in_process_error_naming_it_and_the_time) {
   Model model;
   model.gravity_W.setZero();
