@@ -137,10 +137,7 @@ int main(int argc, char** argv) {
       auto start_of = [&](const sim::State& s) {
         std::vector<Eigen::Isometry3d> X;
         for (const sim::BodyState& b : s.bodies) X.push_back(b.X_WB);
-        std::vector<Eigen::Vector3d> nodes;
-        if (spec.equilibrium.wrap)
-          for (const sim::TissueState& t : s.tissues) nodes.insert(nodes.end(), t.p_W_nodes.begin(), t.p_W_nodes.end());
-        return energy.parameters(X, nodes);
+        return energy.parameters(X, energy.wrapping_nodes(s));
       };
       // As a sweep's first pose: the chains settle on the bones, the bones on the chains, then both.
       auto rest = [&](const sim::State& s, const char* from, sim::RunSolve& report) {

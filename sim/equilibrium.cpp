@@ -409,6 +409,23 @@ int JointEnergy::size() const { return impl_->size(); }
 
 int JointEnergy::pose_size() const { return impl_->n_pose; }
 
+std::vector<Eigen::Vector3d> JointEnergy::wrapping_nodes(const State& s) const {
+  const Impl& m = *impl_;
+  if (s.tissues.size() != m.tissues.size())
+    throw InputError("equilibrium: a state of " + std::to_string(s.tissues.size()) + " tissues for " + std::to_string(m.tissues.size()));
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t t = 0; t < m.tissues.size(); ++t) {
+    if (m.tissues[t].nodes == 0) continue;
+    const std::vector<Eigen::Vector3d>& p = s.tissues[t].p_W_nodes;
+    if (p.empty()) return {};  // a recording without nodes: parameters() starts them on their initial paths
+    if (p.size() != static_cast<std::size_t>(m.tissues[t].nodes))
+      throw InputError("equilibrium: tissue '" + m.joint.model.tissues[t].name + "' has " + std::to_string(p.size()) + " recorded nodes for " +
+                       std::to_string(m.tissues[t].nodes) + " wrapping ones");
+    out.insert(out.end(), p.begin(), p.end());
+  }
+  return out;
+}
+
 std::vector<std::pair<int, int>> JointEnergy::node_blocks() const {
   std::vector<std::pair<int, int>> out;
   for (const Impl::TissuePath& t : impl_->tissues)

@@ -65,6 +65,11 @@ class JointEnergy {
   /// (empty: where the spec's pose puts them): poses(parameters(X, nodes)) gives X back. How a
   /// solve starts from a pose found elsewhere (the dynamic model's).
   Eigen::VectorXd parameters(const std::vector<Eigen::Isometry3d>& X, const std::vector<Eigen::Vector3d>& nodes_W = {}) const;
+  /// The nodes of this energy's wrapping chains in a state of the same joint (the dynamic
+  /// model's), in the order parameters() takes them: a tissue's recorded path points count only
+  /// when its chain is solved here (a band's via points are recorded too, and are not nodes).
+  /// Empty when the state has no recorded nodes.
+  std::vector<Eigen::Vector3d> wrapping_nodes(const State& s) const;
   /// Moves the reference of the bones parameterised relative to the distal bone to their pose
   /// at q and returns the same pose in the new parameters (their rotation vectors zero).
   Eigen::VectorXd recentre(const Eigen::VectorXd& q);

@@ -156,9 +156,7 @@ TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibr
   energy.initial();
   std::vector<Eigen::Isometry3d> X;
   for (const BodyState& b : s.bodies) X.push_back(b.X_WB);
-  std::vector<Eigen::Vector3d> nodes;
-  for (const TissueState& t : s.tissues) nodes.insert(nodes.end(), t.p_W_nodes.begin(), t.p_W_nodes.end());
-  Eigen::VectorXd q = energy.parameters(X, nodes);
+  Eigen::VectorXd q = energy.parameters(X, energy.wrapping_nodes(s));
   EnergyInputs in;
   in.servo_target_rad = spec.passive.max_flexion_rad;
   in.servo_stiffness_Nm_per_rad = spec.passive.servo.stiffness_Nm_per_rad;
