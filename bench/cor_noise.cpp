@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol_name, "flexion-passive or laxity")->capture_default_str();
   std::string model;
   app.add_option("--model", model, "equilibrium or dynamic (default: the spec's model key)")->check(CLI::IsMember({"equilibrium", "dynamic"}));
-  bool congruent = false;
+  bool congruent = false, cor_points = false;
   app.add_flag("--congruent-notch", congruent, "the distal bone's articular spheres replaced by a notch shaped to TRUTH's implanted surface (both joints)");
   app.add_flag("--full-contact-mesh", full, "the implanted bone's whole mesh as its contact mesh (no decimation)");
   app.add_option("--contact-stiffness-N-per-m", stiffness, "spring-damper contact between bones (split impulse off); 0: rigid")->check(CLI::NonNegativeNumber);
@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
   std::string meshes_dir;
   app.add_option("--write-meshes", meshes_dir, "write both implanted bones (implanted_a.stl, implanted_b.stl, bone frame) to this folder before building the joints");
   app.add_option("--timeline", rows, "print this many rows of the two motions over time (0: none)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--cor-points", cor_points, "print both COR paths (the objective's helical axes, every degree both have) and how far apart they are");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -180,6 +181,16 @@ int main(int argc, char** argv) {
       const optimize::JointMeasure mb = optimize::measure_runs(jb, protocol, rb, settings.cor_window_rad);
       const std::vector<double>&fa = ma.cor_flexion_rad, &fb = mb.cor_flexion_rad;
       const double rms = optimize::cor_path_rms(fa, ma.cor_A, fb, mb.cor_A, settings.cor_step_rad, settings.min_overlap_rad, settings.cor_trim_rad);
+      if (cor_points) {
+        std::printf("  flexion [deg]  COR a [mm] (x y z, humerus frame)  COR b [mm]  apart [mm]\n");
+        for (std::size_t i = 0, k = 0; i < fa.size(); ++i) {
+          while (k < fb.size() && fb[k] < fa[i] - 1e-9) ++k;
+          if (k == fb.size()) break;
+          if (std::abs(fb[k] - fa[i]) > 1e-9) continue;
+          const Eigen::Vector3d pa = ma.cor_A[i] * 1e3, pb = mb.cor_A[k] * 1e3;
+          std::printf("  %7.1f  %8.4f %8.4f %8.4f  %8.4f %8.4f %8.4f  %7.4f\n", fa[i] / kDegToRad, pa.x(), pa.y(), pa.z(), pb.x(), pb.y(), pb.z(), (pa - pb).norm());
+        }
+      }
       const double lo = std::max(fa.front(), fb.front()) + settings.cor_trim_rad;
       const double hi = std::min(fa.back(), fb.back()) - settings.cor_trim_rad;
       std::printf("COR RMS %.7f mm (helical axes over %.0f deg, every %.0f deg, %.0f to %.0f deg of flexion)\n", rms * 1e3, settings.cor_window_rad / kDegToRad,
