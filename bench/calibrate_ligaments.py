@@ -14,6 +14,8 @@ passive sweep, the laxity protocol at 7 N only) with the strains set by --set, a
   30 over 90      max(0, laxity_90 - laxity_30) / 0.5 deg   wider at 30 deg
   valgus range    max(0, range - 10) / 2 deg       at most 10 deg
   COR path        max(0, range - 3) / 1 mm         at most 3 mm (helical axes, sagittal)
+  axis rotation   max(0, rotation - 6) / 3 deg     at most 6 deg (Bottlang 2000: 2.6-5.7 deg);
+                                                   in the cost only with --axis-rotation
 
 and the cost is the sum of their squares (a run that fails, e.g. dislocates, costs 1000). The
 search is a compass search over the strains (step 0.04, halved to 0.005, within -0.4 to 0.08:
@@ -23,7 +25,8 @@ The equilibrium model is deterministic, so a rerun with the same arguments gives
 history. Plain Python 3, no third-party modules.
 
 usage: calibrate_ligaments.py [--arthro BIN] [--spec JOINT.yaml] [--evaluations N]
-                              [--out DIR] [LIGAMENT ...]
+                              [--out DIR] [--axis-rotation] [LIGAMENT ...]
+Without LIGAMENT: the collateral bundles and the capsule's parts the spec has.
 Writes DIR/history.csv (one row per evaluation: strains, residuals, cost) and prints the best
 strains with their residuals, as the lines to put in the spec.
 """
@@ -37,13 +40,14 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_LIGAMENTS = ["anterior_medial_collateral", "posterior_medial_collateral", "radial_collateral",
-                     "lateral_ulnar_collateral", "anterior_capsule"]
+                     "lateral_ulnar_collateral", "anterior_capsule", "anterior_capsule_lateral"]
 BOUNDS = (-0.4, 0.08)
-RESIDUALS = ["rom_extension", "rom_flexion", "laxity_90", "wider_at_30", "valgus_range", "cor_path"]
+RESIDUALS = ["rom_extension", "rom_flexion", "laxity_90", "wider_at_30", "valgus_range", "cor_path", "axis_rotation"]
 
 
-def spec_strains(spec, names):
-    """The reference strains the spec gives the named ligaments (a minimal reader of its YAML)."""
+def spec_strains(spec, names, required=True):
+    """The reference strains the spec gives the named ligaments (a minimal reader of its YAML);
+    with required=False those it does not have are left out."""
     strains, current = {}, None
     with open(spec) as f:
         for line in f:
@@ -53,7 +57,7 @@ def spec_strains(spec, names):
             elif text.startswith("reference_strain:") and current in names:
                 strains[current] = float(text.split(":", 1)[1])
     missing = [n for n in names if n not in strains]
-    if missing:
+    if missing and required:
         sys.exit("calibrate_ligaments: %s: no reference_strain for %s" % (spec, ", ".join(missing)))
     return strains
 
@@ -88,10 +92,11 @@ def evaluate(args, strains, scratch):
          (l90 - 2.7) / 1.5,
          max(0.0, l90 - l30) / 0.5,
          max(0.0, sweep["valgus_varus_range_deg"] - 10.0) / 2.0,
-         max(0.0, sweep["cor_path_range_mm"] - 3.0) / 1.0]
+         max(0.0, sweep["cor_path_range_mm"] - 3.0) / 1.0,
+         max(0.0, sweep["flexion_axis_rotation_deg"] - 6.0) / 3.0]
     measured = {"extension_deg": sweep["rom_deg"]["extension"], "flexion_deg": sweep["rom_deg"]["flexion"],
                 "laxity_30_deg": l30, "laxity_90_deg": l90, "valgus_range_deg": sweep["valgus_varus_range_deg"],
-                "cor_path_range_mm": sweep["cor_path_range_mm"]}
+                "cor_path_range_mm": sweep["cor_path_range_mm"], "axis_rotation_deg": sweep["flexion_axis_rotation_deg"]}
     return (r, measured), None
 
 
@@ -101,12 +106,14 @@ def main():
     ap.add_argument("--spec", default=os.path.join(ROOT, "samples", "elbow", "joint.yaml"))
     ap.add_argument("--evaluations", type=int, default=40)
     ap.add_argument("--out", default=None)
-    ap.add_argument("ligaments", nargs="*", default=DEFAULT_LIGAMENTS)
+    ap.add_argument("--axis-rotation", action="store_true",
+                    help="count the flexion axis' rotation beyond 6 deg in the cost (reported either way)")
+    ap.add_argument("ligaments", nargs="*", default=None)
     args = ap.parse_args()
     out = args.out or tempfile.mkdtemp(prefix="calibrate_")
     os.makedirs(out, exist_ok=True)
-    names = args.ligaments
-    x = spec_strains(args.spec, names)
+    x = spec_strains(args.spec, args.ligaments or DEFAULT_LIGAMENTS, required=bool(args.ligaments))
+    names = [n for n in (args.ligaments or DEFAULT_LIGAMENTS) if n in x]
     history = []
     scratch = tempfile.mkdtemp(prefix="calibrate_runs_")
 
@@ -117,7 +124,8 @@ def main():
             row.update({k: "" for k in RESIDUALS}, cost=1000.0, note=error)
         else:
             r, measured = result
-            row.update(dict(zip(RESIDUALS, ("%.4f" % v for v in r))), cost=sum(v * v for v in r), note=json.dumps(measured))
+            counted = r if args.axis_rotation else r[:-1]
+            row.update(dict(zip(RESIDUALS, ("%.4f" % v for v in r))), cost=sum(v * v for v in counted), note=json.dumps(measured))
         history.append(row)
         print("%3d cost %8.3f  %s  %s" % (len(history), row["cost"], " ".join("%s=%.4f" % (n[:12], strains[n]) for n in names), row["note"]), flush=True)
         return row["cost"]
@@ -146,7 +154,8 @@ def main():
         w.writerows(history)
     start, final = history[0], min(history, key=lambda row: row["cost"])
     print("\nstart cost %.3f, best cost %.3f after %d evaluations (history: %s)" % (start["cost"], final["cost"], len(history), os.path.join(out, "history.csv")))
-    print("residuals (scaled by tolerance): " + ", ".join("%s %s" % (k, final[k]) for k in RESIDUALS))
+    print("residuals (scaled by tolerance): " + ", ".join("%s %s" % (k, final[k]) for k in RESIDUALS) +
+          ("" if args.axis_rotation else " (axis_rotation not in the cost)"))
     print("measured: " + final["note"])
     for n in names:
         print("  %s: reference_strain: %.4f   (spec: %.4f)" % (n, final[n], start[n]))
