@@ -792,6 +792,12 @@ JointEnergy::Evaluation JointEnergy::evaluate(const Eigen::VectorXd& q, const En
       g[0] += std::copysign(in.servo_max_torque_Nm, e);
     }
   }
+  if (in.anchor.size() == n && in.anchor_stiffness.size() == n) {
+    const Eigen::VectorXd dq = q - in.anchor;
+    energy += 0.5 * dq.dot(in.anchor_stiffness.cwiseProduct(dq));
+    g += in.anchor_stiffness.cwiseProduct(dq);
+    if (with_derivatives) H.diagonal() += in.anchor_stiffness;
+  }
   ev.energy_J = energy;
   if (with_derivatives) H = 0.5 * (H + H.transpose());
   return ev;
@@ -1151,6 +1157,7 @@ class Sweeper {
       for (int i = 0; i < energy_.pose_size(); ++i) bones[static_cast<std::size_t>(i)] = free_[static_cast<std::size_t>(i)];
       q_ = energy_.recentre(solve_equilibrium(energy_, q_, bones, in, joint_.spec.equilibrium, where + " (bones on the relaxed chains)").q);
     }
+    if (!solved_) first_pose_homotopy(in, where);
     solved_ = true;
     SolveResult r = solve_equilibrium(energy_, q_, free_, in, joint_.spec.equilibrium, where);
     q_ = energy_.recentre(r.q);
@@ -1158,6 +1165,25 @@ class Sweeper {
     // (Taken at r.q; the recentred parameters differ from those by the bones' small rotation
     // vectors, which is what a predictor can afford.)
     tangent_ = std::move(r.tangent);
+  }
+  // The first pose from the start by continuation: the equilibrium with a spring on every
+  // parameter towards the start, of stiffness lambda |H_ii| at the start, for lambda = 10, 1,
+  // ..., 1e-4, each solve from the last. A damped Newton run straight from the start takes steps
+  // whose lengths (capped, halved by backtracking) jump with the start, and it can land in either
+  // of two nearby minima for starts micrometres apart; the continuation's path moves with the
+  // start (docs/optimize.md, "Two equilibria near extension").
+  void first_pose_homotopy(const EnergyInputs& in, const std::string& where) {
+    const JointEnergy::Evaluation e0 = energy_.evaluate(q_, in, true);
+    Eigen::VectorXd k = e0.hessian.diagonal().cwiseAbs();
+    const double top = k.maxCoeff();
+    if (!(top > 0) || !std::isfinite(top)) return;
+    k = k.cwiseMax(1e-6 * top);
+    EnergyInputs anchored = in;
+    anchored.anchor = q_;
+    for (double lambda = 10.0; lambda >= 1e-4 * 0.999; lambda *= 0.1) {
+      anchored.anchor_stiffness = lambda * k;
+      q_ = solve_equilibrium(energy_, q_, free_, anchored, joint_.spec.equilibrium, where + " (continuation from the start)").q;
+    }
   }
   void keep(const EnergyInputs& in, double time, double torque, double target, const RunSolve& solve) {
     run_.recording.frames.push_back(energy_.state(q_, in, time));

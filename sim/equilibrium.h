@@ -35,6 +35,10 @@ struct EnergyInputs {
   double servo_stiffness_Nm_per_rad = 0.0;
   double servo_max_torque_Nm = 0.0;
   double pronation_stiffness_Nm_per_rad = 0.0;  ///< the examiner's hold: 1/2 k (pronation)^2
+  /// A spring on every parameter towards `anchor`, 1/2 sum_i k_i (q_i - anchor_i)^2 with k =
+  /// anchor_stiffness (both of the energy's size; empty: none): the homotopy by which a run's
+  /// first pose is reached from its start.
+  Eigen::VectorXd anchor, anchor_stiffness;
 };
 
 /// The joint's potential energy as a function of the pose parameters, with its gradient and

@@ -9,6 +9,9 @@
 #include <tuple>
 
 #include "common/error.h"
+#include "mesh/implant/family.h"
+#include "optimize/implant_objective.h"
+#include "pipeline/internal/study.h"
 #include "pipeline/joint_config.h"
 #include "sim/equilibrium.h"
 #include "sim/joint.h"
@@ -250,6 +253,37 @@ TEST(JointEnergy, the_pronation_hold_has_the_derivatives_of_its_energy) {
       EXPECT_EQ(g[i], 0.0);  // the ulna's parameters
     }
   }
+}
+
+// The implanted joint's COR path is a smooth function of the implant: at the two-parameter
+// recovery test's truth (the axis moved by y 0.8, z -0.6 mm), moving the axis by 2 um moves the
+// COR path, as the objective measures it, by about 2 um. Before the first pose was reached by
+// continuation from the start (2026-12-24), the damped Newton solve from a start 1.35 um away
+// landed in the other of two equilibria about 1 deg apart in the ulna's axial rotation near
+// extension, and the COR RMS was 0.136 mm (docs/optimize.md, "Two equilibria near extension").
+TEST(ElbowSample, an_implant_moved_by_micrometres_moves_the_cor_path_in_proportion) {
+  JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  spec.model = JointModel::equilibrium;
+  const auto& family = mesh::implant::family("distal_humerus");
+  std::vector<double> truth = mesh::implant::default_values(family);
+  truth[static_cast<std::size_t>(mesh::implant::parameter_index(family, "axis_offset_y_mm"))] = 0.8;
+  truth[static_cast<std::size_t>(mesh::implant::parameter_index(family, "axis_offset_z_mm"))] = -0.6;
+  Progress quiet;
+  optimize::ObjectiveSettings settings;
+  settings.family = family.name();
+  const optimize::JointMeasure native = optimize::measure_joint(spec, 0.0, quiet, settings.cor_window_rad);
+  const optimize::ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, optimize::Targets{native}, truth);
+  std::vector<double> moved = truth;
+  moved[static_cast<std::size_t>(mesh::implant::parameter_index(family, "axis_offset_y_mm"))] -= 0.002;
+  std::vector<optimize::JointMeasure> m;
+  for (const std::vector<double>* x : {&truth, &moved}) {
+    const Joint joint = build_joint(objective.implanted_spec(*x), quiet);
+    m.push_back(optimize::measure_runs(joint, Protocol::flexion_passive, run_protocol(joint, Protocol::flexion_passive, quiet), settings.cor_window_rad));
+  }
+  const double rms = optimize::cor_path_rms(m[0].cor_flexion_rad, m[0].cor_A, m[1].cor_flexion_rad, m[1].cor_A, settings.cor_step_rad, settings.min_overlap_rad,
+                                            settings.cor_trim_rad);
+  EXPECT_LT(rms * 1e3, 0.006);  // 0.0023 mm on 2026-12-24
+  EXPECT_GT(rms * 1e3, 0.0005);  // it does move
 }
 
 }  // namespace
