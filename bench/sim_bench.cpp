@@ -78,7 +78,7 @@ Model chain_over_humerus() {
   t.name = "band";
   t.origin = {-1, c + Eigen::Vector3d(-0.03, -0.01, 0.0)};
   t.insertion = {-1, c + Eigen::Vector3d(0.03, 0.01, 0.0)};
-  t.via_W = {c + Eigen::Vector3d(0, 0, top + 0.01)};
+  t.via = {{-1, c + Eigen::Vector3d(0, 0, top + 0.01)}};
   t.nodes = 20;
   t.node_mass_kg = 0.1;
   t.stiffness_N_per_m = 500.0 / 21;

@@ -284,8 +284,7 @@ Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
   for (std::size_t k = 0; k < ts.via.size(); ++k) {
     const Attachment v = attach(ts.via[k], "via");
     t.via.push_back(v);
-    t.via_W.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
-    path.push_back(t.via_W.back());
+    path.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
   }
   path.push_back(model.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B);
   double length = 0;

@@ -153,7 +153,7 @@ void check_model(const Model& m) {
     const Checker c("tissues[" + std::to_string(i) + "] '" + t.name + "'");
     check_attachment(m, c, "origin.body", t.origin);
     check_attachment(m, c, "insertion.body", t.insertion);
-    for (const auto& v : t.via_W) c.finite("via_m", v);
+    for (const Attachment& v : t.via) check_attachment(m, c, "via.body", v);
     c.in_range("nodes", t.nodes, 0, 10000);
     c.non_negative("stiffness_N_per_m", t.stiffness_N_per_m);
     c.non_negative("slack_length_m", t.slack_length_m);
@@ -249,7 +249,7 @@ Shape sphere_shell(const TriMesh& mesh_B, double radius_m, double spacing_m) {
 std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& t) {
   auto world = [&](const Attachment& a) { return a.body < 0 ? a.p_B : Eigen::Vector3d(model.bodies[static_cast<std::size_t>(a.body)].X_WB * a.p_B); };
   std::vector<Eigen::Vector3d> path{world(t.origin)};
-  path.insert(path.end(), t.via_W.begin(), t.via_W.end());
+  for (const Attachment& v : t.via) path.push_back(world(v));
   path.push_back(world(t.insertion));
   std::vector<double> along(path.size(), 0.0);
   for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();

@@ -105,10 +105,9 @@ struct Tissue {
   std::string name;
   TissueKind kind = TissueKind::ligament;
   Attachment origin, insertion;
-  std::vector<Eigen::Vector3d> via_W;   ///< the initial path passes through these points
-  /// The same points on their bones. A tissue of one segment (no nodes) passes through them in
-  /// both models, as over frictionless pulleys fixed on those bones, its law on the whole path's
-  /// length; a chain's nodes only start on that path.
+  /// Via points on their bodies (body -1: a world point). A tissue of one segment (no nodes)
+  /// passes through them in both models, as over frictionless pulleys fixed on those bodies, its
+  /// law on the whole path's length; a chain's nodes only start on that path.
   std::vector<Attachment> via;
   int nodes = 0;
   double node_radius_m = 1e-3;

@@ -433,7 +433,7 @@ SceneResult wrap(const Params& p, bool cylinder, Progress& progress) {
     // midpoint (the shorter great-circle arc) on the sphere.
     const Eigen::Vector3d mid = 0.5 * (g.a + g.b);
     const Eigen::Vector3d side = cylinder || mid.norm() < 1e-9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d(mid.normalized());
-    chain.via_W = {side * (g.rho + 0.5 * R)};
+    chain.via = {{-1, side * (g.rho + 0.5 * R)}};
     chain.nodes = n;
     chain.node_radius_m = rn;
     chain.node_mass_kg = one(p, "segment_mass_kg");

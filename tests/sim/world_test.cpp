@@ -140,7 +140,7 @@ Tissue band(Attachment origin, Attachment insertion, const Eigen::Vector3d& via,
   t.name = "band";
   t.origin = origin;
   t.insertion = insertion;
-  t.via_W = {via};
+  t.via = {{-1, via}};
   t.nodes = nodes;
   t.node_mass_kg = 0.01;
   t.stiffness_N_per_m = 40;
@@ -213,7 +213,6 @@ TEST(World, one_segment_band_runs_through_its_via_point) {
   t.origin = {-1, Eigen::Vector3d(-0.1, 0.0, 0.0)};
   t.insertion = {0, Eigen::Vector3d::Zero()};
   t.via = {{-1, Eigen::Vector3d::Zero()}};
-  t.via_W = {Eigen::Vector3d::Zero()};
   t.stiffness_N_per_m = 200;
   t.slack_length_m = 0.12;
   t.damping_Ns_per_m = 2;
