@@ -18,6 +18,21 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
+// How far the box the bone is split along reaches beyond the start implant and its resection:
+// the parameters' usual excursions (a few millimetres of axis offset, some degrees of tilt)
+// stay inside it.
+constexpr double kRegionMarginM = 8e-3;
+
+// Whether the family makes an implant of these values (otherwise the evaluations report why).
+bool start_is_valid(const mesh::implant::Family& family, const std::vector<double>& values) {
+  try {
+    family.check(values);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
 // Linear interpolation of a path sampled at increasing `t`.
 template <typename T>
 T interpolate(const std::vector<double>& t, const std::vector<T>& y, double at) {
@@ -229,6 +244,25 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   if (bone_ < 0) throw InputError("implant objective: no bone called '" + bone + "' in the joint");
   const sim::BoneSpec& bs = native.anatomy.bones[static_cast<std::size_t>(bone_)];
   bone_mesh_ = bs.mesh ? bs.mesh : std::make_shared<const TriMesh>(mesh::read_mesh(bs.mesh_file, bs.units));
+  // Every evaluation resects and joins only the bone near the implant: the box around the
+  // start's resection and implant, kRegionMarginM wider on every side (an implant that moves
+  // past it is installed on the whole bone, the same surface).
+  if (start_is_valid(*family_, fixed_)) {
+    mesh::implant::MakeOptions mo;
+    mo.edge_m = settings_.edge_m;
+    const TriMesh cut = mesh::implant::place(family_->resection(fixed_, mo), placement_);
+    const TriMesh implant = mesh::implant::place(family_->make(fixed_, mo), placement_);
+    const Eigen::Vector3d lo = cut.V.colwise().minCoeff().transpose().cwiseMin(implant.V.colwise().minCoeff().transpose()) -
+                               Eigen::Vector3d::Constant(kRegionMarginM);
+    const Eigen::Vector3d hi = cut.V.colwise().maxCoeff().transpose().cwiseMax(implant.V.colwise().maxCoeff().transpose()) +
+                               Eigen::Vector3d::Constant(kRegionMarginM);
+    try {
+      installer_ = std::make_shared<const mesh::implant::RegionInstaller>(bone_mesh_, bs.name, lo, hi);
+    } catch (const ProcessError&) {
+      // Not a closed solid (or the box misses it): every evaluation installs on the whole bone
+      // and fails with the reason there, as without the split.
+    }
+  }
   // The other bones are the same in every evaluation: read, decimated and their cartilage
   // shaped (against the native bones: an implant does not reshape the patient's cartilage) once,
   // here.
@@ -293,7 +327,8 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   mo.edge_m = settings_.edge_m;
   sim::JointSpec spec = native_;
   sim::BoneSpec& bs = spec.anatomy.bones[static_cast<std::size_t>(bone_)];
-  mesh::implant::Installation inst = mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
+  mesh::implant::Installation inst =
+      installer_ ? installer_->install(*family_, v, placement_, mo) : mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
   bs.mesh = std::make_shared<const TriMesh>(inst.bone);
   // The implanted bone's surfaces as the joint's build makes them, and one search tree for the
   // seat below, the interpenetration check and the contact's distance field.

@@ -187,6 +187,10 @@ class ImplantObjective {
   std::vector<int> free_;
   int bone_ = -1;
   std::shared_ptr<const TriMesh> bone_mesh_;
+  /// The bone split once around the start implant's reach: each evaluation's booleans run on
+  /// the part near the implant (null when the start values are not a valid implant or the bone
+  /// cannot be split: then evaluations install on the whole bone).
+  std::shared_ptr<const mesh::implant::RegionInstaller> installer_;
   Eigen::MatrixX3d moving_points_P_;  ///< moving bones' vertices near the joint, in the implanted bone's frame
 };
 

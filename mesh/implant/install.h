@@ -3,6 +3,7 @@
 // resected (the family's resection solid removed) and the implant joined to what remains
 // (CGAL corefinement, mesh/boolean.h).
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,7 @@ struct Installation {
   TriMesh implant;             ///< the implant, frame B
   double resected_volume_m3 = 0.0;  ///< bone removed
   double implant_volume_m3 = 0.0;
+  bool in_region = false;      ///< installed by a RegionInstaller on the part of the bone inside its box
 };
 
 /// Resects `bone_B` with the family's resection solid and unites the implant with the rest.
@@ -46,5 +48,39 @@ struct Installation {
 /// ProcessError when the bone is not a closed solid or the booleans fail, naming `bone_name`.
 Installation install(const TriMesh& bone_B, const std::string& bone_name, const Family& family, const std::vector<double>& values,
                      const Placement& placement, const MakeOptions& options = {});
+
+/// A bone prepared for many installations in one region (the optimiser installs one implant per
+/// evaluation). The bone is split once along the faces of an axis-aligned box: each install's
+/// two booleans then run on the closed part inside the box (the bone's faces there, closed by
+/// the box's), and the part outside, which no implant inside the box touches, is joined back
+/// along the split. The implanted surface is the one install() gives; only the faces the box
+/// crosses are cut along it. An implant or resection reaching within `clearance_m` of the box's
+/// faces is installed on the whole bone by install() instead, so the result never depends on
+/// which installs came before.
+class RegionInstaller {
+ public:
+  /// ProcessError (naming `bone_name`) when the bone is not a closed solid or does not meet the
+  /// box. When the split does not give two parts that meet edge to edge (a box face grazing the
+  /// bone), every install runs on the whole bone; `region_problem()` says why.
+  RegionInstaller(std::shared_ptr<const TriMesh> bone_B, std::string bone_name, const Eigen::Vector3d& lo_B, const Eigen::Vector3d& hi_B,
+                  double clearance_m = 0.5e-3);
+
+  Installation install(const Family& family, const std::vector<double>& values, const Placement& placement, const MakeOptions& options = {}) const;
+
+  /// Empty when installs can run inside the box; otherwise why they all run on the whole bone.
+  const std::string& region_problem() const { return problem_; }
+  Eigen::Index inside_faces() const { return inside_.num_faces(); }  ///< faces of the part inside, its box faces included
+
+ private:
+  std::shared_ptr<const TriMesh> bone_;
+  std::string name_;
+  Eigen::Vector3d lo_, hi_;
+  double clearance_ = 0.0;
+  TriMesh inside_;               ///< bone inside the box, closed by the box's faces
+  TriMesh outside_;              ///< bone outside the box, closed by the box's faces
+  std::vector<bool> outside_box_;  ///< which of outside_'s faces are the box's
+  double inside_volume_m3_ = 0.0;
+  std::string problem_;
+};
 
 }  // namespace arthro::mesh::implant
