@@ -258,10 +258,17 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
                                Eigen::Vector3d::Constant(kRegionMarginM);
     try {
       installer_ = std::make_shared<const mesh::implant::RegionInstaller>(bone_mesh_, bs.name, lo, hi);
-    } catch (const ProcessError&) {
+      region_ = installer_->region_problem().empty()
+                    ? "split: " + std::to_string(installer_->inside_faces()) + " faces inside a box " + std::to_string(static_cast<int>(kRegionMarginM * 1e3)) +
+                          " mm past the start implant, of the bone's " + std::to_string(bone_mesh_->num_faces())
+                    : "whole bone: " + installer_->region_problem();
+    } catch (const ProcessError& e) {
       // Not a closed solid (or the box misses it): every evaluation installs on the whole bone
       // and fails with the reason there, as without the split.
+      region_ = std::string("whole bone: ") + e.what();
     }
+  } else {
+    region_ = "whole bone: the start values are not a valid implant";
   }
   // The other bones are the same in every evaluation: read, decimated and their cartilage
   // shaped (against the native bones: an implant does not reshape the patient's cartilage) once,
@@ -294,6 +301,10 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
                      std::to_string(native.anatomy.tissues.size()) + " tissues");
   if (!settings.explicit_rom_rad.empty() && settings.explicit_rom_rad.size() != 2)
     throw InputError("implant objective: a ROM target is {extension, flexion}");
+}
+
+ImplantObjective::Installs ImplantObjective::installs() const {
+  return {tally_->in_region.load(), tally_->whole_bone.load(), region_};
 }
 
 std::vector<double> ImplantObjective::values(const std::vector<double>& x) const {
@@ -329,6 +340,7 @@ sim::JointSpec ImplantObjective::implanted_spec(const std::vector<double>& v, me
   sim::BoneSpec& bs = spec.anatomy.bones[static_cast<std::size_t>(bone_)];
   mesh::implant::Installation inst =
       installer_ ? installer_->install(*family_, v, placement_, mo) : mesh::implant::install(*bone_mesh_, bs.name, *family_, v, placement_, mo);
+  ++(inst.in_region ? tally_->in_region : tally_->whole_bone);
   bs.mesh = std::make_shared<const TriMesh>(inst.bone);
   // The implanted bone's surfaces as the joint's build makes them, and one search tree for the
   // seat below, the interpenetration check and the contact's distance field.

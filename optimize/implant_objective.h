@@ -3,6 +3,7 @@
 // implanted joint built and put through its protocols → kinematics → cost terms against the
 // native joint's. What the optimiser minimises and the sensitivity study varies.
 #include <Eigen/Core>
+#include <atomic>
 #include <limits>
 #include <map>
 #include <memory>
@@ -172,6 +173,16 @@ class ImplantObjective {
   /// optimiser penalises that).
   Evaluation operator()(const std::vector<double>& x) const;
 
+  /// How the evaluations so far installed the implant: how many on the bone's part near it
+  /// (split once, mesh::implant::RegionInstaller) and how many on the whole bone, and the split
+  /// itself ("split: ..." or, when none was made, "whole bone: " and why).
+  struct Installs {
+    int in_region = 0;
+    int whole_bone = 0;
+    std::string region;
+  };
+  Installs installs() const;
+
   const ObjectiveSettings& settings() const { return settings_; }
   const Targets& targets() const { return targets_; }
   const mesh::implant::Placement& placement() const { return placement_; }
@@ -191,6 +202,11 @@ class ImplantObjective {
   /// the part near the implant (null when the start values are not a valid implant or the bone
   /// cannot be split: then evaluations install on the whole bone).
   std::shared_ptr<const mesh::implant::RegionInstaller> installer_;
+  std::string region_;  ///< Installs::region
+  struct Tally {
+    std::atomic<int> in_region{0}, whole_bone{0};
+  };
+  std::shared_ptr<Tally> tally_ = std::make_shared<Tally>();  ///< shared by copies, counted from every thread
   Eigen::MatrixX3d moving_points_P_;  ///< moving bones' vertices near the joint, in the implanted bone's frame
 };
 

@@ -175,6 +175,12 @@ json identifiability_json(const optimize::OptimizerResult& result, const optimiz
   return {{"jacobian_singular_values_per_range", values}, {"weakest_direction_fraction_of_range", weakest}};
 }
 
+// How the evaluations installed the implant (docs/optimize.md, "Install").
+json installs_json(const optimize::ImplantObjective& objective) {
+  const optimize::ImplantObjective::Installs i = objective.installs();
+  return {{"region", i.region}, {"installs_in_region", i.in_region}, {"installs_on_whole_bone", i.whole_bone}};
+}
+
 OptimizationRun optimise(const optimize::ImplantObjective& objective, const optimize::OptimizerSettings& settings, const fs::path& history_file,
                          const std::string& hash, const std::vector<double>& x0, Progress& progress,
                          Verbosity verbosity) {
@@ -343,6 +349,7 @@ int run_optimize_study(StudyConfig config, const OptimizeOptions& o, Verbosity v
                  {"identifiability", identifiability_json(run.result, objective)},
                  {"optimise_time_s", round_to(seconds, 3)},
                  {"median_evaluation_time_s", median_time},
+                 {"installation", installs_json(objective)},
                  {"evaluations_per_minute_per_core", fresh > 0 ? json(round_to(fresh / (seconds / 60.0) / cores, 3)) : json(nullptr)},
                  {"native", measure_json(study.native)},
                  {"implanted_final", measure_json(implanted)},

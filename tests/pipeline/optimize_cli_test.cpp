@@ -51,6 +51,11 @@ TEST(OptimizeCli, a_start_outside_the_bounds_is_moved_to_the_bound_with_a_warnin
   bool said = false;
   for (const auto& w : warnings) said = said || w.get<std::string>().find("start: axis_offset_y_mm = 0 is outside the bounds [0.5, 2]: the optimiser starts at 0.5") != std::string::npos;
   EXPECT_TRUE(said) << warnings.dump();
+  // Its one evaluation installed the implant on the part of the humerus near it.
+  const auto installation = read_json(dir / "r.json")["installation"];
+  EXPECT_EQ(installation["region"].get<std::string>().rfind("split: ", 0), 0u) << installation.dump();
+  EXPECT_EQ(installation["installs_in_region"].get<int>(), 1) << installation.dump();
+  EXPECT_EQ(installation["installs_on_whole_bone"].get<int>(), 0) << installation.dump();
 }
 
 TEST(ImplantFitCli, fits_the_sample_humerus_and_writes_a_parameter_file_make_reads) {
