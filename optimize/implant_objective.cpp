@@ -250,14 +250,9 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   if (start_is_valid(*family_, fixed_)) {
     mesh::implant::MakeOptions mo;
     mo.edge_m = settings_.edge_m;
-    const TriMesh cut = mesh::implant::place(family_->resection(fixed_, mo), placement_);
-    const TriMesh implant = mesh::implant::place(family_->make(fixed_, mo), placement_);
-    const Eigen::Vector3d lo = cut.V.colwise().minCoeff().transpose().cwiseMin(implant.V.colwise().minCoeff().transpose()) -
-                               Eigen::Vector3d::Constant(kRegionMarginM);
-    const Eigen::Vector3d hi = cut.V.colwise().maxCoeff().transpose().cwiseMax(implant.V.colwise().maxCoeff().transpose()) +
-                               Eigen::Vector3d::Constant(kRegionMarginM);
+    const mesh::implant::Region region = mesh::implant::reach(*family_, fixed_, placement_, mo, kRegionMarginM);
     try {
-      installer_ = std::make_shared<const mesh::implant::RegionInstaller>(bone_mesh_, bs.name, lo, hi);
+      installer_ = std::make_shared<const mesh::implant::RegionInstaller>(bone_mesh_, bs.name, region.lo_B, region.hi_B);
       region_ = installer_->region_problem().empty()
                     ? "split: " + std::to_string(installer_->inside_faces()) + " faces inside a box " + std::to_string(static_cast<int>(kRegionMarginM * 1e3)) +
                           " mm past the start implant, of the bone's " + std::to_string(bone_mesh_->num_faces())

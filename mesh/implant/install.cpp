@@ -2,11 +2,12 @@
 
 #include <array>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <unordered_map>
 
 #include "common/error.h"
 #include "mesh/boolean.h"
+#include "mesh/internal/hash.h"
 #include "mesh/shapes.h"
 #include "mesh/topology.h"
 
@@ -78,21 +79,16 @@ std::vector<bool> box_faces(const TriMesh& m, const Eigen::Vector3d& lo, const E
 // face that a dropped face also has) at the same position, bit for bit, in both become one;
 // every other vertex stays itself (a boolean may leave two vertices at one rounded position).
 TriMesh join(const TriMesh& a, const std::vector<bool>& drop_a, const TriMesh& b, const std::vector<bool>& drop_b) {
-  struct Key {
-    std::array<std::uint64_t, 3> bits;
-    bool operator==(const Key& o) const { return bits == o.bits; }
-  };
+  using Key = std::array<double, 3>;
   struct Hash {
-    std::size_t operator()(const Key& k) const { return (k.bits[0] * 0x9E3779B97F4A7C15ull) ^ (k.bits[1] * 0xC2B2AE3D27D4EB4Full) ^ k.bits[2]; }
-  };
-  const auto key = [](const TriMesh& m, Eigen::Index v) {
-    Key k;
-    for (int a = 0; a < 3; ++a) {
-      const double x = m.V(v, a) == 0.0 ? 0.0 : m.V(v, a);  // -0 and +0 are one position
-      std::memcpy(&k.bits[static_cast<std::size_t>(a)], &x, sizeof x);
+    std::size_t operator()(const Key& k) const {
+      std::uint64_t h = internal::kHashSeed;
+      for (const double c : k) h = internal::hash_mix(h, c);
+      return static_cast<std::size_t>(h);
     }
-    return k;
   };
+  // -0 and +0 are one position (Key's == says so; the hash must too).
+  const auto key = [](const TriMesh& m, Eigen::Index v) { return Key{m.V(v, 0) + 0.0, m.V(v, 1) + 0.0, m.V(v, 2) + 0.0}; };
   std::unordered_map<Key, int, Hash> boundary;
   std::vector<Eigen::Vector3d> V;
   std::vector<Eigen::Vector3i> F;
@@ -137,6 +133,14 @@ bool inside(const TriMesh& m, const Eigen::Vector3d& lo, const Eigen::Vector3d& 
 }
 
 }  // namespace
+
+Region reach(const Family& family, const std::vector<double>& values, const Placement& placement, const MakeOptions& options, double margin_m) {
+  const TriMesh cut = place(family.resection(values, options), placement);
+  const TriMesh implant = place(family.make(values, options), placement);
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(margin_m);
+  return {cut.V.colwise().minCoeff().transpose().cwiseMin(implant.V.colwise().minCoeff().transpose()) - margin,
+          cut.V.colwise().maxCoeff().transpose().cwiseMax(implant.V.colwise().maxCoeff().transpose()) + margin};
+}
 
 Installation install(const TriMesh& bone_B, const std::string& bone_name, const Family& family, const std::vector<double>& values,
                      const Placement& placement, const MakeOptions& options) {

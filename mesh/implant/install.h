@@ -49,6 +49,15 @@ struct Installation {
 Installation install(const TriMesh& bone_B, const std::string& bone_name, const Family& family, const std::vector<double>& values,
                      const Placement& placement, const MakeOptions& options = {});
 
+/// An axis-aligned box in frame B.
+struct Region {
+  Eigen::Vector3d lo_B = Eigen::Vector3d::Zero(), hi_B = Eigen::Vector3d::Zero();
+};
+
+/// The box around the implant of these values and its resection solid, placed, `margin_m`
+/// wider on every side: a RegionInstaller's region for installs near these values.
+Region reach(const Family& family, const std::vector<double>& values, const Placement& placement, const MakeOptions& options, double margin_m);
+
 /// A bone prepared for many installations in one region (the optimiser installs one implant per
 /// evaluation). The bone is split once along the faces of an axis-aligned box: each install's
 /// two booleans then run on the closed part inside the box (the bone's faces there, closed by

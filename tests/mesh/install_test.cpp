@@ -68,14 +68,6 @@ Placement sample_study_placement() {
                              {0.99932370883540245, 0.016949240271913114, -0.032632012099477921});
 }
 
-// The box around an implant's resection and the implant itself, `margin_m` wider on every side.
-void region_around(const Family& f, const std::vector<double>& v, const Placement& p, double margin_m, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
-  const TriMesh cut = place(f.resection(v, {1e-3}), p);
-  const TriMesh implant = place(f.make(v, {1e-3}), p);
-  lo = cut.V.colwise().minCoeff().transpose().cwiseMin(implant.V.colwise().minCoeff().transpose()) - Eigen::Vector3d::Constant(margin_m);
-  hi = cut.V.colwise().maxCoeff().transpose().cwiseMax(implant.V.colwise().maxCoeff().transpose()) + Eigen::Vector3d::Constant(margin_m);
-}
-
 double farthest(const TriMesh& from, const TriMesh& to) {
   double worst = 0;
   for (const double d : point_to_mesh_distances(from.V, to)) worst = std::max(worst, d);
@@ -86,9 +78,8 @@ TEST(Install, a_region_installer_gives_the_surface_of_an_install_on_the_whole_bo
   const auto bone = std::make_shared<const TriMesh>(read_mesh(ARTHRO_SOURCE_DIR "/samples/elbow/truth/humerus_truth.stl", LengthUnit::mm));
   const Family& f = family("distal_humerus");
   const std::vector<double> start = default_values(f);
-  Eigen::Vector3d lo, hi;
-  region_around(f, start, sample_study_placement(), 8e-3, lo, hi);
-  const RegionInstaller region(bone, "humerus", lo, hi);
+  const Region box = reach(f, start, sample_study_placement(), {1e-3}, 8e-3);
+  const RegionInstaller region(bone, "humerus", box.lo_B, box.hi_B);
   ASSERT_EQ(region.region_problem(), "");
   EXPECT_LT(region.inside_faces(), bone->num_faces() / 2);  // the booleans see under half the bone
   std::vector<double> moved = start;
@@ -138,9 +129,8 @@ TEST(Install, an_implant_reaching_past_the_region_is_installed_on_the_whole_bone
   const auto bone = std::make_shared<const TriMesh>(read_mesh(ARTHRO_SOURCE_DIR "/samples/elbow/truth/humerus_truth.stl", LengthUnit::mm));
   const Family& f = family("distal_humerus");
   std::vector<double> v = default_values(f);
-  Eigen::Vector3d lo, hi;
-  region_around(f, v, sample_humerus_placement(), 1e-3, lo, hi);
-  const RegionInstaller region(bone, "humerus", lo, hi);
+  const Region box = reach(f, v, sample_humerus_placement(), {1e-3}, 1e-3);
+  const RegionInstaller region(bone, "humerus", box.lo_B, box.hi_B);
   v[static_cast<std::size_t>(parameter_index(f, "axis_offset_y_mm"))] = 2.0;  // 2 mm proximal: past the box's 1 mm
   const Installation local = region.install(f, v, sample_humerus_placement(), {1e-3});
   const Installation whole = install(*bone, "humerus", f, v, sample_humerus_placement(), {1e-3});
