@@ -280,13 +280,8 @@ Tissue tissue(const JointSpec& spec, const Model& model, std::size_t i) {
   t.insertion = attach(ts.insertion, "insertion");
   if (t.origin.body == t.insertion.body)
     throw InputError(where + ": origin and insertion are both on '" + ts.origin.bone + "'; a tissue within one rigid bone cannot act");
-  std::vector<Eigen::Vector3d> path{model.bodies[static_cast<std::size_t>(t.origin.body)].X_WB * t.origin.p_B};
-  for (std::size_t k = 0; k < ts.via.size(); ++k) {
-    const Attachment v = attach(ts.via[k], "via");
-    t.via.push_back(v);
-    path.push_back(model.bodies[static_cast<std::size_t>(v.body)].X_WB * v.p_B);
-  }
-  path.push_back(model.bodies[static_cast<std::size_t>(t.insertion.body)].X_WB * t.insertion.p_B);
+  for (std::size_t k = 0; k < ts.via.size(); ++k) t.via.push_back(attach(ts.via[k], "via"));
+  const std::vector<Eigen::Vector3d> path = initial_path(model, t);
   double length = 0;
   for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
   if (!(length > 0)) throw InputError(where + ": origin and insertion coincide");

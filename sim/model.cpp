@@ -246,11 +246,16 @@ Shape sphere_shell(const TriMesh& mesh_B, double radius_m, double spacing_m) {
   return s;
 }
 
-std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& t) {
+std::vector<Eigen::Vector3d> initial_path(const Model& model, const Tissue& t) {
   auto world = [&](const Attachment& a) { return a.body < 0 ? a.p_B : Eigen::Vector3d(model.bodies[static_cast<std::size_t>(a.body)].X_WB * a.p_B); };
   std::vector<Eigen::Vector3d> path{world(t.origin)};
   for (const Attachment& v : t.via) path.push_back(world(v));
   path.push_back(world(t.insertion));
+  return path;
+}
+
+std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& t) {
+  const std::vector<Eigen::Vector3d> path = initial_path(model, t);
   std::vector<double> along(path.size(), 0.0);
   for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
   std::vector<Eigen::Vector3d> nodes;

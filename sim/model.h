@@ -199,8 +199,12 @@ struct Model {
 /// Throws InputError naming the first non-physical value ("bodies[1] 'ulna': mass_kg = -2").
 void check_model(const Model& model);
 
-/// A chain's starting node centres [m, world]: `tissue.nodes` points evenly spaced along the
-/// polyline origin, via points, insertion at the bodies' initial poses (both joint models).
+/// A tissue's path at the bodies' initial poses [m, world]: origin, via points, insertion (an
+/// attachment with body -1 is in the world frame).
+std::vector<Eigen::Vector3d> initial_path(const Model& model, const Tissue& tissue);
+
+/// A chain's starting node centres [m, world]: `tissue.nodes` points evenly spaced along
+/// `initial_path` (both joint models).
 std::vector<Eigen::Vector3d> initial_chain(const Model& model, const Tissue& tissue);
 
 /// A moving body from a closed mesh (body frame = mesh frame) of the given density [kg/m^3]:
