@@ -1,5 +1,6 @@
 #include "pipeline/joint_commands.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -126,6 +127,19 @@ json elbow_targets(const json& report) {
   return out;
 }
 
+// The largest distance, over a run's recorded frames, of the joint centre carried by the distal
+// bone from where the proximal bone has it: what the guard joint.max_displacement_mm stops a run
+// at (the guard sees every step; the frames are a lower bound of what it saw).
+double max_displacement_m(const sim::Joint& joint, const sim::Run& run) {
+  double d = 0;
+  for (const sim::State& s : run.recording.frames) {
+    const Eigen::Vector3d o = s.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.p_P_centre;
+    const Eigen::Vector3d c = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.p_D_centre;
+    d = std::max(d, (c - o).norm());
+  }
+  return d;
+}
+
 std::vector<double> scaled(const std::vector<double>& v, double s) {
   std::vector<double> out;
   for (double x : v) out.push_back(x * s);
@@ -239,7 +253,8 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                  {"wall_s", round_to(wall, 3)},
                  {"real_time_factor", round_to(simulated / std::max(wall, 1e-9), 2)},
                  {"initial_gap_mm", mm(joint.initial_gap_m)}};
-  for (const auto& r : runs) report["runs"].push_back({{"name", r.name}, {"frames", r.recording.frames.size()}, {"load_N", r.load_N}});
+  for (const auto& r : runs)
+    report["runs"].push_back({{"name", r.name}, {"frames", r.recording.frames.size()}, {"load_N", r.load_N}, {"max_displacement_mm", mm(max_displacement_m(joint, r))}});
   add_steps(report, progress);
   if (!o.json_path.empty()) write_json(o.json_path, report);
   if (o.json_path != "-" && verbosity != Verbosity::quiet) {

@@ -2,10 +2,12 @@
 // the recording folder, the report's contract keys, and the exit codes for bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "common/csv.h"
 #include "mesh/mesh_io.h"
@@ -19,7 +21,8 @@ namespace {
 test::CliResult arthro(const std::string& args) { return test::run_arthro(ARTHRO_BINARY, args); }
 
 // The ideal hinge of tests/sim/joint_test.cpp as a spec file.
-void write_hinge(const test::TempDir& dir, const std::string& extra = "") {
+// joint_extra goes into its `joint` map.
+void write_hinge(const test::TempDir& dir, const std::string& extra = "", const std::string& joint_extra = "") {
   mesh::write_mesh(dir / "groove.stl", test::trough(0.0105, 0.025, 96, 11));
   mesh::write_mesh(dir / "spool.stl", test::cylinder(0.010, 0.020, 128, 9));
   test::write_text(dir / "hinge.yaml", R"(name: hinge
@@ -53,7 +56,7 @@ muscles:
     insertion: {bone: spool, point_mm: [0, -9, 0]}
     stiffness_N_per_mm: 0.1
     reference_strain: -0.5
-joint: {proximal: groove, distal: spool}
+joint: {proximal: groove, distal: spool, max_displacement_mm: 15)" + joint_extra + R"(}
 protocols:
   settle: {duration_s: 0.2}
   flexion_passive: {max_flexion_deg: 60, min_flexion_deg: 0, hold_s: 0.1, servo_stiffness_Nm_per_deg: 0.01, servo_damping_Nms_per_deg: 0.0005, max_torque_Nm: 2}
@@ -69,6 +72,16 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   ASSERT_EQ(sim.code, 0) << sim.out;
   for (const char* f : {"recording.json", "unloaded.csv", "unloaded_contacts.csv", "valgus_1N.csv", "varus_1N.csv"})
     EXPECT_TRUE(std::filesystem::exists(dir / "rec" / f)) << f;
+  // Each run's closest approach to the dislocation guard: the spool turns about the groove's axis,
+  // so the centre on it hardly moves.
+  std::ifstream sim_in(dir / "sim.json");
+  const nlohmann::json sj = nlohmann::json::parse(sim_in);
+  ASSERT_EQ(sj["runs"].size(), 3u);
+  for (const auto& run : sj["runs"]) {
+    ASSERT_TRUE(run["max_displacement_mm"].is_number()) << run;
+    EXPECT_GE(run["max_displacement_mm"].get<double>(), 0.0) << run;
+    EXPECT_LT(run["max_displacement_mm"].get<double>(), 0.5) << run;
+  }
   const auto ana = arthro("analyze " + (dir / "rec").string() + " --json " + (dir / "report.json").string());
   ASSERT_EQ(ana.code, 0) << ana.out;
   std::ifstream in(dir / "report.json");
@@ -101,6 +114,27 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   EXPECT_TRUE(targets["laxity at 90° under 7 N"]["met"].is_null());
   EXPECT_TRUE(targets["flexion axis translation"]["met"].is_null());  // published, no target
   EXPECT_NE(ana.out.find("physiological elbow targets met: "), std::string::npos) << ana.out;
+}
+
+TEST(JointCli, simulate_reports_how_near_each_run_came_to_the_dislocation_guard) {
+  test::TempDir dir;
+  // The guard's centre 10 mm off the hinge axis: the sweep to 60 deg carries it about 10 mm.
+  write_hinge(dir, "", ", centre_mm: [0, 10, 0]");
+  const auto sim = arthro("simulate " + (dir / "hinge.yaml").string() + " --out " + (dir / "rec").string() + " --json " + (dir / "sim.json").string() + " -q");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  std::ifstream in(dir / "sim.json");
+  const nlohmann::json sj = nlohmann::json::parse(in);
+  ASSERT_EQ(sj["runs"].size(), 1u);
+  const double moved_mm = sj["runs"][0]["max_displacement_mm"].get<double>();
+  EXPECT_GT(moved_mm, 8.0);
+  EXPECT_LT(moved_mm, 12.0);
+  // A guard just inside it stops the run, with nothing written.
+  std::ostringstream guard;
+  guard << " --set joint.max_displacement_mm=" << 0.99 * moved_mm;
+  const auto tripped = arthro("simulate " + (dir / "hinge.yaml").string() + " --out " + (dir / "rec2").string() + guard.str() + " -q");
+  EXPECT_EQ(tripped.code, 1) << tripped.out;
+  EXPECT_NE(tripped.out.find("dislocated"), std::string::npos) << tripped.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec2"));
 }
 
 TEST(JointCli, equilibrium_model_is_one_flag_away_and_says_so_in_its_reports) {
