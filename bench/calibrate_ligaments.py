@@ -5,7 +5,8 @@ The rerunnable procedure of issue 20: the ligaments' stiffnesses stay as publish
 in the sample); their reference strains (the strain at the spec's pose, which sets the slack
 length) are searched so the equilibrium model's passive sweep and 7 N laxity test come as near
 the targets as they can. Each evaluation runs `arthro simulate --model equilibrium` twice (the
-passive sweep, the laxity protocol at 7 N only) with the strains set by --set, and
+passive sweep, the laxity protocol at 7 N, or at the loads --loads-N gives) with the strains set
+by --set, and
 `arthro analyze` on each. The residuals, each scaled by its tolerance:
 
   ROM extension   (extension - 0) / 5 deg          target 0 +- 5 deg
@@ -17,7 +18,12 @@ passive sweep, the laxity protocol at 7 N only) with the strains set by --set, a
   axis rotation   max(0, rotation - 6) / 3 deg     at most 6 deg (Bottlang 2000: 2.6-5.7 deg);
                                                    in the cost only with --axis-rotation
 
-and the cost is the sum of their squares (a run that fails, e.g. dislocates, costs 1000). The
+and the cost is the sum of their squares. A run that dislocates (the spec's
+joint.max_displacement_mm tripped) is run again with the guard at --guard-mm and costs 1000 plus
+the sum of its residuals' squares plus the square of how far its runs passed the guard [mm]
+(summed over the runs, from simulate's report): a strain that holds costs less than one that
+does not (unless its own squares sum past 1000), and among those that do not the search still
+sees which way the joint comes back into its seat. A run that fails otherwise costs 2000. The
 search is a compass search over the strains (step 0.04, halved to 0.005, within -0.4 to 0.08:
 published knee models' reference strains lie between about -0.25, slack, and +0.08, Blankevoort
 1991; the elbow's posterior medial collateral is slack by design), from the spec's own strains.
@@ -25,7 +31,10 @@ The equilibrium model is deterministic, so a rerun with the same arguments gives
 history. Plain Python 3, no third-party modules.
 
 usage: calibrate_ligaments.py [--arthro BIN] [--spec JOINT.yaml] [--evaluations N]
-                              [--out DIR] [--axis-rotation] [LIGAMENT ...]
+                              [--out DIR] [--axis-rotation] [--guard-mm MM]
+                              [--loads-N F ...] [LIGAMENT ...]
+--loads-N adds laxity loads the joint must also hold (e.g. 15: the spec's protocol's second
+load); a dislocation under any of them costs as above, their angles are not residuals.
 Without LIGAMENT: the collateral bundles and the capsule's parts the spec has.
 Writes DIR/history.csv (one row per evaluation: strains, residuals, cost) and prints the best
 strains with their residuals, as the lines to put in the spec.
@@ -34,6 +43,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -72,9 +82,23 @@ def evaluate(args, strains, scratch):
     for name, value in strains.items():
         sets += ["--set", "ligaments.%s.reference_strain=%.6g" % (name, value)]
     reports = {}
-    for protocol, extra in [("flexion-passive", []), ("laxity", ["--set", "protocols.laxity.loads_N=[7]"])]:
+    dislocated = []
+    beyond_mm = 0.0
+    loads = "[%s]" % ",".join("%g" % f for f in sorted(set([7.0] + args.loads_N)))
+    for protocol, extra in [("flexion-passive", []), ("laxity", ["--set", "protocols.laxity.loads_N=" + loads])]:
         rec = os.path.join(scratch, protocol)
-        code, err = run([args.arthro, "simulate", args.spec, "--model", "equilibrium", "--protocol", protocol, "--out", rec, "-q"] + sets + extra)
+        cmd = [args.arthro, "simulate", args.spec, "--model", "equilibrium", "--protocol", protocol, "--out", rec, "-q"] + sets + extra
+        code, err = run(cmd)
+        limit = re.search(r"limit joint\.max_displacement_mm = ([0-9.eE+-]+)", err) if code != 0 else None
+        if limit:
+            # Measured past the spec's guard, so the search sees how far from holding it is: by how
+            # much each run passed the guard (simulate's report) and the residuals.
+            dislocated.append(err.splitlines()[-1])
+            code, err = run(cmd + ["--set", "joint.max_displacement_mm=%g" % args.guard_mm, "--json", rec + ".sim.json"])
+            if code == 0:
+                with open(rec + ".sim.json") as f:
+                    for r in json.load(f)["runs"]:
+                        beyond_mm += max(0.0, r["max_displacement_mm"] - float(limit.group(1)))
         if code != 0:
             return None, err.splitlines()[-1] if err else "exit %d" % code
         code, err = run([args.arthro, "analyze", rec, "--json", rec + ".json", "--no-plots", "-q"])
@@ -97,6 +121,9 @@ def evaluate(args, strains, scratch):
     measured = {"extension_deg": sweep["rom_deg"]["extension"], "flexion_deg": sweep["rom_deg"]["flexion"],
                 "laxity_30_deg": l30, "laxity_90_deg": l90, "valgus_range_deg": sweep["valgus_varus_range_deg"],
                 "cor_path_range_mm": sweep["cor_path_range_mm"], "axis_rotation_deg": sweep["flexion_axis_rotation_deg"]}
+    if dislocated:
+        measured["dislocated"] = dislocated
+        measured["beyond_guard_mm"] = round(beyond_mm, 3)
     return (r, measured), None
 
 
@@ -108,6 +135,10 @@ def main():
     ap.add_argument("--out", default=None)
     ap.add_argument("--axis-rotation", action="store_true",
                     help="count the flexion axis' rotation beyond 6 deg in the cost (reported either way)")
+    ap.add_argument("--guard-mm", type=float, default=100.0,
+                    help="joint.max_displacement_mm for rerunning a run that dislocates (default 100)")
+    ap.add_argument("--loads-N", type=float, nargs="+", default=[], metavar="F",
+                    help="laxity loads besides 7 N the joint must hold without dislocating")
     ap.add_argument("ligaments", nargs="*", default=None)
     args = ap.parse_args()
     out = args.out or tempfile.mkdtemp(prefix="calibrate_")
@@ -117,17 +148,27 @@ def main():
     history = []
     scratch = tempfile.mkdtemp(prefix="calibrate_runs_")
 
+    seen = {}
+
     def cost_of(strains):
+        # The compass search steps back onto points it has measured: those are not run again.
+        key = tuple(round(strains[n], 9) for n in names)
+        if key in seen:
+            return seen[key]
         result, error = evaluate(args, strains, scratch)
         row = dict(strains)
         if result is None:
-            row.update({k: "" for k in RESIDUALS}, cost=1000.0, note=error)
+            row.update({k: "" for k in RESIDUALS}, cost=2000.0, note=error)
         else:
             r, measured = result
             counted = r if args.axis_rotation else r[:-1]
-            row.update(dict(zip(RESIDUALS, ("%.4f" % v for v in r))), cost=sum(v * v for v in counted), note=json.dumps(measured))
+            cost = sum(v * v for v in counted)
+            if "dislocated" in measured:
+                cost += 1000.0 + measured["beyond_guard_mm"] ** 2
+            row.update(dict(zip(RESIDUALS, ("%.4f" % v for v in r))), cost=cost, note=json.dumps(measured))
         history.append(row)
         print("%3d cost %8.3f  %s  %s" % (len(history), row["cost"], " ".join("%s=%.4f" % (n[:12], strains[n]) for n in names), row["note"]), flush=True)
+        seen[key] = row["cost"]
         return row["cost"]
 
     best = cost_of(x)
