@@ -333,6 +333,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
     report["rom_limit_moments_Nm"] = {{"flexion", limit(r.rom.flexion)}, {"extension", limit(r.rom.extension)}};
     report["valgus_varus_range_deg"] = deg(r.valgus_range_rad);
     report["valgus_varus_reversals"] = r.valgus_reversals;
+    report["internal_rotation_range_deg"] = deg(r.internal_range_rad);
     report["carrying_angle_deg"] = deg(r.carrying_angle_rad);
     // Bottlang 2000's measures of the finite helical axes over the flexing branch.
     report["flexion_axis_translation_mm"] = mm(r.flexion_axis.translation_m);
@@ -467,6 +468,7 @@ int run_analyze(const AnalyzeOptions& o, Verbosity verbosity) {
       std::printf("ROM                       %8.2f .. %.2f deg  (extension limited by %s; flexion by %s)\n", r.rom.extension_rad / kDeg,
                   r.rom.flexion_rad / kDeg, r.rom.extension.limited_by.c_str(), r.rom.flexion.limited_by.c_str());
       std::printf("valgus-varus range        %8.3f deg  (%d reversals over 0.5 deg)\n", r.valgus_range_rad / kDeg, r.valgus_reversals);
+      std::printf("internal-external range   %8.3f deg  (the forearm's turn about its long axis)\n", r.internal_range_rad / kDeg);
       std::printf("carrying angle            %8.3f deg  (valgus at the extension end)\n", r.carrying_angle_rad / kDeg);
       std::printf("flexion axis              %8.3f mm translation, %.3f deg rotation  (%d helical axes)\n", r.flexion_axis.translation_m * 1e3,
                   r.flexion_axis.rotation_rad / kDeg, r.flexion_axis.axes);

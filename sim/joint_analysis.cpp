@@ -232,7 +232,7 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
   std::vector<double> flexion;
   std::vector<Eigen::Isometry3d> X_AD;
   std::vector<Eigen::Vector3d> p, c, v, w;
-  std::vector<double> valgus;
+  std::vector<double> valgus, internal;
   const auto d = static_cast<std::size_t>(m.distal);
   for (const std::size_t i : branch) {
     const State& s = ref->recording.frames[i];
@@ -250,9 +250,12 @@ JointReport analyze_joint(const JointMeta& m, const std::vector<Run>& raw_runs, 
     v.push_back(X_WA.linear().transpose() * v_W);
     w.push_back(X_WA.linear().transpose() * s.bodies[d].w_W);
     valgus.push_back(a.valgus[i]);
+    internal.push_back(a.internal[i]);
   }
   const auto [vmin, vmax] = std::minmax_element(valgus.begin(), valgus.end());  // the branch has at least 3 frames
   r.valgus_range_rad = *vmax - *vmin;
+  const auto [imin, imax] = std::minmax_element(internal.begin(), internal.end());
+  r.internal_range_rad = *imax - *imin;
   r.valgus_reversals = analysis::reversals(valgus, 0.5 * kDeg);
   r.cor = {analysis::cor_four_point(flexion, p, o.cor), analysis::cor_velocity(flexion, c, v, w, o.cor),
            analysis::cor_window_fit(flexion, X_AD, o.cor), analysis::cor_helical_axis(flexion, X_AD, o.cor)};

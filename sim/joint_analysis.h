@@ -114,6 +114,9 @@ struct JointReport {
   /// Its turns back by more than 0.5 deg along the branch (analysis::reversals): 0 or 1 for a
   /// smooth curve, 2 or more for an oscillation.
   int valgus_reversals = 0;
+  /// Unloaded, over the flexing branch: the range of the forearm's turn about its own long axis
+  /// (the joint angles' internal-external angle). A hinge-like seat keeps it to a few degrees.
+  double internal_range_rad = 0.0;
   /// The unloaded valgus angle at the ROM's extension end: the carrying angle.
   double carrying_angle_rad = 0.0;
   /// Motion of the finite helical axes of the flexing branch (the helical_axis path).

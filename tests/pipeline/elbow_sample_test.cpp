@@ -78,6 +78,9 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.70, 0.5);
   EXPECT_LE(sweep.valgus_reversals, 1);  // turns back by more than 0.5 deg: 1 since 2026-12-24 (3 before the bulk's end moved)
   EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 14.35, 0.5);
+  // The ulna's turn about its own long axis as the posterior medial collateral tightens: what turns
+  // the flexion axis (docs/kinematics.md, "What turns the flexion axis").
+  EXPECT_NEAR(sweep.internal_range_rad / kDeg, 20.4, 3.0);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());

@@ -87,10 +87,11 @@ TEST(JointCli, simulate_then_analyze_writes_the_recording_report_and_plots) {
   std::ifstream in(dir / "report.json");
   const nlohmann::json r = nlohmann::json::parse(in);
   for (const char* key : {"rom_deg", "valgus_varus_range_deg", "cor_path_range_mm", "moment_arm_peak_cm", "laxity_deg", "cor", "angle_curves",
-                          "carrying_angle_deg", "flexion_axis_translation_mm", "flexion_axis_rotation_deg"})
+                          "carrying_angle_deg", "flexion_axis_translation_mm", "flexion_axis_rotation_deg", "internal_rotation_range_deg"})
     EXPECT_TRUE(r.contains(key)) << key;
   EXPECT_LT(std::abs(r["carrying_angle_deg"].get<double>()), 1.0);  // the spool's forearm hangs straight
   EXPECT_LT(r["flexion_axis_translation_mm"].get<double>(), 0.1);
+  EXPECT_LT(r["internal_rotation_range_deg"].get<double>(), 0.5);  // the groove holds the spool's turn
   // The sweep turns back at 60 deg: laxity at 30 deg; at 90 deg null.
   EXPECT_TRUE(r["laxity_deg"]["load_1N"]["at_30_deg"].is_number());
   EXPECT_TRUE(r["laxity_deg"]["load_1N"]["varus_at_30_deg"].is_number());
