@@ -127,16 +127,12 @@ json elbow_targets(const json& report) {
   return out;
 }
 
-// The largest distance, over a run's recorded frames, of the joint centre carried by the distal
-// bone from where the proximal bone has it: what the guard joint.max_displacement_mm stops a run
-// at (the guard sees every step; the frames are a lower bound of what it saw).
+// The guard's distance (sim::centre_displacement_m) at its largest over a run's recorded frames
+// (the guard sees every step; the frames are a lower bound of what it saw).
 double max_displacement_m(const sim::Joint& joint, const sim::Run& run) {
   double d = 0;
-  for (const sim::State& s : run.recording.frames) {
-    const Eigen::Vector3d o = s.bodies[static_cast<std::size_t>(joint.proximal)].X_WB * joint.p_P_centre;
-    const Eigen::Vector3d c = s.bodies[static_cast<std::size_t>(joint.distal)].X_WB * joint.p_D_centre;
-    d = std::max(d, (c - o).norm());
-  }
+  for (const sim::State& s : run.recording.frames)
+    d = std::max(d, sim::centre_displacement_m(joint, s.bodies[static_cast<std::size_t>(joint.proximal)].X_WB, s.bodies[static_cast<std::size_t>(joint.distal)].X_WB));
   return d;
 }
 

@@ -1193,9 +1193,7 @@ class Sweeper {
   }
   void check_reduced(double time) const {
     const std::vector<Eigen::Isometry3d> X = energy_.poses(q_);
-    const Eigen::Vector3d o = X[static_cast<std::size_t>(joint_.proximal)] * joint_.p_P_centre;
-    const Eigen::Vector3d c = X[static_cast<std::size_t>(joint_.distal)] * joint_.p_D_centre;
-    const double d = (c - o).norm();
+    const double d = centre_displacement_m(joint_, X[static_cast<std::size_t>(joint_.proximal)], X[static_cast<std::size_t>(joint_.distal)]);
     if (d > joint_.spec.anatomy.roles.max_displacement_m) {
       std::ostringstream msg;
       msg << "the joint dislocated at t = " << time << " s (run '" << run_.name << "', equilibrium model): bone '" << joint_.spec.anatomy.roles.distal << "' moved "

@@ -555,6 +555,10 @@ FlexionReading flexion_of(const Joint& joint, const std::vector<BodyState>& s) {
   return {a.flexion, (s[d].w_W - s[p].w_W).dot(flexion_axis(joint, s))};
 }
 
+double centre_displacement_m(const Joint& joint, const Eigen::Isometry3d& X_WP, const Eigen::Isometry3d& X_WD) {
+  return (X_WD * joint.p_D_centre - X_WP * joint.p_P_centre).norm();
+}
+
 Eigen::Vector3d flexion_axis(const Joint& joint, const std::vector<BodyState>& s) {
   const Eigen::Vector3d z_W = (s[static_cast<std::size_t>(joint.proximal)].X_WB * joint.X_PA).linear().col(2);
   const Eigen::Vector3d y_W = (s[static_cast<std::size_t>(joint.distal)].X_WB * joint.X_DF).linear().col(1);

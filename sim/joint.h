@@ -436,6 +436,11 @@ Joint build_joint(const JointSpec& spec, Progress& progress);
 /// velocity along it is the flexion angle's rate.
 Eigen::Vector3d flexion_axis(const Joint& joint, const std::vector<BodyState>& s);
 
+/// How far the joint centre carried by the distal bone (at X_WD) lies from where the proximal bone
+/// (at X_WP) has it [m]: what `joint.max_displacement_mm` guards (both models) and what
+/// `simulate --json` reports per run.
+double centre_displacement_m(const Joint& joint, const Eigen::Isometry3d& X_WP, const Eigen::Isometry3d& X_WD);
+
 /// The flexion angle [rad] and its rate for body states `s`.
 struct FlexionReading {
   double angle = 0.0, rate = 0.0;

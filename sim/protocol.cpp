@@ -127,9 +127,7 @@ class Runner {
   // A joint held only by contact and tissue can dislocate: stop instead of recording it.
   void check_reduced() const {
     const auto& bodies = world_.state().bodies;
-    const Eigen::Vector3d o_W = bodies[static_cast<std::size_t>(joint_.proximal)].X_WB * joint_.p_P_centre;
-    const Eigen::Vector3d c_W = bodies[static_cast<std::size_t>(joint_.distal)].X_WB * joint_.p_D_centre;
-    const double d = (c_W - o_W).norm();
+    const double d = centre_displacement_m(joint_, bodies[static_cast<std::size_t>(joint_.proximal)].X_WB, bodies[static_cast<std::size_t>(joint_.distal)].X_WB);
     if (d > joint_.spec.anatomy.roles.max_displacement_m) {
       std::ostringstream msg;
       msg << "the joint dislocated at t = " << world_.state().time_s << " s (run '" << run_.name << "'): bone '" << joint_.spec.anatomy.roles.distal << "' moved "
