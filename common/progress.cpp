@@ -28,7 +28,9 @@ void reset_peak_memory() {
 }
 
 void release_free_memory() {
-#if defined(__GLIBC__)
+  // Under AddressSanitizer or ThreadSanitizer the sanitizer owns the heap: glibc's arenas hold
+  // nothing to hand back, and trimming them from a worker thread crashed in glibc's mtrim.
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   malloc_trim(0);
 #endif
 }
