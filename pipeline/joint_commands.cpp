@@ -194,14 +194,16 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                                                {"thickness_max_mm", mm(c.thickness_max_m)},
                                                {"interference_mm", mm(c.interference_m)},
                                                {"bone_cut_vertices", c.cut},
-                                               {"bone_cut_max_mm", mm(c.cut_max_m)}};
+                                               {"bone_cut_max_mm", mm(c.cut_max_m)},
+                                               {"bone_filled_vertices", c.filled},
+                                               {"bone_fill_max_mm", mm(c.fill_max_m)}};
   }
   if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
     const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
     const Eigen::Vector3d p = X_PW * a.axis.point, d = X_PW.linear() * a.axis.direction;
     build["cartilage_axis"] = {{"point_mm", {mm(p.x()), mm(p.y()), mm(p.z())}},
                                {"direction", {round_to(d.x(), 6), round_to(d.y(), 6), round_to(d.z(), 6)}},
-                               {"source", a.from_surface ? "articular_surface" : "fitted"},
+                               {"source", a.from_surface ? "articular_surface" : a.given ? "spec" : "fitted"},
                                {"angle_from_frame_deg", round_to(a.angle_from_frame_rad * 180.0 / M_PI, 4)},
                                {"offset_from_centre_mm", mm(a.offset_from_centre_m)},
                                {"spread_mm", mm(a.spread_m)},
@@ -268,14 +270,18 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
     for (std::size_t i = 0; i < joint.cartilage.size(); ++i)
       if (const sim::CartilageReport& c = joint.cartilage[i]; c.conformed)
         std::printf("cartilage of %s shaped to its partners: %d of %d articular vertices (%.1f %% of the area), thickness %.2f-%.2f mm (mean %.2f), %d at the thinnest, %d at the thickest; "
-                    "interference %.3f mm; bone cut back at %d vertices, by up to %.3f mm\n",
+                    "interference %.3f mm; bone cut back at %d vertices, by up to %.3f mm; built up at %d, by up to %.3f mm\n",
                     joint.model.bodies[i].name.c_str(), c.conforming, c.vertices, 100.0 * c.area_fraction, c.thickness_min_m * 1e3, c.thickness_max_m * 1e3,
-                    c.thickness_mean_m * 1e3, c.at_min, c.at_max, c.interference_m * 1e3, c.cut, c.cut_max_m * 1e3);
-    if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted)
+                    c.thickness_mean_m * 1e3, c.at_min, c.at_max, c.interference_m * 1e3, c.cut, c.cut_max_m * 1e3, c.filled, c.fill_max_m * 1e3);
+    if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
+      const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
+      const Eigen::Vector3d p = X_PW * a.axis.point * 1e3, d = X_PW.linear() * a.axis.direction;
       std::printf("flexion axis of the shaped cartilage (%s): %.2f deg and %.2f mm from the proximal frame's axis through the joint centre; "
-                  "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis)\n",
-                  a.from_surface ? "the articular surface's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3, a.spread_m * 1e3, a.points,
-                  a.spread_frame_m * 1e3);
+                  "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis); "
+                  "in the proximal bone's frame axis: {point_mm: [%.4f, %.4f, %.4f], direction: [%.6f, %.6f, %.6f]}\n",
+                  a.from_surface ? "the articular surface's" : a.given ? "the spec's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
+                  a.spread_m * 1e3, a.points, a.spread_frame_m * 1e3, p.x(), p.y(), p.z(), d.x(), d.y(), d.z());
+    }
     std::printf("recording: %s\n", (out / "recording.json").c_str());
   }
   return 0;

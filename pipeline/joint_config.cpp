@@ -94,10 +94,22 @@ sim::BoneSpec bone(Reader r, const std::filesystem::path& base) {
     c.flexion_hi_rad = arc[1] * M_PI / 180.0;
     c.step_rad = cr.number("step_deg", c.step_rad * 180.0 / M_PI, 0.1, 30.0) * M_PI / 180.0;
     c.congruence_m = cr.number("congruence_mm", c.congruence_m / kMm, 0.01, 10.0) * kMm;
-    const std::string axis = cr.text("axis", "fit");
-    if (axis != "fit" && axis != "frame") cr.fail(cr.raw("axis"), "axis", "expected fit or frame, got '" + axis + "'");
-    c.fit_axis = axis == "fit";
+    if (cr.has_child("axis") && cr.raw("axis").IsMap()) {
+      // The axis itself, in the proximal bone's frame (as simulate reports a fitted one).
+      Reader ar = cr.child("axis");
+      c.axis = sim::ConformingCartilage::Axis::given;
+      c.axis_P.point = ar.vec3("point_mm", kMm);
+      c.axis_P.direction = ar.vec3("direction", 1.0);
+      if (!(c.axis_P.direction.norm() > 1e-9)) ar.fail(ar.raw("direction"), "direction", "must not be zero");
+      c.axis_P.direction.normalize();
+      ar.done();
+    } else {
+      const std::string axis = cr.text("axis", "fit");
+      if (axis != "fit" && axis != "frame") cr.fail(cr.raw("axis"), "axis", "expected fit, frame or {point_mm, direction}, got '" + axis + "'");
+      c.axis = axis == "fit" ? sim::ConformingCartilage::Axis::fit : sim::ConformingCartilage::Axis::frame;
+    }
     c.cut_bone = cr.boolean("cut_bone", c.cut_bone);
+    c.fill_bone_m = cr.number("fill_bone_mm", c.fill_bone_m / kMm, 0.0, 10.0) * kMm;
     cr.done();
   }
   if (r.has_child("landmarks_mm")) {

@@ -27,6 +27,9 @@ void check(const ConformingCartilage& c, const std::string& where) {
     fail("flexion_deg", (c.flexion_hi_rad - c.flexion_lo_rad) * 180.0 / M_PI, "the arc must end above its start (its span)");
   if (!(c.step_rad > 0 && c.step_rad <= 0.5236)) fail("step_deg", c.step_rad * 180.0 / M_PI, "must be in (0, 30]");
   if (!(c.congruence_m > 0 && c.congruence_m <= 10e-3)) fail("congruence_mm", c.congruence_m * 1e3, "must be in (0, 10]");
+  if (!(c.fill_bone_m >= 0 && c.fill_bone_m <= 10e-3)) fail("fill_bone_mm", c.fill_bone_m * 1e3, "must be in [0, 10]");
+  if (c.axis == ConformingCartilage::Axis::given && !(c.axis_P.point.allFinite() && c.axis_P.direction.allFinite() && c.axis_P.direction.norm() > 1e-9))
+    fail("axis.direction", c.axis_P.direction.norm(), "must be a finite, non-zero vector (its length)");
 }
 
 // At each chosen region vertex: the thickness it needs against the partner it comes nearest
@@ -103,7 +106,7 @@ std::vector<FitPoints> fit_points(const std::vector<ShapedBone>& bones, const Fl
     const Need need = need_of(bone, rows_of(*bone.contact, region), at, bone.turns_rad);
     std::vector<Eigen::Index> near;
     for (std::size_t i = 0; i < region.size(); ++i)
-      if (need.turning[i] && need.thickness[i] <= bone.settings.max_m + 1e-3) near.push_back(region[i]);
+      if (need.turning[i] && need.thickness[i] <= bone.settings.max_m + bone.settings.fill_bone_m + 1e-3) near.push_back(region[i]);
     const std::size_t stride = std::max<std::size_t>(1, (near.size() + kFitPoints - 1) / kFitPoints);
     std::vector<Eigen::Index> kept;
     for (std::size_t i = 0; i < near.size(); i += stride) kept.push_back(near[i]);
@@ -185,7 +188,6 @@ CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxi
   CartilageAxis out;
   out.axis = axis;
   out.fitted = true;
-  out.from_surface = true;
   out.evaluations = 1;
   out.spread_m = mean_spread(fit_points(bones, axis, false, out.points), axis);
   int frame_points = 0;
@@ -214,15 +216,19 @@ TriMesh conform_cartilage(const ShapedBone& bone, const FlexionAxis& axis, Carti
     const Eigen::Index v = region[i];
     const double a = area[static_cast<std::size_t>(v)];
     region_area += a;
-    if (!(need.spread[i] <= c.congruence_m) || !(need.thickness[i] <= c.max_m)) continue;
+    if (!(need.spread[i] <= c.congruence_m) || !(need.thickness[i] <= c.max_m + c.fill_bone_m)) continue;
     const double t = std::clamp(need.thickness[i], c.min_m, c.max_m);
     ++report.conforming;
     report.at_min += need.thickness[i] < c.min_m;
     report.at_max += need.thickness[i] >= c.max_m;
-    // The cartilage surface where the layer's thickness puts it, or (cutting the bone back) at
-    // the clearance the vertex needs.
+    // The cartilage surface where the layer's thickness puts it, or (cutting the bone back or
+    // building it up) at the clearance the vertex needs.
     double surface = t;
-    if (c.cut_bone && need.thickness[i] < c.min_m) {
+    if (need.thickness[i] > c.max_m) {
+      surface = need.thickness[i];
+      ++report.filled;
+      report.fill_max_m = std::max(report.fill_max_m, need.thickness[i] - c.max_m);
+    } else if (c.cut_bone && need.thickness[i] < c.min_m) {
       surface = need.thickness[i];
       ++report.cut;
       report.cut_max_m = std::max(report.cut_max_m, c.min_m - need.thickness[i]);

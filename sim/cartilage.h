@@ -7,8 +7,9 @@
 // distance (the trochlea turning under the trochlear notch, the capitellum under the radial
 // head's dish) the layer fills the gap to `clearance_m` at the closest approach. Where the
 // partner's distance varies over the arc (a fossa the olecranon swings into) or is beyond the
-// thickest layer allowed, the bone keeps its constant layer: shaping never brings a surface
-// to one that only meets it at the end of the arc, so it does not set the range of motion.
+// thickest layer allowed (and the bone is not to be built up that far: fill_bone_m), the bone
+// keeps its constant layer: shaping never brings a surface to one that only meets it at the end
+// of the arc, so it does not set the range of motion.
 //
 // The arc turns the forearm about a flexion axis: the proximal frame's Z through the joint
 // centre, or (fit_axis) the axis about which the partner's surface best turns under the shaped
@@ -63,8 +64,8 @@ std::vector<double> arc_turns(const ConformingCartilage& settings, double flexio
 /// axis' direction and position.
 CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start);
 
-/// A given axis (the articular surface's, from_surface) with how much the partners' distances
-/// vary over the arcs about it and about the proximal frame's axis `frame`.
+/// A given axis (the articular surface's or the spec's: the caller says which) with how much the
+/// partners' distances vary over the arcs about it and about the proximal frame's axis `frame`.
 CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame);
 
 /// The bone's contact mesh with its articular vertices moved along their normals by the shaped

@@ -461,21 +461,33 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
     shaped_bones.push_back(std::move(sb));
     index.push_back(a);
   }
-  // One axis for the forearm: fitted to the bones that ask for it.
-  std::vector<ShapedBone> fitting;
-  for (const ShapedBone& sb : shaped_bones)
-    if (sb.settings.fit_axis) fitting.push_back(sb);
+  // One axis for the forearm: fitted to the bones that ask for it. A bone that gives its own
+  // turns about that; the first such is reported when none asks for a fit.
+  using Axis = ConformingCartilage::Axis;
+  auto given_axis = [&](const ShapedBone& sb) {
+    return FlexionAxis{X_WP * sb.settings.axis_P.point, (X_WP.linear() * sb.settings.axis_P.direction).normalized()};
+  };
+  std::vector<ShapedBone> fitting, giving;
+  for (const ShapedBone& sb : shaped_bones) {
+    if (sb.settings.axis == Axis::fit) fitting.push_back(sb);
+    if (sb.settings.axis == Axis::given) giving.push_back(sb);
+  }
   CartilageAxis axis;
   axis.axis = frame_axis;
   if (!fitting.empty()) {
     // The smooth articular surface's own axis when it has one; else the fitted one.
     axis = surface_axis ? axis_spread(fitting, *surface_axis, frame_axis) : fit_flexion_axis(fitting, frame_axis);
+    axis.from_surface = surface_axis.has_value();
+  } else if (!giving.empty()) {
+    axis = axis_spread(giving, given_axis(giving.front()), frame_axis);
+    axis.given = true;
   }
   if (fitted) *fitted = axis;
   for (std::size_t k = 0; k < shaped_bones.size(); ++k) {
     const ShapedBone& sb = shaped_bones[k];
+    const FlexionAxis about = sb.settings.axis == Axis::fit ? axis.axis : sb.settings.axis == Axis::given ? given_axis(sb) : frame_axis;
     CartilageReport report;
-    out[index[k]].contact = std::make_shared<const TriMesh>(conform_cartilage(sb, sb.settings.fit_axis ? axis.axis : frame_axis, report));
+    out[index[k]].contact = std::make_shared<const TriMesh>(conform_cartilage(sb, about, report));
     if (reports) (*reports)[index[k]] = report;
   }
   return out;

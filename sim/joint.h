@@ -29,6 +29,11 @@ struct ContactRegion {
   bool contains(const Eigen::Vector3d& p_B) const;
 };
 
+/// An axis [m] (the world frame unless said otherwise).
+struct FlexionAxis {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::UnitZ();
+};
+
 /// A moving bone's articular cartilage shaped to the bones it meets (sim/cartilage.h): over the
 /// articular region, where a partner's surface stays congruent as the forearm turns about the
 /// flexion axis through `flexion_rad`, the layer is as thick as leaves `clearance_m` between the
@@ -43,18 +48,20 @@ struct ConformingCartilage {
   /// A vertex counts as articulating with a partner when the partner's distance over the arc
   /// varies by no more than this (a surface that turns under it, not a fossa it swings into).
   double congruence_m = 1.0e-3;
-  /// The arc turns about the axis fitted to the partner's surface (sim/cartilage.h), not the
-  /// proximal frame's Z through the joint centre.
-  bool fit_axis = true;
+  /// What the arc turns about: the axis fitted to the partner's surface (sim/cartilage.h), the
+  /// proximal frame's Z through the joint centre, or the axis `axis_P` the spec gives.
+  enum class Axis { fit, frame, given };
+  Axis axis = Axis::fit;
+  FlexionAxis axis_P;  ///< Axis::given: in the proximal bone's body frame [m]
   /// Where the bones come closer over the arc than the thinnest layer allows, cut the bone back
   /// under a layer of min_m (reported) rather than leave the surfaces overlapping there: for a
   /// bone mesh that is not a true subchondral surface (a visualisation mesh, a coarse scan).
   bool cut_bone = false;
-};
-
-/// An axis in the world frame [m].
-struct FlexionAxis {
-  Eigen::Vector3d point = Eigen::Vector3d::Zero(), direction = Eigen::Vector3d::UnitZ();
+  /// Where the bone lies further from its partner over the arc than the thickest layer spans,
+  /// build the bone up by at most this much under a layer of max_m (reported) rather than leave
+  /// the vertex unshaped: for the same meshes, whose articular hollows are too deep (the Arm26
+  /// trochlear notch: 12.5 mm in radius over a 10 mm trochlea). 0: no build-up.
+  double fill_bone_m = 0.0;
 };
 
 /// The flexion axis the shaped cartilage turns about, and how congruent the surfaces are about
@@ -63,6 +70,7 @@ struct FlexionAxis {
 struct CartilageAxis {
   bool fitted = false;
   bool from_surface = false;  ///< the axis of the proximal bone's articular_surface, not a fit
+  bool given = false;         ///< the axis the spec gives (ConformingCartilage::Axis::given)
   FlexionAxis axis;
   double angle_from_frame_rad = 0.0, offset_from_centre_m = 0.0;  ///< from the frame's axis (the offset of this axis from the joint centre)
   double spread_frame_m = 0.0, spread_m = 0.0;
@@ -82,6 +90,8 @@ struct CartilageReport {
   double interference_m = 0.0;
   int cut = 0;              ///< vertices where the bone was cut back (cut_bone)
   double cut_max_m = 0.0;   ///< the deepest cut
+  int filled = 0;           ///< vertices where the bone was built up (fill_bone_m)
+  double fill_max_m = 0.0;  ///< the highest build-up
 };
 
 /// A fixed bone's articular surface as a smooth member of an implant family (mesh/implant)

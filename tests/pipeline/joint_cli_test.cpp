@@ -201,6 +201,19 @@ TEST(JointCli, shaped_cartilage_leaves_its_clearance_reports_what_it_did_and_rep
   EXPECT_FALSE(build["groove"].contains("surface_mesh"));
   // The same inputs, the same bytes.
   EXPECT_EQ(test::read_bytes(dir / "shaped" / "flexion.csv"), test::read_bytes(dir / "again" / "flexion.csv"));
+  // The frame's axis given as the axis itself (through the joint centre, along the groove's Z):
+  // the same shaping, the same motion, and the axis reported as the spec's.
+  const std::string frame = "axis: frame}";
+  spec.replace(spec.find(frame), frame.size(), "axis: {point_mm: [0, 0, 0], direction: [0, 0, 2]}}");
+  test::write_text(dir / "hinge.yaml", spec);
+  const auto given = arthro(base + " --out " + (dir / "given").string());
+  ASSERT_EQ(given.code, 0) << given.out;
+  EXPECT_EQ(test::read_bytes(dir / "shaped" / "flexion.csv"), test::read_bytes(dir / "given" / "flexion.csv"));
+  std::ifstream given_in(dir / "given" / "recording.json");
+  const nlohmann::json given_build = nlohmann::json::parse(given_in)["build"];
+  EXPECT_EQ(given_build["cartilage_axis"]["source"], "spec") << given_build;
+  EXPECT_NEAR(given_build["cartilage_axis"]["angle_from_frame_deg"].get<double>(), 0.0, 1e-9) << given_build;
+  EXPECT_EQ(given_build["spool"]["conforming_cartilage"]["conforming_vertices"], c["conforming_vertices"]);
   // The two constant layers fill the groove (10 + 0.25 + 0.25 = 10.5 mm): the spool turns on its
   // axis. The shaped layer leaves the 0.1 mm clearance, and the spool moves in it as the muscle
   // and the ligaments pull.

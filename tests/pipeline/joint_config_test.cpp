@@ -119,7 +119,7 @@ TEST(JointConfig, a_tissue_on_an_unknown_bone_is_named_when_the_joint_is_built) 
 TEST(JointConfig, conforming_cartilage_is_read_into_si_and_checked) {
   const std::string shaped = replaced(kSpec, "    cartilage_mm: 0.75\n",
                                       "    cartilage_mm: 0.75\n    conforming_cartilage: {clearance_mm: 0.3, min_mm: 0.5, max_mm: 2.5, flexion_deg: [10, 130], step_deg: 2, "
-                                      "congruence_mm: 1.5, axis: frame, cut_bone: true}\n");
+                                      "congruence_mm: 1.5, axis: frame, cut_bone: true, fill_bone_mm: 1.5}\n");
   const sim::ConformingCartilage c = load_joint_spec_text(shaped, "joint.yaml", "/base").anatomy.bones[1].conforming;
   EXPECT_TRUE(c.enabled);
   EXPECT_DOUBLE_EQ(c.clearance_m, 0.0003);
@@ -129,12 +129,24 @@ TEST(JointConfig, conforming_cartilage_is_read_into_si_and_checked) {
   EXPECT_NEAR(c.flexion_hi_rad, 130 * M_PI / 180, 1e-12);
   EXPECT_NEAR(c.step_rad, 2 * M_PI / 180, 1e-12);
   EXPECT_DOUBLE_EQ(c.congruence_m, 0.0015);
-  EXPECT_FALSE(c.fit_axis);
+  EXPECT_EQ(c.axis, sim::ConformingCartilage::Axis::frame);
   EXPECT_TRUE(c.cut_bone);
+  EXPECT_DOUBLE_EQ(c.fill_bone_m, 0.0015);
+  EXPECT_DOUBLE_EQ(sim::ConformingCartilage{}.fill_bone_m, 0.0);
+  // An axis the spec gives, in the proximal bone's frame: millimetres, its direction normalised.
+  const sim::ConformingCartilage given =
+      load_joint_spec_text(replaced(shaped, "axis: frame", "axis: {point_mm: [4.5, -289, -12.3], direction: [0, 0, 2]}"), "joint.yaml", "/base").anatomy.bones[1].conforming;
+  EXPECT_EQ(given.axis, sim::ConformingCartilage::Axis::given);
+  EXPECT_TRUE(given.axis_P.point.isApprox(Eigen::Vector3d(0.0045, -0.289, -0.0123)));
+  EXPECT_TRUE(given.axis_P.direction.isApprox(Eigen::Vector3d::UnitZ()));
+  EXPECT_NE(error_of(replaced(shaped, "axis: frame", "axis: {point_mm: [0, 0, 0], direction: [0, 0, 0]}")).find("conforming_cartilage.axis.direction': must not be zero"), std::string::npos)
+      << error_of(replaced(shaped, "axis: frame", "axis: {point_mm: [0, 0, 0], direction: [0, 0, 0]}"));
+  EXPECT_NE(error_of(replaced(shaped, "axis: frame", "axis: {direction: [0, 0, 1]}")).find("point_mm"), std::string::npos);
+  EXPECT_NE(error_of(replaced(shaped, "fill_bone_mm: 1.5", "fill_bone_mm: -1")).find("fill_bone_mm"), std::string::npos);
   EXPECT_FALSE(load_joint_spec_text(kSpec, "joint.yaml", "/base").anatomy.bones[1].conforming.enabled);
   EXPECT_NE(error_of(replaced(shaped, "max_mm: 2.5", "max_mm: 0.2")).find("must be at least min_mm"), std::string::npos);
   EXPECT_NE(error_of(replaced(shaped, "flexion_deg: [10, 130]", "flexion_deg: [130, 10]")).find("conforming_cartilage.flexion_deg"), std::string::npos);
-  EXPECT_NE(error_of(replaced(shaped, "axis: frame", "axis: best")).find("expected fit or frame, got 'best'"), std::string::npos);
+  EXPECT_NE(error_of(replaced(shaped, "axis: frame", "axis: best")).find("expected fit, frame or {point_mm, direction}, got 'best'"), std::string::npos);
   EXPECT_NE(error_of(replaced(shaped, "step_deg: 2", "stpe_deg: 2")).find("did you mean 'bones.conforming_cartilage.step_deg'"), std::string::npos);
   const std::string on_fixed = replaced(kSpec, "    cartilage_mm: 0.5\n", "    cartilage_mm: 0.5\n    conforming_cartilage: {}\n");
   EXPECT_NE(error_of(on_fixed).find("only a moving bone's cartilage is shaped"), std::string::npos) << error_of(on_fixed);

@@ -1,7 +1,8 @@
 // Shaping a bone's cartilage to its partner: a groove around a cylinder (a surface of revolution
 // about the arc's axis) conforms everywhere to the clearance; where the arc's axis is not the
 // partner's the distance varies and the groove keeps its constant layer; a groove too tight for
-// the thinnest layer is reported (interference) or cut back (cut_bone); and the axis fit finds
+// the thinnest layer is reported (interference) or cut back (cut_bone), one too wide for the
+// thickest is left or built up (fill_bone_m); and the axis fit finds
 // the cylinder's axis from a tilted, shifted start.
 #include "sim/cartilage.h"
 
@@ -99,6 +100,31 @@ TEST(Cartilage, a_groove_too_tight_for_the_thinnest_layer_is_reported_or_cut_bac
   EXPECT_NEAR(report.cut_max_m, 0.2 * kMm, 0.01 * kMm);
   EXPECT_DOUBLE_EQ(report.interference_m, 0.0);
   for (Eigen::Index v = 0; v < shaped.num_vertices(); ++v) EXPECT_NEAR(radius(shaped, v) - 0.5 * kMm, 10.4 * kMm, 0.01 * kMm) << v;
+}
+
+TEST(Cartilage, a_groove_too_wide_for_the_thickest_layer_is_left_or_built_up) {
+  // 13.5 - 10 - 0.3 - 0.1 = 3.1 mm of room for a layer of at most 2 mm.
+  const Scene scene(13.5, 10.0);
+  ConformingCartilage c = settings();
+  CartilageReport report;
+  TriMesh shaped = conform_cartilage(scene.bone(c), FlexionAxis{}, report);
+  EXPECT_EQ(report.conforming, 0);
+  EXPECT_EQ(report.filled, 0);
+  for (Eigen::Index v = 0; v < shaped.num_vertices(); ++v) EXPECT_EQ(shaped.V.row(v), scene.groove.V.row(v)) << v;
+  // Building the bone up by at most 1 mm is not enough; by 1.5 mm it is, under a 2 mm layer.
+  c.fill_bone_m = 1.0 * kMm;
+  conform_cartilage(scene.bone(c), FlexionAxis{}, report);
+  EXPECT_EQ(report.conforming, 0);
+  c.fill_bone_m = 1.5 * kMm;
+  shaped = conform_cartilage(scene.bone(c), FlexionAxis{}, report);
+  EXPECT_EQ(report.conforming, report.vertices);
+  EXPECT_EQ(report.filled, report.vertices);
+  EXPECT_EQ(report.at_max, report.vertices);
+  EXPECT_NEAR(report.fill_max_m, 1.1 * kMm, 0.01 * kMm);
+  EXPECT_NEAR(report.thickness_max_m, 2.0 * kMm, 1e-12);
+  for (Eigen::Index v = 0; v < shaped.num_vertices(); ++v) EXPECT_NEAR(radius(shaped, v) - 0.5 * kMm, 10.4 * kMm, 0.01 * kMm) << v;
+  c.fill_bone_m = -1e-3;
+  EXPECT_THROW(conform_cartilage(scene.bone(c), FlexionAxis{}, report), InputError);
 }
 
 TEST(Cartilage, the_axis_fit_finds_the_partners_axis_from_a_tilted_shifted_start) {
