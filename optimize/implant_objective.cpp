@@ -278,12 +278,15 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
     // computed, kept for the next (on every thread).
     other.derived = std::make_shared<const sim::BoneDerived>(surfaces[b], sim::surfaces_model(native_));
   }
-  // The moving bones' vertices within 40 mm of the joint centre, for seating.
+  // The moving bones' vertices within 40 mm of the joint centre, for seating: of their meshes,
+  // or where their cartilage is shaped, of the contact meshes that carry it (a bone built up
+  // under it, fill_bone_mm, is bone to the interpenetration check).
   const Eigen::Isometry3d X_WP = bs.X_WB;
   std::vector<Eigen::Vector3d> near;
-  for (const sim::BoneSpec& other : native.anatomy.bones) {
+  for (std::size_t b = 0; b < native.anatomy.bones.size(); ++b) {
+    const sim::BoneSpec& other = native.anatomy.bones[b];
     if (other.fixed) continue;
-    const TriMesh m = other.mesh ? *other.mesh : mesh::read_mesh(other.mesh_file, other.units);
+    const TriMesh m = other.conforming.enabled ? *surfaces[b].contact : other.mesh ? *other.mesh : mesh::read_mesh(other.mesh_file, other.units);
     for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
       const Eigen::Vector3d p_P = X_WP.inverse() * (other.X_WB * Eigen::Vector3d(m.V.row(v).transpose()));
       if ((p_P - placement.p_BI).norm() < 0.04) near.push_back(p_P);

@@ -454,6 +454,7 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
 
   // Everything the spec places on a bone, carried.
   Carrier carrier{bones, mirror_arm};
+  std::vector<std::string> refitted;  // moving bones whose given cartilage axis is refitted
   const std::filesystem::path out_path(o.out);
   const std::string stem = out_path.stem().string();
   std::vector<std::pair<std::filesystem::path, TriMesh>> meshes;
@@ -486,6 +487,15 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
         }
     }
     Bone& proximal = carrier.bone(spec.anatomy.roles.proximal, o.template_spec);
+    // A shaped cartilage's axis given in the spec is the template's trochlea's: the patient's is
+    // fitted to its own bones when the joint is built (carried with the humerus, the sample's
+    // axis shapes 1.6 % of patient2's ulnar articular area against 13 % fitted).
+    for (YAML::Node bn : root["bones"])
+      if (bn["conforming_cartilage"] && bn["conforming_cartilage"]["axis"] && bn["conforming_cartilage"]["axis"].IsMap()) {
+        bn["conforming_cartilage"]["axis"] = "fit";
+        refitted.push_back(bn["name"].as<std::string>());
+        bones_json[refitted.back()]["conforming_cartilage_axis"] = "fit: the template's given axis is replaced by one fitted to the patient's bones when the joint is built";
+      }
     if (root["joint"] && root["joint"]["centre_mm"]) root["joint"]["centre_mm"] = yaml_mm(carrier.carry(proximal, yaml_vec(root["joint"]["centre_mm"]), "joint.centre_mm"));
     auto world = [&](Bone& b, const Eigen::Vector3d& p_B) { return b.X_WB * p_B; };
     for (const char* list : {"ligaments", "muscles"})
@@ -551,6 +561,8 @@ int run_joint_adapt(const AdaptOptions& o, Verbosity verbosity) {
       std::fprintf(stderr, "%s: scale %.3f, residuals mean %.3f / p95 %.3f / max %.3f mm, %zu points carried%s\n", b.spec->name.c_str(), b.scale,
                    b.reg.template_to_patient.mean_m / kMm, b.reg.p95_m() / kMm, b.reg.max_m() / kMm, b.points.size(),
                    b.spec->fixed ? "" : (", seated on " + b.seated_on + ": gaps " + fixed_text(b.seat_gap_rms_m / kMm, 3) + " mm RMS from the template's").c_str());
+    for (const std::string& name : refitted)
+      std::fprintf(stderr, "%s: the template's conforming_cartilage.axis replaced by axis: fit (fitted to the patient's bones when the joint is built)\n", name.c_str());
     std::fprintf(stderr, "%s arm%s: %s\n", patient_side.c_str(), mirror_arm ? " (template mirrored)" : "", o.out.c_str());
   }
   return 0;

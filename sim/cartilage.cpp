@@ -188,10 +188,12 @@ CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxi
   CartilageAxis out;
   out.axis = axis;
   out.fitted = true;
-  out.evaluations = 1;
-  out.spread_m = mean_spread(fit_points(bones, axis, false, out.points), axis);
-  int frame_points = 0;
-  out.spread_frame_m = mean_spread(fit_points(bones, frame, false, frame_points), frame);
+  out.evaluations = 2;
+  // Measured as the fit measures its start and its result: on the vertices near the partner
+  // about the frame's axis, at the fit's few poses of the arc.
+  const std::vector<FitPoints> points = fit_points(bones, frame, true, out.points);
+  out.spread_m = mean_spread(points, axis);
+  out.spread_frame_m = mean_spread(points, frame);
   relate(out, frame);
   return out;
 }

@@ -65,7 +65,8 @@ std::vector<double> arc_turns(const ConformingCartilage& settings, double flexio
 CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start);
 
 /// A given axis (the articular surface's or the spec's: the caller says which) with how much the
-/// partners' distances vary over the arcs about it and about the proximal frame's axis `frame`.
+/// partners' distances vary over the arcs about it and about the proximal frame's axis `frame`,
+/// measured as fit_flexion_axis measures its start and its result (the same points and poses).
 CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame);
 
 /// The bone's contact mesh with its articular vertices moved along their normals by the shaped
