@@ -5,7 +5,9 @@
 # over the whole sweep and over 10-80 and 10-100 deg of flexion, the flexion axis' translation
 # and rotation, the unloaded valgus-varus range (the table in docs/kinematics.md).
 # The variants are copies of samples/elbow/joint.yaml in a scratch folder:
-#   shaped   conforming_cartilage: {} on ulna and radius (axis fitted to the trochlea)
+#   sample   as it is (since 2026-12-25 its ulna and radius shaped, the bone built up under them)
+#   constant the sample's constant layers (its conforming_cartilage keys removed)
+#   shaped   constant + conforming_cartilage: {} on ulna and radius (axis fitted to the trochlea)
 #   fit239   + the humerus' articular surface as `arthro implant fit` fits it, cut_bone
 #   fit180   the same fit with its articular arc set to 180 deg (the 239 deg fit overlaps the
 #            trochlear notch at the spec's pose), the forearm 0.6 mm posterior, no cut
@@ -24,7 +26,11 @@ sed 's/articular_arc_deg: {value: [0-9.e+-]*/articular_arc_deg: {value: 180/' "$
 python3 - "$out" <<'PY'
 import sys
 out = sys.argv[1]
-base = open(out + '/sample.yaml').read()
+sample = open(out + '/sample.yaml').read()
+# The constant layers: the sample without its own shaping (conforming_cartilage lines removed).
+base = ''.join(line for line in sample.splitlines(True) if not line.lstrip().startswith('conforming_cartilage:'))
+assert base != sample
+open(out + '/constant.yaml', 'w').write(base)
 def shaped(text, keys):
     return text.replace('    shell_spacing_mm: 2.5\n', '    shell_spacing_mm: 2.5\n    conforming_cartilage: {%s}\n' % keys)
 def surface(text, params):
@@ -41,7 +47,7 @@ open(out + '/fit180.yaml', 'w').write(fit180)
 PY
 echo "| spec | model | ROM deg | COR range mm (whole / 10-80 / 10-100 deg) | axis translation mm, rotation deg | valgus-varus range deg |"
 echo "|---|---|---|---|---|---|"
-for variant in sample shaped fit239 fit180; do
+for variant in sample constant shaped fit239 fit180; do
   for model in equilibrium dynamic; do
     dir="$out/$variant-$model"
     if ! "$arthro" simulate "$out/$variant.yaml" --model "$model" --protocol flexion-passive --out "$dir" -q 2> "$dir.err"; then

@@ -42,6 +42,11 @@ bones:
       - {centre_mm: [-9, 0, -1], radius_mm: 20}
       - {centre_mm: [-3, -15, 12], radius_mm: 10}
     shell_spacing_mm: 2.5
+    # The notch's cartilage shaped to the trochlea over 0-140 deg, 0.5 mm clear of it, the
+    # notch's floor built up by at most 2 mm where it lies deeper (README, "Cartilage"); the axis
+    # is the one axis: fit finds with a 0.2 mm clearance (with 0.5 mm it finds one 0.07 deg and
+    # 0.02 mm from it; a fit takes 3 s more per build)
+    conforming_cartilage: {fill_bone_mm: 2.0, clearance_mm: 0.5, axis: {point_mm: [5.5638, -289.9502, -12.3743], direction: [0.017526, 0.039489, 0.999066]}}
     shaft_mm: [{centre_mm: [0, -60, 10], radius_mm: 45}]   # meets the humerus in extreme flexion
     shaft_spacing_mm: 6
     shell_sphere_radius_mm: 1.5
@@ -57,6 +62,7 @@ bones:
     cartilage_mm: 1.0
     articular_mm: [{centre_mm: [1, -14, 22], radius_mm: 16}]
     shell_spacing_mm: 2.5
+    conforming_cartilage: {fill_bone_mm: 2.0, clearance_mm: 0.5, axis: {point_mm: [5.5638, -289.9502, -12.3743], direction: [0.017526, 0.039489, 0.999066]}}   # the dish to the capitellum, the same way
     shaft_mm: [{centre_mm: [2, -60, 30], radius_mm: 45}]
     shaft_spacing_mm: 6
     shell_sphere_radius_mm: 1.5
@@ -92,19 +98,19 @@ ligaments:
     origin: {bone: humerus, point_mm: [-4.4, -285.8, -37.4]}
     insertion: {bone: ulna, point_mm: [-16.4, -1.9, -10.6]}
     stiffness_N_per_mm: 52.2
-    reference_strain: -0.26           # calibrated (hand-set -0.35): slack in extension, taut in deep flexion
+    reference_strain: -0.275          # calibrated (hand-set -0.35): slack in extension, taut in deep flexion
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
-    reference_strain: 0.065           # calibrated (hand-set 0.03)
+    reference_strain: 0.08            # calibrated (hand-set 0.03); at the upper bound
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
     origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
     insertion: {bone: ulna, point_mm: [-12.2, -37.8, 17.8]}
     stiffness_N_per_mm: 57.0
-    reference_strain: 0.08            # calibrated (hand-set 0.03); at the calibration's upper bound
+    reference_strain: 0.04            # calibrated (hand-set 0.03)
     damping_Ns_per_mm: 0.1
   # The annular ligament encircles the radial head from the anterior to the posterior margin
   # of the ulna's radial notch. A frictionless ring around the head pulls through its centre, so
@@ -128,7 +134,7 @@ ligaments:
     origin: {bone: humerus, point_mm: [6.4, -272.9, -6.3]}
     insertion: {bone: ulna, point_mm: [3.5, -14.8, -1.9]}
     stiffness_N_per_mm: 20.0
-    reference_strain: 0.0
+    reference_strain: 0.08            # calibrated (hand-set 0.0); at the upper bound
     damping_Ns_per_mm: 0.1
   # Distal radioulnar joint and interosseous membrane (stiffness assumed: not in Regan 1991):
   # without them the distal radius would swing free.

@@ -72,30 +72,30 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   AnalysisOptions options;
   options.smoothing_s = 0.0;
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
-  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -6.60, 1.0);
-  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 137.70, 2.0);
-  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the posterior medial collateral most; the bulk not touched
-  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.70, 0.5);
+  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -3.69, 1.0);
+  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 137.38, 2.0);
+  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the anterior medial collateral most; the bulk not touched
+  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.37, 0.5);
   EXPECT_LE(sweep.valgus_reversals, 1);  // turns back by more than 0.5 deg: 1 since 2026-12-24 (3 before the bulk's end moved)
-  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 14.35, 0.5);
+  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 12.29, 0.5);
   // The ulna's turn about its own long axis as the posterior medial collateral tightens: what turns
   // the flexion axis (docs/kinematics.md, "What turns the flexion axis").
-  EXPECT_NEAR(sweep.internal_range_rad / kDeg, 20.4, 3.0);
+  EXPECT_NEAR(sweep.internal_range_rad / kDeg, 14.3, 3.0);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());
-  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 3.46, 1.0);
-  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 3.52, 1.5);
-  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 17.5, 4.0);
+  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 2.26, 0.7);
+  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 2.40, 1.0);
+  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 16.05, 4.0);
   std::map<std::string, analysis::Peak> peaks;
   for (const MomentArmCurve& c : sweep.moment_arms) peaks[c.muscle] = c.excursion_peak;
   for (const auto& [muscle, cm, deg] : std::vector<std::tuple<std::string, double, double>>{
-           {"biceps", 4.70, 103},
-           {"brachialis", 1.48, 65},
-           {"brachioradialis", 7.61, 108},
-           {"triceps", -2.39, 56},
-           {"extensor_carpi_radialis_longus", 4.19, 119},
-           {"pronator_teres", 1.44, 103}}) {
+           {"biceps", 4.70, 112},
+           {"brachialis", 1.40, 55},
+           {"brachioradialis", 7.33, 109},
+           {"triceps", -2.34, 29},
+           {"extensor_carpi_radialis_longus", 4.12, 109},
+           {"pronator_teres", 1.49, 121}}) {
     SCOPED_TRACE(muscle);
     ASSERT_TRUE(peaks[muscle].found);
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
@@ -118,10 +118,10 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   for (const LaxityCurve::At& a : lax.laxity[0].at_angles) at[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   for (const LaxityCurve::At& a : lax.laxity[1].at_angles) at15[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   ASSERT_TRUE(at.count(30) && at.count(90) && at15.count(90));
-  EXPECT_NEAR(at[30], 4.77, 0.5);
-  EXPECT_NEAR(at[90], 3.19, 0.5);
+  EXPECT_NEAR(at[30], 2.65, 0.5);
+  EXPECT_NEAR(at[90], 1.57, 0.5);
   EXPECT_GT(at[30], at[90]);  // wider below 40 deg, as Bottlang 2000 found
-  EXPECT_NEAR(at15[90], 7.11, 0.8);
+  EXPECT_NEAR(at15[90], 4.05, 0.8);
 }
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an
@@ -130,7 +130,7 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
 // chains (the whole-length law); the dynamic forearm is held at 100 deg of servo target for 3 s,
 // and the equilibrium model solved from where it rests moves the ulna and the radius by less
 // than 0.25 mm and 0.5 deg (issue 19's target: 0.5 mm and 1 deg; on 2026-12-24 0.03 mm and
-// 0.08 deg, 0.12 mm and 0.13 deg). Before, the ulna moved 6.0 deg while the dynamic servo's
+// 0.08 deg, 0.12 mm and 0.13 deg; the radius, below, since its dish conforms). Before, the ulna moved 6.0 deg while the dynamic servo's
 // torque twisted the forearm about its own axis and the pronation hold did not act at the
 // styloid as the equilibrium model's does, and the radius 0.8 mm and 2 deg at 86 deg of flexion
 // while the two models pressed differently decimated contact meshes.
@@ -176,12 +176,15 @@ TEST(ElbowSample, the_dynamic_model_at_rest_is_at_an_equilibrium_of_the_equilibr
   settings.max_iterations = 400;
   q = solve_equilibrium(energy, q, chains, EnergyInputs{}, settings, "chains").q;
   q = solve_equilibrium(energy, q, all, in, settings, "from the dynamic rest").q;
-  for (const int bone : {joint.distal, joint.radius}) {
+  // The ulna within 0.25 mm and 0.5 deg; the radius, whose dish conforms to the capitellum since
+  // 2026-12-25 (0.28 mm and 0.53 deg that day; 0.26 mm and 0.63 deg after a 5 s hold, so it is no
+  // slower settling), within issue 19's 0.5 mm and 1 deg.
+  for (const auto& [bone, mm, deg] : {std::tuple<int, double, double>{joint.distal, 0.25, 0.5}, {joint.radius, 0.5, 1.0}}) {
     SCOPED_TRACE(spec.anatomy.bones[static_cast<std::size_t>(bone)].name);
     const Eigen::Isometry3d X_rest = energy.poses(q)[static_cast<std::size_t>(bone)];
     const Eigen::Isometry3d& X_dyn = s.bodies[static_cast<std::size_t>(bone)].X_WB;
-    EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), 0.25e-3);
-    EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), 0.5 * kDeg);
+    EXPECT_LT((X_rest * joint.p_D_centre - X_dyn * joint.p_D_centre).norm(), mm * 1e-3);
+    EXPECT_LT(Eigen::AngleAxisd(X_dyn.linear().transpose() * X_rest.linear()).angle(), deg * kDeg);
   }
 }
 

@@ -14,10 +14,12 @@ namespace arthro::optimize {
 namespace {
 
 TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the_clearance_cannot_be_reached) {
-  // An implant at the corner of the axis box (found by SLSQP in the recovery): the ulna's notch
-  // embraces it (most likely), and no push of the forearm reaches the 0.2 mm clearance. The dynamic model cannot
-  // start there; the equilibrium model, whose cartilage may start compressed, starts from the best
-  // seat, with the bone surfaces apart.
+  // An implant 95 % of the way from the defaults to the corner of the axis box (found by SLSQP in
+  // the recovery): the ulna's notch embraces it, and no push of the forearm reaches the 0.2 mm
+  // clearance. The dynamic model cannot start there; the equilibrium model, whose cartilage may
+  // start compressed, starts from the best seat, with the bone surfaces apart. (At the corner
+  // itself, since the sample's notch conforms to the trochlea, neither model can start: the
+  // bones would cross.)
   sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
   ObjectiveSettings settings;
   settings.free = {"capitellum_sagittal_radius_mm", "trochlear_sulcus_radius_mm", "axis_offset_y_mm", "axis_offset_z_mm", "axis_varus_valgus_deg", "axis_internal_external_deg"};
@@ -28,12 +30,15 @@ TEST(ImplantObjective, the_equilibrium_model_starts_from_the_best_seat_where_the
   for (const sim::JointModel model : {sim::JointModel::dynamic, sim::JointModel::equilibrium}) {
     spec.model = model;
     const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+    const std::vector<double> defaults = objective.values(objective.start());
+    std::vector<double> v = objective.values(x);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = defaults[i] + 0.95 * (v[i] - defaults[i]);
     if (model == sim::JointModel::dynamic) {
-      EXPECT_THROW(objective.implanted_spec(objective.values(x)), ProcessError);
+      EXPECT_THROW(objective.implanted_spec(v), ProcessError);
       continue;
     }
     double seat = 0;
-    const sim::JointSpec seated = objective.implanted_spec(objective.values(x), nullptr, &seat);
+    const sim::JointSpec seated = objective.implanted_spec(v, nullptr, &seat);
     EXPECT_GT(seat, 0.0);
     EXPECT_LE(seat, settings.max_seat_m);
     Progress progress;

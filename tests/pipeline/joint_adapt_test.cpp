@@ -135,6 +135,18 @@ TEST(JointAdapt, a_deformed_sample_gets_its_points_within_a_millimetre_and_simul
   // The forearm seated where the deformation put it: its articular landmarks in the humerus'
   // frame, against the truth carried into that frame.
   const sim::JointSpec adapted = pipeline::load_joint_spec(dir / "patient.yaml");
+  // The sample's shaped cartilage turns about the axis fitted to its own trochlea: the patient's
+  // is fitted to the patient's bones (the report says so).
+  int refitted = 0;
+  for (const sim::BoneSpec& b : adapted.anatomy.bones)
+    if (bone_spec(b.name).conforming.axis == sim::ConformingCartilage::Axis::given) {
+      SCOPED_TRACE(b.name);
+      ++refitted;
+      EXPECT_TRUE(b.conforming.enabled);
+      EXPECT_EQ(b.conforming.axis, sim::ConformingCartilage::Axis::fit);
+      EXPECT_TRUE(report["bones"][b.name].contains("conforming_cartilage_axis")) << report["bones"][b.name].dump().substr(0, 300);
+    }
+  EXPECT_EQ(refitted, 2);  // the ulna and the radius
   const Eigen::Isometry3d humerus_from_scan = frame(report["bones"]["humerus"]["body_frame_in_input"]).inverse() * patient.scanner("humerus");
   for (const auto& [bone, landmark] : std::vector<std::pair<std::string, std::string>>{{"ulna", "olecranon"}, {"radius", "radial_head_centre"}}) {
     SCOPED_TRACE(landmark);
