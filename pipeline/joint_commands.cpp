@@ -198,9 +198,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                                                {"bone_filled_vertices", c.filled},
                                                {"bone_fill_max_mm", mm(c.fill_max_m)}};
   }
+  // The shaped cartilage's axis in the proximal bone's frame (written, and printed below).
+  const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
+  const Eigen::Vector3d axis_point_P = X_PW * joint.cartilage_axis.axis.point, axis_direction_P = X_PW.linear() * joint.cartilage_axis.axis.direction;
   if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
-    const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
-    const Eigen::Vector3d p = X_PW * a.axis.point, d = X_PW.linear() * a.axis.direction;
+    const Eigen::Vector3d& p = axis_point_P;
+    const Eigen::Vector3d& d = axis_direction_P;
     build["cartilage_axis"] = {{"point_mm", {mm(p.x()), mm(p.y()), mm(p.z())}},
                                {"direction", {round_to(d.x(), 6), round_to(d.y(), 6), round_to(d.z(), 6)}},
                                {"source", a.from_surface ? "articular_surface" : a.given ? "spec" : "fitted"},
@@ -274,8 +277,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                     joint.model.bodies[i].name.c_str(), c.conforming, c.vertices, 100.0 * c.area_fraction, c.thickness_min_m * 1e3, c.thickness_max_m * 1e3,
                     c.thickness_mean_m * 1e3, c.at_min, c.at_max, c.interference_m * 1e3, c.cut, c.cut_max_m * 1e3, c.filled, c.fill_max_m * 1e3);
     if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
-      const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
-      const Eigen::Vector3d p = X_PW * a.axis.point * 1e3, d = X_PW.linear() * a.axis.direction;
+      const Eigen::Vector3d p = axis_point_P * 1e3, &d = axis_direction_P;
       std::printf("flexion axis of the shaped cartilage (%s): %.2f deg and %.2f mm from the proximal frame's axis through the joint centre; "
                   "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis); "
                   "in the proximal bone's frame axis: {point_mm: [%.4f, %.4f, %.4f], direction: [%.6f, %.6f, %.6f]}\n",
