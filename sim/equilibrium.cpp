@@ -850,6 +850,11 @@ State JointEnergy::state(const Eigen::VectorXd& q, const EnergyInputs& in, doubl
   return s;
 }
 
+namespace {
+constexpr double kFloorStep = 1e-9;   ///< mm or rad: a Newton step this small places the pose to a nanometre
+constexpr double kFloorFactor = 10;   ///< residuals up to this multiple of the tolerances count as rounding there
+}  // namespace
+
 SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& q0, const std::vector<bool>& free, const EnergyInputs& in,
                               const EquilibriumSettings& settings, const std::string& where) {
   const int n = energy.size();
@@ -896,6 +901,8 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
   };
   // The evaluation at the accepted trial when the line search already took its derivatives.
   std::optional<JointEnergy::Evaluation> known;
+  // Whether the last Newton step moved no parameter by more than kFloorStep (see below).
+  bool floor_step = false;
   for (int it = 0;; ++it) {
     JointEnergy::Evaluation ev = known ? std::move(*known) : energy.evaluate(q, in, true);
     known.reset();
@@ -987,7 +994,16 @@ SolveResult solve_equilibrium(const JointEnergy& energy, const Eigen::VectorXd& 
     if (!std::isfinite(ev.energy_J) || !g.allFinite()) {
       throw ProcessError("equilibrium " + where + ": the energy is not finite (a bone left the contact fields or a tissue's path collapsed)");
     }
-    if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0) {
+    // At the rounding floor: two Newton steps in a row that move no parameter by more than
+    // kFloorStep (mm, rad) place the pose to a nanometre, and where the residual still lies
+    // above the tolerances but within kFloorFactor of them it is the rounding of the contact
+    // fields' gradients, which no step reduces (the line search then only takes steps that
+    // change nothing). Such a pose is solved; its residual is recorded with it (residual_N,
+    // residual_Nm). A pose that converges takes one such step at most, so this changes none.
+    const bool tiny = m > 0 && step.cwiseAbs().maxCoeff() <= kFloorStep;
+    const bool at_floor = tiny && floor_step && force <= kFloorFactor * settings.force_tolerance_N && moment <= kFloorFactor * settings.moment_tolerance_Nm;
+    floor_step = tiny;
+    if ((force <= settings.force_tolerance_N && moment <= settings.moment_tolerance_Nm) || m == 0 || at_floor) {
       // The servo's spring, 1/2 k (q_0 - target)^2, is the only term that depends on its target:
       // H dq/d(target) = k e_0 at the solution.
       const bool servo = !std::isnan(in.servo_target_rad) && in.servo_stiffness_Nm_per_rad > 0 &&
