@@ -82,35 +82,39 @@ bulk:
     to_mm: [38, -230, 0]
     radius_mm: 20
 
-# Stiffness: Regan et al. 1991 (thesis Table A3.2). The reference strains of the four collateral
-# bundles are calibrated (bench/calibrate_ligaments.py, 2026-12-24: against the ROM, the 7 N
-# laxity, its widening below 40 deg, the valgus-varus and the COR path ranges; residuals in
-# docs/kinematics.md). Straight bands (segments: 1): a segmented
+# Stiffness: Regan et al. 1991 (thesis Table A3.2). The anterior medial collateral and the
+# lateral collateral complex (radial and lateral ulnar bundles) originate on the flexion axis,
+# where they stay isometric (Morrey and An 1985): since 2026-12-25 their origins are the points
+# of the shaped cartilage's axis (the ulna's conforming_cartilage axis) nearest to where they
+# were placed on the epicondyles (2.5 and 1.5 mm away). The reference strains of the collateral
+# bundles and the capsule are calibrated (bench/calibrate_ligaments.py --axis-rotation,
+# 2026-12-25: against the ROM, the 7 N laxity, its widening below 40 deg, the valgus-varus and
+# the COR path ranges and the flexion axis' rotation; residuals in docs/kinematics.md). Straight bands (segments: 1): a segmented
 # ligament this stiff needs nodes far heavier than tissue to stay stable at a 1 ms step.
 ligaments:
   - name: anterior_medial_collateral
-    origin: {bone: humerus, point_mm: [2.7, -290.4, -38.5]}
+    origin: {bone: humerus, point_mm: [5.106, -290.984, -38.519]}   # on the axis (placed at [2.7, -290.4, -38.5] until 2026-12-25)
     insertion: {bone: ulna, point_mm: [-5.2, -20.2, -9.9]}
     stiffness_N_per_mm: 72.3
-    reference_strain: 0.08            # calibrated (hand-set 0.04); at the calibration's upper bound
+    reference_strain: 0.01            # calibrated (hand-set 0.04; 0.08 with the origin off the axis)
     damping_Ns_per_mm: 0.1
   - name: posterior_medial_collateral
     origin: {bone: humerus, point_mm: [-4.4, -285.8, -37.4]}
     insertion: {bone: ulna, point_mm: [-16.4, -1.9, -10.6]}
     stiffness_N_per_mm: 52.2
-    reference_strain: -0.275          # calibrated (hand-set -0.35): slack in extension, taut in deep flexion
+    reference_strain: -0.345          # calibrated (hand-set -0.35): slack in extension, taut beyond about 90 deg
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
-    origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
+    origin: {bone: humerus, point_mm: [6.087, -288.771, 17.456]}   # on the axis (placed at [6.3, -287.3, 17.4] until 2026-12-25)
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
     reference_strain: 0.08            # calibrated (hand-set 0.03); at the upper bound
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
-    origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4]}
+    origin: {bone: humerus, point_mm: [6.087, -288.771, 17.456]}   # the radial collateral's origin
     insertion: {bone: ulna, point_mm: [-12.2, -37.8, 17.8]}
     stiffness_N_per_mm: 57.0
-    reference_strain: 0.04            # calibrated (hand-set 0.03)
+    reference_strain: 0.02            # calibrated (hand-set 0.03)
     damping_Ns_per_mm: 0.1
   # The annular ligament encircles the radial head from the anterior to the posterior margin
   # of the ulna's radial notch. A frictionless ring around the head pulls through its centre, so
@@ -134,7 +138,7 @@ ligaments:
     origin: {bone: humerus, point_mm: [6.4, -272.9, -6.3]}
     insertion: {bone: ulna, point_mm: [3.5, -14.8, -1.9]}
     stiffness_N_per_mm: 20.0
-    reference_strain: 0.08            # calibrated (hand-set 0.0); at the upper bound
+    reference_strain: 0.05            # calibrated (hand-set 0.0)
     damping_Ns_per_mm: 0.1
   # Distal radioulnar joint and interosseous membrane (stiffness assumed: not in Regan 1991):
   # without them the distal radius would swing free.

@@ -58,12 +58,14 @@ TEST(ElbowSample, every_protocol_runs_without_a_guard_trip) {
 }
 
 // The sample's kinematics on the equilibrium model (its poses are exact and repeat), pinned to
-// what was measured on 2026-12-24 with tolerances a regression would break: today's numbers,
+// what was measured on 2026-12-25 with tolerances a regression would break: today's numbers,
 // not the targets (docs/kinematics.md has both). Until the flexor bulk's flat end (as Bullet
 // collides with it) replaced the capsule this model had taken it for, the forearm met the
 // capsule's round end 20 mm lower: flexion ended at 113.4 deg, and the 15 N valgus run
 // dislocated the ulna (24 mm at 2.36 s). The collateral ligaments' reference strains are the
-// calibrated ones (bench/calibrate_ligaments.py; samples/elbow/README.md).
+// calibrated ones (bench/calibrate_ligaments.py; samples/elbow/README.md). Until the isometric
+// bundles' origins moved onto the shaped cartilage's axis (2026-12-25) the flexion axis turned
+// 16.05 deg, the forearm 14.3 deg about its own axis, and the COR path was 2.26 mm.
 TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
   spec.model = JointModel::equilibrium;
@@ -72,30 +74,30 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   AnalysisOptions options;
   options.smoothing_s = 0.0;
   const JointReport sweep = analyze_joint(joint_meta(joint, Protocol::flexion_passive), run_protocol(joint, Protocol::flexion_passive, progress), options);
-  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -3.69, 1.0);
-  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 137.38, 2.0);
-  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the anterior medial collateral most; the bulk not touched
-  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 4.37, 0.5);
-  EXPECT_LE(sweep.valgus_reversals, 1);  // turns back by more than 0.5 deg: 1 since 2026-12-24 (3 before the bulk's end moved)
-  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 12.29, 0.5);
+  EXPECT_NEAR(sweep.rom.extension_rad / kDeg, -4.61, 1.0);
+  EXPECT_NEAR(sweep.rom.flexion_rad / kDeg, 135.31, 2.0);
+  EXPECT_EQ(sweep.rom.flexion.limited_by, "tissue");  // the posterior medial collateral most; the bulk not touched
+  EXPECT_NEAR(sweep.valgus_range_rad / kDeg, 2.90, 0.5);
+  EXPECT_LE(sweep.valgus_reversals, 1);  // turns back by more than 0.5 deg: 0 since 2026-12-25 (1 the day before, 3 before the bulk's end moved)
+  EXPECT_NEAR(sweep.carrying_angle_rad / kDeg, 12.47, 0.5);
   // The ulna's turn about its own long axis as the posterior medial collateral tightens: what turns
   // the flexion axis (docs/kinematics.md, "What turns the flexion axis").
-  EXPECT_NEAR(sweep.internal_range_rad / kDeg, 14.3, 3.0);
+  EXPECT_NEAR(sweep.internal_range_rad / kDeg, 5.91, 2.0);
   std::size_t helical = 0;
   while (helical < sweep.cor.size() && sweep.cor[helical].method != "helical_axis") ++helical;
   ASSERT_LT(helical, sweep.cor.size());
-  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 2.26, 0.7);
-  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 2.40, 1.0);
-  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 16.05, 4.0);
+  EXPECT_NEAR(sweep.cor_range[helical].range_sagittal_m * 1e3, 2.66, 0.7);
+  EXPECT_NEAR(sweep.flexion_axis.translation_m * 1e3, 2.75, 1.0);
+  EXPECT_NEAR(sweep.flexion_axis.rotation_rad / kDeg, 9.73, 3.0);
   std::map<std::string, analysis::Peak> peaks;
   for (const MomentArmCurve& c : sweep.moment_arms) peaks[c.muscle] = c.excursion_peak;
   for (const auto& [muscle, cm, deg] : std::vector<std::tuple<std::string, double, double>>{
-           {"biceps", 4.70, 112},
-           {"brachialis", 1.40, 55},
-           {"brachioradialis", 7.33, 109},
-           {"triceps", -2.34, 29},
-           {"extensor_carpi_radialis_longus", 4.12, 109},
-           {"pronator_teres", 1.49, 121}}) {
+           {"biceps", 4.80, 105},
+           {"brachialis", 1.47, 52},
+           {"brachioradialis", 7.34, 111},
+           {"triceps", -2.31, 25},
+           {"extensor_carpi_radialis_longus", 4.10, 111},
+           {"pronator_teres", 1.75, 105}}) {
     SCOPED_TRACE(muscle);
     ASSERT_TRUE(peaks[muscle].found);
     EXPECT_NEAR(peaks[muscle].value * 100, cm, 0.1 * std::abs(cm));
@@ -118,10 +120,10 @@ TEST(ElbowSample, equilibrium_kinematics_are_pinned) {
   for (const LaxityCurve::At& a : lax.laxity[0].at_angles) at[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   for (const LaxityCurve::At& a : lax.laxity[1].at_angles) at15[static_cast<int>(std::lround(a.flexion_rad / kDeg))] = a.mean_rad / kDeg;
   ASSERT_TRUE(at.count(30) && at.count(90) && at15.count(90));
-  EXPECT_NEAR(at[30], 2.65, 0.5);
-  EXPECT_NEAR(at[90], 1.57, 0.5);
+  EXPECT_NEAR(at[30], 5.12, 0.5);
+  EXPECT_NEAR(at[90], 3.67, 0.5);
   EXPECT_GT(at[30], at[90]);  // wider below 40 deg, as Bottlang 2000 found
-  EXPECT_NEAR(at15[90], 4.05, 0.8);
+  EXPECT_NEAR(at15[90], 6.67, 0.8);
 }
 
 // The two models apply the same forces: the dynamic model held at a flexion comes to rest at an

@@ -232,7 +232,9 @@ TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec_and_the_same_one
 // Another model's bones (samples/patient2: not a deformed copy of the sample): every bone fits
 // within the default bounds (the radius only once the registration's cubic stage, which folds
 // it, gives way to the quadratic), and the equilibrium model's passive sweep runs on the
-// adapted joint without a guard trip.
+// adapted joint without a guard trip. (Since the sample's isometric ligaments moved onto its
+// cartilage axis the sweep's first pose stalls at 1.46e-6 N of residual force, the rounding
+// floor: the equilibrium solver's floor rule solves it, docs/simulation.md.)
 TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
   TempDir dir;
   std::string bones;
