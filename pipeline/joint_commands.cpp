@@ -198,6 +198,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                                                {"bone_filled_vertices", c.filled},
                                                {"bone_fill_max_mm", mm(c.fill_max_m)}};
   }
+  // The attachments the spec put on the flexion axis, and how far each moved to it.
+  if (!joint.axis_attachments.empty()) {
+    nlohmann::json moved = nlohmann::json::array();
+    for (const sim::AxisAttachment& a : joint.axis_attachments) moved.push_back({{"where", a.where}, {"moved_mm", mm(a.moved_m)}});
+    build["attachments_on_axis"] = moved;
+  }
   // The shaped cartilage's axis in the proximal bone's frame (written, and printed below).
   const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
   const Eigen::Vector3d axis_point_P = X_PW * joint.cartilage_axis.axis.point, axis_direction_P = X_PW.linear() * joint.cartilage_axis.axis.direction;
@@ -283,6 +289,19 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                   "in the proximal bone's frame axis: {point_mm: [%.4f, %.4f, %.4f], direction: [%.6f, %.6f, %.6f]}\n",
                   a.from_surface ? "the articular surface's" : a.given ? "the spec's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
                   a.spread_m * 1e3, a.points, a.spread_frame_m * 1e3, p.x(), p.y(), p.z(), d.x(), d.y(), d.z());
+    }
+    if (!joint.axis_attachments.empty()) {
+      std::string list;
+      for (const sim::AxisAttachment& a : joint.axis_attachments) {
+        char moved[32];
+        std::snprintf(moved, sizeof moved, " %.2f mm", a.moved_m * 1e3);
+        if (!list.empty()) list += ", ";
+        list += a.where;
+        list += moved;
+      }
+      std::printf("attachments put on the flexion axis (%s), moved from the spec's points by: %s\n",
+                  std::any_of(joint.cartilage.begin(), joint.cartilage.end(), [](const sim::CartilageReport& c) { return c.conformed; }) ? "the shaped cartilage's" : "the proximal frame's Z through the joint centre",
+                  list.c_str());
     }
     std::printf("recording: %s\n", (out / "recording.json").c_str());
   }

@@ -27,6 +27,7 @@ sim::PointSpec point(Reader r) {
   sim::PointSpec p;
   p.bone = r.required_text("bone");
   p.p_B = r.vec3("point_mm", kMm);
+  p.on_axis = r.boolean("on_axis", false);
   r.done();
   return p;
 }

@@ -364,12 +364,7 @@ JointEnergy::JointEnergy(const Joint& joint) : impl_(std::make_unique<Impl>(join
       path.node_radius = tissue.node_radius_m;
       path.node_mass = tissue.node_mass_kg;
     } else {
-      for (const PointSpec& v : spec.anatomy.tissues[t].via) {
-        int body = -1;
-        for (std::size_t b = 0; b < nb; ++b)
-          if (spec.anatomy.bones[b].name == v.bone) body = static_cast<int>(b);
-        path.points.push_back({body, v.p_B});
-      }
+      for (const Attachment& v : tissue.via) path.points.push_back({v.body, v.p_B});
     }
     path.points.push_back({tissue.insertion.body, tissue.insertion.p_B});
     path.slack = tissue.slack_length_m;

@@ -394,6 +394,48 @@ mesh::implant::Placement proximal_placement(const JointSpec& spec) {
   return mesh::implant::placement_from_axes(c, lateral, proximal, anterior);
 }
 
+namespace {
+
+// Whether joint_surfaces shapes this bone's cartilage.
+bool shapes_cartilage(const BoneSpec& bs) { return !bs.fixed && bs.conforming.enabled && !bs.contact_mesh; }
+
+// The proximal frame's Z through the joint centre (world frame) of a joint whose frames are set.
+FlexionAxis frame_axis(const Joint& frames, const std::vector<BoneSpec>& bones) {
+  const Eigen::Isometry3d& X_WP = bones[static_cast<std::size_t>(frames.proximal)].X_WB;
+  return FlexionAxis{X_WP * frames.p_P_centre, (X_WP.linear() * frames.X_PA.linear().col(2)).normalized()};
+}
+
+}  // namespace
+
+FlexionAxis attachment_axis(const JointSpec& spec, const CartilageAxis& cartilage) {
+  if (std::any_of(spec.anatomy.bones.begin(), spec.anatomy.bones.end(), shapes_cartilage)) return cartilage.axis;
+  Joint frames;
+  frames.spec = spec;
+  set_frames(frames);
+  return frame_axis(frames, spec.anatomy.bones);
+}
+
+std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W) {
+  std::vector<AxisAttachment> moved;
+  const Eigen::Vector3d u = axis_W.direction.normalized();
+  for (TissueSpec& ts : spec.anatomy.tissues) {
+    const std::string where = (ts.kind == TissueKind::muscle ? "muscles." : "ligaments.") + ts.name;
+    auto place = [&](PointSpec& p, const std::string& key) {
+      if (!p.on_axis) return;
+      const BoneSpec& bone = spec.anatomy.bones[static_cast<std::size_t>(bone_index(spec, p.bone, where + "." + key))];
+      const Eigen::Vector3d w = bone.X_WB * p.p_B;
+      const Eigen::Vector3d on = axis_W.point + u.dot(w - axis_W.point) * u;
+      p.p_B = bone.X_WB.inverse() * on;
+      p.on_axis = false;
+      moved.push_back({where + "." + key, (on - w).norm()});
+    };
+    place(ts.origin, "origin");
+    place(ts.insertion, "insertion");
+    for (std::size_t k = 0; k < ts.via.size(); ++k) place(ts.via[k], "via[" + std::to_string(k) + "]");
+  }
+  return moved;
+}
+
 std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports, CartilageAxis* fitted) {
   const auto& bones = spec.anatomy.bones;
   std::vector<BoneSurfaces> out;
@@ -420,8 +462,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   }
   if (reports) reports->assign(bones.size(), CartilageReport{});
   if (fitted) *fitted = CartilageAxis{};
-  auto shaped = [&](const BoneSpec& bs) { return !bs.fixed && bs.conforming.enabled && !bs.contact_mesh; };
-  if (std::none_of(bones.begin(), bones.end(), shaped)) return out;
+  if (std::none_of(bones.begin(), bones.end(), shapes_cartilage)) return out;
 
   // The flexion axis (the proximal frame's Z through the joint centre, world frame) and the
   // flexion of the spec's pose, from which the arc turns the forearm.
@@ -432,9 +473,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   for (std::size_t i = 0; i < bones.size(); ++i) s[i].X_WB = bones[i].X_WB;
   const double flexion0 = flexion_of(frames, s).angle;
   const Eigen::Isometry3d& X_WP = bones[static_cast<std::size_t>(frames.proximal)].X_WB;
-  FlexionAxis frame_axis;
-  frame_axis.direction = (X_WP.linear() * frames.X_PA.linear().col(2)).normalized();
-  frame_axis.point = X_WP * frames.p_P_centre;
+  const FlexionAxis frame = frame_axis(frames, bones);
 
   // Partners are measured on their whole surfaces with their constant layers (how the contact
   // sees them: the samples of one bone press on the field of the other).
@@ -448,7 +487,7 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   for (const ContactBone& cb : contact_bones(spec, frames.distal)) {
     const std::size_t a = cb.bone;
     const BoneSpec& bs = bones[a];
-    if (!shaped(bs)) continue;
+    if (!shapes_cartilage(bs)) continue;
     ShapedBone sb;
     sb.contact = out[a].contact.get();
     sb.region = &bs.articular;
@@ -473,19 +512,19 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
     if (sb.settings.axis == Axis::given) giving.push_back(sb);
   }
   CartilageAxis axis;
-  axis.axis = frame_axis;
+  axis.axis = frame;
   if (!fitting.empty()) {
     // The smooth articular surface's own axis when it has one; else the fitted one.
-    axis = surface_axis ? axis_spread(fitting, *surface_axis, frame_axis) : fit_flexion_axis(fitting, frame_axis);
+    axis = surface_axis ? axis_spread(fitting, *surface_axis, frame) : fit_flexion_axis(fitting, frame);
     axis.from_surface = surface_axis.has_value();
   } else if (!giving.empty()) {
-    axis = axis_spread(giving, given_axis(giving.front()), frame_axis);
+    axis = axis_spread(giving, given_axis(giving.front()), frame);
     axis.given = true;
   }
   if (fitted) *fitted = axis;
   for (std::size_t k = 0; k < shaped_bones.size(); ++k) {
     const ShapedBone& sb = shaped_bones[k];
-    const FlexionAxis about = sb.settings.axis == Axis::fit ? axis.axis : sb.settings.axis == Axis::given ? given_axis(sb) : frame_axis;
+    const FlexionAxis about = sb.settings.axis == Axis::fit ? axis.axis : sb.settings.axis == Axis::given ? given_axis(sb) : frame;
     CartilageReport report;
     out[index[k]].contact = std::make_shared<const TriMesh>(conform_cartilage(sb, about, report));
     if (reports) (*reports)[index[k]] = report;
@@ -536,7 +575,8 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     contact_meshes.emplace_back();
   }
   set_frames(joint);
-  for (std::size_t i = 0; i < spec.anatomy.tissues.size(); ++i) model.tissues.push_back(tissue(spec, model, i));
+  joint.axis_attachments = place_on_axis(joint.spec, attachment_axis(joint.spec, joint.cartilage_axis));
+  for (std::size_t i = 0; i < joint.spec.anatomy.tissues.size(); ++i) model.tissues.push_back(tissue(joint.spec, model, i));
   for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
     for (const auto& name : spec.active.groups[g].muscles) {
       bool found = false;

@@ -156,10 +156,20 @@ struct BoneSpec {
   std::map<std::string, Eigen::Vector3d> landmarks_B;  ///< named points in the body frame [m]
 };
 
+/// An attachment put on the flexion axis (PointSpec::on_axis): which ("ligaments.NAME.origin")
+/// and how far the axis' nearest point lies from the spec's point [m].
+struct AxisAttachment {
+  std::string where;
+  double moved_m = 0.0;
+};
+
 /// A point on a bone (by name) in its body frame [m].
 struct PointSpec {
   std::string bone;
   Eigen::Vector3d p_B = Eigen::Vector3d::Zero();
+  /// The point of the joint's flexion axis nearest to p_B instead, at the spec's pose (an
+  /// isometric ligament's origin): see attachment_axis and place_on_axis.
+  bool on_axis = false;
 };
 
 struct TissueSpec {
@@ -367,6 +377,9 @@ struct Joint {
   std::vector<CartilageReport> cartilage;
   /// The axis the shaped cartilage turned about (fitted = false: none was fitted).
   CartilageAxis cartilage_axis;
+  /// The attachments the spec put on the flexion axis (PointSpec::on_axis), in the spec's order;
+  /// `spec` holds them where they went, unmarked.
+  std::vector<AxisAttachment> axis_attachments;
   /// Least cartilage-to-cartilage gap at the initial pose; negative: the cartilage starts
   /// compressed (allowed; bone surfaces that cross are a ProcessError).
   double initial_gap_m = 0.0;
@@ -431,6 +444,17 @@ std::vector<ContactBone> contact_bones(const JointSpec& spec, int distal);
 /// entry per bone. A caller that builds the joint many times with one bone replaced (the
 /// optimiser) shapes the others once, against the native bones, and hands them in.
 std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports = nullptr, CartilageAxis* axis = nullptr);
+
+/// Where the attachments a spec marks on_axis go (world frame, the spec's pose): the shaped
+/// cartilage's axis (`cartilage`, as joint_surfaces finds it) when a moving bone's cartilage is
+/// shaped, else the proximal frame's Z through the joint centre.
+FlexionAxis attachment_axis(const JointSpec& spec, const CartilageAxis& cartilage);
+
+/// Moves each tissue attachment the spec marks on_axis to the point of `axis_W` nearest to it (at
+/// the spec's pose) and clears the mark, so that a spec derived from this one (an implanted
+/// joint, whose articular axis is the implant's) keeps the points on the bone. InputError naming
+/// the attachment for an unknown bone. Returns what it moved.
+std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W);
 
 /// Reads the meshes and builds the model. Throws InputError naming the bone, tissue or landmark
 /// (missing mesh, unknown bone, missing landmark, bad value) and ProcessError when the bone

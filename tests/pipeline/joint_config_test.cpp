@@ -68,6 +68,15 @@ TEST(JointConfig, reads_units_once_into_si) {
   EXPECT_NEAR(s.passive.speed_rad_per_s, 60 * M_PI / 180, 1e-12);
 }
 
+TEST(JointConfig, an_attachment_on_the_flexion_axis_is_read_and_checked) {
+  EXPECT_FALSE(load_joint_spec_text(kSpec, "joint.yaml", "/base").anatomy.tissues[0].origin.on_axis);
+  const sim::JointSpec s = load_joint_spec_text(replaced(kSpec, "point_mm: [0, 0, 20]}", "point_mm: [0, 0, 20], on_axis: true}"), "joint.yaml", "/base");
+  EXPECT_TRUE(s.anatomy.tissues[0].origin.on_axis);
+  EXPECT_FALSE(s.anatomy.tissues[0].insertion.on_axis);
+  const std::string e = error_of(replaced(kSpec, "point_mm: [0, 0, 20]}", "point_mm: [0, 0, 20], on_axis: maybe}"));
+  EXPECT_NE(e.find("on_axis"), std::string::npos) << e;
+}
+
 TEST(JointConfig, misspelt_key_names_file_line_and_the_nearest_key) {
   const std::string e = error_of(replaced(kSpec, "cartilage_mm: 0.75", "cartilage_mn: 0.75"));
   EXPECT_NE(e.find("joint.yaml:line 12"), std::string::npos) << e;

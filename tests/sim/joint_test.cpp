@@ -108,6 +108,41 @@ TEST(IdealHinge, tendon_over_a_pulley_has_the_pulley_radius_as_moment_arm) {
 
 
 
+// An attachment marked on_axis goes to the point of the flexion axis nearest to it: here, no
+// cartilage being shaped, the groove frame's Z through the joint centre (its origin). The build
+// reports how far it moved, and its spec keeps the point unmarked; a second placement moves
+// nothing.
+TEST(IdealHinge, an_attachment_on_the_axis_goes_to_the_axis_nearest_point) {
+  test::TempDir dir;
+  JointSpec spec = hinge_spec(dir);
+  TissueSpec band;
+  band.name = "collateral";
+  band.origin = {"groove", {0.003, -0.004, 0.012}, true};
+  band.insertion = {"spool", {0.0, -0.02, 0.012}};
+  band.stiffness_N_per_m = 1000;
+  spec.anatomy.tissues.push_back(band);
+  Progress progress;
+  const Joint joint = build_joint(spec, progress);
+  ASSERT_EQ(joint.axis_attachments.size(), 1u);
+  EXPECT_EQ(joint.axis_attachments[0].where, "ligaments.collateral.origin");
+  EXPECT_NEAR(joint.axis_attachments[0].moved_m, 0.005, 1e-12);
+  const Tissue& t = joint.model.tissues.back();
+  EXPECT_LT((t.origin.p_B - Eigen::Vector3d(0, 0, 0.012)).norm(), 1e-12);
+  EXPECT_LT((t.insertion.p_B - band.insertion.p_B).norm(), 1e-15);  // not marked: as given
+  EXPECT_FALSE(joint.spec.anatomy.tissues.back().origin.on_axis);
+  EXPECT_LT((joint.spec.anatomy.tissues.back().origin.p_B - t.origin.p_B).norm(), 1e-15);
+  JointSpec again = joint.spec;
+  EXPECT_TRUE(place_on_axis(again, FlexionAxis{}).empty());
+  // An unknown bone is named.
+  spec.anatomy.tissues.back().origin.bone = "scapula";
+  try {
+    place_on_axis(spec, FlexionAxis{});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ligaments.collateral.origin"), std::string::npos) << e.what();
+  }
+}
+
 TEST(IdealHinge, a_missing_landmark_is_named) {
   test::TempDir dir;
   Progress progress;
