@@ -84,16 +84,17 @@ bulk:
 
 # Stiffness: Regan et al. 1991 (thesis Table A3.2). The anterior medial collateral and the
 # lateral collateral complex (radial and lateral ulnar bundles) originate on the flexion axis,
-# where they stay isometric (Morrey and An 1985): since 2026-12-25 their origins are the points
-# of the shaped cartilage's axis (the ulna's conforming_cartilage axis) nearest to where they
-# were placed on the epicondyles (2.5 and 1.5 mm away). The reference strains of the collateral
+# where they stay isometric (Morrey and An 1985): since 2026-12-25 their origins are on_axis, the
+# points of the shaped cartilage's axis (the ulna's conforming_cartilage axis) nearest to where
+# they are placed on the epicondyles (2.5 and 1.5 mm away); a patient adapted from this spec gets
+# them on its own fitted axis. The reference strains of the collateral
 # bundles and the capsule are calibrated (bench/calibrate_ligaments.py --axis-rotation,
 # 2026-12-25: against the ROM, the 7 N laxity, its widening below 40 deg, the valgus-varus and
 # the COR path ranges and the flexion axis' rotation; residuals in docs/kinematics.md). Straight bands (segments: 1): a segmented
 # ligament this stiff needs nodes far heavier than tissue to stay stable at a 1 ms step.
 ligaments:
   - name: anterior_medial_collateral
-    origin: {bone: humerus, point_mm: [5.106, -290.984, -38.519]}   # on the axis (placed at [2.7, -290.4, -38.5] until 2026-12-25)
+    origin: {bone: humerus, point_mm: [2.7, -290.4, -38.5], on_axis: true}
     insertion: {bone: ulna, point_mm: [-5.2, -20.2, -9.9]}
     stiffness_N_per_mm: 72.3
     reference_strain: 0.01            # calibrated (hand-set 0.04; 0.08 with the origin off the axis)
@@ -105,13 +106,13 @@ ligaments:
     reference_strain: -0.345          # calibrated (hand-set -0.35): slack in extension, taut beyond about 90 deg
     damping_Ns_per_mm: 0.1
   - name: radial_collateral
-    origin: {bone: humerus, point_mm: [6.087, -288.771, 17.456]}   # on the axis (placed at [6.3, -287.3, 17.4] until 2026-12-25)
+    origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4], on_axis: true}
     insertion: {bone: radius, point_mm: [0.1, -13.9, 20.6]}    # via the annular ligament: the head's centre
     stiffness_N_per_mm: 15.5
     reference_strain: 0.08            # calibrated (hand-set 0.03); at the upper bound
     damping_Ns_per_mm: 0.1
   - name: lateral_ulnar_collateral
-    origin: {bone: humerus, point_mm: [6.087, -288.771, 17.456]}   # the radial collateral's origin
+    origin: {bone: humerus, point_mm: [6.3, -287.3, 17.4], on_axis: true}
     insertion: {bone: ulna, point_mm: [-12.2, -37.8, 17.8]}
     stiffness_N_per_mm: 57.0
     reference_strain: 0.02            # calibrated (hand-set 0.03)

@@ -66,5 +66,30 @@ TEST(ImplantObjective, a_sliver_of_the_installed_implant_does_not_turn_the_forea
   EXPECT_NO_THROW(sim::build_joint(seated, progress));
 }
 
+// The sample's isometric ligaments originate on its cartilage's flexion axis (on_axis): an
+// implanted joint keeps them where the native joint put them, on the bone, though its own
+// articular axis is the implant's (and its forearm's cartilage is handed in, not shaped, so a
+// build would otherwise take the frame's axis, 4.7 deg and 1.4 mm away).
+TEST(ImplantObjective, an_implanted_joint_keeps_the_natives_attachments_on_the_axis) {
+  sim::JointSpec spec = pipeline::load_joint_spec(test::source_path("samples/elbow/joint.yaml"));
+  spec.model = sim::JointModel::equilibrium;
+  Progress progress;
+  const sim::Joint native_joint = sim::build_joint(spec, progress);
+  ASSERT_EQ(native_joint.axis_attachments.size(), 3u);
+  ObjectiveSettings settings;
+  JointMeasure native;
+  native.slack_length_m.assign(spec.anatomy.tissues.size(), 0.05);
+  const auto& family = mesh::implant::family(settings.family);
+  const ImplantObjective objective(spec, pipeline::internal::placement_for(spec, family), settings, Targets{native}, mesh::implant::default_values(family));
+  const sim::Joint implanted = sim::build_joint(objective.implanted_spec(objective.values(objective.start())), progress);
+  EXPECT_TRUE(implanted.axis_attachments.empty());
+  ASSERT_EQ(implanted.model.tissues.size(), native_joint.model.tissues.size());
+  for (std::size_t t = 0; t < spec.anatomy.tissues.size(); ++t) {
+    SCOPED_TRACE(spec.anatomy.tissues[t].name);
+    EXPECT_LT((implanted.model.tissues[t].origin.p_B - native_joint.model.tissues[t].origin.p_B).norm(), 1e-12);
+    EXPECT_LT((implanted.model.tissues[t].insertion.p_B - native_joint.model.tissues[t].insertion.p_B).norm(), 1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace arthro::optimize

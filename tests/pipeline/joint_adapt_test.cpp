@@ -235,7 +235,7 @@ TEST(JointAdapt, a_turned_and_moved_patient_gives_the_same_spec_and_the_same_one
 // adapted joint without a guard trip. (Since the sample's isometric ligaments moved onto its
 // cartilage axis the sweep's first pose stalls at 1.46e-6 N of residual force, the rounding
 // floor: the equilibrium solver's floor rule solves it, docs/simulation.md.)
-TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
+TEST(JointAdapt, another_models_bones_adapt_and_every_protocol_runs_in_both_models) {
   TempDir dir;
   std::string bones;
   for (const char* name : kBones) bones += std::string(" --bone ") + name + "=" + source_path(std::string("samples/patient2/truth/") + name + "_truth.stl").string();
@@ -248,13 +248,18 @@ TEST(JointAdapt, another_models_bones_adapt_and_their_passive_sweep_runs) {
     EXPECT_GT(report["bones"][name]["min_jacobian"].get<double>(), 0.2);
   }
   EXPECT_LT(report["bones"]["ulna"]["seat"]["gap_rms_mm"]["seated"].get<double>(), report["bones"]["ulna"]["seat"]["gap_rms_mm"]["carried"].get<double>());
-  const Result sim = arthro("simulate " + (dir / "patient2.yaml").string() + " --model equilibrium --out " + (dir / "rec").string() + " -q");
-  EXPECT_EQ(sim.code, 0) << sim.out;
-  // The dynamic model too: its servo twisted this forearm (23 deg of carrying angle) about its
-  // own axis until the ulna dislocated, 0.25 s into the sweep, before its torque was taken along
-  // the dual of the flexion axis.
-  const Result dynamic = arthro("simulate " + (dir / "patient2.yaml").string() + " --model dynamic --protocol flexion-passive --out " + (dir / "dyn").string() + " -q");
-  EXPECT_EQ(dynamic.code, 0) << dynamic.out;
+  // Every protocol, in both models (issue 21's target). The dynamic model's servo twisted this
+  // forearm (23 deg of carrying angle) about its own axis until the ulna dislocated, 0.25 s into
+  // the sweep, before its torque was taken along the dual of the flexion axis; until the
+  // template's isometric ligaments were put on the patient's own cartilage axis (on_axis; the
+  // lateral origin moves 7.1 mm to it) the 15 N valgus run dislocated the ulna in both models,
+  // and the active run in the dynamic one.
+  for (const char* model : {"equilibrium", "dynamic"})
+    for (const char* protocol : {"flexion-passive", "laxity", "flexion-active"}) {
+      SCOPED_TRACE(std::string(model) + " " + protocol);
+      const Result run = arthro("simulate " + (dir / "patient2.yaml").string() + " --model " + model + " --protocol " + protocol + " --out " + (dir / (std::string(model) + protocol)).string() + " -q");
+      EXPECT_EQ(run.code, 0) << run.out;
+    }
 }
 
 // Bad inputs: a clear error, the exit code of DESIGN.md, and no file written.
