@@ -30,6 +30,17 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
+// recording.json's name for where the shaped cartilage's axis comes from.
+const char* axis_source(sim::CartilageAxis::Source s) {
+  switch (s) {
+    case sim::CartilageAxis::Source::fitted: return "fitted";
+    case sim::CartilageAxis::Source::articular_surface: return "articular_surface";
+    case sim::CartilageAxis::Source::spec: return "spec";
+    case sim::CartilageAxis::Source::frame: break;
+  }
+  return "frame";
+}
+
 // Murray et al. 2002 experimental elbow-flexion moment arms (thesis Table 7.1): mean peak and
 // range [cm], angle of peak and its range [deg]. The sample's muscles carry these names.
 struct MurrayRow {
@@ -207,12 +218,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
   // The shaped cartilage's axis in the proximal bone's frame (written, and printed below).
   const Eigen::Isometry3d X_PW = joint.model.bodies[static_cast<std::size_t>(joint.proximal)].X_WB.inverse();
   const Eigen::Vector3d axis_point_P = X_PW * joint.cartilage_axis.axis.point, axis_direction_P = X_PW.linear() * joint.cartilage_axis.axis.direction;
-  if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
+  if (const sim::CartilageAxis& a = joint.cartilage_axis; a.measured()) {
     const Eigen::Vector3d& p = axis_point_P;
     const Eigen::Vector3d& d = axis_direction_P;
     build["cartilage_axis"] = {{"point_mm", {mm(p.x()), mm(p.y()), mm(p.z())}},
                                {"direction", {round_to(d.x(), 6), round_to(d.y(), 6), round_to(d.z(), 6)}},
-                               {"source", a.from_surface ? "articular_surface" : a.given ? "spec" : "fitted"},
+                               {"source", axis_source(a.source)},
                                {"angle_from_frame_deg", round_to(a.angle_from_frame_rad * 180.0 / M_PI, 4)},
                                {"offset_from_centre_mm", mm(a.offset_from_centre_m)},
                                {"spread_mm", mm(a.spread_m)},
@@ -282,12 +293,12 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
                     "interference %.3f mm; bone cut back at %d vertices, by up to %.3f mm; built up at %d, by up to %.3f mm\n",
                     joint.model.bodies[i].name.c_str(), c.conforming, c.vertices, 100.0 * c.area_fraction, c.thickness_min_m * 1e3, c.thickness_max_m * 1e3,
                     c.thickness_mean_m * 1e3, c.at_min, c.at_max, c.interference_m * 1e3, c.cut, c.cut_max_m * 1e3, c.filled, c.fill_max_m * 1e3);
-    if (const sim::CartilageAxis& a = joint.cartilage_axis; a.fitted) {
+    if (const sim::CartilageAxis& a = joint.cartilage_axis; a.measured()) {
       const Eigen::Vector3d p = axis_point_P * 1e3, &d = axis_direction_P;
       std::printf("flexion axis of the shaped cartilage (%s): %.2f deg and %.2f mm from the proximal frame's axis through the joint centre; "
                   "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis); "
                   "in the proximal bone's frame axis: {point_mm: [%.4f, %.4f, %.4f], direction: [%.6f, %.6f, %.6f]}\n",
-                  a.from_surface ? "the articular surface's" : a.given ? "the spec's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
+                  a.source == sim::CartilageAxis::Source::articular_surface ? "the articular surface's" : a.source == sim::CartilageAxis::Source::spec ? "the spec's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
                   a.spread_m * 1e3, a.points, a.spread_frame_m * 1e3, p.x(), p.y(), p.z(), d.x(), d.y(), d.z());
     }
     if (!joint.axis_attachments.empty()) {

@@ -147,7 +147,7 @@ void relate(CartilageAxis& a, const FlexionAxis& frame) {
 CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start) {
   CartilageAxis out;
   out.axis = start;
-  out.fitted = true;
+  out.source = CartilageAxis::Source::fitted;
   const std::vector<FitPoints> points = fit_points(bones, start, true, out.points);
   if (points.empty()) return out;
   auto spread = [&](const FlexionAxis& axis) {
@@ -184,10 +184,10 @@ CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const Flexi
   return out;
 }
 
-CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame) {
+CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame, CartilageAxis::Source source) {
   CartilageAxis out;
   out.axis = axis;
-  out.fitted = true;
+  out.source = source;
   out.evaluations = 2;
   // Measured as the fit measures its start and its result: on the vertices near the partner
   // about the frame's axis, at the fit's few poses of the arc.

@@ -64,10 +64,10 @@ std::vector<double> arc_turns(const ConformingCartilage& settings, double flexio
 /// axis' direction and position.
 CartilageAxis fit_flexion_axis(const std::vector<ShapedBone>& bones, const FlexionAxis& start);
 
-/// A given axis (the articular surface's or the spec's: the caller says which) with how much the
+/// A given axis (the articular surface's or the spec's: `source` says which) with how much the
 /// partners' distances vary over the arcs about it and about the proximal frame's axis `frame`,
 /// measured as fit_flexion_axis measures its start and its result (the same points and poses).
-CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame);
+CartilageAxis axis_spread(const std::vector<ShapedBone>& bones, const FlexionAxis& axis, const FlexionAxis& frame, CartilageAxis::Source source);
 
 /// The bone's contact mesh with its articular vertices moved along their normals by the shaped
 /// thickness minus its constant layer, and in `report` what was done.

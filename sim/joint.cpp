@@ -515,11 +515,9 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   axis.axis = frame;
   if (!fitting.empty()) {
     // The smooth articular surface's own axis when it has one; else the fitted one.
-    axis = surface_axis ? axis_spread(fitting, *surface_axis, frame) : fit_flexion_axis(fitting, frame);
-    axis.from_surface = surface_axis.has_value();
+    axis = surface_axis ? axis_spread(fitting, *surface_axis, frame, CartilageAxis::Source::articular_surface) : fit_flexion_axis(fitting, frame);
   } else if (!giving.empty()) {
-    axis = axis_spread(giving, given_axis(giving.front()), frame);
-    axis.given = true;
+    axis = axis_spread(giving, given_axis(giving.front()), frame, CartilageAxis::Source::spec);
   }
   if (fitted) *fitted = axis;
   for (std::size_t k = 0; k < shaped_bones.size(); ++k) {

@@ -68,9 +68,13 @@ struct ConformingCartilage {
 /// it: the mean over the shaped vertices near a partner of how much the partner's distance
 /// varies over the arc, about the proximal frame's axis and about this one.
 struct CartilageAxis {
-  bool fitted = false;
-  bool from_surface = false;  ///< the axis of the proximal bone's articular_surface, not a fit
-  bool given = false;         ///< the axis the spec gives (ConformingCartilage::Axis::given)
+  /// Where the axis comes from: the proximal frame's (no bone's cartilage shaped, or each turns
+  /// about the frame's axis; nothing measured), fitted to the partner's surface, the proximal
+  /// bone's articular_surface (its own axis), or the spec (ConformingCartilage::Axis::given).
+  enum class Source { frame, fitted, articular_surface, spec };
+  Source source = Source::frame;
+  /// Whether the axis and its spreads were measured (any source but the frame).
+  bool measured() const { return source != Source::frame; }
   FlexionAxis axis;
   double angle_from_frame_rad = 0.0, offset_from_centre_m = 0.0;  ///< from the frame's axis (the offset of this axis from the joint centre)
   double spread_frame_m = 0.0, spread_m = 0.0;
@@ -375,7 +379,7 @@ struct Joint {
   std::vector<ShellFidelity> shell_fidelity;
   /// Per bone (bulk included): what shaping its cartilage did (conformed = false: not shaped).
   std::vector<CartilageReport> cartilage;
-  /// The axis the shaped cartilage turned about (fitted = false: none was fitted).
+  /// The axis the shaped cartilage turned about (source frame: none was measured).
   CartilageAxis cartilage_axis;
   /// The attachments the spec put on the flexion axis (PointSpec::on_axis), in the spec's order;
   /// `spec` holds them where they went, unmarked.

@@ -134,7 +134,7 @@ TEST(Cartilage, the_axis_fit_finds_the_partners_axis_from_a_tilted_shifted_start
   ConformingCartilage c = settings();
   c.congruence_m = 1 * kMm;
   const CartilageAxis fit = fit_flexion_axis({scene.bone(c, X)}, FlexionAxis{});
-  EXPECT_TRUE(fit.fitted);
+  EXPECT_EQ(fit.source, CartilageAxis::Source::fitted);
   EXPECT_GT(fit.spread_frame_m, 0.3 * kMm);
   EXPECT_LT(fit.spread_m, 0.02 * kMm);
   EXPECT_NEAR(fit.angle_from_frame_rad, 3 * M_PI / 180, 0.1 * M_PI / 180);
