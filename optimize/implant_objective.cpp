@@ -272,7 +272,7 @@ ImplantObjective::ImplantObjective(const sim::JointSpec& native, const mesh::imp
   const std::vector<sim::BoneSurfaces> surfaces = sim::joint_surfaces(native_, nullptr, &cartilage_axis);
   // Attachments on the flexion axis (PointSpec::on_axis) stay where the native joint put them,
   // on the bone: the implanted joint's axis is the implant's.
-  sim::place_on_axis(native_, sim::attachment_axis(native_, cartilage_axis));
+  sim::place_on_axis(native_, cartilage_axis.axis);
   for (std::size_t b = 0; b < native_.anatomy.bones.size(); ++b) {
     if (static_cast<int>(b) == bone_) continue;
     sim::BoneSpec& other = native_.anatomy.bones[b];

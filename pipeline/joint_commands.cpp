@@ -30,15 +30,18 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// recording.json's name for where the shaped cartilage's axis comes from.
-const char* axis_source(sim::CartilageAxis::Source s) {
+// Where the shaped cartilage's axis comes from: recording.json's name and simulate's phrase.
+struct AxisSource {
+  const char *name, *phrase;
+};
+AxisSource axis_source(sim::CartilageAxis::Source s) {
   switch (s) {
-    case sim::CartilageAxis::Source::fitted: return "fitted";
-    case sim::CartilageAxis::Source::articular_surface: return "articular_surface";
-    case sim::CartilageAxis::Source::spec: return "spec";
+    case sim::CartilageAxis::Source::fitted: return {"fitted", "fitted"};
+    case sim::CartilageAxis::Source::articular_surface: return {"articular_surface", "the articular surface's"};
+    case sim::CartilageAxis::Source::spec: return {"spec", "the spec's"};
     case sim::CartilageAxis::Source::frame: break;
   }
-  return "frame";
+  return {"frame", "the proximal frame's Z through the joint centre"};
 }
 
 // Murray et al. 2002 experimental elbow-flexion moment arms (thesis Table 7.1): mean peak and
@@ -223,7 +226,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
     const Eigen::Vector3d& d = axis_direction_P;
     build["cartilage_axis"] = {{"point_mm", {mm(p.x()), mm(p.y()), mm(p.z())}},
                                {"direction", {round_to(d.x(), 6), round_to(d.y(), 6), round_to(d.z(), 6)}},
-                               {"source", axis_source(a.source)},
+                               {"source", axis_source(a.source).name},
                                {"angle_from_frame_deg", round_to(a.angle_from_frame_rad * 180.0 / M_PI, 4)},
                                {"offset_from_centre_mm", mm(a.offset_from_centre_m)},
                                {"spread_mm", mm(a.spread_m)},
@@ -298,7 +301,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
       std::printf("flexion axis of the shaped cartilage (%s): %.2f deg and %.2f mm from the proximal frame's axis through the joint centre; "
                   "the partner's distance varies over the arc by %.3f mm on average at %d vertices (%.3f mm about the frame's axis); "
                   "in the proximal bone's frame axis: {point_mm: [%.4f, %.4f, %.4f], direction: [%.6f, %.6f, %.6f]}\n",
-                  a.source == sim::CartilageAxis::Source::articular_surface ? "the articular surface's" : a.source == sim::CartilageAxis::Source::spec ? "the spec's" : "fitted", a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
+                  axis_source(a.source).phrase, a.angle_from_frame_rad * 180.0 / M_PI, a.offset_from_centre_m * 1e3,
                   a.spread_m * 1e3, a.points, a.spread_frame_m * 1e3, p.x(), p.y(), p.z(), d.x(), d.y(), d.z());
     }
     if (!joint.axis_attachments.empty()) {
@@ -311,8 +314,7 @@ int run_simulate(const SimulateOptions& o, Verbosity verbosity) {
         list += moved;
       }
       std::printf("attachments put on the flexion axis (%s), moved from the spec's points by: %s\n",
-                  std::any_of(joint.cartilage.begin(), joint.cartilage.end(), [](const sim::CartilageReport& c) { return c.conformed; }) ? "the shaped cartilage's" : "the proximal frame's Z through the joint centre",
-                  list.c_str());
+                  joint.cartilage_axis.measured() ? "the shaped cartilage's" : axis_source(joint.cartilage_axis.source).phrase, list.c_str());
     }
     std::printf("recording: %s\n", (out / "recording.json").c_str());
   }

@@ -407,14 +407,6 @@ FlexionAxis frame_axis(const Joint& frames, const std::vector<BoneSpec>& bones) 
 
 }  // namespace
 
-FlexionAxis attachment_axis(const JointSpec& spec, const CartilageAxis& cartilage) {
-  if (std::any_of(spec.anatomy.bones.begin(), spec.anatomy.bones.end(), shapes_cartilage)) return cartilage.axis;
-  Joint frames;
-  frames.spec = spec;
-  set_frames(frames);
-  return frame_axis(frames, spec.anatomy.bones);
-}
-
 std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W) {
   std::vector<AxisAttachment> moved;
   const Eigen::Vector3d u = axis_W.direction.normalized();
@@ -462,7 +454,16 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   }
   if (reports) reports->assign(bones.size(), CartilageReport{});
   if (fitted) *fitted = CartilageAxis{};
-  if (std::none_of(bones.begin(), bones.end(), shapes_cartilage)) return out;
+  if (std::none_of(bones.begin(), bones.end(), shapes_cartilage)) {
+    // Nothing shaped: the joint's axis is the proximal frame's, and nothing is measured.
+    if (fitted) {
+      Joint frames;
+      frames.spec = spec;
+      set_frames(frames);
+      fitted->axis = frame_axis(frames, bones);
+    }
+    return out;
+  }
 
   // The flexion axis (the proximal frame's Z through the joint centre, world frame) and the
   // flexion of the spec's pose, from which the arc turns the forearm.
@@ -573,7 +574,7 @@ Joint build_joint(const JointSpec& spec, Progress& progress) {
     contact_meshes.emplace_back();
   }
   set_frames(joint);
-  joint.axis_attachments = place_on_axis(joint.spec, attachment_axis(joint.spec, joint.cartilage_axis));
+  joint.axis_attachments = place_on_axis(joint.spec, joint.cartilage_axis.axis);
   for (std::size_t i = 0; i < joint.spec.anatomy.tissues.size(); ++i) model.tissues.push_back(tissue(joint.spec, model, i));
   for (std::size_t g = 0; g < spec.active.groups.size(); ++g)
     for (const auto& name : spec.active.groups[g].muscles) {

@@ -172,7 +172,7 @@ struct PointSpec {
   std::string bone;
   Eigen::Vector3d p_B = Eigen::Vector3d::Zero();
   /// The point of the joint's flexion axis nearest to p_B instead, at the spec's pose (an
-  /// isometric ligament's origin): see attachment_axis and place_on_axis.
+  /// isometric ligament's origin): see place_on_axis.
   bool on_axis = false;
 };
 
@@ -379,7 +379,8 @@ struct Joint {
   std::vector<ShellFidelity> shell_fidelity;
   /// Per bone (bulk included): what shaping its cartilage did (conformed = false: not shaped).
   std::vector<CartilageReport> cartilage;
-  /// The axis the shaped cartilage turned about (source frame: none was measured).
+  /// The axis the shaped cartilage turned about; source frame: the proximal frame's Z through the
+  /// joint centre, nothing measured (no cartilage shaped, or shaped about that axis).
   CartilageAxis cartilage_axis;
   /// The attachments the spec put on the flexion axis (PointSpec::on_axis), in the spec's order;
   /// `spec` holds them where they went, unmarked.
@@ -449,13 +450,8 @@ std::vector<ContactBone> contact_bones(const JointSpec& spec, int distal);
 /// optimiser) shapes the others once, against the native bones, and hands them in.
 std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports = nullptr, CartilageAxis* axis = nullptr);
 
-/// Where the attachments a spec marks on_axis go (world frame, the spec's pose): the shaped
-/// cartilage's axis (`cartilage`, as joint_surfaces finds it) when a moving bone's cartilage is
-/// shaped, else the proximal frame's Z through the joint centre.
-FlexionAxis attachment_axis(const JointSpec& spec, const CartilageAxis& cartilage);
-
 /// Moves each tissue attachment the spec marks on_axis to the point of `axis_W` nearest to it (at
-/// the spec's pose) and clears the mark, so that a spec derived from this one (an implanted
+/// the spec's pose; the joint's axis is the CartilageAxis joint_surfaces reports) and clears the mark, so that a spec derived from this one (an implanted
 /// joint, whose articular axis is the implant's) keeps the points on the bone. InputError naming
 /// the attachment for an unknown bone. Returns what it moved.
 std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W);
