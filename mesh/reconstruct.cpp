@@ -98,37 +98,46 @@ TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const Rec
 
 namespace {
 
-// Least-squares height field h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2 over the
-// tangent plane (u, t) of a vertex p with normal w, through the first n rows of `local`.
-// Gives c0 (the offset of the surface along w at p) and the RMS residual; false if the points
-// do not surround p (the rim of a hole, where the fit would extrapolate) or the fit is singular.
-bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
-                const Eigen::Vector3d& w, double& offset, double& rms) {
-  if (n < 12) return false;
+// Least-squares height field over the tangent plane (u, t) of a vertex p with normal w, through
+// the first n rows of `local`: the quadric h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2
+// (Terms 6), or with the four cubic terms too (Terms 10). Gives c0 (the offset of the surface
+// along w at p) and the RMS residual; false if the points do not surround p (the rim of a hole,
+// where the fit would extrapolate) or the fit is singular.
+template <int Terms>
+bool fit_height_terms(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
+                      const Eigen::Vector3d& w, double& offset, double& rms) {
+  if (n < 12 || n < 2 * Terms) return false;
   double scale = 0;
   for (int i = 0; i < n; ++i) scale = std::max(scale, (local.row(i).transpose() - p).norm());
   if (scale <= 0) return false;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> A(n, 6);
+  Eigen::Matrix<double, Eigen::Dynamic, Terms> A(n, Terms);
   Eigen::VectorXd h(n);
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d d = (local.row(i).transpose() - p) / scale;
     const double x = d.dot(u), y = d.dot(t);
-    A.row(i) << 1, x, y, x * x, x * y, y * y;
+    A.row(i).template head<6>() << 1, x, y, x * x, x * y, y * y;
+    if constexpr (Terms == 10) A.row(i).template tail<4>() << x * x * x, x * x * y, x * y * y, y * y * y;
     h[i] = d.dot(w);
     centre += Eigen::Vector2d(x, y) / n;
   }
   if (centre.norm() > 0.25) return false;
-  const Eigen::Matrix<double, 6, 1> c = A.colPivHouseholderQr().solve(h);
+  const Eigen::Matrix<double, Terms, 1> c = A.colPivHouseholderQr().solve(h);
   if (!c.allFinite()) return false;
   offset = c[0] * scale;
   rms = (A * c - h).norm() / std::sqrt(static_cast<double>(n)) * scale;
   return true;
 }
 
+bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
+                const Eigen::Vector3d& w, double& offset, double& rms, bool cubic = false) {
+  return cubic ? fit_height_terms<10>(local, n, p, u, t, w, offset, rms) : fit_height_terms<6>(local, n, p, u, t, w, offset, rms);
+}
+
 }  // namespace
 
-int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual) {
+int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual,
+                  double cubic_residual) {
   if (neighbors < 12 || cloud.size() < 2 * neighbors) return 0;
   const internal::KnnIndex index(cloud.P);
   std::vector<std::pair<std::size_t, double>> found;
@@ -159,8 +168,19 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
       }
       if (n < neighbors || nearest_d2 > max_d2) continue;
       const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
-      if (fit_height(local, n, p, u, t, w, offset[v], rms[v])) hoods[v] = local;
-      else rms[v] = -1.0;
+      if (!fit_height(local, n, p, u, t, w, offset[v], rms[v])) {
+        rms[v] = -1.0;
+        continue;
+      }
+      hoods[v] = local;
+      // A cubic where its four more terms explain what the quadric leaves (the residual falls
+      // to cubic_residual of the quadric's or below): a surface whose curvature changes across
+      // the neighbourhood, as along a bone's ridges.
+      double cubic_offset, cubic_rms;
+      if (cubic_residual > 0 && fit_height(local, n, p, u, t, w, cubic_offset, cubic_rms, true) && cubic_rms <= cubic_residual * rms[v]) {
+        offset[v] = cubic_offset;
+        rms[v] = cubic_rms;
+      }
     }
   });
   std::vector<double> all_rms;

@@ -38,6 +38,10 @@ struct ReconstructConfig {
   /// (the surface bends faster than a quadric over the whole neighbourhood follows: a ridge, a
   /// crease), it is fitted again with half the points, down to 12.
   double fit_refit_residual = 1.5;
+  /// Where a cubic height field over a vertex's points leaves an RMS residual at most this
+  /// fraction of the quadric's, the vertex takes the cubic (its curvature changes across the
+  /// neighbourhood: a ridge, a crest); 0 = quadrics only.
+  double fit_cubic_residual = 0.9;
 
   template <class Visitor>
   void visit(Visitor& v) {
@@ -53,6 +57,7 @@ struct ReconstructConfig {
     v("fit_max_distance_spacings", fit_max_distance_spacings, "vertices farther from the scan than this (in spacings of the points Poisson used) keep their place", 0.1, 100.0);
     v("fit_max_offset_spacings", fit_max_offset_spacings, "fits that would move a vertex farther than this (in spacings) are not applied", 0.01, 10.0);
     v("fit_refit_residual", fit_refit_residual, "vertices whose fit residual exceeds this multiple of the scan's median one are fitted again with half the points, down to 12", 1.0, 100.0);
+    v("fit_cubic_residual", fit_cubic_residual, "vertices whose cubic fit leaves at most this fraction of the quadric's residual take the cubic (0 = quadrics only)", 0.0, 1.0);
   }
 };
 
@@ -62,14 +67,16 @@ struct ReconstructConfig {
 /// asked, or normals that do not enclose a volume), saying what to change.
 TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const ReconstructConfig& config, Progress& progress);
 
-/// Moves each vertex of `mesh` onto a local quadric height field fitted (least squares) to its
-/// up to `neighbors` nearest points of `cloud` (halved, down to 12, while the fit's RMS residual
-/// exceeds `refit_residual` times the median over all vertices: the surface bends fast there;
-/// points whose normal disagrees with the vertex normal are skipped: they are the far side of a
-/// thin wall), along the vertex normal. Vertices whose
-/// nearest point is farther than `max_distance_m` (in holes), whose neighbours lie all on one
-/// side (hole rims), or whose fit would move them more than `max_offset_m` stay where they are.
-/// Returns the number of vertices moved.
-int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual);
+/// Moves each vertex of `mesh` along its normal onto a local height field fitted (least
+/// squares) to its up to `neighbors` nearest points of `cloud`: a quadric, or a cubic where the
+/// cubic leaves at most `cubic_residual` of the quadric's RMS residual (0: quadrics only). Where
+/// the fit's RMS residual then exceeds `refit_residual` times the median over all vertices (the
+/// surface bends fast there), the quadric is fitted again with half the points, down to 12.
+/// Points whose normal disagrees with the vertex normal are skipped: they are the far side of a
+/// thin wall. Vertices whose nearest point is farther than `max_distance_m` (in holes), whose
+/// neighbours lie all on one side (hole rims), or whose fit would move them more than
+/// `max_offset_m` stay where they are. Returns the number of vertices moved.
+int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double max_distance_m, double max_offset_m, double refit_residual,
+                  double cubic_residual);
 
 }  // namespace arthro::mesh

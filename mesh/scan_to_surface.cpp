@@ -77,7 +77,8 @@ ScanToSurfaceResult scan_to_surface(const PointCloud& scan, const ScanToSurfaceC
     }
     {
       auto step = progress.step("fit_to_points");
-      fit_to_points(mesh, result.cleaned, rc.fit_neighbors, rc.fit_max_distance_spacings * spacing, rc.fit_max_offset_spacings * spacing, rc.fit_refit_residual);
+      fit_to_points(mesh, result.cleaned, rc.fit_neighbors, rc.fit_max_distance_spacings * spacing, rc.fit_max_offset_spacings * spacing, rc.fit_refit_residual,
+                    rc.fit_cubic_residual);
     }
   }
 

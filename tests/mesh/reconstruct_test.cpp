@@ -41,28 +41,49 @@ TEST(Reconstruct, fit_to_points_removes_poisson_bias) {
   TriMesh m = reconstruct_surface(scan, spacing, {}, progress);
   const TriMesh truth = test::sphere(0.01, 6);
   const double before = distance_stats(point_to_mesh_distances(m.V, truth)).mean_m;
-  const int moved = fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, 1.5);
+  const int moved = fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, 1.5, 0.9);
   const double after = distance_stats(point_to_mesh_distances(m.V, truth)).mean_m;
   EXPECT_GT(moved, m.num_vertices() * 9 / 10);
   EXPECT_LT(after, before);
   EXPECT_LT(after, 0.01e-3);
 }
 
+// A clean scan of `shape`, its Poisson surface, and that surface fitted to the scan with the
+// given refit and cubic thresholds, against the shape.
+struct FitTrial {
+  PointCloud scan;
+  double spacing;
+  TriMesh start;
+  FitTrial(const TriMesh& shape, int points) : scan(clean_scan(shape, points, true)), spacing(average_spacing(scan.P)) {
+    Progress progress;
+    start = reconstruct_surface(scan, spacing, {}, progress);
+  }
+  DistanceStats after(const TriMesh& shape, double refit_residual, double cubic_residual) const {
+    TriMesh m = start;
+    fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, refit_residual, cubic_residual);
+    return distance_stats(point_to_mesh_distances(m.V, shape));
+  }
+};
+
 TEST(Reconstruct, refitting_with_fewer_points_follows_edges_closer) {
   // A cube's edges bend faster than a quadric over 48 points follows: refitting where the
   // residual is high (threshold 1) brings those vertices closer than never refitting (100).
   const TriMesh cube = test::box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(0.02));
-  const PointCloud scan = clean_scan(cube, 8000, true);
-  Progress progress;
-  const double spacing = average_spacing(scan.P);
-  const TriMesh start = reconstruct_surface(scan, spacing, {}, progress);
-  auto p99_after = [&](double refit_residual) {
-    TriMesh m = start;
-    fit_to_points(m, scan, 48, 2 * spacing, 0.5 * spacing, refit_residual);
-    return distance_stats(point_to_mesh_distances(m.V, cube)).p99_m;
-  };
-  const double never = p99_after(100), often = p99_after(1.0);
+  const FitTrial trial(cube, 8000);
+  const double never = trial.after(cube, 100, 0.0).p99_m, often = trial.after(cube, 1.0, 0.0).p99_m;
   EXPECT_LT(often, 0.9 * never) << "p99 " << often * 1e3 << " mm with refits, " << never * 1e3 << " mm without";
+}
+
+TEST(Reconstruct, a_cubic_fit_follows_a_surface_whose_curvature_changes) {
+  // A flat ellipsoid's curvature changes fast across a 48-point neighbourhood of a sparse scan
+  // near its rim: a quadric height field is biased there, a cubic (where it explains the
+  // quadric's residual) much less. Measured 2026-12-25: mean 0.016 -> 0.011 mm, p99 0.069 ->
+  // 0.044 mm.
+  const TriMesh shape = test::ellipsoid(0.02, 0.012, 0.004, 6);
+  const FitTrial trial(shape, 5000);
+  const DistanceStats quadric = trial.after(shape, 1.5, 0.0), cubic = trial.after(shape, 1.5, 0.9);
+  EXPECT_LT(cubic.mean_m, 0.8 * quadric.mean_m) << "mean " << cubic.mean_m * 1e3 << " mm with cubics, " << quadric.mean_m * 1e3 << " without";
+  EXPECT_LT(cubic.p99_m, 0.8 * quadric.p99_m) << "p99 " << cubic.p99_m * 1e3 << " mm with cubics, " << quadric.p99_m * 1e3 << " without";
 }
 
 TEST(Reconstruct, advancing_front_needs_no_normals) {
