@@ -98,40 +98,47 @@ TriMesh reconstruct_surface(const PointCloud& cloud, double spacing_m, const Rec
 
 namespace {
 
-// Least-squares height field over the tangent plane (u, t) of a vertex p with normal w, through
-// the first n rows of `local`: the quadric h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2
-// (Terms 6), or with the four cubic terms too (Terms 10). Gives c0 (the offset of the surface
-// along w at p) and the RMS residual; false if the points do not surround p (the rim of a hole,
-// where the fit would extrapolate) or the fit is singular.
-template <int Terms>
-bool fit_height_terms(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
-                      const Eigen::Vector3d& w, double& offset, double& rms) {
-  if (n < 12 || n < 2 * Terms) return false;
+// A height field's offset along the vertex normal at the vertex and its RMS residual.
+struct HeightFit {
+  double offset = 0.0, rms = -1.0;
+};
+
+// Least-squares solve of the design matrix A (scaled coordinates) for heights h; false if singular.
+template <class Design>
+bool solve_height(const Design& A, const Eigen::VectorXd& h, double scale, HeightFit& fit) {
+  const Eigen::Matrix<double, Design::ColsAtCompileTime, 1> c = A.colPivHouseholderQr().solve(h);
+  if (!c.allFinite()) return false;
+  fit.offset = c[0] * scale;
+  fit.rms = (A * c - h).norm() / std::sqrt(static_cast<double>(h.size())) * scale;
+  return true;
+}
+
+// Least-squares height fields over the tangent plane (u, t) of a vertex p with normal w, through
+// the first n rows of `local`: the quadric h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2,
+// and with `cubic` (not null) also the quadric plus the four cubic terms, from one design matrix.
+// Each gives c0 (the offset of the surface along w at p) and the RMS residual. False if the
+// points do not surround p (the rim of a hole, where the fit would extrapolate) or the quadric
+// is singular; a cubic that cannot be fitted (too few points, singular) is left with rms < 0.
+bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
+                const Eigen::Vector3d& w, HeightFit& quadric, HeightFit* cubic = nullptr) {
+  if (n < 12) return false;
   double scale = 0;
   for (int i = 0; i < n; ++i) scale = std::max(scale, (local.row(i).transpose() - p).norm());
   if (scale <= 0) return false;
-  Eigen::Matrix<double, Eigen::Dynamic, Terms> A(n, Terms);
+  Eigen::Matrix<double, Eigen::Dynamic, 10> A(n, 10);
   Eigen::VectorXd h(n);
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d d = (local.row(i).transpose() - p) / scale;
     const double x = d.dot(u), y = d.dot(t);
-    A.row(i).template head<6>() << 1, x, y, x * x, x * y, y * y;
-    if constexpr (Terms == 10) A.row(i).template tail<4>() << x * x * x, x * x * y, x * y * y, y * y * y;
+    A.row(i) << 1, x, y, x * x, x * y, y * y, x * x * x, x * x * y, x * y * y, y * y * y;
     h[i] = d.dot(w);
     centre += Eigen::Vector2d(x, y) / n;
   }
   if (centre.norm() > 0.25) return false;
-  const Eigen::Matrix<double, Terms, 1> c = A.colPivHouseholderQr().solve(h);
-  if (!c.allFinite()) return false;
-  offset = c[0] * scale;
-  rms = (A * c - h).norm() / std::sqrt(static_cast<double>(n)) * scale;
+  if (!solve_height(Eigen::Matrix<double, Eigen::Dynamic, 6>(A.leftCols<6>()), h, scale, quadric)) return false;
+  if (cubic && !(n >= 20 && solve_height(A, h, scale, *cubic))) cubic->rms = -1.0;
   return true;
-}
-
-bool fit_height(const Eigen::MatrixX3d& local, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& t,
-                const Eigen::Vector3d& w, double& offset, double& rms, bool cubic = false) {
-  return cubic ? fit_height_terms<10>(local, n, p, u, t, w, offset, rms) : fit_height_terms<6>(local, n, p, u, t, w, offset, rms);
 }
 
 }  // namespace
@@ -168,19 +175,15 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
       }
       if (n < neighbors || nearest_d2 > max_d2) continue;
       const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
-      if (!fit_height(local, n, p, u, t, w, offset[v], rms[v])) {
-        rms[v] = -1.0;
-        continue;
-      }
+      HeightFit quadric, cubic;
+      if (!fit_height(local, n, p, u, t, w, quadric, cubic_residual > 0 ? &cubic : nullptr)) continue;
       hoods[v] = local;
       // A cubic where its four more terms explain what the quadric leaves (the residual falls
       // to cubic_residual of the quadric's or below): a surface whose curvature changes across
       // the neighbourhood, as along a bone's ridges.
-      double cubic_offset, cubic_rms;
-      if (cubic_residual > 0 && fit_height(local, n, p, u, t, w, cubic_offset, cubic_rms, true) && cubic_rms <= cubic_residual * rms[v]) {
-        offset[v] = cubic_offset;
-        rms[v] = cubic_rms;
-      }
+      const HeightFit& best = cubic.rms >= 0 && cubic.rms <= cubic_residual * quadric.rms ? cubic : quadric;
+      offset[v] = best.offset;
+      rms[v] = best.rms;
     }
   });
   std::vector<double> all_rms;
@@ -201,10 +204,10 @@ int fit_to_points(TriMesh& mesh, const PointCloud& cloud, int neighbors, double 
     const Eigen::Vector3d u = w.unitOrthogonal(), t = w.cross(u);
     double o = offset[v], r = rms[v];
     for (int m = neighbors / 2; r > refit_residual * noise && m >= 12; m /= 2) {
-      double o2, r2;
-      if (!fit_height(hoods[v], m, p, u, t, w, o2, r2)) break;
-      o = o2;
-      r = r2;
+      HeightFit refit;
+      if (!fit_height(hoods[v], m, p, u, t, w, refit)) break;
+      o = refit.offset;
+      r = refit.rms;
     }
     if (std::abs(o) > max_offset_m) continue;  // a fit that far off is not trusted
     mesh.V.row(static_cast<Eigen::Index>(v)) = (p + o * w).transpose();
