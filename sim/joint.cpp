@@ -405,6 +405,14 @@ FlexionAxis frame_axis(const Joint& frames, const std::vector<BoneSpec>& bones) 
   return FlexionAxis{X_WP * frames.p_P_centre, (X_WP.linear() * frames.X_PA.linear().col(2)).normalized()};
 }
 
+// A joint holding only `spec` and the frames set_frames derives from it.
+Joint frames_of(const JointSpec& spec) {
+  Joint frames;
+  frames.spec = spec;
+  set_frames(frames);
+  return frames;
+}
+
 }  // namespace
 
 std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W) {
@@ -456,20 +464,13 @@ std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<Cart
   if (fitted) *fitted = CartilageAxis{};
   if (std::none_of(bones.begin(), bones.end(), shapes_cartilage)) {
     // Nothing shaped: the joint's axis is the proximal frame's, and nothing is measured.
-    if (fitted) {
-      Joint frames;
-      frames.spec = spec;
-      set_frames(frames);
-      fitted->axis = frame_axis(frames, bones);
-    }
+    if (fitted) fitted->axis = frame_axis(frames_of(spec), bones);
     return out;
   }
 
   // The flexion axis (the proximal frame's Z through the joint centre, world frame) and the
   // flexion of the spec's pose, from which the arc turns the forearm.
-  Joint frames;
-  frames.spec = spec;
-  set_frames(frames);
+  const Joint frames = frames_of(spec);
   std::vector<BodyState> s(bones.size());
   for (std::size_t i = 0; i < bones.size(); ++i) s[i].X_WB = bones[i].X_WB;
   const double flexion0 = flexion_of(frames, s).angle;

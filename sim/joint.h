@@ -451,9 +451,10 @@ std::vector<ContactBone> contact_bones(const JointSpec& spec, int distal);
 std::vector<BoneSurfaces> joint_surfaces(const JointSpec& spec, std::vector<CartilageReport>* reports = nullptr, CartilageAxis* axis = nullptr);
 
 /// Moves each tissue attachment the spec marks on_axis to the point of `axis_W` nearest to it (at
-/// the spec's pose; the joint's axis is the CartilageAxis joint_surfaces reports) and clears the mark, so that a spec derived from this one (an implanted
-/// joint, whose articular axis is the implant's) keeps the points on the bone. InputError naming
-/// the attachment for an unknown bone. Returns what it moved.
+/// the spec's pose; the joint's axis is the CartilageAxis joint_surfaces reports) and clears the
+/// mark, so that a spec derived from this one (an implanted joint, whose articular axis is the
+/// implant's) keeps the points on the bone. InputError naming the attachment for an unknown bone.
+/// Returns what it moved.
 std::vector<AxisAttachment> place_on_axis(JointSpec& spec, const FlexionAxis& axis_W);
 
 /// Reads the meshes and builds the model. Throws InputError naming the bone, tissue or landmark
